@@ -1,0 +1,1 @@
+"""arso: sensorless state estimation of flexible plants from actuator encoder and current."""

@@ -1,0 +1,264 @@
+//! Disturbance observer (DOB): encoder position and current in, actuator velocity and
+//! disturbance force out, designed in discrete time (see `docs/runtime.md`).
+
+use crate::error::{finite, positive, Error};
+use nalgebra::RealField;
+
+/// Structure of the disturbance observer.
+///
+/// ```
+/// use arso::DobOrder;
+/// assert_ne!(DobOrder::Second, DobOrder::Third);
+/// ```
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+#[repr(u8)]
+pub enum DobOrder {
+    /// The paper's structure: a two-state observer `[x, v]` whose disturbance estimate is a
+    /// static gain on the innovation (`d̂/d ≈ g²/(s+g)²`).
+    Second = 2,
+    /// Augmented state `[x, v, d]` with the disturbance modelled as constant.
+    Third = 3,
+}
+
+/// Physical parameters and bandwidth of a [`Dob`].
+///
+/// ```
+/// use arso::{DobOrder, DobParams};
+/// let p = DobParams::new(0.059, 6.43, 628.0, 1e-3, DobOrder::Second);
+/// assert_eq!(p.mass, 0.059);
+/// ```
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct DobParams<T> {
+    /// Nominal actuator mass `m_n` (kg).
+    pub mass: T,
+    /// Nominal force constant `k_fn` (N/A).
+    pub force_constant: T,
+    /// Bandwidth `g` (rad/s); every observer pole is placed at `exp(−g Ts)`.
+    pub bandwidth: T,
+    /// Sample time `Ts` (s).
+    pub sample_time: T,
+    /// Observer structure.
+    pub order: DobOrder,
+}
+
+impl<T> DobParams<T> {
+    /// Collects the parameters (validated by [`Dob::new`]).
+    ///
+    /// ```
+    /// use arso::{DobOrder, DobParams};
+    /// let p = DobParams::new(0.059_f32, 6.43, 628.0, 1e-3, DobOrder::Third);
+    /// assert_eq!(p.order, DobOrder::Third);
+    /// ```
+    pub const fn new(mass: T, force_constant: T, bandwidth: T, sample_time: T, order: DobOrder) -> Self {
+        Self { mass, force_constant, bandwidth, sample_time, order }
+    }
+}
+
+/// Gains of a discrete disturbance observer (immutable once built).
+///
+/// ```
+/// use arso::{Dob, DobOrder, DobParams, DobState};
+/// let dob = Dob::new(&DobParams::new(0.059, 6.43, 628.0, 1e-3, DobOrder::Second)).unwrap();
+/// let mut state = DobState::default();
+/// let out = dob.step(&mut state, 0.0, 0.0);
+/// assert_eq!(out.disturbance, 0.0);
+/// ```
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Dob<T> {
+    order: DobOrder,
+    sample_time: T,
+    /// Effect of the held current on position and velocity over one sample.
+    current_to_position: T,
+    current_to_velocity: T,
+    /// Effect of the disturbance state on position and velocity (third order only).
+    disturbance_to_position: T,
+    disturbance_to_velocity: T,
+    /// Filter gain `Lc` on the innovation.
+    gain: [T; 3],
+    /// Second order only: innovation to disturbance (`β`) and velocity correction (`γ`).
+    beta: T,
+    gamma: T,
+}
+
+/// Mutable state of a [`Dob`]: the posterior `[x̂, v̂, d̂]` of the last sample.
+///
+/// ```
+/// use arso::DobState;
+/// let s = DobState::<f64>::default();
+/// assert!(!s.is_primed());
+/// ```
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct DobState<T> {
+    position: T,
+    velocity: T,
+    disturbance: T,
+    primed: bool,
+}
+
+impl<T: RealField + Copy> Default for DobState<T> {
+    fn default() -> Self {
+        Self { position: T::zero(), velocity: T::zero(), disturbance: T::zero(), primed: false }
+    }
+}
+
+impl<T: RealField + Copy> DobState<T> {
+    /// Whether the first sample has been seen (it initialises the position estimate).
+    ///
+    /// ```
+    /// use arso::{Dob, DobOrder, DobParams, DobState};
+    /// let dob = Dob::new(&DobParams::new(0.059, 6.43, 628.0, 1e-3, DobOrder::Third)).unwrap();
+    /// let mut s = DobState::default();
+    /// dob.step(&mut s, 0.01, 0.0);
+    /// assert!(s.is_primed());
+    /// ```
+    pub fn is_primed(&self) -> bool {
+        self.primed
+    }
+
+    /// Whether every stored value is finite.
+    pub(crate) fn is_finite(&self) -> bool {
+        self.position.is_finite() && self.velocity.is_finite() && self.disturbance.is_finite()
+    }
+}
+
+/// What a [`Dob`] step estimates.
+///
+/// ```
+/// use arso::DobOutput;
+/// let o = DobOutput { velocity: 0.1_f64, disturbance: 0.5 };
+/// assert_eq!(o.velocity, 0.1);
+/// ```
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct DobOutput<T> {
+    /// Actuator velocity estimate `v̂_a[k]` (m/s).
+    pub velocity: T,
+    /// Disturbance force estimate `d̂[k]` (N), in the sign of `m ẍ = k_f i − d`.
+    pub disturbance: T,
+}
+
+impl<T: RealField + Copy> Dob<T> {
+    /// Designs the observer: validates the parameters and places its poles at `exp(−g Ts)`.
+    ///
+    /// # Errors
+    /// [`Error::NonFinite`] or [`Error::NotPositive`] naming the offending parameter.
+    ///
+    /// ```
+    /// use arso::{Dob, DobOrder, DobParams};
+    /// assert!(Dob::<f32>::new(&DobParams::new(0.059, 6.43, 628.0, 1e-3, DobOrder::Third)).is_ok());
+    /// assert!(Dob::<f32>::new(&DobParams::new(0.059, 6.43, 628.0, 0.0, DobOrder::Third)).is_err());
+    /// ```
+    pub fn new(params: &DobParams<T>) -> Result<Self, Error> {
+        let m = positive(params.mass, "mass")?;
+        let kf = finite(params.force_constant, "force_constant")?;
+        let g = positive(params.bandwidth, "bandwidth")?;
+        let ts = positive(params.sample_time, "sample_time")?;
+        let two: T = nalgebra::convert(2.0);
+        let three: T = nalgebra::convert(3.0);
+        let half: T = nalgebra::convert(0.5);
+        let p = (-g * ts).exp();
+        let q = T::one() - p;
+        let (gain, beta, gamma) = match params.order {
+            DobOrder::Second => {
+                // Predictor gain L = [2q, q²/Ts]; filter gain Lc = Φ⁻¹L.
+                let l1 = two * q;
+                let l2 = q * q / ts;
+                let gain = [T::one() - p * p, l2, T::zero()];
+                (gain, -m * l2 / ts, l1 / ts - three * l2 / two)
+            }
+            DobOrder::Third => {
+                // Scaled coordinates [x, Ts v, Ts² d / m]: predictor gain (a, b, c), then Φ'⁻¹.
+                let a = three * q;
+                let b = three * q * q - q * q * q * half;
+                let c = -q * q * q;
+                let gain = [a - b - c * half, (b + c) / ts, c * m / (ts * ts)];
+                (gain, T::zero(), T::zero())
+            }
+        };
+        let dob = Self {
+            order: params.order,
+            sample_time: ts,
+            current_to_position: kf / m * ts * ts * half,
+            current_to_velocity: kf / m * ts,
+            disturbance_to_position: -ts * ts * half / m,
+            disturbance_to_velocity: -ts / m,
+            gain,
+            beta,
+            gamma,
+        };
+        // Extreme but finite inputs (e.g. Ts = 1e-300) can overflow the gains.
+        let all = [dob.current_to_position, dob.current_to_velocity, dob.disturbance_to_position, beta, gamma];
+        if all.iter().chain(gain.iter()).all(|v| v.is_finite()) {
+            Ok(dob)
+        } else {
+            Err(Error::NonFinite("derived DOB gain"))
+        }
+    }
+
+    /// The structure this observer was built with.
+    ///
+    /// ```
+    /// use arso::{Dob, DobOrder, DobParams};
+    /// let dob = Dob::<f64>::new(&DobParams::new(0.059, 6.43, 628.0, 1e-3, DobOrder::Third)).unwrap();
+    /// assert_eq!(dob.order(), DobOrder::Third);
+    /// ```
+    pub fn order(&self) -> DobOrder {
+        self.order
+    }
+
+    /// The filter gain `Lc` on the innovation (third entry zero for the second order).
+    ///
+    /// ```
+    /// use arso::{Dob, DobOrder, DobParams};
+    /// let dob = Dob::<f64>::new(&DobParams::new(0.059, 6.43, 628.0, 1e-3, DobOrder::Second)).unwrap();
+    /// let p = (-0.628_f64).exp();
+    /// assert!((dob.gain()[0] - (1.0 - p * p)).abs() < 1e-15);
+    /// ```
+    pub fn gain(&self) -> [T; 3] {
+        self.gain
+    }
+
+    /// One sample: encoder position `x_a[k]` and the current applied over the last interval
+    /// `i_prev = i_a[k−1]`. The first call only initialises the position estimate and
+    /// returns zero velocity and disturbance.
+    ///
+    /// ```
+    /// use arso::{Dob, DobOrder, DobParams, DobState};
+    /// let dob = Dob::<f64>::new(&DobParams::new(0.059, 6.43, 628.0, 1e-3, DobOrder::Third)).unwrap();
+    /// let mut s = DobState::default();
+    /// // Actuator at rest held by a constant 0.2 N push: the current balances it.
+    /// let mut out = dob.step(&mut s, 0.0, 0.0);
+    /// for _ in 0..200 { out = dob.step(&mut s, 0.0, 0.2 / 6.43); }
+    /// assert!((out.disturbance - 0.2).abs() < 1e-9);
+    /// ```
+    pub fn step(&self, state: &mut DobState<T>, x_a: T, i_prev: T) -> DobOutput<T> {
+        if !state.primed {
+            *state = DobState { position: x_a, velocity: T::zero(), disturbance: T::zero(), primed: true };
+            return DobOutput { velocity: T::zero(), disturbance: T::zero() };
+        }
+        let [l0, l1, l2] = self.gain;
+        match self.order {
+            DobOrder::Second => {
+                let x_prior = state.position + self.sample_time * state.velocity + self.current_to_position * i_prev;
+                let v_prior = state.velocity + self.current_to_velocity * i_prev;
+                let e = x_a - x_prior;
+                state.position = x_prior + l0 * e;
+                state.velocity = v_prior + l1 * e;
+                state.disturbance = self.beta * e;
+                DobOutput { velocity: state.velocity + self.gamma * e, disturbance: state.disturbance }
+            }
+            DobOrder::Third => {
+                let x_prior = state.position
+                    + self.sample_time * state.velocity
+                    + self.disturbance_to_position * state.disturbance
+                    + self.current_to_position * i_prev;
+                let v_prior =
+                    state.velocity + self.disturbance_to_velocity * state.disturbance + self.current_to_velocity * i_prev;
+                let e = x_a - x_prior;
+                state.position = x_prior + l0 * e;
+                state.velocity = v_prior + l1 * e;
+                state.disturbance += l2 * e;
+                DobOutput { velocity: state.velocity, disturbance: state.disturbance }
+            }
+        }
+    }
+}

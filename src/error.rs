@@ -1,0 +1,88 @@
+//! The one error type of every constructor.
+
+use core::fmt;
+
+/// Why a constructor refused its arguments.
+///
+/// Only constructors return it: once built, the estimator's `step` cannot fail (it rejects
+/// bad samples and reports that through [`Status`](crate::Status) instead).
+///
+/// ```
+/// use arso::{Dob, DobOrder, DobParams, Error};
+/// let bad = DobParams { mass: -1.0, ..DobParams::new(0.059, 6.43, 628.0, 1e-3, DobOrder::Second) };
+/// assert_eq!(Dob::<f64>::new(&bad).unwrap_err(), Error::NotPositive("mass"));
+/// ```
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub enum Error {
+    /// The named parameter (or an entry of the named matrix) is NaN or infinite.
+    NonFinite(&'static str),
+    /// The named parameter must be strictly positive.
+    NotPositive(&'static str),
+    /// The named parameter must not be negative.
+    Negative(&'static str),
+    /// The named bound has its lower end above its upper end.
+    InvalidBounds(&'static str),
+    /// A matrix passed at run time (Python) has the wrong shape.
+    DimensionMismatch {
+        /// Which argument.
+        what: &'static str,
+        /// Expected (rows, columns).
+        expected: (usize, usize),
+        /// Found (rows, columns).
+        found: (usize, usize),
+    },
+    /// The discrete error matrix of the design has spectral radius ≥ 1 (value attached).
+    Unstable {
+        /// The spectral radius found.
+        spectral_radius: f64,
+    },
+}
+
+impl fmt::Display for Error {
+    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+        match self {
+            Error::NonFinite(what) => write!(f, "{what} must be finite (got NaN or infinity)"),
+            Error::NotPositive(what) => write!(f, "{what} must be > 0"),
+            Error::Negative(what) => write!(f, "{what} must be >= 0"),
+            Error::InvalidBounds(what) => write!(f, "{what}: lower bound must be <= upper bound"),
+            Error::DimensionMismatch { what, expected, found } => write!(
+                f,
+                "{what} must have shape ({}, {}), got ({}, {})",
+                expected.0, expected.1, found.0, found.1
+            ),
+            Error::Unstable { spectral_radius } => write!(
+                f,
+                "design is unstable: spectral radius of the discrete error matrix is {spectral_radius} >= 1"
+            ),
+        }
+    }
+}
+
+impl core::error::Error for Error {}
+
+/// Checks that `value` is finite.
+pub(crate) fn finite<T: nalgebra::RealField + Copy>(value: T, what: &'static str) -> Result<T, Error> {
+    if value.is_finite() {
+        Ok(value)
+    } else {
+        Err(Error::NonFinite(what))
+    }
+}
+
+/// Checks that `value` is finite and strictly positive.
+pub(crate) fn positive<T: nalgebra::RealField + Copy>(value: T, what: &'static str) -> Result<T, Error> {
+    if finite(value, what)? > T::zero() {
+        Ok(value)
+    } else {
+        Err(Error::NotPositive(what))
+    }
+}
+
+/// Checks that `value` is finite and not negative.
+pub(crate) fn non_negative<T: nalgebra::RealField + Copy>(value: T, what: &'static str) -> Result<T, Error> {
+    if finite(value, what)? >= T::zero() {
+        Ok(value)
+    } else {
+        Err(Error::Negative(what))
+    }
+}

@@ -1,0 +1,433 @@
+//! The action-reaction estimator: DOB → RFOB → linear observer, one sample at a time.
+
+use crate::dob::{Dob, DobState};
+use crate::error::Error;
+use crate::fault::{Bounds, Status};
+use crate::observer::{LinearObserver, ObserverState};
+use crate::rfob::{Rfob, RfobState};
+use nalgebra::{RealField, SVector, Vector1, Vector3};
+
+/// The observer inside the estimator: `NX` states, input `u = [x_a, v̂_a, i_a]`, output `f̂_reac`.
+pub type ArsoObserver<T, const NX: usize> = LinearObserver<T, NX, 3, 1>;
+
+/// Everything fixed at design time (gains, bounds); may live in flash.
+///
+/// ```
+/// use arso::*;
+/// use nalgebra::{Matrix1, Matrix1x3, Vector1};
+/// let dob = Dob::new(&DobParams::new(0.059, 6.43, 628.0, 1e-3, DobOrder::Second)).unwrap();
+/// let rfob = Rfob::new(&RfobParams::new(628.0, 1e-3)).unwrap();
+/// let z = Matrix1x3::zeros();
+/// let observer = ArsoObserver::<f64, 1>::new(
+///     Matrix1::new(0.9), z, z, Matrix1::new(1.0), z, Vector1::new(0.1), Form::Current).unwrap();
+/// let gains = EstimatorGains::new(dob, rfob, observer);
+/// let mut state = EstimatorState::default();
+/// assert_eq!(gains.step(&mut state, 0.0, 0.0), Status::Accepted);
+/// ```
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct EstimatorGains<T: RealField + Copy, const NX: usize> {
+    dob: Dob<T>,
+    rfob: Rfob<T>,
+    observer: ArsoObserver<T, NX>,
+    bounds: Option<Bounds<T>>,
+}
+
+/// Everything that changes from sample to sample; a few dozen bytes of RAM.
+///
+/// ```
+/// use arso::EstimatorState;
+/// let s = EstimatorState::<f32, 8>::default();
+/// assert_eq!(s.rejected(), 0);
+/// ```
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct EstimatorState<T: RealField + Copy, const NX: usize> {
+    dob: DobState<T>,
+    rfob: RfobState<T>,
+    observer: ObserverState<T, NX>,
+    previous_current: T,
+    estimate: SVector<T, NX>,
+    velocity: T,
+    disturbance: T,
+    reaction_force: T,
+    status: Status,
+    rejected: u32,
+    clamped: u32,
+}
+
+impl<T: RealField + Copy, const NX: usize> Default for EstimatorState<T, NX> {
+    fn default() -> Self {
+        Self::new(SVector::zeros())
+    }
+}
+
+impl<T: RealField + Copy, const NX: usize> EstimatorState<T, NX> {
+    /// A fresh state whose observer starts from `initial` (the DOB starts from the first encoder sample).
+    ///
+    /// ```
+    /// use arso::EstimatorState;
+    /// use nalgebra::Vector2;
+    /// let s = EstimatorState::new(Vector2::new(0.01, 0.0));
+    /// assert_eq!(s.estimate()[0], 0.01);
+    /// ```
+    pub fn new(initial: SVector<T, NX>) -> Self {
+        Self {
+            dob: DobState::default(),
+            rfob: RfobState::default(),
+            observer: ObserverState::new(initial),
+            previous_current: T::zero(),
+            estimate: initial,
+            velocity: T::zero(),
+            disturbance: T::zero(),
+            reaction_force: T::zero(),
+            status: Status::Idle,
+            rejected: 0,
+            clamped: 0,
+        }
+    }
+
+    /// The latest state estimate (all observer states; the plant states come first in arso's designs).
+    ///
+    /// ```
+    /// use arso::EstimatorState;
+    /// assert_eq!(EstimatorState::<f64, 4>::default().estimate().len(), 4);
+    /// ```
+    pub fn estimate(&self) -> SVector<T, NX> {
+        self.estimate
+    }
+
+    /// The latest actuator velocity estimate `v̂_a` (m/s).
+    ///
+    /// ```
+    /// use arso::EstimatorState;
+    /// assert_eq!(EstimatorState::<f64, 2>::default().velocity(), 0.0);
+    /// ```
+    pub fn velocity(&self) -> T {
+        self.velocity
+    }
+
+    /// The latest disturbance estimate `d̂` (N).
+    ///
+    /// ```
+    /// use arso::EstimatorState;
+    /// assert_eq!(EstimatorState::<f64, 2>::default().disturbance(), 0.0);
+    /// ```
+    pub fn disturbance(&self) -> T {
+        self.disturbance
+    }
+
+    /// The latest reaction force estimate `f̂_reac` (N).
+    ///
+    /// ```
+    /// use arso::EstimatorState;
+    /// assert_eq!(EstimatorState::<f64, 2>::default().reaction_force(), 0.0);
+    /// ```
+    pub fn reaction_force(&self) -> T {
+        self.reaction_force
+    }
+
+    /// What the last step did with its sample.
+    ///
+    /// ```
+    /// use arso::{EstimatorState, Status};
+    /// assert_eq!(EstimatorState::<f64, 2>::default().status(), Status::Idle);
+    /// ```
+    pub fn status(&self) -> Status {
+        self.status
+    }
+
+    /// How many samples were rejected since construction (saturates at `u32::MAX`).
+    ///
+    /// ```
+    /// use arso::EstimatorState;
+    /// assert_eq!(EstimatorState::<f64, 2>::default().rejected(), 0);
+    /// ```
+    pub fn rejected(&self) -> u32 {
+        self.rejected
+    }
+
+    /// How many samples were clamped to the bounds since construction (saturates).
+    ///
+    /// ```
+    /// use arso::EstimatorState;
+    /// assert_eq!(EstimatorState::<f64, 2>::default().clamped(), 0);
+    /// ```
+    pub fn clamped(&self) -> u32 {
+        self.clamped
+    }
+
+    /// Whether every value that feeds the next step is finite.
+    fn is_finite(&self) -> bool {
+        self.dob.is_finite()
+            && self.rfob.is_finite()
+            && self.observer.is_finite()
+            && self.estimate.iter().all(|v| v.is_finite())
+            && self.velocity.is_finite()
+            && self.disturbance.is_finite()
+            && self.reaction_force.is_finite()
+    }
+}
+
+impl<T: RealField + Copy, const NX: usize> EstimatorGains<T, NX> {
+    /// Composes validated blocks (each constructor already checked its own parameters).
+    ///
+    /// ```
+    /// use arso::*;
+    /// use nalgebra::{Matrix1, Matrix1x3, Vector1};
+    /// let z = Matrix1x3::zeros();
+    /// let obs = ArsoObserver::<f32, 1>::new(Matrix1::new(0.5), z, z, Matrix1::new(1.0), z, Vector1::new(0.1), Form::Predictor).unwrap();
+    /// let g = EstimatorGains::new(
+    ///     Dob::new(&DobParams::new(0.059, 6.43, 628.0, 1e-3, DobOrder::Third)).unwrap(),
+    ///     Rfob::new(&RfobParams::new(628.0, 1e-3)).unwrap(), obs);
+    /// assert!(g.bounds().is_none());
+    /// ```
+    pub fn new(dob: Dob<T>, rfob: Rfob<T>, observer: ArsoObserver<T, NX>) -> Self {
+        Self { dob, rfob, observer, bounds: None }
+    }
+
+    /// The same gains with samples clamped to `bounds` before use.
+    ///
+    /// ```
+    /// use arso::*;
+    /// use nalgebra::{Matrix1, Matrix1x3, Vector1};
+    /// let z = Matrix1x3::zeros();
+    /// let obs = ArsoObserver::<f64, 1>::new(Matrix1::new(0.5), z, z, Matrix1::new(1.0), z, Vector1::new(0.1), Form::Predictor).unwrap();
+    /// let g = EstimatorGains::new(
+    ///     Dob::new(&DobParams::new(0.059, 6.43, 628.0, 1e-3, DobOrder::Third)).unwrap(),
+    ///     Rfob::new(&RfobParams::new(628.0, 1e-3)).unwrap(), obs)
+    ///     .with_bounds(Bounds::new((-0.1, 0.1), (-3.0, 3.0)).unwrap());
+    /// let mut s = EstimatorState::default();
+    /// assert_eq!(g.step(&mut s, 0.2, 0.0), Status::Clamped);
+    /// assert_eq!(s.clamped(), 1);
+    /// ```
+    pub fn with_bounds(self, bounds: Bounds<T>) -> Self {
+        Self { bounds: Some(bounds), ..self }
+    }
+
+    /// The configured bounds, if any.
+    ///
+    /// ```
+    /// use arso::*;
+    /// use nalgebra::{Matrix1, Matrix1x3, Vector1};
+    /// let z = Matrix1x3::zeros();
+    /// let obs = ArsoObserver::<f64, 1>::new(Matrix1::new(0.5), z, z, Matrix1::new(1.0), z, Vector1::new(0.1), Form::Predictor).unwrap();
+    /// let g = EstimatorGains::new(
+    ///     Dob::new(&DobParams::new(0.059, 6.43, 628.0, 1e-3, DobOrder::Second)).unwrap(),
+    ///     Rfob::new(&RfobParams::new(628.0, 1e-3)).unwrap(), obs);
+    /// assert_eq!(g.bounds(), None);
+    /// ```
+    pub fn bounds(&self) -> Option<Bounds<T>> {
+        self.bounds
+    }
+
+    /// The observer inside.
+    ///
+    /// ```
+    /// use arso::*;
+    /// use nalgebra::{Matrix1, Matrix1x3, Vector1};
+    /// let z = Matrix1x3::zeros();
+    /// let obs = ArsoObserver::<f64, 1>::new(Matrix1::new(0.5), z, z, Matrix1::new(1.0), z, Vector1::new(0.1), Form::Current).unwrap();
+    /// let g = EstimatorGains::new(
+    ///     Dob::new(&DobParams::new(0.059, 6.43, 628.0, 1e-3, DobOrder::Second)).unwrap(),
+    ///     Rfob::new(&RfobParams::new(628.0, 1e-3)).unwrap(), obs);
+    /// assert_eq!(g.observer().form(), Form::Current);
+    /// ```
+    pub fn observer(&self) -> &ArsoObserver<T, NX> {
+        &self.observer
+    }
+
+    /// One sample.
+    ///
+    /// **Timing contract.** At sample `k` pass the encoder position `x_a[k]` (m, read at
+    /// `t_k`) and the current `i_a[k]` (A) commanded at `t_k` and held until `t_{k+1}`. The
+    /// DOB and RFOB use the current applied over the interval that just ended, `i_a[k−1]`,
+    /// which the state keeps; the observer gets `u[k] = [x_a[k], v̂_a[k], i_a[k]]` and
+    /// `y[k] = f̂_reac[k]`. The returned status says whether the sample was used; the
+    /// estimate of `x[k]` (predictor or current form, as designed) is in
+    /// [`EstimatorState::estimate`].
+    ///
+    /// **Faults.** A non-finite `x_a` or `i_a`, or a sample that would make the state
+    /// non-finite, leaves the state exactly as it was (including the stored current) and
+    /// is counted in [`EstimatorState::rejected`]. Never panics, never allocates.
+    ///
+    /// ```
+    /// use arso::*;
+    /// use nalgebra::{Matrix1, Matrix1x3, Vector1};
+    /// let z = Matrix1x3::zeros();
+    /// let obs = ArsoObserver::<f64, 1>::new(Matrix1::new(0.5), z, z, Matrix1::new(1.0), z, Vector1::new(0.1), Form::Current).unwrap();
+    /// let g = EstimatorGains::new(
+    ///     Dob::new(&DobParams::new(0.059, 6.43, 628.0, 1e-3, DobOrder::Second)).unwrap(),
+    ///     Rfob::new(&RfobParams::new(628.0, 1e-3)).unwrap(), obs);
+    /// let mut s = EstimatorState::default();
+    /// g.step(&mut s, 0.0, 0.1);
+    /// let before = s;
+    /// assert_eq!(g.step(&mut s, f64::NAN, 0.1), Status::RejectedInput);
+    /// assert_eq!(s.estimate(), before.estimate());
+    /// assert_eq!(s.rejected(), 1);
+    /// ```
+    pub fn step(&self, state: &mut EstimatorState<T, NX>, x_a: T, i_a: T) -> Status {
+        if !(x_a.is_finite() && i_a.is_finite()) {
+            return Self::reject(state, Status::RejectedInput);
+        }
+        let (x_a, i_a, clamped) = match &self.bounds {
+            Some(bounds) => bounds.clamp(x_a, i_a),
+            None => (x_a, i_a, false),
+        };
+        // Work on a copy and commit only a finite result, so nothing bad reaches the state.
+        let mut next = *state;
+        let i_prev = state.previous_current;
+        let dob = self.dob.step(&mut next.dob, x_a, i_prev);
+        let force = self.rfob.step(&mut next.rfob, dob.disturbance, dob.velocity, i_prev);
+        let u = Vector3::new(x_a, dob.velocity, i_a);
+        next.estimate = self.observer.step(&mut next.observer, &u, &Vector1::new(force));
+        next.velocity = dob.velocity;
+        next.disturbance = dob.disturbance;
+        next.reaction_force = force;
+        next.previous_current = i_a;
+        if !next.is_finite() {
+            return Self::reject(state, Status::RejectedState);
+        }
+        next.status = if clamped {
+            next.clamped = next.clamped.saturating_add(1);
+            Status::Clamped
+        } else {
+            Status::Accepted
+        };
+        *state = next;
+        next.status
+    }
+
+    fn reject(state: &mut EstimatorState<T, NX>, status: Status) -> Status {
+        state.rejected = state.rejected.saturating_add(1);
+        state.status = status;
+        status
+    }
+}
+
+/// Gains and state together: the estimator a firmware loop or a Python user holds.
+///
+/// ```
+/// use arso::*;
+/// use nalgebra::{Matrix1, Matrix1x3, Vector1};
+/// let z = Matrix1x3::zeros();
+/// let obs = ArsoObserver::<f64, 1>::new(Matrix1::new(0.5), z, z, Matrix1::new(1.0), z, Vector1::new(0.1), Form::Current).unwrap();
+/// let mut est = ActionReactionEstimator::new(EstimatorGains::new(
+///     Dob::new(&DobParams::new(0.059, 6.43, 628.0, 1e-3, DobOrder::Second)).unwrap(),
+///     Rfob::new(&RfobParams::new(628.0, 1e-3)).unwrap(), obs));
+/// let x_hat = est.step(0.0, 0.0);
+/// assert_eq!(x_hat.len(), 1);
+/// assert_eq!(est.state().status(), Status::Accepted);
+/// ```
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct ActionReactionEstimator<T: RealField + Copy, const NX: usize> {
+    gains: EstimatorGains<T, NX>,
+    state: EstimatorState<T, NX>,
+}
+
+impl<T: RealField + Copy, const NX: usize> ActionReactionEstimator<T, NX> {
+    /// An estimator starting from a zero observer state.
+    ///
+    /// ```
+    /// use arso::*;
+    /// use nalgebra::{Matrix1, Matrix1x3, Vector1};
+    /// let z = Matrix1x3::zeros();
+    /// let obs = ArsoObserver::<f64, 1>::new(Matrix1::new(0.5), z, z, Matrix1::new(1.0), z, Vector1::new(0.1), Form::Current).unwrap();
+    /// let est = ActionReactionEstimator::new(EstimatorGains::new(
+    ///     Dob::new(&DobParams::new(0.059, 6.43, 628.0, 1e-3, DobOrder::Second)).unwrap(),
+    ///     Rfob::new(&RfobParams::new(628.0, 1e-3)).unwrap(), obs));
+    /// assert_eq!(est.state().estimate()[0], 0.0);
+    /// ```
+    pub fn new(gains: EstimatorGains<T, NX>) -> Self {
+        Self { gains, state: EstimatorState::default() }
+    }
+
+    /// An estimator whose observer starts from `initial`.
+    ///
+    /// # Errors
+    /// [`Error::NonFinite`] if `initial` has a non-finite entry.
+    ///
+    /// ```
+    /// use arso::*;
+    /// use nalgebra::{Matrix1, Matrix1x3, Vector1};
+    /// let z = Matrix1x3::zeros();
+    /// let obs = ArsoObserver::<f64, 1>::new(Matrix1::new(0.5), z, z, Matrix1::new(1.0), z, Vector1::new(0.1), Form::Current).unwrap();
+    /// let gains = EstimatorGains::new(
+    ///     Dob::new(&DobParams::new(0.059, 6.43, 628.0, 1e-3, DobOrder::Second)).unwrap(),
+    ///     Rfob::new(&RfobParams::new(628.0, 1e-3)).unwrap(), obs);
+    /// assert!(ActionReactionEstimator::with_initial(gains, Vector1::new(f64::NAN)).is_err());
+    /// ```
+    pub fn with_initial(gains: EstimatorGains<T, NX>, initial: SVector<T, NX>) -> Result<Self, Error> {
+        if !initial.iter().all(|v| v.is_finite()) {
+            return Err(Error::NonFinite("initial"));
+        }
+        Ok(Self { gains, state: EstimatorState::new(initial) })
+    }
+
+    /// One sample (see [`EstimatorGains::step`] for the timing contract); returns the
+    /// estimate, the previous one if the sample was rejected.
+    ///
+    /// ```
+    /// use arso::*;
+    /// use nalgebra::{Matrix1, Matrix1x3, Vector1};
+    /// let z = Matrix1x3::zeros();
+    /// let obs = ArsoObserver::<f64, 1>::new(Matrix1::new(0.5), z, z, Matrix1::new(1.0), z, Vector1::new(0.1), Form::Current).unwrap();
+    /// let mut est = ActionReactionEstimator::new(EstimatorGains::new(
+    ///     Dob::new(&DobParams::new(0.059, 6.43, 628.0, 1e-3, DobOrder::Second)).unwrap(),
+    ///     Rfob::new(&RfobParams::new(628.0, 1e-3)).unwrap(), obs));
+    /// let a = est.step(0.0, 1.0);
+    /// assert_eq!(est.step(f64::INFINITY, 1.0), a);
+    /// ```
+    pub fn step(&mut self, x_a: T, i_a: T) -> SVector<T, NX> {
+        self.gains.step(&mut self.state, x_a, i_a);
+        self.state.estimate
+    }
+
+    /// The gains.
+    ///
+    /// ```
+    /// use arso::*;
+    /// use nalgebra::{Matrix1, Matrix1x3, Vector1};
+    /// let z = Matrix1x3::zeros();
+    /// let obs = ArsoObserver::<f64, 1>::new(Matrix1::new(0.5), z, z, Matrix1::new(1.0), z, Vector1::new(0.1), Form::Current).unwrap();
+    /// let est = ActionReactionEstimator::new(EstimatorGains::new(
+    ///     Dob::new(&DobParams::new(0.059, 6.43, 628.0, 1e-3, DobOrder::Second)).unwrap(),
+    ///     Rfob::new(&RfobParams::new(628.0, 1e-3)).unwrap(), obs));
+    /// assert!(est.gains().bounds().is_none());
+    /// ```
+    pub fn gains(&self) -> &EstimatorGains<T, NX> {
+        &self.gains
+    }
+
+    /// The state: estimate, intermediate signals, status and counters.
+    ///
+    /// ```
+    /// use arso::*;
+    /// use nalgebra::{Matrix1, Matrix1x3, Vector1};
+    /// let z = Matrix1x3::zeros();
+    /// let obs = ArsoObserver::<f64, 1>::new(Matrix1::new(0.5), z, z, Matrix1::new(1.0), z, Vector1::new(0.1), Form::Current).unwrap();
+    /// let est = ActionReactionEstimator::new(EstimatorGains::new(
+    ///     Dob::new(&DobParams::new(0.059, 6.43, 628.0, 1e-3, DobOrder::Second)).unwrap(),
+    ///     Rfob::new(&RfobParams::new(628.0, 1e-3)).unwrap(), obs));
+    /// assert_eq!(est.state().rejected(), 0);
+    /// ```
+    pub fn state(&self) -> &EstimatorState<T, NX> {
+        &self.state
+    }
+
+    /// Starts over from the initial estimate, keeping the gains (counters restart too).
+    ///
+    /// ```
+    /// use arso::*;
+    /// use nalgebra::{Matrix1, Matrix1x3, Vector1};
+    /// let z = Matrix1x3::zeros();
+    /// let obs = ArsoObserver::<f64, 1>::new(Matrix1::new(0.5), z, z, Matrix1::new(1.0), z, Vector1::new(0.1), Form::Current).unwrap();
+    /// let mut est = ActionReactionEstimator::new(EstimatorGains::new(
+    ///     Dob::new(&DobParams::new(0.059, 6.43, 628.0, 1e-3, DobOrder::Second)).unwrap(),
+    ///     Rfob::new(&RfobParams::new(628.0, 1e-3)).unwrap(), obs));
+    /// est.step(f64::NAN, 0.0);
+    /// est.reset();
+    /// assert_eq!(est.state().rejected(), 0);
+    /// ```
+    pub fn reset(&mut self) {
+        self.state = EstimatorState::new(self.state.observer.initial());
+    }
+}

@@ -1,0 +1,236 @@
+//! Generic fixed-size discrete linear observer with first-order input hold.
+//!
+//! `x̂[k+1] = Φ x̂[k] + Γ₀ u[k] + Γ₁ u[k+1] + K (y[k] − C x̂[k] − D u[k])`.
+//! The ARSO is this observer with `y = f̂_reac`; the encoder Kalman baselines are the same
+//! runtime with other matrices.
+
+use crate::error::Error;
+use nalgebra::{RealField, SMatrix, SVector};
+
+/// Which estimate of `x[k]` a step returns.
+///
+/// ```
+/// use arso::Form;
+/// assert_ne!(Form::Predictor, Form::Current);
+/// ```
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+#[repr(u8)]
+pub enum Form {
+    /// `x̂[k|k−1]`: uses outputs up to `k−1` (and inputs up to `k`). `K` is the predictor gain.
+    Predictor = 0,
+    /// `x̂[k|k]`: uses the output `y[k]` too. `K` is the filter gain; the predictor gain is `Φ K`.
+    Current = 1,
+}
+
+/// Gains of a discrete linear observer with `NX` states, `NU` inputs and `NY` outputs.
+///
+/// ```
+/// use arso::{Form, LinearObserver, ObserverState};
+/// use nalgebra::{Matrix1, Vector1};
+/// // Scalar random walk observed directly, gain 0.5.
+/// let obs = LinearObserver::new(
+///     Matrix1::new(1.0), Matrix1::new(0.0), Matrix1::new(0.0),
+///     Matrix1::new(1.0), Matrix1::new(0.0), Matrix1::new(0.5), Form::Current,
+/// ).unwrap();
+/// let mut s = ObserverState::default();
+/// let x = obs.step(&mut s, &Vector1::new(0.0), &Vector1::new(2.0));
+/// assert_eq!(x[0], 1.0);
+/// ```
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct LinearObserver<T: RealField + Copy, const NX: usize, const NU: usize, const NY: usize> {
+    phi: SMatrix<T, NX, NX>,
+    gamma0: SMatrix<T, NX, NU>,
+    gamma1: SMatrix<T, NX, NU>,
+    c: SMatrix<T, NY, NX>,
+    d: SMatrix<T, NY, NU>,
+    k: SMatrix<T, NX, NY>,
+    form: Form,
+}
+
+/// Mutable state of a [`LinearObserver`].
+///
+/// It holds `ξ`, all of `x̂[k+1]` but the term `Γ₁ u[k+1]`, which is added when `u[k+1]`
+/// arrives, and the initial estimate used by the first step.
+///
+/// ```
+/// use arso::ObserverState;
+/// use nalgebra::Vector2;
+/// let s = ObserverState::new(Vector2::new(1.0, 0.0));
+/// assert_eq!(s.initial(), Vector2::new(1.0, 0.0));
+/// ```
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct ObserverState<T: RealField + Copy, const NX: usize> {
+    next: SVector<T, NX>,
+    initial: SVector<T, NX>,
+    primed: bool,
+}
+
+impl<T: RealField + Copy, const NX: usize> Default for ObserverState<T, NX> {
+    fn default() -> Self {
+        Self::new(SVector::zeros())
+    }
+}
+
+impl<T: RealField + Copy, const NX: usize> ObserverState<T, NX> {
+    /// A state whose first step returns `initial` as the prior estimate of `x[0]`.
+    ///
+    /// ```
+    /// use arso::ObserverState;
+    /// use nalgebra::Vector1;
+    /// assert_eq!(ObserverState::new(Vector1::new(3.0_f32)).initial()[0], 3.0);
+    /// ```
+    pub fn new(initial: SVector<T, NX>) -> Self {
+        Self { next: initial, initial, primed: false }
+    }
+
+    /// The initial estimate this state starts (and restarts) from.
+    ///
+    /// ```
+    /// use arso::ObserverState;
+    /// assert_eq!(ObserverState::<f64, 3>::default().initial().norm(), 0.0);
+    /// ```
+    pub fn initial(&self) -> SVector<T, NX> {
+        self.initial
+    }
+
+    /// `ξ`: the part of `x̂[k+1]` known before `u[k+1]` arrives (with a zero-order hold,
+    /// `Γ₁ = 0`, this is the whole one-step prediction `x̂[k+1|k]`).
+    ///
+    /// ```
+    /// use arso::ObserverState;
+    /// use nalgebra::Vector1;
+    /// assert_eq!(ObserverState::new(Vector1::new(2.0)).pending()[0], 2.0);
+    /// ```
+    pub fn pending(&self) -> SVector<T, NX> {
+        self.next
+    }
+
+    /// Forgets the history: the next step starts again from the initial estimate.
+    ///
+    /// ```
+    /// use arso::ObserverState;
+    /// use nalgebra::Vector1;
+    /// let mut s = ObserverState::new(Vector1::new(1.0));
+    /// s.reset();
+    /// assert_eq!(s.pending()[0], 1.0);
+    /// ```
+    pub fn reset(&mut self) {
+        *self = Self::new(self.initial);
+    }
+
+    pub(crate) fn is_finite(&self) -> bool {
+        self.next.iter().all(|v| v.is_finite())
+    }
+}
+
+impl<T: RealField + Copy, const NX: usize, const NU: usize, const NY: usize> LinearObserver<T, NX, NU, NY> {
+    /// Builds an observer from its matrices; every entry must be finite.
+    ///
+    /// # Errors
+    /// [`Error::NonFinite`] naming the first matrix with a NaN or infinite entry.
+    ///
+    /// ```
+    /// use arso::{Error, Form, LinearObserver};
+    /// use nalgebra::Matrix1;
+    /// let one = Matrix1::new(1.0);
+    /// let r = LinearObserver::<f64, 1, 1, 1>::new(
+    ///     one, one, one, one, one, Matrix1::new(f64::NAN), Form::Predictor);
+    /// assert_eq!(r.unwrap_err(), Error::NonFinite("k"));
+    /// ```
+    pub fn new(
+        phi: SMatrix<T, NX, NX>,
+        gamma0: SMatrix<T, NX, NU>,
+        gamma1: SMatrix<T, NX, NU>,
+        c: SMatrix<T, NY, NX>,
+        d: SMatrix<T, NY, NU>,
+        k: SMatrix<T, NX, NY>,
+        form: Form,
+    ) -> Result<Self, Error> {
+        fn check<T: RealField + Copy, const R: usize, const C: usize>(
+            m: &SMatrix<T, R, C>,
+            what: &'static str,
+        ) -> Result<(), Error> {
+            if m.iter().all(|v| v.is_finite()) {
+                Ok(())
+            } else {
+                Err(Error::NonFinite(what))
+            }
+        }
+        check(&phi, "phi")?;
+        check(&gamma0, "gamma0")?;
+        check(&gamma1, "gamma1")?;
+        check(&c, "c")?;
+        check(&d, "d")?;
+        check(&k, "k")?;
+        Ok(Self { phi, gamma0, gamma1, c, d, k, form })
+    }
+
+    /// The form chosen at construction.
+    ///
+    /// ```
+    /// use arso::{Form, LinearObserver};
+    /// use nalgebra::Matrix1;
+    /// let one = Matrix1::new(1.0);
+    /// let obs = LinearObserver::<f64, 1, 1, 1>::new(one, one, one, one, one, one, Form::Current).unwrap();
+    /// assert_eq!(obs.form(), Form::Current);
+    /// ```
+    pub fn form(&self) -> Form {
+        self.form
+    }
+
+    /// The matrix governing the estimation error from one prior estimate to the next:
+    /// `Φ − K C` (predictor form) or `Φ (I − K C)` (current form).
+    ///
+    /// ```
+    /// use arso::{Form, LinearObserver};
+    /// use nalgebra::Matrix1;
+    /// let obs = LinearObserver::<f64, 1, 1, 1>::new(
+    ///     Matrix1::new(1.0), Matrix1::new(0.0), Matrix1::new(0.0),
+    ///     Matrix1::new(1.0), Matrix1::new(0.0), Matrix1::new(0.25), Form::Predictor).unwrap();
+    /// assert_eq!(obs.error_matrix()[0], 0.75);
+    /// ```
+    pub fn error_matrix(&self) -> SMatrix<T, NX, NX> {
+        match self.form {
+            Form::Predictor => self.phi - self.k * self.c,
+            Form::Current => self.phi - self.phi * self.k * self.c,
+        }
+    }
+
+    /// One sample: input `u[k]` and output `y[k]`; returns the estimate of `x[k]` chosen by
+    /// the [`Form`]. Never fails; the caller screens non-finite data (the
+    /// [`ActionReactionEstimator`](crate::ActionReactionEstimator) does).
+    ///
+    /// ```
+    /// use arso::{Form, LinearObserver, ObserverState};
+    /// use nalgebra::{Matrix1, Vector1};
+    /// // Predictor form returns the prior, before y[k] is used.
+    /// let obs = LinearObserver::new(
+    ///     Matrix1::new(1.0), Matrix1::new(0.0), Matrix1::new(0.0),
+    ///     Matrix1::new(1.0), Matrix1::new(0.0), Matrix1::new(0.5), Form::Predictor,
+    /// ).unwrap();
+    /// let mut s = ObserverState::default();
+    /// assert_eq!(obs.step(&mut s, &Vector1::new(0.0), &Vector1::new(2.0))[0], 0.0);
+    /// assert_eq!(obs.step(&mut s, &Vector1::new(0.0), &Vector1::new(2.0))[0], 1.0);
+    /// ```
+    pub fn step(
+        &self,
+        state: &mut ObserverState<T, NX>,
+        u: &SVector<T, NU>,
+        y: &SVector<T, NY>,
+    ) -> SVector<T, NX> {
+        let prior = if state.primed { state.next + self.gamma1 * u } else { state.initial };
+        let residual = y - self.c * prior - self.d * u;
+        state.primed = true;
+        match self.form {
+            Form::Predictor => {
+                state.next = self.phi * prior + self.gamma0 * u + self.k * residual;
+                prior
+            }
+            Form::Current => {
+                let posterior = prior + self.k * residual;
+                state.next = self.phi * posterior + self.gamma0 * u;
+                posterior
+            }
+        }
+    }
+}

@@ -50,7 +50,13 @@ impl<T> DobParams<T> {
     /// assert_eq!(p.order, DobOrder::Third);
     /// ```
     pub const fn new(mass: T, force_constant: T, bandwidth: T, sample_time: T, order: DobOrder) -> Self {
-        Self { mass, force_constant, bandwidth, sample_time, order }
+        Self {
+            mass,
+            force_constant,
+            bandwidth,
+            sample_time,
+            order,
+        }
     }
 }
 
@@ -97,7 +103,12 @@ pub struct DobState<T> {
 
 impl<T: RealField + Copy> Default for DobState<T> {
     fn default() -> Self {
-        Self { position: T::zero(), velocity: T::zero(), disturbance: T::zero(), primed: false }
+        Self {
+            position: T::zero(),
+            velocity: T::zero(),
+            disturbance: T::zero(),
+            primed: false,
+        }
     }
 }
 
@@ -186,7 +197,13 @@ impl<T: RealField + Copy> Dob<T> {
             gamma,
         };
         // Extreme but finite inputs (e.g. Ts = 1e-300) can overflow the gains.
-        let all = [dob.current_to_position, dob.current_to_velocity, dob.disturbance_to_position, beta, gamma];
+        let all = [
+            dob.current_to_position,
+            dob.current_to_velocity,
+            dob.disturbance_to_position,
+            beta,
+            gamma,
+        ];
         if all.iter().chain(gain.iter()).all(|v| v.is_finite()) {
             Ok(dob)
         } else {
@@ -232,8 +249,16 @@ impl<T: RealField + Copy> Dob<T> {
     /// ```
     pub fn step(&self, state: &mut DobState<T>, x_a: T, i_prev: T) -> DobOutput<T> {
         if !state.primed {
-            *state = DobState { position: x_a, velocity: T::zero(), disturbance: T::zero(), primed: true };
-            return DobOutput { velocity: T::zero(), disturbance: T::zero() };
+            *state = DobState {
+                position: x_a,
+                velocity: T::zero(),
+                disturbance: T::zero(),
+                primed: true,
+            };
+            return DobOutput {
+                velocity: T::zero(),
+                disturbance: T::zero(),
+            };
         }
         let [l0, l1, l2] = self.gain;
         match self.order {
@@ -244,20 +269,27 @@ impl<T: RealField + Copy> Dob<T> {
                 state.position = x_prior + l0 * e;
                 state.velocity = v_prior + l1 * e;
                 state.disturbance = self.beta * e;
-                DobOutput { velocity: state.velocity + self.gamma * e, disturbance: state.disturbance }
+                DobOutput {
+                    velocity: state.velocity + self.gamma * e,
+                    disturbance: state.disturbance,
+                }
             }
             DobOrder::Third => {
                 let x_prior = state.position
                     + self.sample_time * state.velocity
                     + self.disturbance_to_position * state.disturbance
                     + self.current_to_position * i_prev;
-                let v_prior =
-                    state.velocity + self.disturbance_to_velocity * state.disturbance + self.current_to_velocity * i_prev;
+                let v_prior = state.velocity
+                    + self.disturbance_to_velocity * state.disturbance
+                    + self.current_to_velocity * i_prev;
                 let e = x_a - x_prior;
                 state.position = x_prior + l0 * e;
                 state.velocity = v_prior + l1 * e;
                 state.disturbance += l2 * e;
-                DobOutput { velocity: state.velocity, disturbance: state.disturbance }
+                DobOutput {
+                    velocity: state.velocity,
+                    disturbance: state.disturbance,
+                }
             }
         }
     }

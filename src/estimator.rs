@@ -155,6 +155,11 @@ impl<T: RealField + Copy, const NX: usize> EstimatorState<T, NX> {
         self.clamped
     }
 
+    #[cfg(feature = "python")]
+    pub(crate) fn estimate_slice(&self) -> &[T] {
+        self.estimate.as_slice()
+    }
+
     /// Whether every value that feeds the next step is finite.
     fn is_finite(&self) -> bool {
         self.dob.is_finite()
@@ -181,7 +186,12 @@ impl<T: RealField + Copy, const NX: usize> EstimatorGains<T, NX> {
     /// assert!(g.bounds().is_none());
     /// ```
     pub fn new(dob: Dob<T>, rfob: Rfob<T>, observer: ArsoObserver<T, NX>) -> Self {
-        Self { dob, rfob, observer, bounds: None }
+        Self {
+            dob,
+            rfob,
+            observer,
+            bounds: None,
+        }
     }
 
     /// The same gains with samples clamped to `bounds` before use.
@@ -200,7 +210,10 @@ impl<T: RealField + Copy, const NX: usize> EstimatorGains<T, NX> {
     /// assert_eq!(s.clamped(), 1);
     /// ```
     pub fn with_bounds(self, bounds: Bounds<T>) -> Self {
-        Self { bounds: Some(bounds), ..self }
+        Self {
+            bounds: Some(bounds),
+            ..self
+        }
     }
 
     /// The configured bounds, if any.
@@ -337,7 +350,10 @@ impl<T: RealField + Copy, const NX: usize> ActionReactionEstimator<T, NX> {
     /// assert_eq!(est.state().estimate()[0], 0.0);
     /// ```
     pub fn new(gains: EstimatorGains<T, NX>) -> Self {
-        Self { gains, state: EstimatorState::default() }
+        Self {
+            gains,
+            state: EstimatorState::default(),
+        }
     }
 
     /// An estimator whose observer starts from `initial`.
@@ -359,7 +375,10 @@ impl<T: RealField + Copy, const NX: usize> ActionReactionEstimator<T, NX> {
         if !initial.iter().all(|v| v.is_finite()) {
             return Err(Error::NonFinite("initial"));
         }
-        Ok(Self { gains, state: EstimatorState::new(initial) })
+        Ok(Self {
+            gains,
+            state: EstimatorState::new(initial),
+        })
     }
 
     /// One sample (see [`EstimatorGains::step`] for the timing contract); returns the

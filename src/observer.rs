@@ -80,7 +80,11 @@ impl<T: RealField + Copy, const NX: usize> ObserverState<T, NX> {
     /// assert_eq!(ObserverState::new(Vector1::new(3.0_f32)).initial()[0], 3.0);
     /// ```
     pub fn new(initial: SVector<T, NX>) -> Self {
-        Self { next: initial, initial, primed: false }
+        Self {
+            next: initial,
+            initial,
+            primed: false,
+        }
     }
 
     /// The initial estimate this state starts (and restarts) from.
@@ -162,7 +166,15 @@ impl<T: RealField + Copy, const NX: usize, const NU: usize, const NY: usize> Lin
         check(&c, "c")?;
         check(&d, "d")?;
         check(&k, "k")?;
-        Ok(Self { phi, gamma0, gamma1, c, d, k, form })
+        Ok(Self {
+            phi,
+            gamma0,
+            gamma1,
+            c,
+            d,
+            k,
+            form,
+        })
     }
 
     /// The form chosen at construction.
@@ -212,13 +224,12 @@ impl<T: RealField + Copy, const NX: usize, const NU: usize, const NY: usize> Lin
     /// assert_eq!(obs.step(&mut s, &Vector1::new(0.0), &Vector1::new(2.0))[0], 0.0);
     /// assert_eq!(obs.step(&mut s, &Vector1::new(0.0), &Vector1::new(2.0))[0], 1.0);
     /// ```
-    pub fn step(
-        &self,
-        state: &mut ObserverState<T, NX>,
-        u: &SVector<T, NU>,
-        y: &SVector<T, NY>,
-    ) -> SVector<T, NX> {
-        let prior = if state.primed { state.next + self.gamma1 * u } else { state.initial };
+    pub fn step(&self, state: &mut ObserverState<T, NX>, u: &SVector<T, NU>, y: &SVector<T, NY>) -> SVector<T, NX> {
+        let prior = if state.primed {
+            state.next + self.gamma1 * u
+        } else {
+            state.initial
+        };
         let residual = y - self.c * prior - self.d * u;
         state.primed = true;
         match self.form {

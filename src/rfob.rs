@@ -119,9 +119,19 @@ impl<T: RealField + Copy> Rfob<T> {
         if !pseudo_derivative.is_finite() {
             return Err(Error::NonFinite("derived RFOB gain"));
         }
-        let inverse_coulomb_velocity =
-            if coulomb_velocity > T::zero() { T::one() / coulomb_velocity } else { T::zero() };
-        Ok(Self { pole, pseudo_derivative, force_constant_error, viscous, coulomb, inverse_coulomb_velocity })
+        let inverse_coulomb_velocity = if coulomb_velocity > T::zero() {
+            T::one() / coulomb_velocity
+        } else {
+            T::zero()
+        };
+        Ok(Self {
+            pole,
+            pseudo_derivative,
+            force_constant_error,
+            viscous,
+            coulomb,
+            inverse_coulomb_velocity,
+        })
     }
 
     /// The discrete low-pass pole `a = exp(−g Ts)`.

@@ -419,19 +419,24 @@ def fresh_golden() -> dict[str, Any]:
 
 
 def test_estimator_is_the_chain_of_blocks(fresh_golden: dict[str, Any]) -> None:
-    """u[k] = [x_a[k], v_hat[k], i_a[k]], y = f_hat, RFOB on i_prev."""
-    case = next(c for c in fresh_golden["cases"] if c["kind"] == "estimator")
-    p, inp = case["params"], case["inputs"]
-    dob = {k: v for k, v in p["dob"].items() if k != "derived"}
-    rfob = {k: v for k, v in p["rfob"].items() if k != "derived"}
-    obs = {k: p["observer"][k] for k in ("phi", "gamma0", "gamma1", "c", "d", "k", "form", "x0")}
-    out = ref.run_estimator(inp["x_a"], inp["i_a"], dob, rfob, obs)
-    v, d = ref.run_dob(inp["x_a"], inp["i_a"], **dob)
-    i_prev = np.concatenate([[0.0], inp["i_a"][:-1]])
-    f = ref.run_rfob(d, v, i_prev, **rfob)
-    x = ref.run_observer(np.column_stack([inp["x_a"], v, inp["i_a"]]), f[:, None], **obs)
-    assert np.array_equal(out["v_a"], v) and np.array_equal(out["d"], d)
-    assert np.array_equal(out["f_reac"], f) and np.array_equal(out["x_hat"], x)
+    """u[k] = [x_a[k], v_hat[k], i_a[k]], y = f_hat, RFOB on i_prev (all estimator cases,
+    including the full-system one, where the i_a column matters)."""
+    cases = [c for c in fresh_golden["cases"] if c["kind"] == "estimator"]
+    assert len(cases) >= 3
+    for case in cases:
+        p, inp = case["params"], case["inputs"]
+        x_a, i_a = np.asarray(inp["x_a"]), np.asarray(inp["i_a"])
+        dob = {k: v for k, v in p["dob"].items() if k != "derived"}
+        rfob = {k: v for k, v in p["rfob"].items() if k != "derived"}
+        keys = ("phi", "gamma0", "gamma1", "c", "d", "k", "form", "x0")
+        obs = {k: p["observer"][k] for k in keys}
+        out = ref.run_estimator(x_a, i_a, dob, rfob, obs)
+        v, d = ref.run_dob(x_a, i_a, **dob)
+        i_prev = np.concatenate([[0.0], i_a[:-1]])
+        f = ref.run_rfob(d, v, i_prev, **rfob)
+        x = ref.run_observer(np.column_stack([x_a, v, i_a]), f[:, None], **obs)
+        assert np.array_equal(out["v_a"], v) and np.array_equal(out["d"], d)
+        assert np.array_equal(out["f_reac"], f) and np.array_equal(out["x_hat"], x)
 
 
 # --------------------------------------------------------------------------------------

@@ -319,6 +319,17 @@ def design_kalman(
     return phi @ kf if form == "predictor" else kf
 
 
+PLACE_TEXT = "place_poles: each continuous mode to zeta 0.6 at 1.3 w_n, z = exp(s Ts)"
+KALMAN_TEXT = "steady-state Kalman gain (solve_discrete_are), noise through the inputs"
+
+
+def error_pct(est: FloatArray, truth: FloatArray) -> list[float]:
+    """Diagnostics only (not written): rms error / peak-to-peak per state, second half, %."""
+    h = est.shape[0] // 2
+    rms = np.sqrt(np.mean((est[h:] - truth[h:]) ** 2, axis=0))
+    return [round(float(x), 2) for x in 100 * rms / np.ptp(truth[h:], axis=0)]
+
+
 def check_design(phi: FloatArray, c: FloatArray, k: FloatArray, form: str) -> float:
     rho = spectral_radius(error_matrix(phi, c, k, form))
     assert rho < 1.0, rho
@@ -479,11 +490,11 @@ def observer_case(
     phi, c = mats["phi"], mats["c"]
     if design == "place":
         k = design_place(phi, c, mats["a_cont"], form)
-        design_text = "place_poles: each mode to zeta 0.6 at 1.3 w_n, z = exp(s Ts)"
+        design_text = PLACE_TEXT
     else:
         q, r = kalman_noise(mats, view)
         k = design_kalman(phi, c, q, r, form)
-        design_text = "steady-state Kalman gain (solve_discrete_are)"
+        design_text = KALMAN_TEXT
     rho = check_design(phi, c, k, form)
     z = plant["z"]
     # u = [x_a, v_a, i_a]: quantised encoder, true actuator velocity, measured current
@@ -508,8 +519,9 @@ def observer_case(
     return {
         "name": name,
         "kind": "observer",
-        "description": f"{view}-side model of the chain, {hold.upper()}, {form} form; "
-        f"u = [x_a, v_a, i_a], y = f_reac + noise",
+        "description": f"{view}-side model of actuator + {len(chain['masses'])}-mass chain, "
+        f"{hold.upper()}, {form} form; u = [quantised x_a, true v_a, measured i_a], "
+        "y = true f_reac + noise",
         "params": {
             **params,
             "nx": nx,
@@ -522,8 +534,7 @@ def observer_case(
         },
         "inputs": {"u": u, "y": y},
         "outputs": {"x_hat": x_hat},
-        "_truth_rms_error": float(np.sqrt(np.mean((x_hat[n // 2 :] - truth[n // 2 :]) ** 2))),
-        "_truth_rms": float(np.sqrt(np.mean(truth[n // 2 :] ** 2))),
+        "_error_pct": error_pct(x_hat, truth),
     }
 
 
@@ -570,8 +581,7 @@ def baseline_case(n: int, rng: np.random.Generator) -> dict[str, Any]:
         },
         "inputs": {"u": u, "y": y},
         "outputs": {"x_hat": x_hat},
-        "_truth_rms_error": float(np.sqrt(np.mean((x_hat[n // 2 :] - z[n // 2 :]) ** 2))),
-        "_truth_rms": float(np.sqrt(np.mean(z[n // 2 :] ** 2))),
+        "_error_pct": error_pct(x_hat, z),
     }
 
 
@@ -658,9 +668,11 @@ def build_cases() -> list[dict[str, Any]]:
         phi, c = mats["phi"], mats["c"]
         if design == "place":
             k = design_place(phi, c, mats["a_cont"], form)
+            design_text = PLACE_TEXT
         else:
             q, r = kalman_noise(mats, view)
             k = design_kalman(phi, c, q, r, form)
+            design_text = KALMAN_TEXT
         rho = check_design(phi, c, k, form)
         obs = {
             "phi": phi,
@@ -700,28 +712,23 @@ def build_cases() -> list[dict[str, Any]]:
                         "nu": 3,
                         "ny": 1,
                         "hold": hold,
-                        "design": design,
+                        "design": design_text,
                         "spectral_radius": rho,
                     },
                     "model": {**plant_info(CHAIN), "view": view},
                 },
                 "inputs": {"x_a": plant["x_a"], "i_a": plant["i_meas"]},
                 "outputs": out,
-                "_truth_rms_error": float(
-                    np.sqrt(np.mean((out["x_hat"][half:] - truth[half:]) ** 2))
-                ),
-                "_truth_rms": float(np.sqrt(np.mean(truth[half:] ** 2))),
-                "_f_rms_error": float(
-                    np.sqrt(np.mean((out["f_reac"][half:] - plant["f_reac"][half:]) ** 2))
-                ),
+                "_error_pct": error_pct(out["x_hat"], truth),
+                "_f_error_pct": error_pct(out["f_reac"][:, None], plant["f_reac"][:, None]),
             }
         )
     return cases
 
 
-def build_golden() -> dict[str, Any]:
+def build_golden(cases: list[dict[str, Any]] | None = None) -> dict[str, Any]:
     """The whole golden document as plain Python (what is written to disk)."""
-    cases = build_cases()
+    cases = build_cases() if cases is None else [dict(c) for c in cases]
     for case in cases:
         for key in [k for k in case if k.startswith("_")]:
             del case[key]
@@ -745,14 +752,13 @@ def build_golden() -> dict[str, Any]:
 
 def main() -> None:
     cases = build_cases()
+    print("diagnostics against the simulated truth (not part of the golden file):")
     for case in cases:
-        if "_truth_rms_error" in case:
-            extra = f"  f_rms_err={case['_f_rms_error']:.3g}" if "_f_rms_error" in case else ""
-            print(
-                f"{case['name']:<48s} rms err {case['_truth_rms_error']:.3g} "
-                f"(truth rms {case['_truth_rms']:.3g}){extra}"
-            )
-    text = dumps(build_golden()) + "\n"
+        if "_error_pct" in case:
+            extra = f", f_hat {case['_f_error_pct']}" if "_f_error_pct" in case else ""
+            print(f"  {case['name']:<46s} rms error / p-p (%, 2nd half): "
+                  f"{case['_error_pct']}{extra}")
+    text = dumps(build_golden(cases)) + "\n"
     OUTPUT.write_text(text)
     print(f"wrote {OUTPUT} ({len(text) / 1e6:.2f} MB, {len(cases)} cases)")
 

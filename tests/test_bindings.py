@@ -1,0 +1,246 @@
+"""The compiled runtime seen from Python: equal to the NumPy reference, step == run, shapes, dtypes, errors."""
+
+from __future__ import annotations
+
+import json
+import pathlib
+import threading
+import time
+
+import numpy as np
+import pytest
+
+import arso
+import reference
+
+GOLDEN = json.loads((pathlib.Path(__file__).parent / "data" / "golden.json").read_text())
+RTOL_F64 = 1e-9  # relative to each signal's peak, as in tests/golden.rs
+RTOL_F32 = 1e-3
+
+
+def case(name: str) -> dict:
+    return next(c for c in GOLDEN["cases"] if c["name"] == name)
+
+
+def assert_close_to_peak(got: np.ndarray, want: np.ndarray, rtol: float, what: str) -> None:
+    got, want = np.asarray(got, dtype=float), np.asarray(want, dtype=float)
+    assert got.shape == want.shape, f"{what}: shape {got.shape} != {want.shape}"
+    peak = np.max(np.abs(want), axis=0)
+    err = np.max(np.abs(got - want), axis=0)
+    assert np.all(err <= rtol * np.maximum(peak, np.finfo(float).tiny)), f"{what}: error {err} vs peak {peak}"
+
+
+def random_motion(n: int, seed: int) -> tuple[np.ndarray, np.ndarray]:
+    """A smooth encoder trace (µm-quantised) and a current; not physically consistent, which
+    is fine here: both implementations see the same numbers."""
+    rng = np.random.default_rng(seed)
+    t = np.arange(n) * 1e-3
+    x = 0.01 * np.sin(2 * np.pi * rng.uniform(0.5, 5) * t) + 0.002 * np.sin(2 * np.pi * rng.uniform(5, 30) * t)
+    x = np.round(x / 1e-6) * 1e-6
+    i = 0.3 * np.sin(2 * np.pi * rng.uniform(0.5, 5) * t) + 0.02 * rng.standard_normal(n)
+    return x, i
+
+
+def make_estimator(params: dict, dtype: str = "float64") -> arso.ActionReactionEstimator:
+    dob = params["dob"]
+    rf = params["rfob"]
+    ob = params["observer"]
+    return arso.ActionReactionEstimator(
+        arso.DisturbanceObserver(dob["mass"], dob["force_constant"], dob["bandwidth"], dob["sample_time"], order=dob["order"], dtype=dtype),
+        arso.ReactionForceObserver(
+            rf["bandwidth"], rf["sample_time"], mass_error=rf["delta_mass"], force_constant_error=rf["delta_force_constant"],
+            viscous=rf["viscous"], coulomb=rf["coulomb"], coulomb_velocity=rf["smoothing_velocity"], dtype=dtype,
+        ),
+        make_observer(ob, dtype),
+    )
+
+
+def make_observer(ob: dict, dtype: str = "float64") -> arso.LinearObserver:
+    return arso.LinearObserver(ob["phi"], ob["gamma0"], ob["gamma1"], ob["c"], ob["d"], ob["k"], form=ob["form"], x0=ob["x0"], dtype=dtype)
+
+
+def reference_params(params: dict) -> tuple[dict, dict, dict]:
+    dob = {k: params["dob"][k] for k in ("mass", "force_constant", "bandwidth", "sample_time", "order")}
+    rfob = {k: params["rfob"][k] for k in ("delta_mass", "delta_force_constant", "viscous", "coulomb", "smoothing_velocity", "bandwidth", "sample_time")}
+    ob = {k: params["observer"][k] for k in ("phi", "gamma0", "gamma1", "c", "d", "k", "form", "x0")}
+    return dob, rfob, ob
+
+
+ESTIMATOR_CASES = [c["name"] for c in GOLDEN["cases"] if c["kind"] == "estimator"]
+
+
+@pytest.mark.parametrize("name", ESTIMATOR_CASES)
+@pytest.mark.parametrize("seed", [0, 1])
+def test_run_equals_numpy_reference_loop(name: str, seed: int) -> None:
+    params = case(name)["params"]
+    x, i = random_motion(1500, seed)
+    got = make_estimator(params).run(x, i)
+    want = reference.run_estimator(x, i, *reference_params(params))
+    for key in ("x_hat", "v_a", "d", "f_reac"):
+        assert_close_to_peak(got[key], want[key], RTOL_F64, f"{name}/{key}")
+    assert np.all(got["status"] == arso.status_codes()["Accepted"])
+
+
+@pytest.mark.parametrize("name", ESTIMATOR_CASES)
+def test_float32_runtime_within_stated_tolerance_of_reference(name: str) -> None:
+    params = case(name)["params"]
+    x, i = random_motion(1500, 7)
+    got = make_estimator(params, "float32").run(x, i)
+    want = reference.run_estimator(x, i, *reference_params(params))
+    for key in ("x_hat", "v_a", "d", "f_reac"):
+        assert got[key].dtype == np.float32
+        assert_close_to_peak(got[key], want[key], RTOL_F32, f"{name}/{key} (f32)")
+
+
+@pytest.mark.parametrize("dtype", ["float64", "float32"])
+def test_step_and_run_agree_exactly(dtype: str) -> None:
+    params = case(ESTIMATOR_CASES[0])["params"]
+    x, i = random_motion(300, 3)
+    batch = make_estimator(params, dtype).run(x, i)
+    single = make_estimator(params, dtype)
+    steps = np.array([single.step(xk, ik) for xk, ik in zip(x, i)])
+    np.testing.assert_array_equal(steps, batch["x_hat"])
+    v, d, f, rejected, clamped, status = single.signals()
+    assert (v, d, f) == (batch["v_a"][-1], batch["d"][-1], batch["f_reac"][-1])
+    assert (rejected, clamped, status) == (0, 0, arso.status_codes()["Accepted"])
+
+
+def test_observer_run_equals_reference_and_step() -> None:
+    for c in (c for c in GOLDEN["cases"] if c["kind"] == "observer"):
+        ob = c["params"]
+        u, y = np.asarray(c["inputs"]["u"]), np.asarray(c["inputs"]["y"])
+        got = make_observer(ob).run(u, y)
+        want = reference.run_observer(u, y, ob["phi"], ob["gamma0"], ob["gamma1"], ob["c"], ob["d"], ob["k"], ob["form"], ob["x0"])
+        assert_close_to_peak(got, want, RTOL_F64, c["name"])
+        single = make_observer(ob)
+        np.testing.assert_array_equal(np.array([single.step(uk, yk) for uk, yk in zip(u[:50], y[:50])]), got[:50])
+
+
+def test_dob_and_rfob_classes_equal_reference() -> None:
+    x, i = random_motion(1000, 5)
+    for order in (2, 3):
+        dob = arso.DisturbanceObserver(0.059, 6.43, 628.0, 1e-3, order=order)
+        v, d = dob.run(x, i)
+        v_ref, d_ref = reference.run_dob(x, i, 0.059, 6.43, 628.0, 1e-3, order)
+        assert_close_to_peak(v, v_ref, RTOL_F64, f"dob{order}/v")
+        assert_close_to_peak(d, d_ref, RTOL_F64, f"dob{order}/d")
+    i_prev = reference.previous_current(i)
+    rfob = arso.ReactionForceObserver(628.0, 1e-3, mass_error=0.004, force_constant_error=-0.1, viscous=0.08, coulomb=0.015, coulomb_velocity=0.005)
+    f = rfob.run(d, v, i_prev)
+    f_ref = reference.run_rfob(d, v, i_prev, 0.004, -0.1, 0.08, 0.015, 0.005, 628.0, 1e-3)
+    assert_close_to_peak(f, f_ref, RTOL_F64, "rfob")
+
+
+def test_shapes_and_dtypes() -> None:
+    params = case(ESTIMATOR_CASES[0])["params"]
+    nx = params["observer"]["nx"]
+    for dtype, np_dtype in (("float64", np.float64), ("float32", np.float32)):
+        est = make_estimator(params, dtype)
+        out = est.run(np.zeros(10), np.zeros(10))
+        assert set(out) == {"x_hat", "v_a", "d", "f_reac", "status"}
+        assert out["x_hat"].shape == (10, nx) and out["x_hat"].dtype == np_dtype
+        assert out["v_a"].shape == (10,) and out["status"].dtype == np.uint8
+        assert est.nx == nx and est.dtype == dtype
+        assert est.step(0.0, 0.0).shape == (nx,)
+
+
+def test_inputs_accept_lists_ints_and_non_contiguous_arrays() -> None:
+    params = case(ESTIMATOR_CASES[0])["params"]
+    x, i = random_motion(40, 9)
+    want = make_estimator(params).run(x, i)["x_hat"]
+    strided_x = np.repeat(x, 2)[::2]
+    assert not strided_x.flags["C_CONTIGUOUS"] or strided_x.base is not None
+    read_only = i.copy()
+    read_only.setflags(write=False)
+    np.testing.assert_array_equal(make_estimator(params).run(strided_x, read_only)["x_hat"], want)
+    np.testing.assert_array_equal(make_estimator(params).run(list(x), list(i))["x_hat"], want)
+    assert make_estimator(params).run(np.zeros(3, dtype=int), [0, 0, 0])["x_hat"].shape[0] == 3
+
+
+@pytest.mark.parametrize(
+    ("call", "exception", "message"),
+    [
+        (lambda e: e.run(np.zeros(5), np.zeros(4)), ValueError, "i_a must have the same length"),
+        (lambda e: e.run(np.zeros((5, 2)), np.zeros(5)), ValueError, r"x_a must be 1-D with shape \(n,\), got \(5, 2\)"),
+        (lambda e: e.run(np.array(["a", "b"]), np.zeros(2)), TypeError, "x_a must hold real numbers"),
+        (lambda e: e.run(np.zeros(2, dtype=complex), np.zeros(2)), TypeError, "x_a must hold real numbers"),
+    ],
+)
+def test_bad_signals_raise_naming_the_argument(call, exception, message) -> None:  # type: ignore[no-untyped-def]
+    est = make_estimator(case(ESTIMATOR_CASES[0])["params"])
+    with pytest.raises(exception, match=message):
+        call(est)
+
+
+def test_bad_construction_raises_naming_the_argument() -> None:
+    eye, z = np.eye(2), np.zeros((2, 3))
+    with pytest.raises(ValueError, match=r"gamma0 must have shape \(2, nu\)"):
+        arso.LinearObserver(eye, np.zeros((3, 3)), z, np.ones((1, 2)), np.zeros((1, 3)), np.ones((2, 1)))
+    with pytest.raises(ValueError, match=r"k must have shape \(2, 1\), got \(3,\)"):
+        arso.LinearObserver(eye, z, z, np.ones((1, 2)), np.zeros((1, 3)), np.ones(3))
+    with pytest.raises(ValueError, match="phi must be a square"):
+        arso.LinearObserver(np.ones((2, 3)), z, z, np.ones((1, 2)), np.zeros((1, 3)), np.ones((2, 1)))
+    with pytest.raises(ValueError, match="k must be finite"):
+        arso.LinearObserver(eye, z, z, np.ones((1, 2)), np.zeros((1, 3)), np.array([[np.nan], [0.0]]))
+    with pytest.raises(ValueError, match="at most 16 states"):
+        arso.LinearObserver(np.eye(17), np.zeros((17, 3)), np.zeros((17, 3)), np.ones((1, 17)), np.zeros((1, 3)), np.ones((17, 1)))
+    with pytest.raises(ValueError, match="sample_time must be > 0"):
+        arso.DisturbanceObserver(0.059, 6.43, 628.0, 0.0)
+    with pytest.raises(ValueError, match="mass must be > 0"):
+        arso.DisturbanceObserver(-0.059, 6.43, 628.0, 1e-3)
+    with pytest.raises(ValueError, match="order must be 2 or 3"):
+        arso.DisturbanceObserver(0.059, 6.43, 628.0, 1e-3, order=4)
+    with pytest.raises(ValueError, match="viscous must be >= 0"):
+        arso.ReactionForceObserver(628.0, 1e-3, viscous=-1.0)
+    with pytest.raises(ValueError, match="dtype must be"):
+        arso.ReactionForceObserver(628.0, 1e-3, dtype="float16")
+    obs = arso.LinearObserver(eye, np.zeros((2, 1)), np.zeros((2, 1)), np.ones((1, 2)), np.zeros((1, 1)), np.ones((2, 1)))
+    with pytest.raises(ValueError, match=r"nu = 3 inputs \[x_a, v_a, i_a\]"):
+        arso.ActionReactionEstimator(arso.DisturbanceObserver(0.059, 6.43, 628.0, 1e-3), arso.ReactionForceObserver(628.0, 1e-3), obs)
+    obs3 = arso.LinearObserver(eye, z, z, np.ones((1, 2)), np.zeros((1, 3)), np.ones((2, 1)), dtype="float32")
+    with pytest.raises(ValueError, match="share one dtype"):
+        arso.ActionReactionEstimator(arso.DisturbanceObserver(0.059, 6.43, 628.0, 1e-3), arso.ReactionForceObserver(628.0, 1e-3), obs3)
+
+
+def test_separate_objects_in_threads_equal_serial_results() -> None:
+    params = case(ESTIMATOR_CASES[0])["params"]
+    inputs = [random_motion(20000, s) for s in range(4)]
+    serial = [make_estimator(params).run(x, i)["x_hat"] for x, i in inputs]
+    results: list[np.ndarray | None] = [None] * 4
+
+    def work(j: int) -> None:
+        results[j] = make_estimator(params).run(*inputs[j])["x_hat"]
+
+    threads = [threading.Thread(target=work, args=(j,)) for j in range(4)]
+    for t in threads:
+        t.start()
+    for t in threads:
+        t.join()
+    for j in range(4):
+        np.testing.assert_array_equal(results[j], serial[j])
+
+
+def test_concurrent_use_of_one_object_is_refused_not_corrupted() -> None:
+    """While one thread is inside run() (GIL released), another call on the same object
+    raises RuntimeError (pyo3's borrow check) instead of racing on the state."""
+    params = case(ESTIMATOR_CASES[0])["params"]
+    est = make_estimator(params)
+    x, i = random_motion(3_000_000, 11)
+    started = threading.Event()
+
+    def long_run() -> None:
+        started.set()
+        est.run(x, i)
+
+    t = threading.Thread(target=long_run)
+    t.start()
+    started.wait()
+    time.sleep(0.02)  # run() over 3e6 samples lasts far longer than this
+    with pytest.raises(RuntimeError, match="(?i)borrow"):
+        est.step(0.0, 0.0)
+    assert t.is_alive(), "the test needs run() to still be going when step() is called"
+    t.join()
+    # The refused call did not touch the state: the result equals a fresh serial run.
+    fresh = make_estimator(params)
+    fresh.run(x, i)
+    np.testing.assert_array_equal(est.estimate, fresh.estimate)

@@ -166,8 +166,9 @@ impl<T: RealField + Copy> Dob<T> {
         let two: T = nalgebra::convert(2.0);
         let three: T = nalgebra::convert(3.0);
         let half: T = nalgebra::convert(0.5);
-        let p = (-g * ts).exp();
-        let q = T::one() - p;
+        // q = 1 − exp(−g Ts) without cancellation when g Ts is small.
+        let q = -(-g * ts).exp_m1();
+        let p = T::one() - q;
         let (gain, beta, gamma) = match params.order {
             DobOrder::Second => {
                 // Predictor gain L = [2q, q²/Ts]; filter gain Lc = Φ⁻¹L.

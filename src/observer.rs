@@ -208,6 +208,68 @@ impl<T: RealField + Copy, const NX: usize, const NU: usize, const NY: usize> Lin
         }
     }
 
+    /// The spectral radius of [`error_matrix`](Self::error_matrix), computed without an
+    /// eigen-decomposition: by Gelfand's formula `ρ = lim ‖Aᴺ‖^(1/N)` with `N = 2⁴⁸` reached by
+    /// normalised repeated squaring. (nalgebra's Schur form needs dimension bounds that a
+    /// generic const `NX` cannot state, and this runs in `no_std`.) The estimate is an upper
+    /// bound that is exact to about `ln(cond)/N`, far below f32 resolution for real designs.
+    ///
+    /// ```
+    /// use arso::{Form, LinearObserver};
+    /// use nalgebra::{Matrix1, Matrix2, Matrix2x1, RowVector2};
+    /// // A rotation by 0.3 rad scaled by 0.9: eigenvalues 0.9·e^{±0.3i}.
+    /// let (c, s) = (0.9 * 0.3f64.cos(), 0.9 * 0.3f64.sin());
+    /// let z = Matrix2x1::zeros();
+    /// let obs = LinearObserver::<f64, 2, 1, 1>::new(
+    ///     Matrix2::new(c, -s, s, c), z, z, RowVector2::zeros(), Matrix1::zeros(), z, Form::Predictor).unwrap();
+    /// assert!((obs.spectral_radius() - 0.9).abs() < 1e-9);
+    /// ```
+    pub fn spectral_radius(&self) -> T {
+        let mut power = self.error_matrix();
+        // power · exp(log_scale) = Aᴺ with N = 2^squarings.
+        let mut log_scale = T::zero();
+        let two: T = nalgebra::convert(2.0);
+        for _ in 0..48 {
+            let norm = power.norm();
+            if norm == T::zero() {
+                return T::zero();
+            }
+            if !norm.is_finite() {
+                break;
+            }
+            power /= norm;
+            log_scale += norm.ln();
+            power = power * power;
+            log_scale *= two;
+        }
+        let n: T = nalgebra::convert(2f64.powi(48));
+        ((log_scale + power.norm().ln()) / n).exp()
+    }
+
+    /// The same observer if its error matrix has spectral radius below one.
+    ///
+    /// # Errors
+    /// [`Error::Unstable`] with the spectral radius found.
+    ///
+    /// ```
+    /// use arso::{Error, Form, LinearObserver};
+    /// use nalgebra::Matrix1;
+    /// let one = Matrix1::new(1.0);
+    /// let unstable = LinearObserver::<f64, 1, 1, 1>::new(
+    ///     Matrix1::new(1.2), one, one, one, one, Matrix1::new(0.1), Form::Predictor).unwrap();
+    /// assert!(matches!(unstable.require_stable(), Err(Error::Unstable { .. })));
+    /// ```
+    pub fn require_stable(self) -> Result<Self, Error> {
+        let rho = self.spectral_radius();
+        if rho < T::one() {
+            Ok(self)
+        } else {
+            Err(Error::Unstable {
+                spectral_radius: rho.to_subset().unwrap_or(f64::INFINITY),
+            })
+        }
+    }
+
     /// One sample: input `u[k]` and output `y[k]`; returns the estimate of `x[k]` chosen by
     /// the [`Form`]. Never fails; the caller screens non-finite data (the
     /// [`ActionReactionEstimator`](crate::ActionReactionEstimator) does).

@@ -114,8 +114,9 @@ impl<T: RealField + Copy> Rfob<T> {
         let viscous = non_negative(params.viscous, "viscous")?;
         let coulomb = non_negative(params.coulomb, "coulomb")?;
         let coulomb_velocity = non_negative(params.coulomb_velocity, "coulomb_velocity")?;
-        let pole = (-g * ts).exp();
-        let pseudo_derivative = (T::one() - pole) / (pole * ts) * mass_error;
+        let one_minus_pole = -(-g * ts).exp_m1(); // no cancellation when g Ts is small
+        let pole = T::one() - one_minus_pole;
+        let pseudo_derivative = one_minus_pole / (pole * ts) * mass_error;
         if !pseudo_derivative.is_finite() {
             return Err(Error::NonFinite("derived RFOB gain"));
         }

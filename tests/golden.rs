@@ -39,7 +39,10 @@ fn rows(v: &Value) -> Vec<Vec<f64>> {
     v.as_array().unwrap().iter().map(list).collect()
 }
 
-fn mat<T: RealField + Copy + From<f32>, const R: usize, const C: usize>(v: &Value, cast: fn(f64) -> T) -> SMatrix<T, R, C> {
+fn mat<T: RealField + Copy + From<f32>, const R: usize, const C: usize>(
+    v: &Value,
+    cast: fn(f64) -> T,
+) -> SMatrix<T, R, C> {
     let r = rows(v);
     assert_eq!((r.len(), r[0].len()), (R, C), "matrix shape");
     SMatrix::from_fn(|i, j| cast(r[i][j]))
@@ -70,7 +73,13 @@ fn order(p: &Value) -> DobOrder {
 }
 
 fn dob_params<T: RealField + Copy>(p: &Value, cast: fn(f64) -> T) -> DobParams<T> {
-    DobParams::new(cast(num(&p["mass"])), cast(num(&p["force_constant"])), cast(num(&p["bandwidth"])), cast(num(&p["sample_time"])), order(p))
+    DobParams::new(
+        cast(num(&p["mass"])),
+        cast(num(&p["force_constant"])),
+        cast(num(&p["bandwidth"])),
+        cast(num(&p["sample_time"])),
+        order(p),
+    )
 }
 
 fn rfob_params<T: RealField + Copy>(p: &Value, cast: fn(f64) -> T) -> RfobParams<T> {
@@ -118,7 +127,9 @@ fn check_rfob<T: RealField + Copy + Into<f64>>(cast: fn(f64) -> T, tolerance: f6
         let mut state = RfobState::default();
         let inputs = &case["inputs"];
         let (d, v, i_prev) = (list(&inputs["d"]), list(&inputs["v"]), list(&inputs["i_prev"]));
-        let f: Vec<f64> = (0..d.len()).map(|k| rfob.step(&mut state, cast(d[k]), cast(v[k]), cast(i_prev[k])).into()).collect();
+        let f: Vec<f64> = (0..d.len())
+            .map(|k| rfob.step(&mut state, cast(d[k]), cast(v[k]), cast(i_prev[k])).into())
+            .collect();
         compare(name, "f_reac", &f, &list(&case["outputs"]["f_reac"]), tolerance);
     }
 }
@@ -131,7 +142,10 @@ fn form(p: &Value) -> Form {
     }
 }
 
-fn observer<T: RealField + Copy + From<f32>, const NX: usize, const NU: usize>(p: &Value, cast: fn(f64) -> T) -> (LinearObserver<T, NX, NU, 1>, ObserverState<T, NX>) {
+fn observer<T: RealField + Copy + From<f32>, const NX: usize, const NU: usize>(
+    p: &Value,
+    cast: fn(f64) -> T,
+) -> (LinearObserver<T, NX, NU, 1>, ObserverState<T, NX>) {
     let x0 = list(&p["x0"]);
     let obs = LinearObserver::new(
         mat(&p["phi"], cast),
@@ -146,7 +160,11 @@ fn observer<T: RealField + Copy + From<f32>, const NX: usize, const NU: usize>(p
     (obs, ObserverState::new(nalgebra::SVector::from_fn(|r, _| cast(x0[r]))))
 }
 
-fn check_observer_case<T: RealField + Copy + From<f32> + Into<f64>, const NX: usize, const NU: usize>(case: &Value, cast: fn(f64) -> T, tolerance: f64) {
+fn check_observer_case<T: RealField + Copy + From<f32> + Into<f64>, const NX: usize, const NU: usize>(
+    case: &Value,
+    cast: fn(f64) -> T,
+    tolerance: f64,
+) {
     let name = case["name"].as_str().unwrap();
     let (obs, mut state) = observer::<T, NX, NU>(&case["params"], cast);
     let (u, y) = (rows(&case["inputs"]["u"]), rows(&case["inputs"]["y"]));
@@ -179,7 +197,11 @@ fn check_observers<T: RealField + Copy + From<f32> + Into<f64>>(cast: fn(f64) ->
     }
 }
 
-fn check_estimator_case<T: RealField + Copy + From<f32> + Into<f64>, const NX: usize>(case: &Value, cast: fn(f64) -> T, tolerance: f64) {
+fn check_estimator_case<T: RealField + Copy + From<f32> + Into<f64>, const NX: usize>(
+    case: &Value,
+    cast: fn(f64) -> T,
+    tolerance: f64,
+) {
     let name = case["name"].as_str().unwrap();
     let p = &case["params"];
     let dob = Dob::new(&dob_params(&p["dob"], cast)).unwrap();
@@ -191,7 +213,11 @@ fn check_estimator_case<T: RealField + Copy + From<f32> + Into<f64>, const NX: u
     let (mut v, mut d, mut f) = (Vec::new(), Vec::new(), Vec::new());
     for k in 0..x.len() {
         let e = est.step(cast(x[k]), cast(i[k]));
-        assert_eq!(est.state().status(), Status::Accepted, "{name}: sample {k} not accepted");
+        assert_eq!(
+            est.state().status(),
+            Status::Accepted,
+            "{name}: sample {k} not accepted"
+        );
         for (j, s) in x_hat.iter_mut().enumerate() {
             s.push(e[j].into());
         }

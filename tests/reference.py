@@ -121,7 +121,7 @@ def ackermann_observer_gain(phi: ArrayLike, c: ArrayLike, poles: ArrayLike) -> F
     obs = np.vstack([c @ np.linalg.matrix_power(phi, i) for i in range(n)])
     e_n = np.zeros(n)
     e_n[-1] = 1.0
-    return alpha @ np.linalg.solve(obs, e_n)
+    return np.asarray(alpha @ np.linalg.solve(obs, e_n), dtype=np.float64)
 
 
 def _zoh(a: FloatArray, b: FloatArray, sample_time: float) -> tuple[FloatArray, FloatArray]:
@@ -234,7 +234,7 @@ def dob_gains(
 
     p = discrete_pole(bandwidth, ts)
     l_pred = ackermann_observer_gain(phi, c, [p] * order)
-    l_filt = np.linalg.solve(phi, l_pred)
+    l_filt = np.asarray(np.linalg.solve(phi, l_pred), dtype=np.float64)
 
     beta: float | None = None
     gamma: float | None = None

@@ -103,10 +103,12 @@ CHAIN: dict[str, Any] = {
     "dampers": [0.1, 0.05, 0.15, 0.08],  # N s/m, assumption
 }
 # true actuator (assumption): m_a = m_n + dm, k_f = k_fn + dkf, viscous friction b.
+DM_TRUE = 0.004  # kg, assumption
+DKF_TRUE = -0.12  # N/A, assumption
 ACTUATOR_TRUE: dict[str, float] = {
-    "mass": M_N + 0.004,
-    "force_constant": KF_N - 0.12,
-    "viscous": 0.08,
+    "mass": M_N + DM_TRUE,
+    "force_constant": KF_N + DKF_TRUE,
+    "viscous": 0.08,  # N s/m, assumption
 }
 ENCODER_RESOLUTION = 1e-6  # m
 CURRENT_NOISE = 5e-4  # A, standard deviation of the measured current
@@ -247,7 +249,7 @@ def quantise(x: FloatArray, resolution: float) -> FloatArray:
 
 def run_plant(
     n: int, chain: dict[str, Any], z0_scale: float, rng: np.random.Generator
-) -> dict[str, FloatArray]:
+) -> dict[str, Any]:
     """Simulate the true actuator + chain and produce the measured signals."""
     model = chain_model(
         ACTUATOR_TRUE["mass"],
@@ -504,7 +506,7 @@ def observer_case(
     x0 = np.zeros(nx)
     if x0_nonzero:
         x0 = 0.5 * (z[0, 2:] if view == "plant" else z[0])
-    params = {
+    params: dict[str, Any] = {
         "phi": phi,
         "gamma0": mats["gamma0"],
         "gamma1": mats["gamma1"],
@@ -550,7 +552,7 @@ def baseline_case(n: int, rng: np.random.Generator) -> dict[str, Any]:
     form = "current"
     k = design_kalman(phi, c, q, r, form)
     rho = check_design(phi, c, k, form)
-    params = {
+    params: dict[str, Any] = {
         "phi": phi,
         "gamma0": gi,
         "gamma1": np.zeros_like(gi),
@@ -616,8 +618,8 @@ def build_cases() -> list[dict[str, Any]]:
     i_prev = ref.previous_current(plant["i_meas"])
     for name, eps in (("rfob_smooth_coulomb", 5e-3), ("rfob_sign_coulomb", 0.0)):
         p = {
-            "delta_mass": ACTUATOR_TRUE["mass"] - M_N,
-            "delta_force_constant": ACTUATOR_TRUE["force_constant"] - KF_N,
+            "delta_mass": DM_TRUE,
+            "delta_force_constant": DKF_TRUE,
             "viscous": ACTUATOR_TRUE["viscous"],
             # the simulated truth has no Coulomb friction (it would not be linear); the
             # value here only exercises the formula
@@ -674,7 +676,7 @@ def build_cases() -> list[dict[str, Any]]:
             k = design_kalman(phi, c, q, r, form)
             design_text = KALMAN_TEXT
         rho = check_design(phi, c, k, form)
-        obs = {
+        obs: dict[str, Any] = {
             "phi": phi,
             "gamma0": mats["gamma0"],
             "gamma1": mats["gamma1"],
@@ -686,8 +688,8 @@ def build_cases() -> list[dict[str, Any]]:
         }
         dp = dob_params(order)
         rp = {
-            "delta_mass": ACTUATOR_TRUE["mass"] - M_N,
-            "delta_force_constant": ACTUATOR_TRUE["force_constant"] - KF_N,
+            "delta_mass": DM_TRUE,
+            "delta_force_constant": DKF_TRUE,
             "viscous": ACTUATOR_TRUE["viscous"],
             "coulomb": 0.0,
             "smoothing_velocity": 0.0,

@@ -1,0 +1,672 @@
+"""Sampled-data simulation: a continuous flexible plant under a digital position loop, the
+sensors it is seen through, and estimators run on what the sensors recorded.
+
+The true plant (actuator + chain, possibly with parameters off the nominal ones and with
+unmodelled friction) is integrated exactly between samples with the held current (matrix
+exponential), or with a fine fixed-step RK4 when friction makes it nonlinear. The digital
+side runs at ``Ts``: a PD position loop on the quantised encoder imposes the reference
+motion, and its current command is what the estimators receive (the current loop adds
+noise to what is actually applied). Estimators run open loop on the recorded encoder and
+current, so every estimator sees exactly the same data.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import math
+from collections.abc import Callable, Mapping, Sequence
+from dataclasses import dataclass, field
+from typing import Any, Protocol
+
+import numpy as np
+import scipy.linalg
+from numpy.typing import NDArray
+
+from arso.models import MassSpringChain
+
+FloatArray = NDArray[np.float64]
+
+__all__ = [
+    "Reference",
+    "multisine",
+    "chirp",
+    "steps",
+    "PositionLoop",
+    "Scenario",
+    "Record",
+    "perturb",
+    "simulate_plant",
+    "Metrics",
+    "metrics",
+    "EstimateTrace",
+    "Estimator",
+    "SimulationResult",
+    "simulate",
+]
+
+
+# ---------------------------------------------------------------- reference motions
+
+
+@dataclass(frozen=True)
+class Reference:
+    """A reference motion for the actuator, as position and velocity functions of time.
+
+    Parameters
+    ----------
+    name : str
+        Short description used in plots and tables.
+    position : callable
+        ``position(t) -> ndarray`` in m, vectorised over ``t`` in s.
+    velocity : callable
+        ``velocity(t) -> ndarray`` in m/s, vectorised.
+    """
+
+    name: str
+    position: Callable[[FloatArray], FloatArray]
+    velocity: Callable[[FloatArray], FloatArray]
+
+
+def multisine(amplitudes: Sequence[float], frequencies: Sequence[float], phases: Sequence[float] | None = None) -> Reference:
+    """Sum of sines, ``Σ a_j sin(2π f_j t + φ_j)``.
+
+    Parameters
+    ----------
+    amplitudes : sequence of float
+        Amplitudes in m.
+    frequencies : sequence of float
+        Frequencies in Hz, same length as ``amplitudes``.
+    phases : sequence of float, optional
+        Phases in rad (default zero).
+
+    Returns
+    -------
+    Reference
+
+    Raises
+    ------
+    ValueError
+        If the lengths differ or a value is not finite.
+
+    Examples
+    --------
+    >>> r = multisine([0.01], [2.0])
+    >>> float(r.position(np.array([0.125]))[0])
+    0.01
+    """
+    a = np.asarray(amplitudes, dtype=float)
+    f = np.asarray(frequencies, dtype=float)
+    p = np.zeros_like(a) if phases is None else np.asarray(phases, dtype=float)
+    if not (a.shape == f.shape == p.shape) or a.ndim != 1:
+        raise ValueError(f"amplitudes, frequencies and phases must be 1-D of one length, got {a.shape}, {f.shape}, {p.shape}")
+    if not (np.all(np.isfinite(a)) and np.all(np.isfinite(f)) and np.all(np.isfinite(p))):
+        raise ValueError("multisine parameters must be finite")
+    w = 2 * np.pi * f
+
+    def position(t: FloatArray) -> FloatArray:
+        return np.sum(a[:, None] * np.sin(w[:, None] * np.atleast_1d(t)[None, :] + p[:, None]), axis=0)
+
+    def velocity(t: FloatArray) -> FloatArray:
+        return np.sum((a * w)[:, None] * np.cos(w[:, None] * np.atleast_1d(t)[None, :] + p[:, None]), axis=0)
+
+    label = " + ".join(f"{1e3 * aj:g} mm @ {fj:g} Hz" for aj, fj in zip(a, f))
+    return Reference(f"multisine ({label})", position, velocity)
+
+
+def chirp(amplitude: float, f0: float, f1: float, duration: float) -> Reference:
+    """Linear chirp ``a sin(2π (f0 t + (f1 − f0) t² / (2T)))`` from ``f0`` to ``f1`` Hz over ``duration`` s.
+
+    Parameters
+    ----------
+    amplitude : float
+        Amplitude in m.
+    f0, f1 : float
+        Start and end frequency in Hz.
+    duration : float
+        Sweep time ``T`` in s (positive); the frequency keeps rising past it.
+
+    Returns
+    -------
+    Reference
+
+    Raises
+    ------
+    ValueError
+        If ``duration`` is not positive.
+    """
+    if not duration > 0:
+        raise ValueError(f"duration must be > 0, got {duration}")
+    rate = (f1 - f0) / duration
+
+    def phase(t: FloatArray) -> FloatArray:
+        return 2 * np.pi * (f0 * t + 0.5 * rate * t * t)
+
+    def position(t: FloatArray) -> FloatArray:
+        return amplitude * np.sin(phase(np.asarray(t, dtype=float)))
+
+    def velocity(t: FloatArray) -> FloatArray:
+        t = np.asarray(t, dtype=float)
+        return amplitude * 2 * np.pi * (f0 + rate * t) * np.cos(phase(t))
+
+    return Reference(f"chirp ({1e3 * amplitude:g} mm, {f0:g}-{f1:g} Hz in {duration:g} s)", position, velocity)
+
+
+def steps(amplitude: float, period: float, rise_time: float = 0.02) -> Reference:
+    """Square wave of ``±amplitude`` with period ``period``, edges smoothed over ``rise_time`` (raised cosine).
+
+    Parameters
+    ----------
+    amplitude : float
+        Step height from the mean, m.
+    period : float
+        Period in s (positive).
+    rise_time : float, optional
+        Duration of each smoothed edge in s (positive, less than half the period).
+
+    Returns
+    -------
+    Reference
+
+    Raises
+    ------
+    ValueError
+        If ``period`` or ``rise_time`` are out of range.
+    """
+    if not (period > 0 and 0 < rise_time < period / 2):
+        raise ValueError(f"need period > 0 and 0 < rise_time < period/2, got {period}, {rise_time}")
+    half = period / 2
+
+    def shape(t: FloatArray) -> tuple[FloatArray, FloatArray]:
+        t = np.asarray(t, dtype=float)
+        phase = np.mod(t, period)
+        local = np.mod(t, half)
+        sign = np.where(phase < half, 1.0, -1.0)  # direction of the current half period's edge
+        edge = np.clip(local / rise_time, 0.0, 1.0)
+        pos = -sign * amplitude * np.cos(np.pi * edge)
+        vel = np.where(local < rise_time, sign * amplitude * np.pi / rise_time * np.sin(np.pi * edge), 0.0)
+        return pos, vel
+
+    return Reference(f"steps (±{1e3 * amplitude:g} mm, {period:g} s)", lambda t: shape(t)[0], lambda t: shape(t)[1])
+
+
+# ---------------------------------------------------------------- the digital position loop
+
+
+@dataclass(frozen=True)
+class PositionLoop:
+    """The actuator's own PD position controller (the paper's "actuator has its own controller").
+
+    ``i[k] = kp (r − x_enc) + kd (ṙ − v_enc)`` with ``v_enc`` the encoder difference low-pass
+    filtered at ``velocity_bandwidth``, clipped to ``±current_limit``.
+
+    Parameters
+    ----------
+    kp : float
+        Proportional gain, A/m.
+    kd : float
+        Derivative gain, A s/m.
+    velocity_bandwidth : float
+        Bandwidth of the encoder-difference velocity filter, rad/s.
+    current_limit : float
+        Current saturation, A.
+    """
+
+    kp: float = 160.0
+    kd: float = 2.4
+    velocity_bandwidth: float = 2000.0
+    current_limit: float = 5.0
+
+    @classmethod
+    def for_chain(cls, chain: MassSpringChain, bandwidth_hz: float = 15.0, damping_ratio: float = 0.7) -> PositionLoop:
+        """Gains for a given closed-loop bandwidth on the total moving mass.
+
+        Parameters
+        ----------
+        chain : MassSpringChain
+            The nominal set-up.
+        bandwidth_hz : float, optional
+            Closed-loop natural frequency in Hz.
+        damping_ratio : float, optional
+            Closed-loop damping ratio.
+
+        Returns
+        -------
+        PositionLoop
+        """
+        total = chain.actuator_mass + sum(chain.masses)
+        wn = 2 * np.pi * bandwidth_hz
+        return cls(kp=total * wn**2 / chain.force_constant, kd=2 * damping_ratio * wn * total / chain.force_constant)
+
+
+# ---------------------------------------------------------------- scenarios and records
+
+
+@dataclass(frozen=True)
+class Scenario:
+    """One simulated experiment: what the true plant is like and how it is driven and sensed.
+
+    Parameters
+    ----------
+    name : str
+        Label used in tables.
+    reference : Reference
+        Motion imposed on the actuator.
+    duration : float
+        Simulated time, s.
+    sample_time : float
+        Controller and estimator sample time ``Ts``, s.
+    mismatch : float
+        True parameters (every mass, spring, damper, actuator mass and force constant) are
+        the nominal ones times ``1 + U(−mismatch, mismatch)``, drawn with ``seed``.
+    viscous_friction : float
+        Unmodelled viscous friction on the actuator, N s/m.
+    coulomb_friction : float
+        Unmodelled Coulomb friction on the actuator, N (smoothed over 1 mm/s).
+    current_noise : float
+        Standard deviation of white noise added by the current loop to the applied
+        current, A (the estimators see the command).
+    encoder_resolution : float
+        Encoder quantum, m (0 for none).
+    initial_offset : float
+        Initial displacement of the plant masses from rest, m (mass ``j`` starts at
+        ``offset · j / N``; the estimators start at zero).
+    fade_in : float
+        The reference is faded in over this time (raised cosine), s, so the loop does
+        not start with a velocity step.
+    seed : int
+        Seed of the parameter draw and the noise.
+    """
+
+    name: str = "nominal"
+    reference: Reference = field(default_factory=lambda: multisine([0.004, 0.0015, 0.0005], [1.5, 6.0, 17.0]))
+    duration: float = 2.0
+    sample_time: float = 1e-3
+    mismatch: float = 0.0
+    viscous_friction: float = 0.0
+    coulomb_friction: float = 0.0
+    current_noise: float = 0.0
+    encoder_resolution: float = 1e-6
+    initial_offset: float = 0.0
+    fade_in: float = 0.1
+    seed: int = 0
+
+    def __post_init__(self) -> None:
+        for name in ("duration", "sample_time"):
+            value = getattr(self, name)
+            if not (math.isfinite(value) and value > 0):
+                raise ValueError(f"{name} must be a positive number, got {value}")
+        for name in ("mismatch", "viscous_friction", "fade_in", "coulomb_friction", "current_noise", "encoder_resolution"):
+            value = getattr(self, name)
+            if not (math.isfinite(value) and value >= 0):
+                raise ValueError(f"{name} must be a non-negative number, got {value}")
+        if self.mismatch >= 1:
+            raise ValueError(f"mismatch must be < 1 (a relative error), got {self.mismatch}")
+        if not math.isfinite(self.initial_offset):
+            raise ValueError(f"initial_offset must be finite, got {self.initial_offset}")
+
+    def with_(self, **changes: Any) -> Scenario:
+        """A copy with some fields changed (``dataclasses.replace``).
+
+        Parameters
+        ----------
+        **changes
+            Field names and new values.
+
+        Returns
+        -------
+        Scenario
+        """
+        return dataclasses.replace(self, **changes)
+
+
+@dataclass(frozen=True)
+class Record:
+    """What happened in one simulated experiment.
+
+    Attributes
+    ----------
+    t : ndarray, shape (n,)
+        Sample instants, s.
+    x_true : ndarray, shape (n, 2N+2)
+        True full state ``[x_a, v_a, x_1, v_1, ...]`` at the sample instants.
+    x_encoder : ndarray, shape (n,)
+        Quantised encoder reading, m.
+    i_command : ndarray, shape (n,)
+        Current commanded at each sample (held), A: what the estimators receive.
+    i_applied : ndarray, shape (n,)
+        Current actually applied over each interval, A.
+    f_reac : ndarray, shape (n,)
+        True reaction force of the plant on the actuator at the sample instants, N.
+    reference : ndarray, shape (n,)
+        Reference position, m.
+    true_chain : MassSpringChain
+        The plant that was simulated (nominal with the scenario's mismatch).
+    scenario : Scenario
+        The scenario.
+    """
+
+    t: FloatArray
+    x_true: FloatArray
+    x_encoder: FloatArray
+    i_command: FloatArray
+    i_applied: FloatArray
+    f_reac: FloatArray
+    reference: FloatArray
+    true_chain: MassSpringChain
+    scenario: Scenario
+
+    @property
+    def plant_states(self) -> FloatArray:
+        """True plant states ``[x_1, v_1, ...]``, shape (n, 2N)."""
+        return self.x_true[:, 2:]
+
+
+def perturb(chain: MassSpringChain, mismatch: float, rng: np.random.Generator) -> MassSpringChain:
+    """Every physical parameter times ``1 + U(−mismatch, mismatch)``.
+
+    Parameters
+    ----------
+    chain : MassSpringChain
+        Nominal parameters.
+    mismatch : float
+        Relative half-width of the uniform draw, in [0, 1).
+    rng : numpy.random.Generator
+        Source of the draw.
+
+    Returns
+    -------
+    MassSpringChain
+        The perturbed chain (the same object when ``mismatch`` is 0).
+    """
+    if mismatch == 0:
+        return chain
+
+    def draw(values: Sequence[float]) -> tuple[float, ...]:
+        return tuple(float(v * (1 + rng.uniform(-mismatch, mismatch))) for v in values)
+
+    (ma, kf) = draw([chain.actuator_mass, chain.force_constant])
+    return MassSpringChain(
+        ma, kf, draw(chain.masses), draw(chain.stiffness), draw(chain.damping),
+        ground_stiffness=draw([chain.ground_stiffness])[0], ground_damping=draw([chain.ground_damping])[0],
+    )
+
+
+def _zoh(a: FloatArray, b: FloatArray, ts: float) -> tuple[FloatArray, FloatArray]:
+    n, m = b.shape
+    block = np.zeros((n + m, n + m))
+    block[:n, :n], block[:n, n:] = a, b
+    e = scipy.linalg.expm(block * ts)
+    return e[:n, :n], e[:n, n:]
+
+
+def simulate_plant(chain: MassSpringChain, scenario: Scenario, loop: PositionLoop | None = None, substeps: int = 20) -> Record:
+    """Runs the sampled-data loop on the true plant and records what the sensors saw.
+
+    Parameters
+    ----------
+    chain : MassSpringChain
+        The nominal set-up; the true plant is ``perturb(chain, scenario.mismatch, rng)``.
+    scenario : Scenario
+        Motion, mismatch, friction, noise and initial offset.
+    loop : PositionLoop, optional
+        The actuator's position controller (default: ``PositionLoop.for_chain(chain)``).
+    substeps : int, optional
+        RK4 steps per sample when friction makes the plant nonlinear.
+
+    Returns
+    -------
+    Record
+    """
+    rng = np.random.default_rng(scenario.seed)
+    true = perturb(chain, scenario.mismatch, rng)
+    loop = PositionLoop.for_chain(chain) if loop is None else loop
+    ts = scenario.sample_time
+    n = int(round(scenario.duration / ts))
+    t = np.arange(n) * ts
+    model = true.full_model(outputs=("f_reac",))
+    a, b = model.A, model.B
+    nx = a.shape[0]
+    r, dr = scenario.reference.position(t), scenario.reference.velocity(t)
+    if scenario.fade_in > 0:
+        phase = np.clip(t / scenario.fade_in, 0.0, 1.0)
+        window = 0.5 - 0.5 * np.cos(np.pi * phase)
+        d_window = np.where(phase < 1.0, 0.5 * np.pi / scenario.fade_in * np.sin(np.pi * phase), 0.0)
+        r, dr = window * r, window * dr + d_window * r
+    noise = scenario.current_noise * rng.standard_normal(n)
+    x = np.zeros(nx)
+    for j in range(true.nmasses):
+        x[2 + 2 * j] = scenario.initial_offset * (j + 1) / true.nmasses
+    nonlinear = scenario.viscous_friction > 0 or scenario.coulomb_friction > 0
+    if not nonlinear:
+        phi, gamma = _zoh(a, b, ts)
+    inv_ma = 1.0 / true.actuator_mass
+
+    def deriv(state: FloatArray, current: float) -> FloatArray:
+        dx = a @ state + b[:, 0] * current
+        v = state[1]
+        friction = scenario.viscous_friction * v + scenario.coulomb_friction * math.tanh(v / 1e-3)
+        dx[1] -= friction * inv_ma
+        return dx
+
+    x_true = np.empty((n, nx))
+    x_enc = np.empty(n)
+    i_cmd = np.empty(n)
+    i_app = np.empty(n)
+    q = scenario.encoder_resolution
+    alpha = math.exp(-loop.velocity_bandwidth * ts)
+    v_filt, x_prev = 0.0, None
+    for k in range(n):
+        x_true[k] = x
+        enc = float(np.round(x[0] / q) * q) if q > 0 else float(x[0])
+        x_enc[k] = enc
+        raw_v = 0.0 if x_prev is None else (enc - x_prev) / ts
+        v_filt = alpha * v_filt + (1 - alpha) * raw_v
+        x_prev = enc
+        command = loop.kp * (r[k] - enc) + loop.kd * (dr[k] - v_filt)
+        command = float(np.clip(command, -loop.current_limit, loop.current_limit))
+        i_cmd[k] = command
+        applied = command + noise[k]
+        i_app[k] = applied
+        if nonlinear:
+            h = ts / substeps
+            for _ in range(substeps):
+                k1 = deriv(x, applied)
+                k2 = deriv(x + 0.5 * h * k1, applied)
+                k3 = deriv(x + 0.5 * h * k2, applied)
+                k4 = deriv(x + h * k3, applied)
+                x = x + h / 6 * (k1 + 2 * k2 + 2 * k3 + k4)
+        else:
+            x = phi @ x + gamma[:, 0] * applied
+    f_reac = x_true @ true.reaction_row()[0]
+    return Record(t, x_true, x_enc, i_cmd, i_app, f_reac, r, true, scenario)
+
+
+# ---------------------------------------------------------------- metrics
+
+
+@dataclass(frozen=True)
+class Metrics:
+    """Accuracy of one estimate against the truth.
+
+    Attributes
+    ----------
+    max_error_pct : ndarray, shape (m,)
+        Per state, the largest absolute error for ``t ≥ t_eval`` as % of that state's
+        peak-to-peak over the same window (the paper's figure of merit).
+    rms_error_pct : ndarray, shape (m,)
+        Per state, the RMS error for ``t ≥ t_eval`` as % of peak-to-peak.
+    convergence_time : float
+        First time after which every state's error stays within ``band`` % of its
+        peak-to-peak until the end (``inf`` if it never does), s.
+    worst_position_pct : float
+        Largest ``max_error_pct`` over the position states.
+    t_eval : float
+        Start of the evaluation window, s.
+    band : float
+        Convergence band, % of peak-to-peak.
+    """
+
+    max_error_pct: FloatArray
+    rms_error_pct: FloatArray
+    convergence_time: float
+    worst_position_pct: float
+    t_eval: float
+    band: float
+
+
+def metrics(t: FloatArray, truth: FloatArray, estimate: FloatArray, t_eval: float = 0.5, band: float = 5.0) -> Metrics:
+    """Accuracy metrics of an estimate of the plant states ``[x_1, v_1, ...]``.
+
+    Parameters
+    ----------
+    t : ndarray, shape (n,)
+        Time, s.
+    truth, estimate : ndarray, shape (n, 2N)
+        True and estimated plant states, positions at even columns.
+    t_eval : float, optional
+        Start of the window in which errors are measured (after convergence), s.
+    band : float, optional
+        Convergence band in % of peak-to-peak.
+
+    Returns
+    -------
+    Metrics
+
+    Raises
+    ------
+    ValueError
+        If the shapes disagree or the window is empty.
+    """
+    truth, estimate = np.asarray(truth, float), np.asarray(estimate, float)
+    if truth.shape != estimate.shape or truth.ndim != 2 or truth.shape[0] != len(t):
+        raise ValueError(f"truth and estimate must both have shape ({len(t)}, m), got {truth.shape} and {estimate.shape}")
+    window = t >= t_eval
+    if not np.any(window):
+        raise ValueError(f"t_eval={t_eval} leaves no samples to evaluate (t ends at {t[-1]})")
+    p2p = np.ptp(truth[window], axis=0)
+    p2p = np.where(p2p > 0, p2p, 1.0)
+    err = np.abs(estimate - truth)
+    if not np.all(np.isfinite(err)):
+        err = np.where(np.isfinite(err), err, np.inf)
+    normalised = 100 * err / p2p
+    max_pct = np.max(normalised[window], axis=0)
+    rms_pct = 100 * np.sqrt(np.mean(err[window] ** 2, axis=0)) / p2p
+    outside = np.any(normalised > band, axis=1)
+    if not outside.any():
+        conv = float(t[0])
+    elif outside[-1]:
+        conv = math.inf
+    else:
+        conv = float(t[np.flatnonzero(outside)[-1] + 1])
+    return Metrics(max_pct, rms_pct, conv, float(np.max(max_pct[0::2])), t_eval, band)
+
+
+# ---------------------------------------------------------------- estimators on a record
+
+
+@dataclass(frozen=True)
+class EstimateTrace:
+    """An estimator's output over a record.
+
+    Attributes
+    ----------
+    plant_states : ndarray, shape (n, 2N)
+        Estimated ``[x_1, v_1, ...]``.
+    reaction_force : ndarray or None, shape (n,)
+        Estimated reaction force (ARSO variants), N.
+    status : ndarray or None, shape (n,)
+        Runtime status codes (ARSO variants).
+    """
+
+    plant_states: FloatArray
+    reaction_force: FloatArray | None = None
+    status: NDArray[np.uint8] | None = None
+
+
+class Estimator(Protocol):
+    """Anything that turns a record's encoder and current into plant-state estimates."""
+
+    name: str
+
+    def estimate(self, record: Record) -> EstimateTrace:
+        """Runs on ``record.x_encoder`` and ``record.i_command`` only."""
+        ...
+
+
+@dataclass(frozen=True)
+class SimulationResult:
+    """A record plus every estimator's output and metrics.
+
+    Attributes
+    ----------
+    record : Record
+        The simulated experiment.
+    estimates : dict of str to EstimateTrace
+        Output of each estimator, by name.
+    metrics : dict of str to Metrics
+        Accuracy of each estimator, by name.
+    """
+
+    record: Record
+    estimates: Mapping[str, EstimateTrace]
+    metrics: Mapping[str, Metrics]
+
+    @property
+    def t(self) -> FloatArray:
+        """Time, s."""
+        return self.record.t
+
+    def table(self) -> list[dict[str, float | str]]:
+        """One row per estimator: name, worst position error % p2p, convergence time.
+
+        Returns
+        -------
+        list of dict
+        """
+        return [
+            {"method": name, "worst_position_pct": m.worst_position_pct, "convergence_time": m.convergence_time}
+            for name, m in self.metrics.items()
+        ]
+
+
+def simulate(
+    chain: MassSpringChain,
+    estimators: Sequence[Estimator],
+    scenario: Scenario,
+    loop: PositionLoop | None = None,
+    t_eval: float = 0.5,
+    band: float = 5.0,
+) -> SimulationResult:
+    """Simulates a scenario and runs every estimator on the record.
+
+    Parameters
+    ----------
+    chain : MassSpringChain
+        Nominal set-up (estimators are designed on it; the plant may differ).
+    estimators : sequence of Estimator
+        Objects with a ``name`` and ``estimate(record)``.
+    scenario : Scenario
+        The experiment.
+    loop : PositionLoop, optional
+        Position controller (default for the chain).
+    t_eval : float, optional
+        Start of the error window, s.
+    band : float, optional
+        Convergence band, % of peak-to-peak.
+
+    Returns
+    -------
+    SimulationResult
+
+    Raises
+    ------
+    ValueError
+        If two estimators share a name.
+    """
+    names = [e.name for e in estimators]
+    if len(set(names)) != len(names):
+        raise ValueError(f"estimator names must be unique, got {names}")
+    record = simulate_plant(chain, scenario, loop)
+    traces = {e.name: e.estimate(record) for e in estimators}
+    scores = {name: metrics(record.t, record.plant_states, tr.plant_states, t_eval, band) for name, tr in traces.items()}
+    return SimulationResult(record, traces, scores)

@@ -1,0 +1,124 @@
+"""The sampled-data simulator and the metrics, against independent computations."""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+import pytest
+import scipy.integrate
+
+from arso.models import MassSpringChain
+from arso.simulate import PositionLoop, Scenario, chirp, metrics, multisine, perturb, simulate_plant, steps
+
+CHAIN = MassSpringChain(0.059, 6.43, [0.019] * 3, [300.0, 250.0, 350.0], [0.1, 0.08, 0.12])
+
+
+def test_exact_discretisation_matches_an_ode_solver_on_the_sampled_loop() -> None:
+    """Re-run the same loop with solve_ivp between samples (tight tolerances) and compare."""
+    scenario = Scenario(duration=0.2, encoder_resolution=0.0)
+    rec = simulate_plant(CHAIN, scenario)
+    a, b = CHAIN.full_model().A, CHAIN.full_model().B[:, 0]
+    x = np.zeros(8)
+    for k in range(len(rec.t) - 1):
+        np.testing.assert_allclose(x, rec.x_true[k], rtol=0, atol=1e-9 * (1 + np.abs(rec.x_true).max()))
+        sol = scipy.integrate.solve_ivp(lambda _t, s: a @ s + b * rec.i_applied[k], (0, 1e-3), x, rtol=1e-12, atol=1e-15, method="DOP853")
+        x = sol.y[:, -1]
+
+
+def test_rk4_path_equals_exact_path_when_friction_vanishes() -> None:
+    exact = simulate_plant(CHAIN, Scenario(duration=0.5))
+    rk4 = simulate_plant(CHAIN, Scenario(duration=0.5, viscous_friction=1e-12))
+    assert np.max(np.abs(rk4.x_true - exact.x_true)) < 1e-8 * np.max(np.abs(exact.x_true))
+
+
+def test_friction_path_matches_an_ode_solver() -> None:
+    """The RK4 path with viscous + Coulomb friction against solve_ivp between samples."""
+    scenario = Scenario(duration=0.1, encoder_resolution=0.0, viscous_friction=2.0, coulomb_friction=0.3)
+    rec = simulate_plant(CHAIN, scenario)
+    a, b = CHAIN.full_model().A, CHAIN.full_model().B[:, 0]
+
+    def rhs(_t: float, s: np.ndarray, current: float) -> np.ndarray:
+        ds = a @ s + b * current
+        ds[1] -= (2.0 * s[1] + 0.3 * np.tanh(s[1] / 1e-3)) / 0.059
+        return ds
+
+    x = np.zeros(8)
+    scale = 1 + np.abs(rec.x_true).max()
+    for k in range(len(rec.t) - 1):
+        np.testing.assert_allclose(x, rec.x_true[k], rtol=0, atol=1e-7 * scale)
+        x = scipy.integrate.solve_ivp(rhs, (0, 1e-3), x, args=(rec.i_applied[k],), rtol=1e-11, atol=1e-14, method="DOP853").y[:, -1]
+
+
+def test_sensors_quantise_and_noise_the_current() -> None:
+    rec = simulate_plant(CHAIN, Scenario(duration=0.5, encoder_resolution=1e-6, current_noise=0.01, seed=3))
+    assert np.all(np.abs(rec.x_encoder - rec.x_true[:, 0]) <= 0.5e-6 + 1e-15)
+    np.testing.assert_allclose(rec.x_encoder / 1e-6, np.round(rec.x_encoder / 1e-6), atol=1e-6)
+    noise = rec.i_applied - rec.i_command
+    assert 0.008 < np.std(noise) < 0.012
+    assert rec.f_reac.shape == rec.t.shape
+
+
+def test_reaction_force_is_the_first_spring_and_damper() -> None:
+    rec = simulate_plant(CHAIN, Scenario(duration=0.3))
+    x = rec.x_true
+    want = 300.0 * (x[:, 0] - x[:, 2]) + 0.1 * (x[:, 1] - x[:, 3])
+    np.testing.assert_allclose(rec.f_reac, want, rtol=1e-12, atol=1e-12)
+
+
+def test_position_loop_tracks_the_reference() -> None:
+    rec = simulate_plant(CHAIN, Scenario(duration=2.0))
+    err = rec.reference - rec.x_true[:, 0]
+    assert np.max(np.abs(err[500:])) < 0.3 * np.ptp(rec.reference)
+
+
+def test_initial_offset_displaces_the_masses() -> None:
+    rec = simulate_plant(CHAIN, Scenario(duration=0.1, initial_offset=0.002))
+    np.testing.assert_allclose(rec.x_true[0, 2::2], [0.002 / 3, 0.004 / 3, 0.002])
+
+
+def test_perturb_is_seeded_and_bounded() -> None:
+    a = perturb(CHAIN, 0.1, np.random.default_rng(5))
+    b = perturb(CHAIN, 0.1, np.random.default_rng(5))
+    assert a == b
+    ratios = np.array([*a.masses, *a.stiffness, *a.damping]) / np.array([*CHAIN.masses, *CHAIN.stiffness, *CHAIN.damping])
+    assert np.all((ratios > 0.9) & (ratios < 1.1)) and np.any(np.abs(ratios - 1) > 0.01)
+    assert perturb(CHAIN, 0.0, np.random.default_rng(0)) is CHAIN
+
+
+def test_references_are_consistent_with_their_velocities() -> None:
+    t = np.arange(0, 2, 1e-5)
+    for ref in (multisine([0.01, 0.002], [1.0, 7.0]), chirp(0.003, 1.0, 20.0, 2.0), steps(0.004, 0.5)):
+        numeric = np.gradient(ref.position(t), t)
+        assert np.max(np.abs(numeric - ref.velocity(t))) < 1e-3 * np.max(np.abs(ref.velocity(t))) + 1e-9, ref.name
+
+
+def test_metrics_on_known_errors() -> None:
+    t = np.arange(0, 2, 1e-3)
+    truth = np.column_stack([np.sin(2 * np.pi * t), np.cos(2 * np.pi * t)])  # p2p = 2
+    tau = 0.1
+    error = 0.5 * np.exp(-t / tau)  # 25 % of p2p at t = 0
+    est = truth + error[:, None]
+    m = metrics(t, truth, est, t_eval=1.0, band=5.0)
+    # Leaves the 5 % band (0.1 absolute) at t = tau ln(5).
+    assert math.isclose(m.convergence_time, tau * math.log(5.0), abs_tol=2e-3)
+    assert math.isclose(m.max_error_pct[0], 100 * 0.5 * math.exp(-1.0 / tau) / np.ptp(truth[t >= 1.0, 0]), rel_tol=1e-6)
+    assert m.worst_position_pct == m.max_error_pct[0]
+    never = metrics(t, truth, truth + 1.0, band=5.0)
+    assert never.convergence_time == math.inf
+
+
+@pytest.mark.parametrize(
+    ("changes", "message"),
+    [({"duration": 0.0}, "duration must be a positive"), ({"mismatch": 1.5}, "mismatch must be < 1"),
+     ({"current_noise": -1.0}, "current_noise must be a non-negative"), ({"sample_time": math.nan}, "sample_time")],
+)
+def test_scenario_validates(changes: dict, message: str) -> None:
+    with pytest.raises(ValueError, match=message):
+        Scenario(**changes)
+
+
+def test_position_loop_for_chain_scales_with_mass() -> None:
+    loop = PositionLoop.for_chain(CHAIN, bandwidth_hz=10.0)
+    total = 0.059 + 3 * 0.019
+    assert math.isclose(loop.kp, total * (2 * math.pi * 10) ** 2 / 6.43)

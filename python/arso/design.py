@@ -1,0 +1,919 @@
+"""Observer designs for the runtime: the design object, the paper's form, the discrete ARSO.
+
+Every design returns an :class:`ObserverDesign`: the matrices of the runtime's generic
+linear observer (docs/runtime.md)
+
+    x_hat[k+1] = Phi x_hat[k] + Gamma0 u[k] + Gamma1 u[k+1] + K (y[k] - C x_hat[k] - D u[k])
+
+with the estimator's three input columns ``u[k] = [x_a[k], v_hat_a[k], i_a[k]]`` and
+output ``y[k] = f_hat_reac[k]``, plus the DOB and RFOB parameters, the sample time, the
+form (``"predictor"``: ``K`` is the predictor gain; ``"current"``: ``K`` is the filter gain
+``K_c``, the predictor gain being ``Phi K_c``), the input hold and the requested and
+achieved poles. ``build()`` constructs the Rust runtime.
+
+The paper's form (eqs. 11-14)
+-----------------------------
+With ``f = k (x_a - x_1) + c (v_a - v_1)`` the force on the actuator, the innovation
+``f_hat - f_model`` and a model force that uses the derivative of the estimate,
+``f_model = k (x_a - L x_hat) + c (v_a - L dx_hat/dt)``, the error ``e = x - x_hat`` obeys
+``e' = A e - M (f - f_model) = A e + k M L e + c M L e'``, i.e. eq. 14,
+
+    e' = (I - c M L)^{-1} (A + k M L) e.
+
+Because ``L A = L_v`` (the derivative of the observed position is a state) this is the
+ordinary state form ``e' = (A - M' C) e`` with ``C = -k L - c L A`` and
+``M' = M / (1 - c L M)`` (Sherman-Morrison), back ``M = M' / (1 + c L M')``. The opposite
+sign convention (force on the plant, or innovation ``f_model - f_hat``) flips ``k`` and
+``c``: ``(I + c M L)^{-1} (A - k M L)``.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+from typing import Any, Literal, cast
+
+import numpy as np
+import scipy.linalg
+from numpy.typing import ArrayLike, NDArray
+
+from .discretize import c2d_hold
+from .models import LinearModel, MassSpringChain, as_model
+from .place import ObserverPlacement, match_poles, place_observer
+
+__all__ = [
+    "DOBParams", "RFOBParams", "RuntimeModel", "ObserverDesign", "PaperFormDesign",
+    "runtime_model", "paper_error_matrix", "paper_gain_to_state_gain", "state_gain_to_paper_gain",
+    "design_paper_form", "design_arso", "PAPER_M",
+]
+
+FloatArray = NDArray[np.float64]
+ComplexArray = NDArray[np.complex128]
+Form = Literal["predictor", "current"]
+Hold = Literal["zoh", "foh"]
+Dtype = Literal["float64", "float32", "f64", "f32", "double", "single"]
+
+#: The observer gain of the paper's experiment (8 entries: the full 8-state system).
+PAPER_M: FloatArray = np.array([0.3, 0.1, 0.3, 0.3, 0.1, 0.2, 3.0, 3.0])
+
+#: Number of input columns of the estimator's observer: ``[x_a, v_hat_a, i_a]``.
+NU = 3
+
+
+def _positive(value: float, name: str) -> float:
+    v = float(value)
+    if not (np.isfinite(v) and v > 0.0):
+        raise ValueError(f"{name} must be finite and positive, got {value!r}")
+    return v
+
+
+def _finite(value: float, name: str) -> float:
+    v = float(value)
+    if not np.isfinite(v):
+        raise ValueError(f"{name} must be finite, got {value!r}")
+    return v
+
+
+@dataclass(frozen=True)
+class DOBParams:
+    """Parameters of the runtime's disturbance observer (docs/runtime.md).
+
+    Parameters
+    ----------
+    mass : float
+        Nominal actuator mass ``m_n`` in kg.
+    force_constant : float
+        Nominal force constant ``k_fn`` in N/A.
+    bandwidth : float, optional
+        Bandwidth ``g`` in rad/s; the discrete poles are at ``exp(-g Ts)``. Default 628
+        (the paper's ``g_dist``).
+    order : {2, 3}, optional
+        2: the paper's structure (state ``[x, v]``, ``d`` from the innovation); 3:
+        augmented state ``[x, v, d]``.
+
+    Raises
+    ------
+    ValueError
+        If a value is not positive and finite or ``order`` is not 2 or 3.
+    """
+
+    mass: float
+    force_constant: float
+    bandwidth: float = 628.0
+    order: int = 2
+
+    def __post_init__(self) -> None:
+        object.__setattr__(self, "mass", _positive(self.mass, "mass"))
+        object.__setattr__(self, "force_constant", _positive(self.force_constant, "force_constant"))
+        object.__setattr__(self, "bandwidth", _positive(self.bandwidth, "bandwidth"))
+        if self.order not in (2, 3):
+            raise ValueError(f"order must be 2 or 3, got {self.order!r}")
+
+
+@dataclass(frozen=True)
+class RFOBParams:
+    """Parameters of the runtime's reaction force observer (eq. 10, docs/runtime.md).
+
+    Parameters
+    ----------
+    bandwidth : float, optional
+        Low-pass bandwidth ``g_r`` in rad/s (pole ``exp(-g_r Ts)``). Default 628.
+    mass_error : float, optional
+        Identified ``Delta m = m - m_n`` in kg.
+    force_constant_error : float, optional
+        Identified ``Delta k_f = k_f - k_fn`` in N/A.
+    viscous : float, optional
+        Viscous friction ``b`` in N s/m, non-negative.
+    coulomb : float, optional
+        Coulomb friction ``F_c`` in N, non-negative.
+    coulomb_velocity : float, optional
+        Smoothing velocity ``v_eps`` in m/s, non-negative (0: sign function).
+
+    Raises
+    ------
+    ValueError
+        If a value is not finite, ``bandwidth`` is not positive, or a friction value is
+        negative.
+    """
+
+    bandwidth: float = 628.0
+    mass_error: float = 0.0
+    force_constant_error: float = 0.0
+    viscous: float = 0.0
+    coulomb: float = 0.0
+    coulomb_velocity: float = 0.0
+
+    def __post_init__(self) -> None:
+        object.__setattr__(self, "bandwidth", _positive(self.bandwidth, "bandwidth"))
+        for name in ("mass_error", "force_constant_error", "viscous", "coulomb", "coulomb_velocity"):
+            v = _finite(getattr(self, name), name)
+            if name in ("viscous", "coulomb", "coulomb_velocity") and v < 0.0:
+                raise ValueError(f"{name} must be non-negative, got {v!r}")
+            object.__setattr__(self, name, v)
+
+    @property
+    def is_nominal(self) -> bool:
+        """True when no parameter deviation or friction is compensated."""
+        return self.mass_error == 0.0 and self.force_constant_error == 0.0 and self.viscous == 0.0 and self.coulomb == 0.0
+
+
+@dataclass(frozen=True, eq=False)
+class RuntimeModel:
+    """A discrete model in the runtime's form, with the estimator's input columns.
+
+    ``x[k+1] = phi x[k] + gamma0 u[k] + gamma1 u[k+1] + gw w[k]``,
+    ``y[k] = c x[k] + d u[k]``, ``u = [x_a, v_a, i_a]``.
+
+    Parameters
+    ----------
+    phi : ndarray, shape (n, n)
+        Transition matrix.
+    gamma0, gamma1 : ndarray, shape (n, 3)
+        Weights of ``u[k]`` and ``u[k+1]``.
+    c : ndarray, shape (1, n)
+        Output row.
+    d : ndarray, shape (1, 3)
+        Feed-through.
+    dt : float
+        Sample time in s.
+    hold : {"zoh", "foh"}
+        Hold assumed for the ``x_a, v_a`` columns (the current column is always a
+        zero-order hold: the current really is held).
+    state_names : tuple of str
+        State names.
+    gw : ndarray, shape (n, r)
+        Weights of noise inputs ``w`` (may have zero columns).
+    noise_names : tuple of str
+        Names of the noise inputs.
+    """
+
+    phi: FloatArray
+    gamma0: FloatArray
+    gamma1: FloatArray
+    c: FloatArray
+    d: FloatArray
+    dt: float
+    hold: str
+    state_names: tuple[str, ...]
+    gw: FloatArray = field(default_factory=lambda: np.zeros((0, 0)))
+    noise_names: tuple[str, ...] = ()
+
+    @property
+    def nstates(self) -> int:
+        """Number of states."""
+        return int(self.phi.shape[0])
+
+    def simulate(self, u: ArrayLike, x0: ArrayLike | None = None, w: ArrayLike | None = None) -> tuple[FloatArray, FloatArray]:
+        """Simulate the model.
+
+        Parameters
+        ----------
+        u : array_like, shape (K, 3)
+            Inputs ``u[0..K-1]``.
+        x0 : array_like, shape (n,), optional
+            Initial state (default zero).
+        w : array_like, shape (K, r), optional
+            Noise inputs (default zero).
+
+        Returns
+        -------
+        x : ndarray, shape (K, n)
+            States ``x[0..K-1]``.
+        y : ndarray, shape (K,)
+            Outputs.
+
+        Raises
+        ------
+        ValueError
+            If the shapes do not match.
+        """
+        uu = np.asarray(u, dtype=np.float64)
+        if uu.ndim != 2 or uu.shape[1] != NU:
+            raise ValueError(f"u must have shape (K, {NU}), got {uu.shape}")
+        n, kk = self.nstates, uu.shape[0]
+        x = np.zeros(n) if x0 is None else np.asarray(x0, dtype=np.float64).copy()
+        if x.shape != (n,):
+            raise ValueError(f"x0 must have shape ({n},), got {x.shape}")
+        ww = None if w is None else np.asarray(w, dtype=np.float64)
+        if ww is not None and ww.shape != (kk, self.gw.shape[1]):
+            raise ValueError(f"w must have shape ({kk}, {self.gw.shape[1]}), got {ww.shape}")
+        xs = np.zeros((kk, n))
+        for k in range(kk):
+            xs[k] = x
+            if k + 1 < kk:
+                x = self.phi @ x + self.gamma0 @ uu[k] + self.gamma1 @ uu[k + 1]
+                if ww is not None:
+                    x = x + self.gw @ ww[k]
+        y = xs @ self.c[0] + uu @ self.d[0]
+        return xs, y
+
+
+def _runtime_from_continuous(model: LinearModel, dt: float, hold: str, current_column: bool) -> RuntimeModel:
+    """Discretise a continuous 3-input model; the current column (2) always zero-order hold."""
+    if hold not in ("zoh", "foh"):
+        raise ValueError(f"hold must be 'zoh' or 'foh', got {hold!r}")
+    phi, g0, g1 = c2d_hold(model, dt, hold)  # type: ignore[arg-type]
+    if current_column:
+        g0[:, 2] += g1[:, 2]
+        g1[:, 2] = 0.0
+    names = model.state_names or tuple(f"s{i}" for i in range(model.nstates))
+    return RuntimeModel(phi, g0, g1, model.C.copy(), model.D.copy(), float(dt), hold, names, np.zeros((model.nstates, 0)))
+
+
+def _plant3(system: Any) -> LinearModel:
+    """Plant-side continuous model with the 3 estimator input columns."""
+    if isinstance(system, MassSpringChain):
+        p = system.plant_model()
+    else:
+        p = as_model(system)
+        if p.isdiscrete:
+            raise ValueError("system must be a continuous plant-side model (dt=None)")
+        if p.ninputs != 2 or p.noutputs != 1:
+            raise ValueError(f"system must be a plant-side model with inputs [x_a, v_a] and output f_reac, got "
+                             f"{p.ninputs} inputs and {p.noutputs} outputs")
+    n = p.nstates
+    names = p.state_names or tuple(f"s{i}" for i in range(n))
+    return LinearModel(p.A, np.hstack([p.B, np.zeros((n, 1))]), p.C, np.hstack([p.D, np.zeros((1, 1))]),
+                       None, names, ("x_a", "v_a", "i_a"), ("f_reac",))
+
+
+def _full3(chain: MassSpringChain) -> LinearModel:
+    """Full-system model with the paper's measured-x_a force: y = f_reac, D on [x_a, v_a]."""
+    f = chain.full_model(outputs=("f_reac",))
+    n = f.nstates
+    row = f.C.copy()
+    d = np.zeros((1, NU))
+    d[0, :2] = row[0, :2]
+    row[0, :2] = 0.0  # the actuator part of f_reac uses the measured x_a, v_hat_a
+    return LinearModel(f.A, np.hstack([np.zeros((n, 2)), f.B]), row, d, None, f.state_names,
+                       ("x_a", "v_a", "i_a"), ("f_reac",))
+
+
+def runtime_model(system: Any, dt: float, hold: Hold = "foh", view: str = "plant") -> RuntimeModel:
+    """The discrete model an ARSO design is placed on, in the runtime's form.
+
+    Parameters
+    ----------
+    system : MassSpringChain or model-like
+        A chain, or a continuous plant-side model (inputs ``[x_a, v_a]``, output
+        ``f_reac``).
+    dt : float
+        Sample time in s.
+    hold : {"zoh", "foh"}, optional
+        Hold of the ``x_a, v_a`` inputs (design notes, "Input hold"). Default ``"foh"``.
+    view : {"plant", "full"}, optional
+        ``"plant"``: ``2N`` plant states, inputs ``x_a, v_a`` (columns 0, 1), output
+        ``f_reac = C_f x + D_f u``. ``"full"`` (chain only): the ``2N+2`` states of the
+        paper's experiment, input ``i_a`` (column 2), output ``f_reac`` with the measured
+        ``x_a, v_hat_a`` in ``D`` (eq. 13 read literally).
+
+    Returns
+    -------
+    RuntimeModel
+        ``phi, gamma0, gamma1, c, d`` with three input columns.
+
+    Raises
+    ------
+    ValueError
+        If ``view`` is unknown, ``"full"`` is asked of a model that is not a chain, or the
+        model has the wrong inputs/outputs.
+    """
+    if view == "plant":
+        return _runtime_from_continuous(_plant3(system), dt, hold, current_column=False)
+    if view == "full":
+        if not isinstance(system, MassSpringChain):
+            raise ValueError("view 'full' needs a MassSpringChain as system")
+        return _runtime_from_continuous(_full3(system), dt, hold, current_column=True)
+    raise ValueError(f"view must be 'plant' or 'full', got {view!r}")
+
+
+def _default_dob(system: Any, dob: DOBParams | None) -> DOBParams:
+    if dob is not None:
+        return dob
+    if isinstance(system, MassSpringChain):
+        return DOBParams(system.actuator_mass, system.force_constant)
+    raise ValueError("dob must be given when system is not a MassSpringChain (its mass and force constant are unknown)")
+
+
+@dataclass(frozen=True, eq=False)
+class ObserverDesign:
+    """A designed observer, ready for the runtime.
+
+    Parameters
+    ----------
+    method : str
+        How the gain was obtained, e.g. ``"arso"``, ``"arso-lag-compensated"``,
+        ``"kalman-reaction"``, ``"kalman-encoder"``.
+    form : {"predictor", "current"}
+        Meaning of ``k`` (see the module notes) and what ``step`` returns.
+    hold : {"zoh", "foh"}
+        Hold of the ``x_a, v_a`` inputs in the model.
+    sample_time : float
+        ``Ts`` in s.
+    phi, gamma0, gamma1, c, d, k : ndarray
+        Runtime observer matrices: ``phi (n, n)``, ``gamma0, gamma1 (n, 3)``, ``c (1, n)``,
+        ``d (1, 3)``, ``k (n, 1)``.
+    requested_poles : ndarray of complex or None
+        Requested discrete poles (``None`` for a Kalman design).
+    achieved_poles : ndarray of complex
+        ``eig(phi - K_pred c)``, paired with the requested ones when there are any.
+    state_names : tuple of str
+        Names of the observer states.
+    dob : DOBParams or None
+        DOB of the estimator; ``None`` for an encoder-output baseline (no DOB/RFOB).
+    rfob : RFOBParams or None
+        RFOB of the estimator.
+    output : str
+        What ``y`` is: ``"f_reac"`` (the estimator's ``f_hat``) or ``"x_a"`` (encoder).
+    x0 : ndarray or None
+        Initial estimate (default zero in the runtime).
+    placement : ObserverPlacement or None
+        Pole-placement details when the gain was placed.
+    covariance : ndarray or None
+        Steady-state predictor error covariance of a Kalman design.
+    chain : MassSpringChain or None
+        The physical model the design came from, when known.
+    requested_poles_s : ndarray of complex or None
+        Continuous-time poles the discrete ones were mapped from, when given that way.
+    """
+
+    method: str
+    form: str
+    hold: str
+    sample_time: float
+    phi: FloatArray
+    gamma0: FloatArray
+    gamma1: FloatArray
+    c: FloatArray
+    d: FloatArray
+    k: FloatArray
+    requested_poles: ComplexArray | None
+    achieved_poles: ComplexArray
+    state_names: tuple[str, ...]
+    dob: DOBParams | None
+    rfob: RFOBParams | None
+    output: str = "f_reac"
+    x0: FloatArray | None = None
+    placement: ObserverPlacement | None = None
+    covariance: FloatArray | None = None
+    chain: MassSpringChain | None = None
+    requested_poles_s: ComplexArray | None = None
+
+    @property
+    def nstates(self) -> int:
+        """Number of observer states."""
+        return int(self.phi.shape[0])
+
+    @property
+    def predictor_gain(self) -> FloatArray:
+        """Predictor gain ``K_pred`` (``k`` itself in predictor form, ``phi k`` in current form)."""
+        return self.k if self.form == "predictor" else self.phi @ self.k
+
+    @property
+    def achieved_poles_s(self) -> ComplexArray:
+        """Achieved poles as continuous-time equivalents ``log(z) / Ts`` in rad/s."""
+        return np.asarray(np.log(self.achieved_poles.astype(np.complex128)) / self.sample_time, dtype=np.complex128)
+
+    @property
+    def error_matrix(self) -> FloatArray:
+        """Error dynamics of the prior estimate, ``phi - K_pred c``."""
+        return self.phi - self.predictor_gain @ self.c
+
+    def build(self, dtype: Dtype = "float64") -> Any:
+        """Construct the Rust runtime for this design.
+
+        Parameters
+        ----------
+        dtype : {"float64", "float32"}, optional
+            Scalar type of the runtime.
+
+        Returns
+        -------
+        arso._core.ActionReactionEstimator or arso._core.LinearObserver
+            The estimator (DOB + RFOB + observer) for a reaction-force design; the bare
+            ``LinearObserver`` for an encoder-output baseline (``dob is None``), to be run
+            with ``u = [x_a, v_a, i_a]`` and ``y = x_a``.
+
+        Raises
+        ------
+        ImportError
+            If the compiled extension ``arso._core`` is not available.
+        """
+        import arso._core as core
+
+        obs = core.LinearObserver(
+            np.ascontiguousarray(self.phi), np.ascontiguousarray(self.gamma0), np.ascontiguousarray(self.gamma1),
+            np.ascontiguousarray(self.c), np.ascontiguousarray(self.d), np.ascontiguousarray(self.k),
+            form=cast(Form, self.form), x0=None if self.x0 is None else np.ascontiguousarray(self.x0), dtype=dtype,
+        )
+        if self.dob is None or self.rfob is None:
+            return obs
+        dob = core.DisturbanceObserver(self.dob.mass, self.dob.force_constant, self.dob.bandwidth, self.sample_time,
+                                       order=cast(Literal[2, 3], self.dob.order), dtype=dtype)
+        r = self.rfob
+        rfob = core.ReactionForceObserver(r.bandwidth, self.sample_time, mass_error=r.mass_error,
+                                          force_constant_error=r.force_constant_error, viscous=r.viscous,
+                                          coulomb=r.coulomb, coulomb_velocity=r.coulomb_velocity, dtype=dtype)
+        return core.ActionReactionEstimator(dob, rfob, obs)
+
+
+def _check_form(form: str) -> None:
+    if form not in ("predictor", "current"):
+        raise ValueError(f"form must be 'predictor' or 'current', got {form!r}")
+
+
+def _discrete_poles(poles: ArrayLike, dt: float, pole_domain: str) -> tuple[ComplexArray, ComplexArray | None]:
+    p = np.atleast_1d(np.asarray(poles, dtype=np.complex128)).ravel()
+    if pole_domain == "s":
+        return np.exp(p * dt), p
+    if pole_domain == "z":
+        if np.any(np.abs(p) >= 1.0):
+            raise ValueError("poles in domain 'z' must lie inside the unit circle")
+        return p, None
+    raise ValueError(f"pole_domain must be 's' or 'z', got {pole_domain!r}")
+
+
+def placed_design(model: RuntimeModel, poles: ArrayLike, *, method: str, form: str, pole_domain: str = "s",
+                  dob: DOBParams | None, rfob: RFOBParams | None, chain: MassSpringChain | None) -> ObserverDesign:
+    """Place the poles of ``phi - K_pred c`` on a runtime model and wrap the result.
+
+    Parameters
+    ----------
+    model : RuntimeModel
+        The discrete model.
+    poles : array_like of complex
+        Desired poles, continuous (mapped by ``exp(p Ts)``) or discrete per ``pole_domain``.
+    method : str
+        Name recorded in the design.
+    form : {"predictor", "current"}
+        Form of the returned gain.
+    pole_domain : {"s", "z"}, optional
+        Domain of ``poles``.
+    dob : DOBParams or None
+        DOB recorded in the design.
+    rfob : RFOBParams or None
+        RFOB recorded in the design.
+    chain : MassSpringChain or None
+        Physical model recorded in the design.
+
+    Returns
+    -------
+    ObserverDesign
+        The design.
+
+    Raises
+    ------
+    ValueError
+        If ``form`` or ``pole_domain`` is unknown, the number of poles is wrong, or the
+        model is unobservable.
+    """
+    _check_form(form)
+    dt = model.dt
+    zp, sp = _discrete_poles(poles, dt, pole_domain)
+    pl = place_observer(model.phi, model.c, zp, state_names=model.state_names, shift=1.0)
+    kp = pl.gain
+    k = kp if form == "predictor" else scipy.linalg.solve(model.phi, kp)
+    return ObserverDesign(method, form, model.hold, dt, model.phi, model.gamma0, model.gamma1, model.c, model.d, k,
+                          pl.requested, pl.achieved, model.state_names, dob, rfob, placement=pl, chain=chain,
+                          requested_poles_s=None if sp is None else match_poles(sp, np.log(pl.requested) / dt))
+
+
+def design_arso(system: Any, poles: ArrayLike, dt: float, form: Form = "predictor", hold: Hold = "foh", *,
+                pole_domain: str = "s", view: str = "plant", dob: DOBParams | None = None,
+                rfob: RFOBParams | None = None) -> ObserverDesign:
+    """Action-reaction state observer designed in discrete time for the runtime.
+
+    The gain places ``eig(Phi - K_pred C)`` at ``exp(poles Ts)`` on the model discretised
+    with the chosen input hold; the innovation compares ``f_hat`` with the *unfiltered*
+    model force (see :func:`arso.lag.design_lag_compensated` for the version that models
+    the DOB/RFOB lag).
+
+    Parameters
+    ----------
+    system : MassSpringChain or model-like
+        A chain, or a continuous plant-side model (inputs ``[x_a, v_a]``, output
+        ``f_reac``; then ``dob`` is required).
+    poles : array_like of complex
+        One pole per state (``2N`` plant side, ``2N+2`` full), continuous in rad/s by
+        default; repeated and complex poles are fine.
+    dt : float
+        Sample time ``Ts`` in s.
+    form : {"predictor", "current"}, optional
+        ``"predictor"`` (default): ``K`` is the predictor gain and ``step`` returns the
+        estimate of ``x[k]`` from data up to ``k-1``; ``"current"``: ``K = K_c`` is the
+        filter gain (predictor gain ``Phi K_c``) and ``step`` uses ``f_hat[k]``.
+    hold : {"zoh", "foh"}, optional
+        Hold of the ``x_a, v_a`` inputs. Default ``"foh"`` (the input is the actuator's
+        continuous motion).
+    pole_domain : {"s", "z"}, optional
+        ``"s"``: ``poles`` are continuous and mapped by ``exp(p Ts)``; ``"z"``: they are
+        the discrete poles themselves.
+    view : {"plant", "full"}, optional
+        Plant-side model (default) or the full system of the paper's experiment.
+    dob : DOBParams, optional
+        DOB of the estimator (default: the chain's actuator mass and force constant, 628
+        rad/s, second order).
+    rfob : RFOBParams, optional
+        RFOB of the estimator (default 628 rad/s, no corrections).
+
+    Returns
+    -------
+    ObserverDesign
+        ``method="arso"``.
+
+    Raises
+    ------
+    ValueError
+        If an option is unknown, the number of poles is wrong, ``dob`` is missing for a
+        plain model, or the pair ``(Phi, C)`` is unobservable.
+    """
+    model = runtime_model(system, dt, hold, view)
+    return placed_design(model, poles, method="arso" if view == "plant" else "arso-full", form=form,
+                         pole_domain=pole_domain, dob=_default_dob(system, dob), rfob=rfob or RFOBParams(),
+                         chain=system if isinstance(system, MassSpringChain) else None)
+
+
+# ---------------------------------------------------------------------------------------
+# The paper's form
+
+
+def _unit_row(L: ArrayLike | int, n: int) -> FloatArray:
+    if isinstance(L, (int, np.integer)):
+        if not 0 <= int(L) < n:
+            raise ValueError(f"L as an index must be in [0, {n}), got {L}")
+        row = np.zeros(n)
+        row[int(L)] = 1.0
+        return row
+    row = np.asarray(L, dtype=np.float64).ravel()
+    if row.size != n:
+        raise ValueError(f"L must have {n} entries, got {row.size}")
+    return row
+
+
+def paper_gain_to_state_gain(M: ArrayLike, c: float, L: ArrayLike | int = 0) -> FloatArray:
+    """Map the paper's gain ``M`` (eq. 11) to the state-form gain ``M' = M / (1 - c L M)``.
+
+    Parameters
+    ----------
+    M : array_like, shape (n,)
+        Paper-form gain.
+    c : float
+        Damping of the observed link (N s/m), with the sign of the convention used
+        (``+c`` for the paper's).
+    L : array_like of shape (n,) or int, optional
+        Selection row of the observed position, or its index (default 0, the paper's
+        ``L = [1 0 ... 0]``).
+
+    Returns
+    -------
+    ndarray, shape (n, 1)
+        ``M'``, the gain of ``x_hat' = A x_hat + B u + M' (y - C x_hat - D u)``.
+
+    Raises
+    ------
+    ValueError
+        If ``1 - c L M = 0`` (the paper form is then not defined).
+    """
+    m = np.asarray(M, dtype=np.float64).ravel()
+    row = _unit_row(L, m.size)
+    den = 1.0 - float(c) * float(row @ m)
+    if abs(den) <= 1e-14:
+        raise ValueError("M: 1 - c L M is zero, so (I - c M L) is singular")
+    return (m / den).reshape(-1, 1)
+
+
+def state_gain_to_paper_gain(M_state: ArrayLike, c: float, L: ArrayLike | int = 0) -> FloatArray:
+    """Inverse of :func:`paper_gain_to_state_gain`: ``M = M' / (1 + c L M')``.
+
+    Parameters
+    ----------
+    M_state : array_like, shape (n,)
+        State-form gain ``M'``.
+    c : float
+        Damping of the observed link with the convention's sign.
+    L : array_like of shape (n,) or int, optional
+        Selection row or index of the observed position (default 0).
+
+    Returns
+    -------
+    ndarray, shape (n, 1)
+        Paper-form gain ``M``.
+
+    Raises
+    ------
+    ValueError
+        If ``1 + c L M' = 0`` (no paper-form gain gives this state gain).
+    """
+    m = np.asarray(M_state, dtype=np.float64).ravel()
+    row = _unit_row(L, m.size)
+    den = 1.0 + float(c) * float(row @ m)
+    if abs(den) <= 1e-14:
+        raise ValueError("M_state: 1 + c L M' is zero; no paper-form gain maps to it")
+    return (m / den).reshape(-1, 1)
+
+
+def _paper_setup(system: Any, n: int, stiffness: float | None, damping: float | None,
+                 observed: int | None) -> tuple[FloatArray, float, float, int, tuple[str, ...] | None]:
+    if isinstance(system, MassSpringChain):
+        nn = system.nmasses
+        if n == 2 * nn:
+            model = system.plant_model()
+            default_obs = 0
+        elif n == 2 * nn + 2:
+            model = system.full_model()
+            default_obs = 2  # x_1 in [x_a, v_a, x_1, v_1, ...]
+        else:
+            raise ValueError(f"M must have {2 * nn} (plant side) or {2 * nn + 2} (full system) entries, got {n}")
+        k = system.stiffness[0] if stiffness is None else float(stiffness)
+        c = system.damping[0] if damping is None else float(damping)
+        A = model.A
+        names = model.state_names
+    else:
+        model = as_model(system)
+        if stiffness is None or damping is None:
+            raise ValueError("stiffness and damping must be given when system is not a MassSpringChain")
+        k, c = float(stiffness), float(damping)
+        A = model.A
+        names = model.state_names
+        default_obs = 0
+        if model.nstates != n:
+            raise ValueError(f"M must have {model.nstates} entries to match the model, got {n}")
+    obs = default_obs if observed is None else int(observed)
+    if not 0 <= obs < n:
+        raise ValueError(f"observed must be a state index in [0, {n}), got {observed}")
+    return A, k, c, obs, names
+
+
+def _signed(k: float, c: float, convention: str) -> tuple[float, float]:
+    if convention == "paper":
+        return k, c
+    if convention == "opposite":
+        return -k, -c
+    raise ValueError(f"convention must be 'paper' or 'opposite', got {convention!r}")
+
+
+def paper_error_matrix(system: Any, M: ArrayLike, *, stiffness: float | None = None, damping: float | None = None,
+                       observed: int | None = None, convention: str = "paper") -> FloatArray:
+    """The paper's error matrix ``(I - c M L)^{-1} (A + k M L)`` (eq. 14).
+
+    Parameters
+    ----------
+    system : MassSpringChain or model-like
+        A chain (the view follows from ``len(M)``: ``2N`` the plant side, ``2N+2`` the
+        full system, states ``[x_a, v_a, x_1, v_1, ...]``), or a continuous model whose
+        ``A`` is used (then ``stiffness`` and ``damping`` are required).
+    M : array_like, shape (n,)
+        Paper-form gain, in the model's state order.
+    stiffness : float, optional
+        ``k`` of the link between actuator and the observed mass (default the chain's
+        ``stiffness[0]``).
+    damping : float, optional
+        ``c`` of that link (default the chain's ``damping[0]``).
+    observed : int, optional
+        Index of the observed position, the 1 of ``L``. Default: ``x_1``, index 0 on the
+        plant side (the paper's ``L = [1 0 ... 0]``) and 2 on the full system (where the
+        paper's ``L = [1 0 ... 0]`` can only select ``x_1`` if its state order puts the
+        plant first; see ``MassSpringChain.full_model(order="plant-first")``).
+    convention : {"paper", "opposite"}, optional
+        ``"paper"``: ``(I - c M L)^{-1} (A + k M L)``, derived in the module notes for
+        ``f`` the force on the actuator and innovation ``f_hat - f_model``.
+        ``"opposite"``: ``(I + c M L)^{-1} (A - k M L)``.
+
+    Returns
+    -------
+    ndarray, shape (n, n)
+        The error matrix; the observer converges when it is Hurwitz.
+
+    Raises
+    ------
+    ValueError
+        If sizes do not match, an option is unknown, or ``I - c M L`` is singular.
+    """
+    m = np.asarray(M, dtype=np.float64).ravel()
+    A, k, c, obs, _ = _paper_setup(system, m.size, stiffness, damping, observed)
+    ks, cs = _signed(k, c, convention)
+    n = m.size
+    row = _unit_row(obs, n)
+    left = np.eye(n) - cs * np.outer(m, row)
+    if abs(1.0 - cs * float(row @ m)) <= 1e-14:
+        raise ValueError("M: I - c M L is singular (c L M = 1)")
+    return np.asarray(scipy.linalg.solve(left, A + ks * np.outer(m, row)), dtype=np.float64)
+
+
+@dataclass(frozen=True, eq=False)
+class PaperFormDesign:
+    """Continuous ARSO gain in the paper's form (eq. 11), from :func:`design_paper_form`.
+
+    Parameters
+    ----------
+    M : ndarray, shape (n, 1)
+        Paper-form gain.
+    state_gain : ndarray, shape (n, 1)
+        Equivalent state-form gain ``M'``.
+    requested_poles : ndarray of complex
+        Requested continuous poles.
+    achieved_poles : ndarray of complex
+        Eigenvalues of the paper's error matrix with ``M``, paired with the requested ones.
+    placement : ObserverPlacement
+        Placement of ``M'`` on ``(A, C)``.
+    A : ndarray, shape (n, n)
+        State matrix.
+    C : ndarray, shape (1, n)
+        Equivalent output row ``-k L - c L A`` (signed per convention).
+    observed : int
+        Index of the observed position.
+    stiffness : float
+        ``k`` used.
+    damping : float
+        ``c`` used.
+    convention : str
+        ``"paper"`` or ``"opposite"``.
+    state_names : tuple of str or None
+        State names.
+    chain : MassSpringChain or None
+        The chain, when the design came from one.
+    """
+
+    M: FloatArray
+    state_gain: FloatArray
+    requested_poles: ComplexArray
+    achieved_poles: ComplexArray
+    placement: ObserverPlacement
+    A: FloatArray
+    C: FloatArray
+    observed: int
+    stiffness: float
+    damping: float
+    convention: str
+    state_names: tuple[str, ...] | None = None
+    chain: MassSpringChain | None = None
+
+    @property
+    def method(self) -> str:
+        """Always ``"arso-paper-form"``."""
+        return "arso-paper-form"
+
+    def discretize(self, dt: float, hold: Hold = "zoh", form: Form = "predictor", *, dob: DOBParams | None = None,
+                   rfob: RFOBParams | None = None) -> ObserverDesign:
+        """Discretise the continuous observer into a runtime design (continuous design path).
+
+        The continuous observer ``x_hat' = (A - M' C) x_hat + (B - M' D) u + M' y`` is
+        discretised with ``y = f_hat`` held and ``u`` per ``hold``; matching it to the
+        runtime form gives ``K = Gamma_y``, ``Phi = Phi_obs + K C``,
+        ``Gamma0 = Gamma_obs,0 + K D``, ``Gamma1 = Gamma_obs,1``, so that
+        ``eig(Phi - K C) = exp(eig(A - M' C) Ts)`` exactly.
+
+        Parameters
+        ----------
+        dt : float
+            Sample time in s.
+        hold : {"zoh", "foh"}, optional
+            Hold of ``x_a, v_a``.
+        form : {"predictor", "current"}, optional
+            Form of the runtime gain.
+        dob : DOBParams, optional
+            DOB (default from the chain).
+        rfob : RFOBParams, optional
+            RFOB (default 628 rad/s).
+
+        Returns
+        -------
+        ObserverDesign
+            ``method="arso-paper-form-discretized"``.
+
+        Raises
+        ------
+        ValueError
+            If the design did not come from a chain with ``x_1`` observed, or an option is
+            unknown.
+        """
+        _check_form(form)
+        ch = self.chain
+        if ch is None:
+            raise ValueError("discretize needs a design made from a MassSpringChain")
+        n = self.A.shape[0]
+        if n == 2 * ch.nmasses and self.observed == 0:
+            cont = _plant3(ch)
+        elif n == 2 * ch.nmasses + 2 and self.observed == 2:
+            cont = _full3(ch)
+        else:
+            raise ValueError("discretize needs x_1 as the observed position")
+        if self.convention != "paper":
+            raise ValueError("discretize needs convention 'paper' (the runtime's innovation is f_hat - f_model)")
+        mp = self.state_gain
+        # Observer as a system with inputs [u (3), y]; y is sampled, hence held.
+        a_obs = cont.A - mp @ cont.C
+        b_obs = np.hstack([cont.B - mp @ cont.D, mp])
+        obs = LinearModel(a_obs, b_obs, np.zeros((1, n)), np.zeros((1, NU + 1)))
+        phi_o, g0, g1 = c2d_hold(obs, dt, hold)
+        g0[:, 2:] += g1[:, 2:]  # current and y columns: zero-order hold
+        g1[:, 2:] = 0.0
+        kp = g0[:, NU:NU + 1]
+        phi = phi_o + kp @ cont.C
+        gamma0 = g0[:, :NU] + kp @ cont.D
+        gamma1 = g1[:, :NU]
+        req = np.exp(self.requested_poles * dt)
+        ach = match_poles(scipy.linalg.eigvals(phi - kp @ cont.C), req)
+        k = kp if form == "predictor" else scipy.linalg.solve(phi, kp)
+        names = cont.state_names or tuple(f"s{i}" for i in range(n))
+        return ObserverDesign("arso-paper-form-discretized", form, hold, float(dt), phi, gamma0, gamma1, cont.C.copy(),
+                              cont.D.copy(), k, req, ach, names, _default_dob(ch, dob), rfob or RFOBParams(),
+                              chain=ch, requested_poles_s=self.requested_poles)
+
+
+def design_paper_form(system: Any, poles: ArrayLike, *, view: str = "plant", stiffness: float | None = None,
+                      damping: float | None = None, observed: int | None = None,
+                      convention: str = "paper") -> PaperFormDesign:
+    """Paper-form gain ``M`` whose error matrix (eq. 14) has the given eigenvalues.
+
+    Places ``M'`` on the state form ``(A, C = -k L - c L A)`` with
+    :func:`arso.place.place_observer` and maps it back with ``M = M' / (1 + c L M')``.
+
+    Parameters
+    ----------
+    system : MassSpringChain or model-like
+        A chain, or a continuous model (then ``stiffness`` and ``damping`` are required).
+    poles : array_like of complex
+        Continuous poles, one per state.
+    view : {"plant", "full"}, optional
+        For a chain: plant side (``2N`` states, default) or full system (``2N+2``).
+    stiffness : float, optional
+        ``k`` (default the chain's ``stiffness[0]``).
+    damping : float, optional
+        ``c`` (default the chain's ``damping[0]``).
+    observed : int, optional
+        Index of the observed position (default ``x_1``).
+    convention : {"paper", "opposite"}, optional
+        Sign convention, as in :func:`paper_error_matrix`.
+
+    Returns
+    -------
+    PaperFormDesign
+        ``M``, ``M'`` and the achieved eigenvalues of the paper's error matrix.
+
+    Raises
+    ------
+    ValueError
+        If the observed position's derivative is not a state (``L A`` is not a unit row,
+        so the paper form is not the state form), the pair is unobservable, or an option
+        is unknown.
+    """
+    if isinstance(system, MassSpringChain):
+        if view not in ("plant", "full"):
+            raise ValueError(f"view must be 'plant' or 'full', got {view!r}")
+        n = 2 * system.nmasses + (2 if view == "full" else 0)
+    else:
+        n = as_model(system).nstates
+    A, k, c, obs, names = _paper_setup(system, n, stiffness, damping, observed)
+    ks, cs = _signed(k, c, convention)
+    row = _unit_row(obs, n)
+    la = row @ A
+    j = int(np.argmax(np.abs(la)))
+    if not (np.isclose(la[j], 1.0, rtol=1e-12, atol=0.0) and np.count_nonzero(la) == 1):
+        raise ValueError("observed: the derivative of the observed position must be a state (L A a unit row)")
+    C = (-ks * row - cs * la).reshape(1, n)
+    pl = place_observer(A, C, poles, state_names=names)
+    M = state_gain_to_paper_gain(pl.gain, cs, row)
+    err = paper_error_matrix(system, M, stiffness=k, damping=c, observed=obs, convention=convention)
+    ach = match_poles(scipy.linalg.eigvals(err), pl.requested)
+    return PaperFormDesign(M, pl.gain, pl.requested, ach, pl, A, C, obs, k, c, convention, names,
+                           system if isinstance(system, MassSpringChain) else None)

@@ -1,0 +1,308 @@
+"""Steady-state Kalman gains: reaction-force output (plain and lag-compensated) and encoder baselines.
+
+All gains come from the discrete algebraic Riccati equation (scipy
+``solve_discrete_are``) for the prior covariance ``P``:
+``K_pred = Phi P C^T S^{-1}`` and the filter gain ``K_c = P C^T S^{-1}`` with
+``S = C P C^T + R``, so ``K_pred = Phi K_c`` as the runtime's current form requires.
+
+Noise model (:class:`NoiseModel`, every number an explicit, documented default)
+-------------------------------------------------------------------------------
+* encoder quantisation: a resolution ``q`` gives white position noise of variance
+  ``q^2 / 12`` (default ``q = 1 um``);
+* current noise: white, ``current_noise`` A rms per sample on the current actually
+  applied (default 10 mA, i.e. 64 mN at the paper's 6.43 N/A);
+* process noise: an unknown force of ``process_force`` N rms, constant over each sample,
+  on every plant mass (default 50 mN);
+* ``force_floor``: an extra white error on ``f_hat`` standing for what no model has (default
+  1 mN); on the lag-compensated model it is the only measurement noise, since the encoder
+  and current noise there enter the filter states exactly;
+* ``disturbance_step``: rms increment per sample of the random-walk actuator disturbance of
+  the augmented encoder baseline (default 10 mN).
+
+On the plain reaction-force model ``f_hat``'s noise is taken as white with the variance
+that encoder and current noise actually produce at the RFOB output (computed exactly from
+the DOB/RFOB recursion), plus ``force_floor^2``.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+from typing import Any
+
+import numpy as np
+import scipy.linalg
+from numpy.typing import NDArray
+
+from .design import (NU, DOBParams, Form, Hold, ObserverDesign, RFOBParams, RuntimeModel, _check_form, _default_dob,
+                     runtime_model)
+from .discretize import c2d_hold
+from .lag import _chain_force_inputs, lag_model
+from .models import LinearModel, MassSpringChain
+from .place import match_poles
+
+__all__ = ["NoiseModel", "kalman_gain", "kalman_reaction", "kalman_encoder", "reaction_noise_variance"]
+
+FloatArray = NDArray[np.float64]
+
+
+@dataclass(frozen=True)
+class NoiseModel:
+    """Physical noise levels for the Kalman designs (see the module notes).
+
+    Parameters
+    ----------
+    encoder_resolution : float, optional
+        Encoder resolution ``q`` in m; variance ``q^2/12``. Default 1e-6.
+    current_noise : float, optional
+        Current noise in A rms per sample. Default 0.01.
+    process_force : float, optional
+        Unknown force on each plant mass, N rms, held over a sample. Default 0.05.
+    force_floor : float, optional
+        Unmodelled white error on ``f_hat``, N rms. Default 1e-3.
+    disturbance_step : float, optional
+        Random-walk increment of the actuator disturbance per sample, N rms. Default 0.01.
+
+    Raises
+    ------
+    ValueError
+        If a value is negative or not finite, or ``encoder_resolution`` or
+        ``force_floor`` is zero (the Riccati equation needs a positive measurement noise).
+    """
+
+    encoder_resolution: float = 1e-6
+    current_noise: float = 0.01
+    process_force: float = 0.05
+    force_floor: float = 1e-3
+    disturbance_step: float = 0.01
+
+    def __post_init__(self) -> None:
+        for name in ("encoder_resolution", "current_noise", "process_force", "force_floor", "disturbance_step"):
+            v = float(getattr(self, name))
+            if not np.isfinite(v) or v < 0.0:
+                raise ValueError(f"{name} must be finite and non-negative, got {v!r}")
+            if v == 0.0 and name in ("encoder_resolution", "force_floor"):
+                raise ValueError(f"{name} must be positive")
+            object.__setattr__(self, name, v)
+
+    @property
+    def encoder_variance(self) -> float:
+        """Encoder quantisation variance ``q^2 / 12`` in m^2."""
+        return self.encoder_resolution**2 / 12.0
+
+
+def kalman_gain(phi: FloatArray, c: FloatArray, Q: FloatArray, R: FloatArray) -> tuple[FloatArray, FloatArray, FloatArray]:
+    """Steady-state Kalman gains of ``x[k+1] = phi x[k] + w``, ``y = c x + v``.
+
+    Parameters
+    ----------
+    phi : ndarray, shape (n, n)
+        Transition matrix.
+    c : ndarray, shape (p, n)
+        Output matrix.
+    Q : ndarray, shape (n, n)
+        Process noise covariance (symmetric, positive semi-definite).
+    R : ndarray, shape (p, p)
+        Measurement noise covariance (positive definite).
+
+    Returns
+    -------
+    K_pred : ndarray, shape (n, p)
+        Predictor gain ``phi P c^T S^{-1}``.
+    K_c : ndarray, shape (n, p)
+        Filter gain ``P c^T S^{-1}``.
+    P : ndarray, shape (n, n)
+        Steady-state prior covariance.
+
+    Raises
+    ------
+    ValueError
+        If the Riccati equation has no stabilising solution (e.g. an unobservable or
+        undisturbed mode on the unit circle) or a shape is wrong.
+    """
+    n = phi.shape[0]
+    if Q.shape != (n, n):
+        raise ValueError(f"Q must have shape ({n}, {n}), got {Q.shape}")
+    if R.shape != (c.shape[0], c.shape[0]):
+        raise ValueError(f"R must have shape ({c.shape[0]}, {c.shape[0]}), got {R.shape}")
+    Qs = 0.5 * (Q + Q.T)
+    try:
+        P = scipy.linalg.solve_discrete_are(phi.T, c.T, Qs, R)
+    except (np.linalg.LinAlgError, ValueError) as exc:
+        raise ValueError(f"Q, R: the Riccati equation has no stabilising solution ({exc})") from exc
+    P = 0.5 * (P + P.T)
+    S = c @ P @ c.T + R
+    kc = scipy.linalg.solve(S.T, (P @ c.T).T).T
+    return phi @ kc, kc, P
+
+
+def reaction_noise_variance(model: RuntimeModel, noise: NoiseModel) -> float:
+    """Variance of ``f_hat`` produced by encoder and current noise, from a lag model.
+
+    Parameters
+    ----------
+    model : RuntimeModel
+        A :func:`arso.lag.lag_model` (plant view), whose filter block and noise columns
+        ``n_x``, ``n_i`` are used.
+    noise : NoiseModel
+        Noise levels.
+
+    Returns
+    -------
+    float
+        Stationary variance of ``f_hat`` in N^2 (discrete Lyapunov equation of the filter
+        states driven by the two noises).
+
+    Raises
+    ------
+    ValueError
+        If the model has no ``n_x``/``n_i`` noise columns.
+    """
+    if "n_x" not in model.noise_names or "n_i" not in model.noise_names:
+        raise ValueError("model must be a lag model with noise columns n_x and n_i")
+    ix, ii = model.noise_names.index("n_x"), model.noise_names.index("n_i")
+    nf = model.nstates - next(i for i, s in enumerate(model.state_names) if s == "e_x")
+    blk = slice(model.nstates - nf, model.nstates)
+    a = model.phi[blk, blk]
+    g = model.gw[blk][:, [ix, ii]]
+    w = np.diag([noise.encoder_variance, noise.current_noise**2])
+    X = scipy.linalg.solve_discrete_lyapunov(a, g @ w @ g.T)
+    return float(X[-1, -1])
+
+
+def _kalman_design(model: RuntimeModel, Q: FloatArray, R: float, *, method: str, form: str, dob: DOBParams | None,
+                   rfob: RFOBParams | None, chain: MassSpringChain | None, output: str) -> ObserverDesign:
+    _check_form(form)
+    kp, kc, P = kalman_gain(model.phi, model.c, Q, np.array([[R]]))
+    poles = scipy.linalg.eigvals(model.phi - kp @ model.c)
+    poles = match_poles(poles, np.sort_complex(poles))
+    return ObserverDesign(method, form, model.hold, model.dt, model.phi, model.gamma0, model.gamma1, model.c, model.d,
+                          kp if form == "predictor" else kc, None, poles, model.state_names, dob, rfob, output=output,
+                          covariance=P, chain=chain)
+
+
+def kalman_reaction(system: Any, dt: float, form: Form = "current", hold: Hold = "foh", *, lag: bool = False,
+                    noise: NoiseModel | None = None, dob: DOBParams | None = None,
+                    rfob: RFOBParams | None = None) -> ObserverDesign:
+    """Steady-state Kalman filter on the reaction-force output ``f_hat``.
+
+    Parameters
+    ----------
+    system : MassSpringChain
+        The chain (its masses set where the process force acts).
+    dt : float
+        Sample time in s.
+    form : {"predictor", "current"}, optional
+        Form of the gain. Default ``"current"``.
+    hold : {"zoh", "foh"}, optional
+        Hold of the ``x_a, v_a`` inputs.
+    lag : bool, optional
+        False (default): the plain plant-side model, ``f_hat`` treated as ``f_reac`` plus
+        white noise. True: the lag-compensated model of :func:`arso.lag.lag_model`.
+    noise : NoiseModel, optional
+        Noise levels (default :class:`NoiseModel` ()).
+    dob : DOBParams, optional
+        DOB (default from the chain).
+    rfob : RFOBParams, optional
+        RFOB (default 628 rad/s).
+
+    Returns
+    -------
+    ObserverDesign
+        ``method="kalman-reaction"`` or ``"kalman-lag-compensated"``, with ``covariance``.
+
+    Raises
+    ------
+    TypeError
+        If ``system`` is not a MassSpringChain.
+    ValueError
+        If an option is unknown or the Riccati equation has no stabilising solution.
+    """
+    if not isinstance(system, MassSpringChain):
+        raise TypeError(f"system must be a MassSpringChain (the noise model needs its masses), got {type(system).__name__}")
+    noise = noise or NoiseModel()
+    dob = _default_dob(system, dob)
+    rfob = rfob or RFOBParams()
+    lagm = lag_model(system, dt, hold, dob, rfob)
+    nf = system.nmasses
+    wf = np.eye(nf) * noise.process_force**2
+    if lag:
+        g = lagm.gw
+        w = scipy.linalg.block_diag(wf, [[noise.encoder_variance]], [[noise.current_noise**2]])
+        Q = g @ w @ g.T
+        return _kalman_design(lagm, Q, noise.force_floor**2, method="kalman-lag-compensated", form=form, dob=dob,
+                              rfob=rfob, chain=system, output="f_reac")
+    model = runtime_model(system, dt, hold)
+    gf = lagm.gw[:model.nstates, :nf]  # force columns of the plant block (same discretisation)
+    Q = gf @ wf @ gf.T
+    R = reaction_noise_variance(lagm, noise) + noise.force_floor**2
+    return _kalman_design(model, Q, R, method="kalman-reaction", form=form, dob=dob, rfob=rfob, chain=system,
+                          output="f_reac")
+
+
+def kalman_encoder(system: MassSpringChain, dt: float, form: Form = "current", *, disturbance: bool = False,
+                   noise: NoiseModel | None = None) -> ObserverDesign:
+    """Encoder-output baseline: steady-state Kalman filter on the full system with ``y = x_a``.
+
+    The model is the full system (``2N+2`` states, plus the actuator disturbance ``d`` with
+    ``m_a x_a'' = k_f i_a - f_reac - d`` as a random walk when ``disturbance`` is True),
+    input ``i_a`` in column 2 of ``u = [x_a, v_a, i_a]`` (zero-order hold, exact: the current
+    is held), output ``x_a``. No DOB or RFOB: ``build()`` returns the bare observer, to be
+    run with ``y = x_a``.
+
+    Parameters
+    ----------
+    system : MassSpringChain
+        The chain.
+    dt : float
+        Sample time in s.
+    form : {"predictor", "current"}, optional
+        Form of the gain. Default ``"current"``.
+    disturbance : bool, optional
+        Add the actuator disturbance state (default False).
+    noise : NoiseModel, optional
+        Noise levels: encoder variance as ``R``; current noise on the actuator and process
+        force on each plant mass as ``Q``; ``disturbance_step`` for ``d``.
+
+    Returns
+    -------
+    ObserverDesign
+        ``method="kalman-encoder"`` or ``"kalman-encoder-disturbance"``, ``output="x_a"``,
+        ``dob = rfob = None``.
+
+    Raises
+    ------
+    TypeError
+        If ``system`` is not a MassSpringChain.
+    ValueError
+        If an option is unknown or the Riccati equation has no stabilising solution.
+    """
+    if not isinstance(system, MassSpringChain):
+        raise TypeError(f"system must be a MassSpringChain, got {type(system).__name__}")
+    noise = noise or NoiseModel()
+    full = system.full_model(outputs=("x_a",))
+    n = full.nstates
+    A, B = full.A, np.hstack([np.zeros((n, 2)), full.B])
+    names = full.state_names or ()
+    gf, _ = _chain_force_inputs(system, n, "full")
+    gi = full.B.copy()  # current noise enters like the current
+    if disturbance:
+        A = np.block([[A, np.zeros((n, 1))], [np.zeros((1, n + 1))]])
+        A[1, n] = -1.0 / system.actuator_mass
+        B = np.vstack([B, np.zeros((1, NU))])
+        gf = np.vstack([gf, np.zeros((1, gf.shape[1]))])
+        gi = np.vstack([gi, [[0.0]]])
+        names = (*names, "d")
+        n += 1
+    c = np.zeros((1, n))
+    c[0, 0] = 1.0
+    # Noise inputs as extra held inputs: one exponential gives their exact weights.
+    ext = LinearModel(A, np.hstack([B, gf, gi]), c, np.zeros((1, B.shape[1] + gf.shape[1] + 1)))
+    phi, g0, g1 = c2d_hold(ext, dt, "zoh")
+    gw = g0[:, NU:]
+    wq = scipy.linalg.block_diag(np.eye(gf.shape[1]) * noise.process_force**2, [[noise.current_noise**2]])
+    Q = gw @ wq @ gw.T
+    if disturbance:
+        Q[-1, -1] += noise.disturbance_step**2
+    model = RuntimeModel(phi, g0[:, :NU], np.zeros((n, NU)), c, np.zeros((1, NU)), float(dt), "zoh", tuple(names))
+    return _kalman_design(model, Q, noise.encoder_variance, method="kalman-encoder-disturbance" if disturbance
+                          else "kalman-encoder", form=form, dob=None, rfob=None, chain=system, output="x_a")

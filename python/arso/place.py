@@ -1,0 +1,244 @@
+"""Single-output observer pole placement that accepts repeated poles.
+
+scipy's ``place_poles`` refuses to place a pole more often than ``rank(C)`` times, which
+for the single reaction-force output means no repeated poles at all; yet a repeated real
+pole (a "binomial" observer, all poles at ``-g``) is the usual first design. For a single
+output the gain is unique, so any correct method gives the same ``L``; what differs is the
+rounding. This module:
+
+1. balances ``A`` (diagonal similarity, scipy ``matrix_balance``) and scales time, so the
+   mixture of positions, velocities and stiff springs does not cost digits;
+2. reduces the dual pair ``(A^T, C^T)`` by orthogonal transformations to controller
+   Hessenberg form ``H`` with ``b = beta e_1``;
+3. applies Ackermann's formula there, where the controllability matrix is triangular and
+   the formula collapses to ``k = e_n^T p(H) / (beta prod h_{i+1,i})``. That needs only
+   products ``(H - lambda I)`` and works for any multiplicity.
+
+A note on checking repeated poles: a single-output closed loop is non-derogatory, so a pole
+of multiplicity ``m`` is one Jordan block, and its eigenvalues move by ``(eps ||A||)^{1/m}``
+under rounding. No gain computed in floating point can make ``eig(A - L C)`` return the
+repeated pole to 1e-8 for ``m >= 3``; the centroid of the cluster, however, is as accurate as
+a simple eigenvalue. :class:`ObserverPlacement` reports both.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+import scipy.linalg
+import scipy.optimize
+from numpy.typing import ArrayLike, NDArray
+
+from .models import LinearModel
+from .observability import observability
+
+__all__ = ["ObserverPlacement", "place_observer", "match_poles"]
+
+FloatArray = NDArray[np.float64]
+ComplexArray = NDArray[np.complex128]
+
+
+@dataclass(frozen=True, eq=False)
+class ObserverPlacement:
+    """Result of :func:`place_observer`.
+
+    Parameters
+    ----------
+    gain : ndarray, shape (n, 1)
+        Observer gain ``L``: ``eig(A - L C)`` are the requested poles.
+    requested : ndarray of complex, shape (n,)
+        Requested poles (conjugate pairs made exact), sorted.
+    achieved : ndarray of complex, shape (n,)
+        Eigenvalues of ``A - L C``, paired one-to-one with ``requested``.
+    pole_error : float
+        Largest relative error ``|mean(achieved cluster) - requested| / scale`` over the
+        clusters of equal requested poles, with ``scale = max(|requested|, 1e-300)``; for
+        simple poles this is the plain relative error of each pole.
+    spread : float
+        Largest relative distance of an achieved eigenvalue from its requested pole; equal
+        to ``pole_error`` for simple poles, of order ``eps^{1/m}`` for a pole of
+        multiplicity ``m`` (see the module notes).
+    cond_obsv : float
+        Condition number of the scaled observability matrix (how well the output sees the
+        states; the gain's sensitivity grows with it).
+    cond_eigvec : float
+        Condition number of the eigenvector matrix of ``A - L C`` (the robustness of the
+        placed poles; large for clustered or repeated poles).
+    gain_norm : float
+        2-norm of ``L``.
+    """
+
+    gain: FloatArray
+    requested: ComplexArray
+    achieved: ComplexArray
+    pole_error: float
+    spread: float
+    cond_obsv: float
+    cond_eigvec: float
+    gain_norm: float
+
+
+def _as_poles(poles: ArrayLike, n: int) -> ComplexArray:
+    p = np.atleast_1d(np.asarray(poles, dtype=np.complex128)).ravel()
+    if p.size != n:
+        raise ValueError(f"poles must have {n} entries (one per state), got {p.size}")
+    if not np.all(np.isfinite(p)):
+        raise ValueError("poles must be finite")
+    out = []
+    used = np.zeros(p.size, dtype=bool)
+    scale = max(float(np.max(np.abs(p))), 1e-300)
+    for i, lam in enumerate(p):
+        if used[i]:
+            continue
+        used[i] = True
+        if abs(lam.imag) <= 1e-14 * scale:
+            out.append(complex(lam.real, 0.0))
+            continue
+        cands = [j for j in range(p.size) if not used[j] and abs(p[j] - np.conj(lam)) <= 1e-9 * scale]
+        if not cands:
+            raise ValueError(f"poles: complex pole {lam} has no conjugate; the gain must be real")
+        used[cands[0]] = True
+        out += [complex(lam.real, abs(lam.imag)), complex(lam.real, -abs(lam.imag))]
+    arr = np.array(out, dtype=np.complex128)
+    return arr[np.lexsort((arr.imag, arr.real))]
+
+
+def match_poles(achieved: ArrayLike, requested: ArrayLike) -> ComplexArray:
+    """Reorder ``achieved`` to pair one-to-one with ``requested`` (least total distance).
+
+    Parameters
+    ----------
+    achieved : array_like of complex
+        Computed eigenvalues.
+    requested : array_like of complex
+        Reference poles, same length.
+
+    Returns
+    -------
+    ndarray of complex
+        ``achieved`` permuted so that entry ``i`` is the one paired with ``requested[i]``.
+
+    Raises
+    ------
+    ValueError
+        If the lengths differ.
+    """
+    a = np.asarray(achieved, dtype=np.complex128).ravel()
+    r = np.asarray(requested, dtype=np.complex128).ravel()
+    if a.size != r.size:
+        raise ValueError(f"achieved and requested must have the same length, got {a.size} and {r.size}")
+    cost = np.abs(r[:, None] - a[None, :])
+    rows, cols = scipy.optimize.linear_sum_assignment(cost)
+    out = np.empty_like(a)
+    out[rows] = a[cols]
+    return out
+
+
+def _pole_errors(achieved: ComplexArray, requested: ComplexArray) -> tuple[float, float]:
+    scale = np.maximum(np.abs(requested), 1e-300)
+    spread = float(np.max(np.abs(achieved - requested) / scale)) if requested.size else 0.0
+    err = 0.0
+    done = np.zeros(requested.size, dtype=bool)
+    for i, lam in enumerate(requested):
+        if done[i]:
+            continue
+        same = np.abs(requested - lam) <= 1e-12 * scale[i]
+        done |= same
+        err = max(err, float(abs(np.mean(achieved[same]) - lam) / scale[i]))
+    return err, spread
+
+
+def place_observer(A: ArrayLike, C: ArrayLike, poles: ArrayLike, *, state_names: tuple[str, ...] | None = None,
+                   shift: float | None = None) -> ObserverPlacement:
+    """Observer gain ``L`` with ``eig(A - L C)`` at ``poles``, for a single output.
+
+    Works for continuous (``A`` a state matrix, poles in the left half plane) and discrete
+    (``A = Phi``, poles inside the unit circle) problems alike; repeated and complex poles
+    are accepted.
+
+    Parameters
+    ----------
+    A : array_like, shape (n, n)
+        State (or transition) matrix.
+    C : array_like, shape (1, n) or (n,)
+        Output row.
+    poles : array_like of complex, shape (n,)
+        Desired eigenvalues of ``A - L C``; complex ones in conjugate pairs.
+    state_names : tuple of str, optional
+        State names, used to name an unobservable mode in the error message.
+    shift : float, optional
+        Real shift ``sigma`` applied before placing (``A - sigma I``, ``poles - sigma``);
+        the result is the same in exact arithmetic. Default: the mean of the real parts of
+        ``poles``, which keeps the factors ``(H - lambda I)`` small.
+
+    Returns
+    -------
+    ObserverPlacement
+        Gain, requested and achieved poles, errors and conditioning.
+
+    Raises
+    ------
+    ValueError
+        If shapes do not match, ``C`` has more than one row, a complex pole lacks its
+        conjugate, or ``(A, C)`` is unobservable (the message names the mode, whose
+        eigenvalue no gain can move).
+    """
+    a = np.atleast_2d(np.asarray(A, dtype=np.float64))
+    n = a.shape[0]
+    if a.shape != (n, n):
+        raise ValueError(f"A must be square, got shape {a.shape}")
+    c = np.atleast_2d(np.asarray(C, dtype=np.float64))
+    if c.shape != (1, n):
+        raise ValueError(f"C must be a single output row of shape (1, {n}), got {c.shape}")
+    req = _as_poles(poles, n)
+    report = observability(LinearModel(a, np.zeros((n, 1)), c, np.zeros((1, 1)), None, state_names))
+    if not report.is_observable:
+        mode = report.unobservable[0]
+        raise ValueError(f"(A, C) is unobservable: the {mode.name} (eigenvalue {mode.eigenvalue:.6g}) "
+                         "is invisible to the output, so no gain can move it")
+    sigma = float(np.mean(req.real)) if shift is None else float(shift)
+
+    # Dual controller problem (A^T, C^T) in balanced, shifted, time-scaled coordinates:
+    # Ab = D^-1 (A^T - sigma I) D / alpha, bb = D^-1 C^T.
+    at = a.T - sigma * np.eye(n)
+    _, (dscale, _perm) = scipy.linalg.matrix_balance(at, permute=False, separate=True)
+    ab = at / dscale[:, None] * dscale[None, :]
+    alpha = max(float(np.linalg.norm(ab, 2)), float(np.max(np.abs(req - sigma))), 1e-300)
+    ab = ab / alpha
+    bb = c.ravel() / dscale
+    ps = (req - sigma) / alpha
+
+    # Orthogonal T with T^T bb = beta e1 and T^T Ab T upper Hessenberg (gehrd keeps e1).
+    q, r = scipy.linalg.qr(bb.reshape(n, 1))
+    beta = float(r[0, 0])
+    h, z = scipy.linalg.hessenberg(q.T @ ab @ q, calc_q=True)
+    t = q @ z
+    # Ackermann in Hessenberg form: the controllability matrix [b, Hb, ...] is upper
+    # triangular with last diagonal entry beta * prod(subdiagonal), so only the last row
+    # of p(H) is needed; conjugate pairs are multiplied as one real quadratic.
+    row = np.zeros(n)
+    row[-1] = 1.0
+    i = 0
+    eye = np.eye(n)
+    while i < n:
+        lam = ps[i]
+        if lam.imag != 0.0:
+            row = row @ (h @ h - 2.0 * lam.real * h + abs(lam) ** 2 * eye)
+            i += 2
+        else:
+            row = row @ (h - lam.real * eye)
+            i += 1
+    sub = np.prod(np.diag(h, -1)) if n > 1 else 1.0
+    k_h = row / (beta * sub)
+    k_b = k_h @ t.T  # back to balanced coordinates: Ab - bb k_b has poles ps
+    # Undo the time scale (alpha) and the balancing: L = (k_b D^-1)^T alpha.
+    gain = (alpha * k_b / dscale).reshape(n, 1)
+
+    closed = a - gain @ c
+    w, v = scipy.linalg.eig(closed)
+    achieved = match_poles(w, req)
+    err, spread = _pole_errors(achieved, req)
+    cond_v = float(np.linalg.cond(v))
+    return ObserverPlacement(gain, req, achieved, err, spread, report.cond_scaled, cond_v,
+                             float(np.linalg.norm(gain)))

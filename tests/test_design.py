@@ -1,0 +1,486 @@
+"""Tests of arso.design, arso.lag and arso.kalman.
+
+A small NumPy transcription of docs/runtime.md (DOB, RFOB, linear observer, estimator) lives
+here so that the lag-compensation derivation can be checked against the runtime's equations
+without the compiled extension; the build() tests then check the extension against it.
+"""
+
+from __future__ import annotations
+
+from typing import Any
+
+import numpy as np
+import pytest
+import scipy.linalg
+
+from arso.design import (PAPER_M, DOBParams, ObserverDesign, RFOBParams, design_arso, design_paper_form,
+                         paper_error_matrix, paper_gain_to_state_gain, runtime_model, state_gain_to_paper_gain)
+from arso.discretize import c2d_hold
+from arso.kalman import NoiseModel, kalman_encoder, kalman_gain, kalman_reaction, reaction_noise_variance
+from arso.lag import dob_error_model, design_lag_compensated, lag_model
+from arso.models import LinearModel, MassSpringChain
+from arso.observability import observability
+from arso.place import match_poles
+
+TS = 1e-3
+REL = 1e-8
+
+
+def chain(n: int = 3, damping: float = 0.05) -> MassSpringChain:
+    # Paper's Table I masses and force constant; springs/dampers are not in the paper.
+    return MassSpringChain(0.059, 6.43, [0.019] * n, [100.0] * n, [damping] * n)
+
+
+# --------------------------------------------------------------------------------------
+# NumPy transcription of docs/runtime.md
+
+
+class RefDOB:
+    def __init__(self, p: DOBParams, ts: float) -> None:
+        self.p, self.ts, self.s = p, ts, None
+        m, kf = p.mass, p.force_constant
+        pole = np.exp(-p.bandwidth * ts)
+        q = 1.0 - pole
+        if p.order == 2:
+            self.phi = np.array([[1.0, ts], [0.0, 1.0]])
+            self.gam = kf / m * np.array([ts * ts / 2.0, ts])
+            self.lc = np.array([1.0 - pole * pole, q * q / ts])
+            l1, l2 = 2.0 * q, q * q / ts
+            self.beta = -m * l2 / ts
+            self.gamma = l1 / ts - 1.5 * l2
+        else:
+            self.phi = np.array([[1.0, ts, -ts * ts / (2 * m)], [0.0, 1.0, -ts / m], [0.0, 0.0, 1.0]])
+            self.gam = kf / m * np.array([ts * ts / 2.0, ts, 0.0])
+            a, b, c = 3 * q, 3 * q * q - q**3 / 2, -(q**3)
+            lcs = np.array([a - b - c / 2, b + c, c])
+            self.lc = np.array([lcs[0], lcs[1] / ts, lcs[2] * m / ts**2])
+
+    def step(self, x: float, i_prev: float) -> tuple[float, float]:
+        if self.s is None:
+            self.s = np.zeros(self.p.order)
+            self.s[0] = x
+            return 0.0, 0.0
+        sm = self.phi @ self.s + self.gam * i_prev
+        e = x - sm[0]
+        self.s = sm + self.lc * e
+        if self.p.order == 2:
+            return float(self.s[1] + self.gamma * e), float(self.beta * e)
+        return float(self.s[1]), float(self.s[2])
+
+
+class RefRFOB:
+    def __init__(self, p: RFOBParams, ts: float) -> None:
+        self.p, self.a, self.y = p, np.exp(-p.bandwidth * ts), 0.0
+        self.G = (1.0 - self.a) / (self.a * ts)
+
+    def step(self, d: float, v: float, i_prev: float) -> float:
+        p = self.p
+        sat = np.sign(v) if p.coulomb_velocity == 0.0 else np.clip(v / p.coulomb_velocity, -1.0, 1.0)
+        w = d + p.force_constant_error * i_prev - (p.viscous * v + p.coulomb * sat) + self.G * p.mass_error * v
+        self.y = self.a * self.y + (1.0 - self.a) * w
+        return float(self.y - self.G * p.mass_error * v)
+
+
+class RefObserver:
+    def __init__(self, d: ObserverDesign) -> None:
+        self.d, self.xi = d, None
+
+    def step(self, u: np.ndarray, y: float) -> np.ndarray:
+        d = self.d
+        xm = np.zeros(d.nstates) if self.xi is None else self.xi + d.gamma1 @ u
+        r = y - d.c[0] @ xm - d.d[0] @ u
+        if d.form == "predictor":
+            self.xi = d.phi @ xm + d.gamma0 @ u + d.k[:, 0] * r
+            return xm
+        xp = xm + d.k[:, 0] * r
+        self.xi = d.phi @ xp + d.gamma0 @ u
+        return xp
+
+
+def ref_estimator(design: ObserverDesign, x_a: np.ndarray, i_a: np.ndarray) -> dict[str, np.ndarray]:
+    assert design.dob is not None and design.rfob is not None
+    dob, rfob, obs = RefDOB(design.dob, design.sample_time), RefRFOB(design.rfob, design.sample_time), RefObserver(design)
+    out: dict[str, list[Any]] = {"x_hat": [], "v_a": [], "d": [], "f_reac": []}
+    i_prev = 0.0
+    for x, i in zip(x_a, i_a):
+        v, dh = dob.step(float(x), i_prev)
+        f = rfob.step(dh, v, i_prev)
+        out["x_hat"].append(obs.step(np.array([x, v, i]), f))
+        out["v_a"].append(v)
+        out["d"].append(dh)
+        out["f_reac"].append(f)
+        i_prev = float(i)
+    return {k: np.array(v) for k, v in out.items()}
+
+
+def truth(ch: MassSpringChain, n: int = 1500, seed: int = 0) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """Exact samples of the full chain driven by a held current (a chirp through the resonances)."""
+    full = ch.full_model(outputs=("x_a",))
+    phi, g, _ = c2d_hold(full, TS, "zoh")
+    t = np.arange(n) * TS
+    f = 2.0 + 28.0 * t / t[-1]
+    i_a = 0.2 * np.sin(2 * np.pi * np.cumsum(f) * TS) + 0.05 * np.random.default_rng(seed).standard_normal(n)
+    X = np.zeros((n, full.nstates))
+    x = np.zeros(full.nstates)
+    x[0::2] = 1e-3  # a displaced start, so the estimates start wrong
+    x[1] = 0.02
+    for k in range(n):
+        X[k] = x
+        x = phi @ x + g[:, 0] * i_a[k]
+    return X, i_a, t
+
+
+# --------------------------------------------------------------------------------------
+# Paper form
+
+
+@pytest.mark.parametrize("convention", ["paper", "opposite"])
+@pytest.mark.parametrize("view", ["plant", "full"])
+def test_paper_form_equals_state_form(convention: str, view: str) -> None:
+    ch = chain(3)
+    n = 6 if view == "plant" else 8
+    M = np.random.default_rng(1).uniform(-0.5, 0.5, n)
+    E = paper_error_matrix(ch, M, convention=convention)
+    k, c = (100.0, 0.05) if convention == "paper" else (-100.0, -0.05)
+    obs = 0 if view == "plant" else 2
+    A = ch.plant_model().A if view == "plant" else ch.full_model().A
+    L = np.eye(n)[obs]
+    Mp = paper_gain_to_state_gain(M, c, obs)
+    C = (-k * L - c * L @ A).reshape(1, n)
+    np.testing.assert_allclose(E, A - Mp @ C, rtol=1e-12, atol=1e-12 * np.abs(A).max())
+    # and back
+    np.testing.assert_allclose(state_gain_to_paper_gain(Mp, c, obs).ravel(), M, rtol=1e-14, atol=1e-16)
+
+
+def test_gain_transform_round_trip_numerically() -> None:
+    rng = np.random.default_rng(2)
+    for _ in range(50):
+        M = rng.normal(size=8)
+        c = rng.uniform(0.0, 1.0)
+        if abs(1 - c * M[0]) < 1e-3:
+            continue
+        np.testing.assert_allclose(state_gain_to_paper_gain(paper_gain_to_state_gain(M, c), c).ravel(), M, rtol=1e-12)
+        np.testing.assert_allclose(paper_gain_to_state_gain(state_gain_to_paper_gain(M, c), c).ravel(), M, rtol=1e-12)
+    with pytest.raises(ValueError, match="singular"):
+        paper_gain_to_state_gain([2.0, 0.0], 0.5)
+
+
+def test_paper_M_is_not_hurwitz_for_plausible_springs() -> None:
+    # The paper reports slowest eigenvalues -18.51 +- 1.92i for its M but gives no springs.
+    # With k = 100 N/m, c = 0.05 N s/m on every link the error matrix is unstable under both
+    # sign conventions and both readings of L (x_1 of our order; x_a, the literal
+    # L = [1 0 ... 0] of the actuator-first order; x_1 of the plant-first order).
+    ch = chain(3)
+    worst = {}
+    for conv in ("paper", "opposite"):
+        for label, kw in (("x1", {}), ("literal", {"observed": 0})):
+            e = np.linalg.eigvals(paper_error_matrix(ch, PAPER_M, convention=conv, **kw))
+            worst[(conv, label)] = e.real.max()
+        pf = ch.full_model(order="plant-first")
+        e = np.linalg.eigvals(paper_error_matrix(pf, PAPER_M, stiffness=100.0, damping=0.05, convention=conv))
+        worst[(conv, "plant-first")] = e.real.max()
+        assert not np.any(np.abs(e - (-18.51 + 1.92j)) < 1.0)
+    assert all(v > 0 for v in worst.values())
+    assert worst[("paper", "x1")] == pytest.approx(57.47, abs=0.01)
+    assert worst[("paper", "plant-first")] == pytest.approx(99.59, abs=0.01)
+
+
+@pytest.mark.parametrize("n", [1, 2, 3])
+def test_design_paper_form_places_paper_matrix_poles(n: int) -> None:
+    ch = chain(n)
+    poles = -np.linspace(80.0, 300.0, 2 * n)
+    d = design_paper_form(ch, poles)
+    E = paper_error_matrix(ch, d.M)
+    ach = match_poles(np.linalg.eigvals(E), d.requested_poles)
+    np.testing.assert_allclose(ach, d.requested_poles, rtol=REL)
+    np.testing.assert_allclose(d.achieved_poles, d.requested_poles, rtol=REL)
+    # continuous design + discretisation: runtime error poles at exp(p Ts) exactly
+    for hold in ("zoh", "foh"):
+        dd = d.discretize(TS, hold)
+        z = match_poles(np.linalg.eigvals(dd.error_matrix), np.exp(d.requested_poles * TS))
+        np.testing.assert_allclose(z, np.exp(d.requested_poles * TS), rtol=REL)
+
+
+def test_design_paper_form_full_view() -> None:
+    ch = chain(3)
+    poles = [-150 + 50j, -150 - 50j] + list(-np.linspace(100.0, 300.0, 6))
+    d = design_paper_form(ch, poles, view="full")
+    # The 8-state closed loop is sensitive (eigenvector condition ~1.5e9, |M| ~ 1e5-1e6):
+    # the state-form placement meets 1e-8 (6e-9), but forming (I - cML)^-1 (A + kML) from
+    # the large M costs two more digits, so the paper-form check is at 1e-6.
+    assert d.placement.pole_error < REL
+    np.testing.assert_allclose(d.achieved_poles, d.requested_poles, rtol=1e-6)
+    with pytest.raises(ValueError, match="derivative of the observed position"):
+        design_paper_form(ch, [-100.0] * 8, view="full", observed=1)  # L = v_a: L A is no state
+
+
+# --------------------------------------------------------------------------------------
+# Discrete ARSO
+
+
+@pytest.mark.parametrize("n", [1, 2, 3])
+@pytest.mark.parametrize("form", ["predictor", "current"])
+@pytest.mark.parametrize("hold", ["zoh", "foh"])
+def test_design_arso_poles_and_error_dynamics(n: int, form: str, hold: str) -> None:
+    ch = chain(n)
+    poles = [-200 + 80j, -200 - 80j] + list(-np.linspace(150.0, 350.0, 2 * n - 2))
+    d = design_arso(ch, poles, TS, form, hold)  # type: ignore[arg-type]
+    z = np.exp(np.asarray(poles) * TS)
+    ach = match_poles(np.linalg.eigvals(d.phi - d.predictor_gain @ d.c), z)
+    np.testing.assert_allclose(ach, z, rtol=REL)
+    assert d.k.shape == (2 * n, 1) and d.gamma0.shape == (2 * n, 3) and d.d.shape == (1, 3)
+    assert not np.any(d.gamma0[:, 2]) and (hold == "foh") == bool(np.any(d.gamma1))
+    # Run the runtime's observer equations on data from the same discrete model: the prior
+    # error follows (Phi - K_pred C)^k exactly, whatever the hold.
+    rm = runtime_model(ch, TS, hold)  # type: ignore[arg-type]
+    rng = np.random.default_rng(n)
+    u = np.column_stack([1e-3 * np.cumsum(rng.normal(size=300)) * 0.01, rng.normal(size=300) * 0.01, np.zeros(300)])
+    x0 = rng.normal(size=2 * n) * 1e-3
+    xs, ys = rm.simulate(u, x0)
+    obs = RefObserver(d)
+    est = np.array([obs.step(u[k], ys[k]) for k in range(300)])
+    # predictor: x - x_hat = (Phi - K C)^k x0; current: posterior error
+    # ((I - K C) Phi)^k (I - K C) x0 (the first prior is x0 = 0 against x[0]).
+    ikc = np.eye(2 * n) - d.k @ d.c
+    F = d.error_matrix if form == "predictor" else ikc @ d.phi
+    e = x0.copy() if form == "predictor" else ikc @ x0
+    for k in range(40):
+        np.testing.assert_allclose(xs[k] - est[k], e, atol=1e-9 * np.abs(x0).max())
+        e = F @ e
+
+
+def test_design_arso_options() -> None:
+    ch = chain(2)
+    d = design_arso(ch, np.exp(-np.array([100.0, 200, 300, 400]) * TS), TS, pole_domain="z")
+    np.testing.assert_allclose(np.sort(d.achieved_poles.real), np.sort(np.exp(-np.array([100.0, 200, 300, 400]) * TS)),
+                               rtol=REL)
+    assert d.requested_poles_s is None
+    d = design_arso(ch, [-300.0] * 6, TS, view="full")
+    assert d.nstates == 6 and np.any(d.gamma0[:, 2]) and not np.any(d.gamma1[:, 2])
+    assert d.dob == DOBParams(0.059, 6.43) and d.rfob == RFOBParams()
+    with pytest.raises(ValueError, match="form must be"):
+        design_arso(ch, [-300.0] * 4, TS, "filter")  # type: ignore[arg-type]
+    with pytest.raises(ValueError, match="poles must have 4"):
+        design_arso(ch, [-300.0] * 5, TS)
+    with pytest.raises(ValueError, match="dob must be given"):
+        design_arso(ch.plant_model(), [-300.0] * 4, TS)
+    with pytest.raises(ValueError, match="order"):
+        DOBParams(0.05, 5.0, order=4)
+    with pytest.raises(ValueError, match="viscous"):
+        RFOBParams(viscous=-1.0)
+
+
+# --------------------------------------------------------------------------------------
+# Lag compensation
+
+
+@pytest.mark.parametrize("order", [2, 3])
+def test_dob_error_poles_at_exp_minus_g_ts(order: int) -> None:
+    dm = dob_error_model(DOBParams(0.059, 6.43, 628.0, order), TS)
+    ev = np.linalg.eigvals(dm.jz @ dm.F)
+    # a Jordan block of size 'order': centroid exact, spread ~ eps^(1/order)
+    assert abs(np.mean(ev) - np.exp(-628.0 * TS)) < 1e-12
+    assert np.max(np.abs(ev - np.exp(-628.0 * TS))) < 1e-4
+
+
+@pytest.mark.parametrize("order", [2, 3])
+def test_lag_model_equals_runtime_exactly(order: int) -> None:
+    # Full view: the chain is driven by the held current, so the sampled model is exact and
+    # the augmented model must reproduce the runtime's f_hat to rounding.
+    ch = chain(3)
+    X, i_a, _ = truth(ch)
+    dob = DOBParams(0.059, 6.43, 628.0, order)
+    design = design_arso(ch, [-300.0] * 6, TS, dob=dob)
+    ref = ref_estimator(design, X[:, 0], i_a)
+    lm = lag_model(ch, TS, dob=dob, view="full")
+    z0 = np.zeros(lm.nstates)
+    z0[:8] = X[0]
+    z0[9] = X[0, 1]  # DOB starts with x_hat = x_a[0], v_hat = 0: error [0, v_a[0] (, 0)]
+    u = np.column_stack([np.zeros((len(i_a), 2)), i_a])
+    _, fhat = lm.simulate(u, z0)
+    scale = np.abs(ref["f_reac"]).max()
+    assert scale > 0.05
+    np.testing.assert_allclose(fhat, ref["f_reac"], rtol=0, atol=1e-9 * scale)
+    # the plain (unfiltered) model force is visibly different: the lag is real
+    assert np.abs(X @ ch.reaction_row()[0] - ref["f_reac"]).max() > 0.1 * scale
+
+
+@pytest.mark.parametrize("order", [2, 3])
+def test_lag_model_is_minimal_and_cascade_cancels_at_one(order: int) -> None:
+    ch = chain(2)
+    dob = DOBParams(0.059, 6.43, 628.0, order)
+    m = lag_model(ch, TS, "foh", dob)
+    cas = lag_model(ch, TS, "foh", dob, minimal=False)
+    assert m.nstates == 4 + order + 1 and cas.nstates == m.nstates + 2
+    rep_m = observability(LinearModel(m.phi, m.gamma0, m.c, m.d, TS))
+    rep_c = observability(LinearModel(cas.phi, cas.gamma0, cas.c, cas.d, TS))
+    assert rep_m.is_observable
+    assert rep_c.rank == m.nstates
+    assert [abs(u.eigenvalue - 1.0) < 1e-9 for u in rep_c.unobservable] == [True]
+    for z in (np.exp(1j * w * TS) for w in (5.0, 60.0, 300.0, 1500.0)):
+        h = [r.c @ np.linalg.solve(z * np.eye(r.nstates) - r.phi, r.gamma0 + z * r.gamma1) for r in (m, cas)]
+        np.testing.assert_allclose(h[0], h[1], rtol=1e-9, atol=1e-12 * np.abs(h[1]).max())
+
+
+def test_lag_model_plant_view_tracks_runtime() -> None:
+    # Plant view: inputs x_a and the true v_a with a first-order hold. The augmented model's
+    # f_hat follows the runtime's f_hat closely; the unfiltered model force does not.
+    ch = chain(3)
+    X, i_a, _ = truth(ch)
+    design = design_arso(ch, [-300.0] * 6, TS)
+    ref = ref_estimator(design, X[:, 0], i_a)
+    u = np.column_stack([X[:, 0], X[:, 1], i_a])
+    errs = {}
+    for hold in ("zoh", "foh"):
+        lm = lag_model(ch, TS, hold)
+        z0 = np.zeros(lm.nstates)
+        z0[:6] = X[0, 2:]
+        z0[7] = X[0, 1]
+        _, fhat = lm.simulate(u, z0)
+        errs[hold] = np.abs(fhat - ref["f_reac"])[200:].max()
+    plain = np.abs(X @ ch.reaction_row()[0] - ref["f_reac"])[200:].max()
+    scale = np.abs(ref["f_reac"]).max()
+    assert errs["foh"] < 0.01 * scale
+    assert errs["foh"] < errs["zoh"] < plain
+    assert plain > 0.1 * scale
+
+
+@pytest.mark.parametrize("form", ["predictor", "current"])
+@pytest.mark.parametrize("hold", ["zoh", "foh"])
+def test_design_lag_compensated_places(form: str, hold: str) -> None:
+    ch = chain(3)
+    d = design_lag_compensated(ch, [-250.0 + 50j, -250.0 - 50j, -200.0, -220.0, -240.0, -260.0], TS, form, hold)  # type: ignore[arg-type]
+    assert d.nstates == 9 and d.state_names[-3:] == ("e_x", "e_v", "f_hat")
+    z = np.exp(np.array([-250.0 + 50j, -250.0 - 50j, -200.0, -220.0, -240.0, -260.0, -628.0, -628.0, -628.0]) * TS)
+    # 1e-8 relative, except where the pole's own condition number kappa (balanced
+    # coordinates) makes that unrepresentable in double precision: one rounding of the
+    # closed-loop matrix moves a simple pole by kappa eps ||A||. Here the pole at
+    # exp(-240 Ts) has kappa ~3e7, i.e. a floor of 2.4e-8; the others are below 1e-8.
+    Ab, _ = scipy.linalg.matrix_balance(d.error_matrix, permute=False, separate=True)
+    w, vl, vr = scipy.linalg.eig(Ab, left=True, right=True)
+    kappa = np.linalg.norm(vl, axis=0) * np.linalg.norm(vr, axis=0) / np.abs(np.sum(vl.conj() * vr, axis=0))
+    floor = kappa * np.finfo(float).eps * np.linalg.norm(Ab, 2)
+    order = [int(np.argmin(np.abs(w - a))) for a in match_poles(w, z)]
+    ach = w[order]
+    for lam in np.unique(z):
+        same = z == lam
+        tol = REL * abs(lam) if same.sum() > 1 else max(REL * abs(lam), 2.0 * floor[order][same][0])
+        assert abs(np.mean(ach[same]) - lam) <= tol
+    with pytest.raises(ValueError, match="poles must have 9"):
+        design_lag_compensated(ch, [-100.0] * 7, TS)
+
+
+# --------------------------------------------------------------------------------------
+# Kalman
+
+
+def riccati_residual(d: ObserverDesign, Q: np.ndarray | None = None) -> None:
+    P = d.covariance
+    assert P is not None
+    np.testing.assert_allclose(P, P.T, atol=1e-15 * np.abs(P).max())
+    assert np.linalg.eigvalsh(P).min() > -1e-9 * np.abs(P).max()
+    assert np.abs(d.achieved_poles).max() < 1.0
+
+
+@pytest.mark.parametrize("lag", [False, True])
+@pytest.mark.parametrize("hold", ["zoh", "foh"])
+def test_kalman_reaction(lag: bool, hold: str) -> None:
+    ch = chain(3)
+    dc = kalman_reaction(ch, TS, "current", hold, lag=lag)  # type: ignore[arg-type]
+    dp = kalman_reaction(ch, TS, "predictor", hold, lag=lag)  # type: ignore[arg-type]
+    np.testing.assert_allclose(dp.k, dc.phi @ dc.k, rtol=1e-10, atol=1e-14 * np.abs(dp.k).max())
+    riccati_residual(dc)
+    assert dc.nstates == (9 if lag else 6)
+    assert dc.method == ("kalman-lag-compensated" if lag else "kalman-reaction")
+
+
+def test_kalman_gain_solves_the_riccati_equation() -> None:
+    ch = chain(2)
+    rm = runtime_model(ch, TS, "foh")
+    G = np.zeros((4, 2))
+    G[1, 0] = G[3, 1] = TS / 0.019
+    Q = G @ G.T * 0.05**2
+    R = np.array([[1e-4]])
+    kp, kc, P = kalman_gain(rm.phi, rm.c, Q, R)
+    S = rm.c @ P @ rm.c.T + R
+    lhs = rm.phi @ P @ rm.phi.T - rm.phi @ P @ rm.c.T @ np.linalg.solve(S, rm.c @ P @ rm.phi.T) + Q
+    np.testing.assert_allclose(lhs, P, atol=1e-10 * np.abs(P).max())
+    np.testing.assert_allclose(kp, rm.phi @ kc, rtol=1e-12)
+
+
+@pytest.mark.parametrize("disturbance", [False, True])
+def test_kalman_encoder(disturbance: bool) -> None:
+    ch = chain(3)
+    d = kalman_encoder(ch, TS, disturbance=disturbance)
+    assert d.dob is None and d.rfob is None and d.output == "x_a"
+    assert d.nstates == 8 + int(disturbance)
+    assert not np.any(d.gamma0[:, :2]) and not np.any(d.gamma1) and np.any(d.gamma0[:, 2])
+    riccati_residual(d)
+    if disturbance:
+        # a constant force on the actuator is estimated without bias: run on exact data
+        full = ch.full_model(outputs=("x_a",))
+        phi, g, _ = c2d_hold(LinearModel(full.A, np.hstack([full.B, -np.eye(8)[:, [1]] / 0.059]), full.C,
+                                         np.zeros((1, 2))), TS, "zoh")
+        x = np.zeros(8)
+        obs = RefObserver(d)
+        for k in range(3000):
+            i = 0.1 * np.sin(2 * np.pi * 3 * k * TS)
+            est = obs.step(np.array([0.0, 0.0, i]), x[0])
+            x = phi @ x + g @ np.array([i, 0.2])
+        assert est[-1] == pytest.approx(0.2, rel=1e-3)
+
+
+def test_reaction_noise_variance_monte_carlo() -> None:
+    # A free actuator (f_reac = 0) with encoder quantisation-like noise and current noise:
+    # the variance of the runtime's f_hat equals the lag model's prediction.
+    ch = chain(3)
+    noise = NoiseModel(encoder_resolution=1e-6, current_noise=0.01)
+    pred = reaction_noise_variance(lag_model(ch, TS), noise)
+    rng = np.random.default_rng(5)
+    n = 60000
+    dob, rfob = RefDOB(DOBParams(0.059, 6.43), TS), RefRFOB(RFOBParams(), TS)
+    x, v = 0.0, 0.0
+    f = np.zeros(n)
+    for k in range(n):
+        nx = rng.uniform(-0.5e-6, 0.5e-6)
+        vv, dh = dob.step(x + nx, 0.0)
+        f[k] = rfob.step(dh, vv, 0.0)
+        ni = 0.01 * rng.standard_normal()
+        acc = 6.43 * ni / 0.059
+        x, v = x + TS * v + acc * TS * TS / 2, v + acc * TS
+    assert np.var(f[1000:]) == pytest.approx(pred, rel=0.06)
+
+
+# --------------------------------------------------------------------------------------
+# build(): needs the compiled extension
+
+
+def test_build_estimator_matches_reference() -> None:
+    import arso._core  # noqa: F401  (fails loudly when the extension is not built)
+
+    ch = chain(3)
+    X, i_a, _ = truth(ch, 600)
+    for design in (design_arso(ch, [-300.0] * 6, TS, "current", "foh"),
+                   design_lag_compensated(ch, [-250.0] * 6, TS, "predictor", "zoh",
+                                          dob=DOBParams(0.059, 6.43, order=3)),
+                   kalman_reaction(ch, TS, lag=True)):
+        est = design.build()
+        out = est.run(X[:, 0], i_a)
+        ref = ref_estimator(design, X[:, 0], i_a)
+        for key in ("x_hat", "v_a", "d", "f_reac"):
+            np.testing.assert_allclose(out[key], ref[key], rtol=1e-9, atol=1e-12 * np.abs(ref[key]).max())
+
+
+def test_build_encoder_baseline_is_linear_observer() -> None:
+    import arso._core as core
+
+    ch = chain(2)
+    d = kalman_encoder(ch, TS, "current", disturbance=True)
+    obs = d.build()
+    assert isinstance(obs, core.LinearObserver)
+    X, i_a, _ = truth(ch, 400)
+    u = np.column_stack([X[:, 0], np.zeros(len(i_a)), i_a])
+    out = obs.run(u, X[:, :1])
+    ref = RefObserver(d)
+    expected = np.array([ref.step(u[k], X[k, 0]) for k in range(len(i_a))])
+    np.testing.assert_allclose(out, expected, rtol=1e-9, atol=1e-12 * np.abs(expected).max())

@@ -1,0 +1,175 @@
+"""Tests of arso.discretize against scipy.signal.cont2discrete and against direct integration."""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+import scipy.integrate
+import scipy.signal
+from hypothesis import given, settings
+from hypothesis import strategies as st
+
+from arso.discretize import c2d, c2d_hold, hold_integrals
+from arso.models import LinearModel, MassSpringChain
+
+DT = 1e-3
+CHAIN = MassSpringChain(0.059, 6.43, [0.019] * 3, [100.0] * 3, [0.05] * 3)
+TOL = 1e-12  # relative to the largest entry of the compared matrix
+
+
+def close(a: np.ndarray, b: np.ndarray, tol: float = TOL) -> None:
+    scale = max(float(np.max(np.abs(b))), 1e-300)
+    np.testing.assert_allclose(a, b, rtol=0, atol=tol * scale)
+
+
+MODELS = {
+    "plant": CHAIN.plant_model(),
+    "full": CHAIN.full_model(outputs=("x_a", "f_reac")),
+    "grounded": MassSpringChain(0.05, 5.0, [0.02, 0.03], [300.0, 200.0], [0.1, 0.2], 40.0).plant_model(),
+}
+
+
+@pytest.mark.parametrize("name", list(MODELS))
+@pytest.mark.parametrize("method, scipy_method", [("zoh", "zoh"), ("foh", "foh"), ("tustin", "bilinear")])
+def test_equals_scipy(name: str, method: str, scipy_method: str) -> None:
+    m = MODELS[name]
+    ours = c2d(m, DT, method)
+    ad, bd, cd, dd, _ = scipy.signal.cont2discrete((m.A, m.B, m.C, m.D), DT, method=scipy_method)
+    for a, b in ((ours.A, ad), (ours.B, bd), (ours.C, cd), (ours.D, dd)):
+        close(a, b)
+    assert ours.dt == DT
+
+
+@pytest.mark.parametrize("name", list(MODELS))
+def test_foh_runtime_form_relates_to_scipy_shifted_state(name: str) -> None:
+    # scipy's foh state is xi = x - Gamma1 u: Ad = Phi, Bd = Gamma0 + Phi Gamma1, Dd = D + C Gamma1.
+    m = MODELS[name]
+    phi, g0, g1 = c2d_hold(m, DT, "foh")
+    ad, bd, cd, dd, _ = scipy.signal.cont2discrete((m.A, m.B, m.C, m.D), DT, method="foh")
+    close(phi, ad)
+    close(g0 + phi @ g1, bd)
+    close(cd, m.C)
+    close(m.D + m.C @ g1, dd)
+    # and the zoh matrix is Gamma0 + Gamma1
+    _, bz, _, _, _ = scipy.signal.cont2discrete((m.A, m.B, m.C, m.D), DT, method="zoh")
+    close(g0 + g1, bz)
+    phz, gz0, gz1 = c2d_hold(m, DT, "zoh")
+    close(gz0, bz)
+    assert not np.any(gz1)
+
+
+def test_foh_is_exact_for_ramp_input() -> None:
+    # Integrate x' = A x + B u(t) with u linear between u0 and u1 to 1e-12; compare.
+    m = MODELS["plant"]
+    x0 = np.array([1e-3, -0.1, 2e-3, 0.05, -1e-3, 0.2])
+    u0, u1 = np.array([2e-3, 0.3]), np.array([2.5e-3, 0.1])
+
+    def rhs(t: float, x: np.ndarray) -> np.ndarray:
+        return m.A @ x + m.B @ (u0 + (u1 - u0) * t / DT)
+
+    sol = scipy.integrate.solve_ivp(rhs, (0.0, DT), x0, method="DOP853", rtol=1e-13, atol=1e-16)
+    phi, g0, g1 = c2d_hold(m, DT, "foh")
+    np.testing.assert_allclose(phi @ x0 + g0 @ u0 + g1 @ u1, sol.y[:, -1], rtol=1e-9, atol=1e-14)
+
+
+def test_hold_integrals_match_quadrature() -> None:
+    m = MODELS["plant"]
+    x0 = np.array([1e-3, -0.1, 2e-3, 0.05, -1e-3, 0.2])
+    u0, u1, w = np.array([2e-3, 0.3]), np.array([2.5e-3, 0.1]), np.array([0.4])
+    G = np.zeros((6, 1))
+    G[3, 0] = 1.0 / 0.019
+
+    def rhs(t: float, z: np.ndarray) -> np.ndarray:
+        u = u0 + (u1 - u0) * t / DT
+        x = z[:6]
+        f = m.C @ x + m.D @ u
+        return np.concatenate([m.A @ x + m.B @ u + G @ w, f, [z[6]]])
+
+    sol = scipy.integrate.solve_ivp(rhs, (0.0, DT), np.concatenate([x0, [0.0, 0.0]]), method="DOP853",
+                                    rtol=1e-13, atol=1e-18)
+    h = hold_integrals(m, DT, "foh", zoh_inputs=G)
+    q1 = h["psi1"] @ x0 + h["lam1_0"] @ u0 + h["lam1_1"] @ u1 + h["lw1"] @ w
+    q2 = h["psi2"] @ x0 + h["lam2_0"] @ u0 + h["lam2_1"] @ u1 + h["lw2"] @ w
+    np.testing.assert_allclose(q1, sol.y[6:7, -1], rtol=1e-8)
+    np.testing.assert_allclose(q2, sol.y[7:8, -1], rtol=1e-8)
+    xk = h["phi"] @ x0 + h["gamma0"] @ u0 + h["gamma1"] @ u1 + h["gw"] @ w
+    np.testing.assert_allclose(xk, sol.y[:6, -1], rtol=1e-9, atol=1e-14)
+
+
+def _freqresp(m: LinearModel, z: complex) -> np.ndarray:
+    return m.C @ np.linalg.solve(z * np.eye(m.nstates) - m.A, m.B) + m.D
+
+
+def test_tustin_prewarp_matches_at_prewarp_frequency() -> None:
+    m = MODELS["grounded"].select(inputs=[0])
+    w = 400.0
+    d = c2d(m, DT, "tustin", prewarp=w)
+    hc = m.C @ np.linalg.solve(1j * w * np.eye(m.nstates) - m.A, m.B) + m.D
+    hd = _freqresp(d, np.exp(1j * w * DT))
+    np.testing.assert_allclose(hd, hc, rtol=1e-10)
+    # and plain Tustin does not match there (so the test can fail)
+    plain = _freqresp(c2d(m, DT, "tustin"), np.exp(1j * w * DT))
+    assert abs(plain - hc).max() > 1e-4 * abs(hc).max()
+
+
+def test_matched_poles_zeros_gain() -> None:
+    # Grounded chain, x_a -> f_reac: finite DC gain, relative degree 0 (D != 0).
+    m = MODELS["grounded"].select(inputs=[0])
+    d = c2d(m, DT, "matched")
+    np.testing.assert_allclose(np.sort_complex(d.poles()), np.sort_complex(np.exp(m.poles() * DT)), rtol=1e-10)
+    dc_c = (m.C @ np.linalg.solve(-m.A, m.B) + m.D)[0, 0]
+    dc_d = _freqresp(d, 1.0)[0, 0]
+    assert dc_d == pytest.approx(dc_c, rel=1e-9)
+
+
+def test_matched_against_python_control() -> None:
+    import control
+
+    # Relative degree 1 and finite DC gain: python-control's matched needs no zeros at -1.
+    m = LinearModel([[0.0, 1.0], [-400.0, -4.0]], [[0.0], [1.0]], [[3.0, 1.0]], [[0.0]])
+    ours = c2d(m, DT, "matched")
+    theirs = control.sample_system(control.tf(control.ss(m.A, m.B, m.C, m.D)), DT, method="matched")
+    for z in (1.0, np.exp(1j * 100.0 * DT), np.exp(1j * 900.0 * DT)):
+        np.testing.assert_allclose(_freqresp(ours, z), control.evalfr(theirs, z), rtol=1e-9)
+
+
+def test_matched_integrators_and_zeros_at_minus_one() -> None:
+    # Double integrator with a pole: 1 / (s^2 (s + 50)): three zeros at infinity -> two at z = -1.
+    m = LinearModel([[0, 1, 0], [0, 0, 1], [0, 0, -50.0]], [[0], [0], [1.0]], [[1.0, 0, 0]], [[0.0]])
+    d = c2d(m, DT, "matched")
+    # Expected: g (z + 1)^2 / ((z - 1)^2 (z - e^{-50 dt})), g from s^2 H(s) -> 1/50 at s -> 0
+    # matched by ((z - 1)/dt)^2 H(z) at z -> 1: g * 4 / (1 - e^{-50 dt}) / dt^2 = 1/50.
+    p3 = np.exp(-50.0 * DT)
+    g = DT**2 * (1.0 - p3) / 200.0
+    for z in (np.exp(1j * 10.0 * DT), np.exp(1j * 700.0 * DT), -1.0 + 0j, 0.3 + 0.2j):
+        expected = g * (z + 1.0) ** 2 / ((z - 1.0) ** 2 * (z - p3))
+        np.testing.assert_allclose(_freqresp(d, z)[0, 0], expected, rtol=1e-8, atol=1e-14 * abs(g))
+
+
+def test_errors() -> None:
+    m = MODELS["plant"]
+    with pytest.raises(ValueError, match="SISO"):
+        c2d(m, DT, "matched")
+    with pytest.raises(ValueError, match="method must be"):
+        c2d(m, DT, "euler")
+    with pytest.raises(ValueError, match="prewarp applies"):
+        c2d(m, DT, "zoh", prewarp=10.0)
+    with pytest.raises(ValueError, match="dt must be"):
+        c2d(m, 0.0)
+    with pytest.raises(ValueError, match="continuous"):
+        c2d(c2d(m, DT), DT)
+    with pytest.raises(ValueError, match="hold must be"):
+        c2d_hold(m, DT, "triangle")  # type: ignore[arg-type]
+
+
+@settings(max_examples=25, deadline=None)
+@given(st.integers(1, 3), st.floats(50.0, 3000.0), st.floats(0.0, 2.0), st.floats(1e-4, 5e-3))
+def test_random_chains_equal_scipy(n: int, k: float, c: float, dt: float) -> None:
+    ch = MassSpringChain(0.05, 5.0, [0.02] * n, [k] * n, [c] * n)
+    m = ch.plant_model()
+    for method in ("zoh", "foh"):
+        ours = c2d(m, dt, method)
+        ad, bd, cd, dd, _ = scipy.signal.cont2discrete((m.A, m.B, m.C, m.D), dt, method=method)
+        close(ours.A, ad)
+        close(ours.B, bd)
+        close(ours.D, dd)

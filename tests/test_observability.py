@@ -1,0 +1,103 @@
+"""Tests of arso.observability: the design notes' facts about the chain, and the PBH test."""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+from hypothesis import given, settings
+from hypothesis import strategies as st
+
+from arso.discretize import c2d
+from arso.models import LinearModel, MassSpringChain
+from arso.observability import obsv, observability
+
+PAPER = MassSpringChain(0.059, 6.43, [0.019] * 3, [100.0] * 3, [0.05] * 3)
+
+
+def test_obsv_matches_powers() -> None:
+    A = np.array([[0.0, 1.0], [-3.0, -0.5]])
+    C = np.array([[2.0, 1.0]])
+    np.testing.assert_array_equal(obsv(A, C), np.vstack([C, C @ A]))
+    with pytest.raises(ValueError, match="C must have 2 columns"):
+        obsv(A, np.ones((1, 3)))
+
+
+@pytest.mark.parametrize("n", [1, 2, 3])
+@pytest.mark.parametrize("damping", [0.0, 0.05])
+def test_free_full_chain_rigid_body_invisible_to_reaction_force(n: int, damping: float) -> None:
+    ch = MassSpringChain(0.059, 6.43, [0.019] * n, [100.0] * n, [damping] * n)
+    rep = observability(ch.full_model(outputs=("f_reac",)))
+    assert not rep.is_observable
+    assert rep.rank == 2 * n  # rigid-body position and velocity: a 2-dimensional unobservable subspace
+    assert len(rep.unobservable) == 1
+    mode = rep.unobservable[0]
+    assert mode.name == "rigid-body translation"
+    assert abs(mode.eigenvalue) < 1e-9
+    shape = np.real(mode.shape)
+    np.testing.assert_allclose(shape[0::2], shape[0], rtol=1e-9)  # all positions equal
+    np.testing.assert_allclose(shape[1::2], 0.0, atol=1e-9)  # at rest
+    assert "rigid-body translation" in rep.summary()
+
+
+@pytest.mark.parametrize("n", [1, 2, 3])
+def test_plant_side_and_encoder_views_are_observable(n: int) -> None:
+    ch = MassSpringChain(0.059, 6.43, [0.019] * n, [100.0] * n, [0.05] * n)
+    for model in (ch.plant_model(), ch.full_model(outputs=("x_a",)),
+                  MassSpringChain(0.059, 6.43, [0.019] * n, [100.0] * n, [0.05] * n, 50.0).full_model(
+                      outputs=("f_reac",))):
+        rep = observability(model)
+        assert rep.is_observable and rep.rank == model.nstates and rep.unobservable == ()
+
+
+def test_conditioning_of_three_mass_chain() -> None:
+    # The design notes say ~1e11 for the 3-mass chain; with k = 100 N/m, c = 0.05 N s/m
+    # (the paper gives no springs) the raw plant-side matrix has cond 4.1e10 and the full
+    # system seen by the encoder 1.9e13; scaling time and units brings both to single
+    # digits, so the ill-conditioning is one of units, not of the physics.
+    plant = observability(PAPER.plant_model())
+    assert 1e10 < plant.cond < 1e11
+    assert plant.cond_scaled < 10.0
+    enc = observability(PAPER.full_model(outputs=("x_a",)))
+    assert 1e12 < enc.cond < 1e14
+    assert enc.cond_scaled < 10.0
+
+
+def test_discrete_model_same_verdict() -> None:
+    rep = observability(c2d(PAPER.full_model(outputs=("f_reac",)), 1e-3))
+    assert not rep.is_observable
+    assert rep.unobservable[0].name == "rigid-body translation"
+    assert abs(rep.unobservable[0].eigenvalue - 1.0) < 1e-9
+    assert observability(c2d(PAPER.plant_model(), 1e-3)).is_observable
+
+
+def test_pbh_names_an_oscillatory_mode() -> None:
+    # Two identical decoupled oscillators, output the difference: the common mode is hidden.
+    A = np.zeros((4, 4))
+    A[0, 1] = A[2, 3] = 1.0
+    A[1, 0] = A[3, 2] = -100.0
+    A[1, 1] = A[3, 3] = -1.0
+    C = np.array([[1.0, 0.0, -1.0, 0.0]])
+    # Repeated eigenvalues: no single-output pair can be observable; PBH says which mode.
+    rep = observability(LinearModel(A, np.zeros((4, 1)), C, 0.0, state_names=("x1", "v1", "x2", "v2")))
+    assert not rep.is_observable
+    names = {m.name for m in rep.unobservable}
+    assert all(name.startswith("oscillatory mode (wn 10") for name in names)
+    for m in rep.unobservable:
+        assert abs(C @ m.shape) < 1e-12 and np.allclose(A @ m.shape, m.eigenvalue * m.shape)
+
+
+def test_bad_tol() -> None:
+    with pytest.raises(ValueError, match="tol"):
+        observability(PAPER.plant_model(), tol=2.0)
+
+
+@settings(max_examples=40, deadline=None)
+@given(st.integers(1, 3), st.data())
+def test_random_chains(n: int, data: st.DataObject) -> None:
+    k = data.draw(st.lists(st.floats(20.0, 2000.0), min_size=n, max_size=n))
+    c = data.draw(st.lists(st.floats(0.0, 0.5), min_size=n, max_size=n))
+    m = data.draw(st.lists(st.floats(0.005, 0.2), min_size=n, max_size=n))
+    ch = MassSpringChain(0.06, 6.0, m, k, c)
+    assert observability(ch.plant_model()).is_observable
+    rep = observability(ch.full_model(outputs=("f_reac",)))
+    assert [u.name for u in rep.unobservable] == ["rigid-body translation"]

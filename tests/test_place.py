@@ -1,0 +1,112 @@
+"""Tests of arso.place: repeated, complex, continuous and discrete poles on chains of 1-3 masses."""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+import scipy.linalg
+import scipy.signal
+from hypothesis import given, settings
+from hypothesis import strategies as st
+
+from arso.discretize import c2d_hold
+from arso.models import MassSpringChain
+from arso.place import match_poles, place_observer
+
+DT = 1e-3
+REL = 1e-8  # the issue's tolerance on placed poles
+
+
+def chain(n: int) -> MassSpringChain:
+    return MassSpringChain(0.059, 6.43, [0.019] * n, [100.0] * n, [0.05] * n)
+
+
+def pole_sets(n: int) -> dict[str, list[complex]]:
+    return {
+        "repeated": [-250.0] * n,
+        "distinct": list(-np.linspace(100.0, 400.0, n)),
+        "complex": [-150 + 120j, -150 - 120j] + [-300.0] * (n - 2),
+        "complex-repeated": [-200 + 100j, -200 - 100j] * (n // 2) + [-250.0] * (n % 2),
+    }
+
+
+def check(A: np.ndarray, C: np.ndarray, L: np.ndarray, poles: list[complex], multiplicity: int) -> None:
+    """Independent check: eig(A - L C) paired with the poles; cluster centroids to REL."""
+    req = np.asarray(poles, dtype=complex)
+    ach = match_poles(scipy.linalg.eigvals(A - L @ C), req)
+    for lam in np.unique(req):
+        same = req == lam
+        assert abs(np.mean(ach[same]) - lam) <= REL * abs(lam)
+    # Each eigenvalue of a Jordan block of size m moves by ~(eps kappa)^(1/m); with the
+    # balanced, scaled data kappa stays below ~1e4 here.
+    bound = REL if multiplicity == 1 else (1e-16 * 1e4) ** (1.0 / multiplicity) * 10.0
+    assert np.max(np.abs(ach - req) / np.abs(req)) <= bound
+
+
+@pytest.mark.parametrize("n", [1, 2, 3])
+@pytest.mark.parametrize("view", ["plant", "encoder"])
+@pytest.mark.parametrize("kind", ["repeated", "distinct", "complex", "complex-repeated"])
+@pytest.mark.parametrize("domain", ["continuous", "discrete"])
+def test_achieved_equals_requested(n: int, view: str, kind: str, domain: str) -> None:
+    ch = chain(n)
+    model = ch.plant_model() if view == "plant" else ch.full_model(outputs=("x_a",))
+    poles = pole_sets(model.nstates)[kind]
+    A = model.A
+    if domain == "discrete":
+        A = c2d_hold(model, DT, "zoh")[0]
+        poles = list(np.exp(np.asarray(poles) * DT))
+    res = place_observer(A, model.C, poles)
+    mult = max(int(np.sum(np.isclose(poles, p, rtol=1e-12, atol=0))) for p in poles)
+    check(A, model.C, res.gain, poles, mult)
+    assert res.pole_error <= REL
+    assert res.gain.shape == (model.nstates, 1)
+    assert np.isfinite(res.cond_obsv) and res.cond_eigvec >= 1.0
+
+
+@pytest.mark.parametrize("n", [1, 2, 3])
+def test_distinct_poles_agree_with_scipy(n: int) -> None:
+    model = chain(n).plant_model()
+    poles = -np.linspace(100.0, 400.0, model.nstates)
+    ours = place_observer(model.A, model.C, poles).gain
+    theirs = scipy.signal.place_poles(model.A.T, model.C.T, poles).gain_matrix.T
+    np.testing.assert_allclose(ours, theirs, rtol=1e-6)  # the single-output gain is unique
+
+
+def test_scipy_refuses_what_we_place() -> None:
+    model = chain(2).plant_model()
+    with pytest.raises(ValueError):
+        scipy.signal.place_poles(model.A.T, model.C.T, [-200.0] * 4)
+    assert place_observer(model.A, model.C, [-200.0] * 4).pole_error <= REL
+
+
+def test_unobservable_pair_names_the_mode() -> None:
+    full = chain(2).full_model(outputs=("f_reac",))
+    with pytest.raises(ValueError, match="rigid-body translation"):
+        place_observer(full.A, full.C, [-100.0] * 6, state_names=full.state_names)
+
+
+def test_input_errors() -> None:
+    model = chain(1).plant_model()
+    with pytest.raises(ValueError, match="poles must have 2"):
+        place_observer(model.A, model.C, [-1.0])
+    with pytest.raises(ValueError, match="conjugate"):
+        place_observer(model.A, model.C, [-1.0 + 1j, -2.0])
+    with pytest.raises(ValueError, match="single output row"):
+        place_observer(model.A, np.eye(2), [-1.0, -2.0])
+
+
+@settings(max_examples=40, deadline=None)
+@given(st.integers(1, 3), st.data())
+def test_random_chains_and_poles(n: int, data: st.DataObject) -> None:
+    k = data.draw(st.lists(st.floats(30.0, 1000.0), min_size=n, max_size=n))
+    c = data.draw(st.lists(st.floats(0.0, 0.3), min_size=n, max_size=n))
+    ch = MassSpringChain(0.06, 6.0, [0.02] * n, k, c)
+    model = ch.plant_model()
+    base = data.draw(st.floats(50.0, 800.0))
+    spread = data.draw(st.sampled_from([0.0, 0.2]))
+    poles = list(-base * (1.0 + spread * np.arange(2 * n)))
+    zp = list(np.exp(np.asarray(poles) * DT))
+    phi = c2d_hold(model, DT, "foh")[0]
+    res = place_observer(phi, model.C, zp)
+    mult = 2 * n if spread == 0.0 else 1
+    check(phi, model.C, res.gain, zp, mult)

@@ -496,8 +496,9 @@ class Metrics:
     rms_error_pct : ndarray, shape (m,)
         Per state, the RMS error for ``t ≥ t_eval`` as % of peak-to-peak.
     convergence_time : float
-        First time after which every state's error stays within ``band`` % of its
-        peak-to-peak until the end (``inf`` if it never does), s.
+        First time after which every position error stays within ``band`` % of that
+        position's peak-to-peak until the end (``inf`` if it never does), s. Positions
+        only, like the table's error column (velocity estimates are noisier by nature).
     worst_position_pct : float
         Largest ``max_error_pct`` over the position states.
     t_eval : float
@@ -551,7 +552,7 @@ def metrics(t: FloatArray, truth: FloatArray, estimate: FloatArray, t_eval: floa
     normalised = 100 * err / p2p
     max_pct = np.max(normalised[window], axis=0)
     rms_pct = 100 * np.sqrt(np.mean(err[window] ** 2, axis=0)) / p2p
-    outside = np.any(normalised > band, axis=1)
+    outside = np.any(normalised[:, 0::2] > band, axis=1)
     if not outside.any():
         conv = float(t[0])
     elif outside[-1]:

@@ -1,0 +1,495 @@
+"""Every estimator on the same scenarios, scored the same way.
+
+The methods: the open-loop model (gain zero, the floor), the ARSO in the paper's form
+(continuous design, discretised), the ARSO designed in discrete time, the lag-compensated
+ARSO, the Kalman-tuned lag-compensated ARSO, the identified-then-ARSO, and the two
+estimators people would otherwise use on the same sensors: a steady-state Kalman filter on
+the encoder, with and without an actuator disturbance state.
+"""
+
+from __future__ import annotations
+
+import csv
+import dataclasses
+import io
+import math
+from collections.abc import Callable, Iterable, Sequence
+from dataclasses import dataclass, field
+from typing import Any
+
+import numpy as np
+from numpy.typing import NDArray
+
+from arso.design import DOBParams, ObserverDesign, RFOBParams, design_arso, design_paper_form
+from arso.kalman import NoiseModel, kalman_encoder, kalman_reaction
+from arso.lag import design_lag_compensated
+from arso.models import MassSpringChain
+from arso.simulate import EstimateTrace, Estimator, PositionLoop, Record, Scenario, SimulationResult, simulate
+
+FloatArray = NDArray[np.float64]
+
+__all__ = [
+    "PAPER_SLOWEST_POLES",
+    "modal_poles",
+    "paper_poles",
+    "DesignEstimator",
+    "estimators",
+    "scenario_suite",
+    "ComparisonRow",
+    "Comparison",
+    "compare",
+]
+
+#: The slowest error eigenvalues the paper reports for its observer, rad/s.
+PAPER_SLOWEST_POLES = (-18.51 + 1.92j, -18.51 - 1.92j)
+
+
+def _plant_modes(chain: MassSpringChain) -> NDArray[np.complex128]:
+    """Open-loop plant-side poles (actuator held), slowest mode first."""
+    poles = np.linalg.eigvals(chain.plant_model().A)
+    return poles[np.lexsort((poles.imag, np.abs(poles)))]
+
+
+def modal_poles(chain: MassSpringChain, slowest_real: float = PAPER_SLOWEST_POLES[0].real) -> list[complex]:
+    """Error poles that keep each plant mode's frequency and damp it to a real part of at most ``slowest_real``.
+
+    Moving a lightly damped mode only leftwards needs little gain, so the observer stays
+    robust to model error and to the reaction force observer's lag; every error still
+    decays at least as fast as ``exp(slowest_real t)`` (the paper's −18.51 rad/s).
+
+    Parameters
+    ----------
+    chain : MassSpringChain
+        Nominal set-up.
+    slowest_real : float, optional
+        Largest allowed real part, rad/s (negative).
+
+    Returns
+    -------
+    list of complex
+        ``2N`` continuous poles, rad/s.
+
+    Raises
+    ------
+    ValueError
+        If ``slowest_real`` is not negative.
+    """
+    if not slowest_real < 0:
+        raise ValueError(f"slowest_real must be negative, got {slowest_real}")
+    return [complex(min(p.real, slowest_real), p.imag) for p in _plant_modes(chain)]
+
+
+def paper_poles(chain: MassSpringChain, slowest: Sequence[complex] = PAPER_SLOWEST_POLES, others_real: float = -25.0) -> list[complex]:
+    """Error poles with the paper's slowest pair in place of the slowest plant mode.
+
+    The remaining modes keep their frequency, damped to a real part of at most
+    ``others_real``. This is the paper's specification ("slowest eigenvalues
+    −18.51 ± 1.92i"); note that it moves the first plant mode (about 56 rad/s for the
+    default set-up) to 1.92 rad/s, which takes a large gain.
+
+    Parameters
+    ----------
+    chain : MassSpringChain
+        Nominal set-up.
+    slowest : sequence of two complex, optional
+        The slowest pair, rad/s.
+    others_real : float, optional
+        Largest real part of the other poles, rad/s.
+
+    Returns
+    -------
+    list of complex
+        ``2N`` continuous poles, rad/s.
+
+    Examples
+    --------
+    >>> chain = MassSpringChain(0.059, 6.43, [0.019] * 3, [300.0] * 3, [0.1] * 3)
+    >>> [round(p.real, 2) for p in paper_poles(chain)]
+    [-18.51, -18.51, -25.0, -25.0, -25.0, -25.0]
+    """
+    modes = _plant_modes(chain)
+    return list(slowest) + [complex(min(p.real, others_real), p.imag) for p in modes[len(slowest):]]
+
+
+def _plant_columns(state_names: Sequence[str], nmasses: int) -> list[int]:
+    names = list(state_names)
+    wanted = [f"{s}{j}" for j in range(1, nmasses + 1) for s in ("x", "v")]
+    missing = [w for w in wanted if w not in names]
+    if missing:
+        raise ValueError(f"design states {names} lack plant states {missing}")
+    return [names.index(w) for w in wanted]
+
+
+@dataclass(frozen=True)
+class DesignEstimator:
+    """An :class:`~arso.design.ObserverDesign` run in the Rust runtime on a record.
+
+    Parameters
+    ----------
+    name : str
+        Label in tables and plots.
+    design : ObserverDesign
+        The design (reaction-force output with DOB/RFOB, or encoder output).
+    dtype : {"float64", "float32"}, optional
+        Runtime scalar.
+    """
+
+    name: str
+    design: ObserverDesign
+    dtype: str = "float64"
+
+    def estimate(self, record: Record) -> EstimateTrace:
+        """Runs the runtime on ``record.x_encoder`` and ``record.i_command``.
+
+        Parameters
+        ----------
+        record : Record
+            The simulated experiment.
+
+        Returns
+        -------
+        EstimateTrace
+        """
+        runtime = self.design.build(self.dtype)
+        columns = _plant_columns(self.design.state_names, record.true_chain.nmasses)
+        if self.design.output == "x_a":
+            n = len(record.t)
+            u = np.column_stack([record.x_encoder, np.zeros(n), record.i_command])
+            x_hat = np.asarray(runtime.run(u, record.x_encoder), dtype=float)
+            return EstimateTrace(x_hat[:, columns])
+        out = runtime.run(record.x_encoder, record.i_command)
+        return EstimateTrace(np.asarray(out["x_hat"], dtype=float)[:, columns], np.asarray(out["f_reac"], dtype=float), out["status"])
+
+
+@dataclass(frozen=True)
+class IdentifiedEstimator:
+    """Identify the chain on the (true) set-up from an excitation experiment, then design on it.
+
+    The identification sees only that experiment's encoder and current (its own
+    simulation of the same true plant, with a different seed), as an engineer would.
+
+    Parameters
+    ----------
+    name : str
+        Label.
+    nominal : MassSpringChain
+        Starting point of the fit (the data-sheet values).
+    design : callable
+        ``design(chain) -> ObserverDesign`` applied to the identified chain.
+    identify : callable
+        ``identify(record, nominal) -> MassSpringChain``.
+    """
+
+    name: str
+    nominal: MassSpringChain
+    design: Callable[[MassSpringChain], ObserverDesign]
+    identify: Callable[[Record, MassSpringChain], MassSpringChain]
+
+    def estimate(self, record: Record) -> EstimateTrace:
+        """Identifies on a separate experiment with the record's true plant, then runs the design.
+
+        Parameters
+        ----------
+        record : Record
+            The scenario run to estimate.
+
+        Returns
+        -------
+        EstimateTrace
+        """
+        from arso.simulate import chirp, simulate_plant
+
+        experiment = record.scenario.with_(
+            name="identification", reference=chirp(0.003, 0.5, 60.0, 4.0), duration=4.0, seed=record.scenario.seed + 1000,
+            initial_offset=0.0, mismatch=0.0,
+        )
+        id_record = simulate_plant(record.true_chain, experiment)
+        chain = self.identify(id_record, self.nominal)
+        return DesignEstimator(self.name, self.design(chain)).estimate(record)
+
+
+def _dob_for(chain: MassSpringChain, dob: DOBParams) -> DOBParams:
+    """The DOB settings with the actuator values of ``chain`` (an identified chain has its own)."""
+    return dataclasses.replace(dob, mass=chain.actuator_mass, force_constant=chain.force_constant)
+
+
+def _open_loop(design: ObserverDesign) -> ObserverDesign:
+    return dataclasses.replace(design, method="open-loop", k=np.zeros_like(design.k), requested_poles=None,
+                               achieved_poles=np.linalg.eigvals(design.phi), placement=None)
+
+
+def estimators(
+    chain: MassSpringChain,
+    dt: float = 1e-3,
+    *,
+    slowest_real: float = PAPER_SLOWEST_POLES[0].real,
+    noise: NoiseModel | None = None,
+    dob: DOBParams | None = None,
+    rfob: RFOBParams | None = None,
+    identify: Callable[[Record, MassSpringChain], MassSpringChain] | None = None,
+    include: Iterable[str] | None = None,
+) -> list[Estimator]:
+    """The standard set of estimators for a chain, all designed on its nominal parameters.
+
+    Parameters
+    ----------
+    chain : MassSpringChain
+        Nominal set-up.
+    dt : float, optional
+        Sample time, s.
+    slowest_real : float, optional
+        Largest real part of the pole-placed ARSO variants' error poles (see
+        :func:`modal_poles`; default the paper's −18.51 rad/s). One variant uses the
+        paper's slowest pair itself (:func:`paper_poles`).
+    noise : NoiseModel, optional
+        Noise levels for the Kalman designs.
+    dob, rfob : DOBParams, RFOBParams, optional
+        DOB and RFOB settings (default the paper's 628 rad/s, second-order DOB).
+    identify : callable, optional
+        ``identify(record, nominal) -> MassSpringChain``; adds "identified + ARSO (lag, Kalman)".
+    include : iterable of str, optional
+        Only these names.
+
+    Returns
+    -------
+    list of Estimator
+        In table order.
+    """
+    poles = modal_poles(chain, slowest_real)
+    dob = dob if dob is not None else DOBParams(chain.actuator_mass, chain.force_constant)
+    rfob = rfob if rfob is not None else RFOBParams()
+    filter_poles = [complex(-dob.bandwidth)] * (dob.order + 1)
+
+    def lagged(c: MassSpringChain, p: Sequence[complex]) -> ObserverDesign:
+        return design_lag_compensated(c, list(p) + filter_poles, dt, form="current", hold="foh", dob=_dob_for(c, dob), rfob=rfob)
+
+    def kalman_lag(c: MassSpringChain) -> ObserverDesign:
+        return kalman_reaction(c, dt, form="current", hold="foh", lag=True, noise=noise, dob=_dob_for(c, dob), rfob=rfob)
+
+    plain = design_arso(chain, poles, dt, form="current", hold="foh", dob=dob, rfob=rfob)
+    paper_form = design_paper_form(chain, poles, view="plant").discretize(dt, hold="zoh", form="predictor", dob=dob, rfob=rfob)
+    out: list[Estimator] = [
+        DesignEstimator("open-loop model", _open_loop(plain)),
+        DesignEstimator("ARSO paper form (zoh)", paper_form),
+        DesignEstimator("ARSO discrete (foh)", plain),
+        DesignEstimator("ARSO lag-compensated", lagged(chain, poles)),
+        DesignEstimator("ARSO lag, paper's slowest poles", lagged(chain, paper_poles(chain))),
+        DesignEstimator("ARSO lag + Kalman gain", kalman_lag(chain)),
+        DesignEstimator("Kalman on encoder", kalman_encoder(chain, dt, form="current", noise=noise)),
+        DesignEstimator("Kalman on encoder + disturbance", kalman_encoder(chain, dt, form="current", disturbance=True, noise=noise)),
+    ]
+    if identify is not None:
+        out.insert(6, IdentifiedEstimator("identified + ARSO lag/Kalman", chain, kalman_lag, identify))
+    if include is not None:
+        wanted = list(include)
+        unknown = [w for w in wanted if w not in {e.name for e in out}]
+        if unknown:
+            raise ValueError(f"unknown estimator names {unknown}; choose from {[e.name for e in out]}")
+        out = [e for e in out if e.name in wanted]
+    return out
+
+
+#: Scenario names of :func:`scenario_suite`, in table order.
+SCENARIOS = ("nominal", "mismatch 10%", "friction", "current noise", "initial offset", "combined")
+
+
+def scenario_suite(base: Scenario | None = None, seeds: Sequence[int] = (0, 1, 2), names: Iterable[str] | None = None) -> list[Scenario]:
+    """The comparison scenarios, each with several seeds.
+
+    ``nominal``: the base scenario. ``mismatch 10%``: every physical parameter off by up to
+    ±10% (uniform, seeded). ``friction``: unmodelled viscous (0.5 N s/m) and Coulomb (0.05
+    N) friction on the actuator. ``current noise``: 10 mA rms on the applied current (the
+    level the Kalman designs assume by default).
+    ``initial offset``: the masses start displaced (up to 2 mm) while the estimators start
+    at rest. ``combined``: all of these at once.
+
+    Parameters
+    ----------
+    base : Scenario, optional
+        Motion, duration and sensors shared by all (default :class:`Scenario`).
+    seeds : sequence of int, optional
+        One run per seed per scenario.
+    names : iterable of str, optional
+        Only these scenarios (see ``SCENARIOS``).
+
+    Returns
+    -------
+    list of Scenario
+
+    Raises
+    ------
+    ValueError
+        If a name is unknown.
+    """
+    base = base if base is not None else Scenario()
+    changes: dict[str, dict[str, Any]] = {
+        "nominal": {},
+        "mismatch 10%": {"mismatch": 0.1},
+        "friction": {"viscous_friction": 0.5, "coulomb_friction": 0.05},
+        "current noise": {"current_noise": 0.01},
+        "initial offset": {"initial_offset": 0.002},
+        "combined": {"mismatch": 0.1, "viscous_friction": 0.5, "coulomb_friction": 0.05, "current_noise": 0.01, "initial_offset": 0.002},
+    }
+    selected = list(SCENARIOS) if names is None else list(names)
+    unknown = [n for n in selected if n not in changes]
+    if unknown:
+        raise ValueError(f"unknown scenarios {unknown}; choose from {list(SCENARIOS)}")
+    return [base.with_(name=n, seed=s, **changes[n]) for n in selected for s in seeds]
+
+
+@dataclass(frozen=True)
+class ComparisonRow:
+    """One estimator on one scenario run.
+
+    Attributes
+    ----------
+    method, scenario : str
+        Names.
+    seed : int
+        Scenario seed.
+    worst_position_pct : float
+        Largest position error after ``t_eval``, % of peak-to-peak.
+    worst_velocity_pct : float
+        Largest velocity error after ``t_eval``, % of peak-to-peak.
+    rms_position_pct : float
+        Largest RMS position error after ``t_eval``, % of peak-to-peak.
+    convergence_time : float
+        Time to enter and stay in the convergence band, s.
+    """
+
+    method: str
+    scenario: str
+    seed: int
+    worst_position_pct: float
+    worst_velocity_pct: float
+    rms_position_pct: float
+    convergence_time: float
+
+
+@dataclass(frozen=True)
+class Comparison:
+    """All rows of a comparison, with the per-run results kept for plotting.
+
+    Attributes
+    ----------
+    rows : tuple of ComparisonRow
+        One per (method, scenario, seed).
+    results : tuple of SimulationResult
+        One per scenario run.
+    """
+
+    rows: tuple[ComparisonRow, ...]
+    results: tuple[SimulationResult, ...] = field(repr=False, default=())
+
+    @property
+    def methods(self) -> list[str]:
+        """Method names in first-seen order."""
+        return list(dict.fromkeys(r.method for r in self.rows))
+
+    @property
+    def scenarios(self) -> list[str]:
+        """Scenario names in first-seen order."""
+        return list(dict.fromkeys(r.scenario for r in self.rows))
+
+    def summary(self) -> dict[tuple[str, str], tuple[float, float]]:
+        """Per (method, scenario): the worst position error over seeds (%) and the worst convergence time (s).
+
+        Returns
+        -------
+        dict
+            ``{(method, scenario): (worst_position_pct, convergence_time)}``.
+        """
+        out: dict[tuple[str, str], tuple[float, float]] = {}
+        for r in self.rows:
+            key = (r.method, r.scenario)
+            pos, conv = out.get(key, (-math.inf, -math.inf))
+            out[key] = (max(pos, r.worst_position_pct), max(conv, r.convergence_time))
+        return out
+
+    def to_markdown(self) -> str:
+        """The method × scenario table: worst position error % p2p / convergence time (s).
+
+        Returns
+        -------
+        str
+            A Markdown table.
+        """
+        s = self.summary()
+        head = "| method | " + " | ".join(self.scenarios) + " |"
+        rule = "|---|" + "---|" * len(self.scenarios)
+        lines = [head, rule]
+        for m in self.methods:
+            cells = [_cell(*s[(m, sc)]) for sc in self.scenarios]
+            lines.append(f"| {m} | " + " | ".join(cells) + " |")
+        return "\n".join(lines) + "\n"
+
+    def to_csv(self) -> str:
+        """Every row as CSV (one line per method, scenario and seed).
+
+        Returns
+        -------
+        str
+        """
+        buf = io.StringIO()
+        writer = csv.writer(buf)
+        names = [f.name for f in dataclasses.fields(ComparisonRow)]
+        writer.writerow(names)
+        for r in self.rows:
+            writer.writerow([getattr(r, n) for n in names])
+        return buf.getvalue()
+
+
+def _cell(pos: float, conv: float) -> str:
+    if not math.isfinite(pos) or pos > 1e4:
+        return "diverges"
+    c = "never" if not math.isfinite(conv) else f"{conv:.2f} s"
+    return f"{pos:.2f}% / {c}"
+
+
+def compare(
+    chain: MassSpringChain,
+    scenarios: Sequence[Scenario],
+    methods: Sequence[Estimator],
+    *,
+    loop: PositionLoop | None = None,
+    t_eval: float = 0.5,
+    band: float = 5.0,
+    progress: bool = False,
+) -> Comparison:
+    """Runs every method on every scenario.
+
+    Parameters
+    ----------
+    chain : MassSpringChain
+        Nominal set-up.
+    scenarios : sequence of Scenario
+        The runs (see :func:`scenario_suite`).
+    methods : sequence of Estimator
+        The estimators (see :func:`estimators`).
+    loop : PositionLoop, optional
+        Position controller.
+    t_eval : float, optional
+        Start of the error window, s.
+    band : float, optional
+        Convergence band, % of peak-to-peak.
+    progress : bool, optional
+        Show a progress bar (tqdm) on standard error.
+
+    Returns
+    -------
+    Comparison
+    """
+    iterator: Iterable[Scenario] = scenarios
+    if progress:
+        from tqdm import tqdm
+
+        iterator = tqdm(scenarios, desc="scenarios", unit="run")
+    rows: list[ComparisonRow] = []
+    results: list[SimulationResult] = []
+    for sc in iterator:
+        res = simulate(chain, methods, sc, loop, t_eval, band)
+        results.append(res)
+        for name, m in res.metrics.items():
+            rows.append(ComparisonRow(name, sc.name, sc.seed, m.worst_position_pct, float(np.max(m.max_error_pct[1::2])),
+                                      float(np.max(m.rms_error_pct[0::2])), m.convergence_time))
+    return Comparison(tuple(rows), tuple(results))

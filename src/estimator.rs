@@ -159,17 +159,6 @@ impl<T: RealField + Copy, const NX: usize> EstimatorState<T, NX> {
     pub(crate) fn estimate_slice(&self) -> &[T] {
         self.estimate.as_slice()
     }
-
-    /// Whether every value that feeds the next step is finite.
-    fn is_finite(&self) -> bool {
-        self.dob.is_finite()
-            && self.rfob.is_finite()
-            && self.observer.is_finite()
-            && self.estimate.iter().all(|v| v.is_finite())
-            && self.velocity.is_finite()
-            && self.disturbance.is_finite()
-            && self.reaction_force.is_finite()
-    }
 }
 
 impl<T: RealField + Copy, const NX: usize> EstimatorGains<T, NX> {
@@ -285,28 +274,39 @@ impl<T: RealField + Copy, const NX: usize> EstimatorGains<T, NX> {
             Some(bounds) => bounds.clamp(x_a, i_a),
             None => (x_a, i_a, false),
         };
-        // Work on a copy and commit only a finite result, so nothing bad reaches the state.
-        let mut next = *state;
+        // Work on copies of the block states and commit only a finite result, so nothing
+        // bad reaches the state (copying the whole state instead costs ~40 ns a step).
+        let (mut dob_state, mut rfob_state) = (state.dob, state.rfob);
         let i_prev = state.previous_current;
-        let dob = self.dob.step(&mut next.dob, x_a, i_prev);
-        let force = self.rfob.step(&mut next.rfob, dob.disturbance, dob.velocity, i_prev);
+        let dob = self.dob.step(&mut dob_state, x_a, i_prev);
+        let force = self.rfob.step(&mut rfob_state, dob.disturbance, dob.velocity, i_prev);
         let u = Vector3::new(x_a, dob.velocity, i_a);
-        next.estimate = self.observer.step(&mut next.observer, &u, &Vector1::new(force));
-        next.velocity = dob.velocity;
-        next.disturbance = dob.disturbance;
-        next.reaction_force = force;
-        next.previous_current = i_a;
-        if !next.is_finite() {
+        let (estimate, next) = self.observer.advance(&state.observer, &u, &Vector1::new(force));
+        let finite = dob_state.is_finite()
+            && rfob_state.is_finite()
+            && next.iter().all(|v| v.is_finite())
+            && estimate.iter().all(|v| v.is_finite())
+            && dob.velocity.is_finite()
+            && dob.disturbance.is_finite()
+            && force.is_finite();
+        if !finite {
             return Self::reject(state, Status::RejectedState);
         }
-        next.status = if clamped {
-            next.clamped = next.clamped.saturating_add(1);
+        state.dob = dob_state;
+        state.rfob = rfob_state;
+        state.observer.commit(next);
+        state.estimate = estimate;
+        state.velocity = dob.velocity;
+        state.disturbance = dob.disturbance;
+        state.reaction_force = force;
+        state.previous_current = i_a;
+        state.status = if clamped {
+            state.clamped = state.clamped.saturating_add(1);
             Status::Clamped
         } else {
             Status::Accepted
         };
-        *state = next;
-        next.status
+        state.status
     }
 
     fn reject(state: &mut EstimatorState<T, NX>, status: Status) -> Status {

@@ -27,10 +27,11 @@
 //!   0.01 N of noise on `f̂_reac`; the error matrix `Φ (I − K C)` is checked to have
 //!   spectral radius < 1.
 //! * **Input sequences.** The full system simulated (same exact discretisation) under a
-//!   current of three sines (3, 17 and 61 Hz, 0.6 A peak), with `x_a` quantised to a 1 µm
-//!   encoder; for the bare observer, the plant side driven by an `x_a` of two sines with its
-//!   exact velocity, and the resulting `f_reac`. Both are cyclic tables of `SEQUENCE_LEN`
-//!   samples, so the per-step overhead of the driver is one indexed load.
+//!   current of three sines (3, 17 and 61 Hz, 60 mA peak, a few mm of motion), with `x_a`
+//!   quantised to a 1 µm encoder; for the bare observer, the plant side driven by an `x_a`
+//!   of two sines with its exact velocity, and the resulting `f_reac`. Both are cyclic
+//!   tables of `SEQUENCE_LEN` samples, so the per-step overhead of the driver is one
+//!   indexed load.
 #![allow(dead_code)]
 
 use arso::nalgebra::{self, DMatrix, RealField, SMatrix, SVector};
@@ -302,7 +303,7 @@ pub fn drive_sequence<T: RealField + Copy>() -> Vec<(T, T)> {
         .map(|k| {
             let t = k as f64 * TS;
             let tau = core::f64::consts::TAU;
-            let i_a = 0.4 * (tau * 3.0 * t).sin() + 0.15 * (tau * 17.0 * t).sin() + 0.05 * (tau * 61.0 * t).sin();
+            let i_a = 0.04 * (tau * 3.0 * t).sin() + 0.015 * (tau * 17.0 * t).sin() + 0.005 * (tau * 61.0 * t).sin();
             let x_a = (x[(0, 0)] / 1e-6).round() * 1e-6; // 1 µm encoder
             x = &phi * &x + &gamma * i_a;
             (nalgebra::convert(x_a), nalgebra::convert(i_a))

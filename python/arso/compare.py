@@ -290,17 +290,17 @@ def estimators(
 
 
 #: Scenario names of :func:`scenario_suite`, in table order.
-SCENARIOS = ("nominal", "mismatch 10%", "friction", "current noise", "initial offset", "combined")
+SCENARIOS = ("nominal", "mismatch", "friction", "noise", "offset", "combined")
 
 
 def scenario_suite(base: Scenario | None = None, seeds: Sequence[int] = (0, 1, 2), names: Iterable[str] | None = None) -> list[Scenario]:
     """The comparison scenarios, each with several seeds.
 
-    ``nominal``: the base scenario. ``mismatch 10%``: every physical parameter off by up to
+    ``nominal``: the base scenario. ``mismatch``: every physical parameter off by up to
     ±10% (uniform, seeded). ``friction``: unmodelled viscous (0.5 N s/m) and Coulomb (0.05
-    N) friction on the actuator. ``current noise``: 10 mA rms on the applied current (the
+    N) friction on the actuator. ``noise``: 10 mA rms on the applied current (the
     level the Kalman designs assume by default).
-    ``initial offset``: the masses start displaced (up to 2 mm) while the estimators start
+    ``offset``: the masses start displaced (up to 2 mm) while the estimators start
     at rest. ``combined``: all of these at once.
 
     Parameters
@@ -324,10 +324,10 @@ def scenario_suite(base: Scenario | None = None, seeds: Sequence[int] = (0, 1, 2
     base = base if base is not None else Scenario()
     changes: dict[str, dict[str, Any]] = {
         "nominal": {},
-        "mismatch 10%": {"mismatch": 0.1},
+        "mismatch": {"mismatch": 0.1},
         "friction": {"viscous_friction": 0.5, "coulomb_friction": 0.05},
-        "current noise": {"current_noise": 0.01},
-        "initial offset": {"initial_offset": 0.002},
+        "noise": {"current_noise": 0.01},
+        "offset": {"initial_offset": 0.002},
         "combined": {"mismatch": 0.1, "viscous_friction": 0.5, "coulomb_friction": 0.05, "current_noise": 0.01, "initial_offset": 0.002},
     }
     selected = list(SCENARIOS) if names is None else list(names)
@@ -455,6 +455,7 @@ def compare(
     t_eval: float = 0.5,
     band: float = 5.0,
     progress: bool = False,
+    on_run: Callable[[], None] | None = None,
 ) -> Comparison:
     """Runs every method on every scenario.
 
@@ -474,6 +475,8 @@ def compare(
         Convergence band, % of peak-to-peak.
     progress : bool, optional
         Show a progress bar (tqdm) on standard error.
+    on_run : callable, optional
+        Called after each scenario run (for a caller's own progress display).
 
     Returns
     -------
@@ -489,6 +492,8 @@ def compare(
     for sc in iterator:
         res = simulate(chain, methods, sc, loop, t_eval, band)
         results.append(res)
+        if on_run is not None:
+            on_run()
         for name, m in res.metrics.items():
             rows.append(ComparisonRow(name, sc.name, sc.seed, m.worst_position_pct, float(np.max(m.max_error_pct[1::2])),
                                       float(np.max(m.rms_error_pct[0::2])), m.convergence_time))

@@ -1,0 +1,98 @@
+# arso: developer entry points.
+#
+# Rust side: rust-test, nostd, firmware, bench-build, bench, callgrind, sizes.
+# Python side (venv, develop, pytest, paper) and the umbrella `test`: see the section below.
+
+VENV ?= .venv
+PY = $(VENV)/bin/python
+CARGO ?= cargo
+
+# The C compiler for the firmware host test (gcc unless CC is set explicitly).
+ifeq ($(origin CC),default)
+CC = gcc
+endif
+CFLAGS ?= -std=c11 -O2 -Wall -Wextra -Werror -pedantic
+# libm for the test's own sinf/cosf; the Rust staticlib itself needs no system library.
+LDLIBS ?= -lm
+
+FIRMWARE_DIR := examples/firmware
+FIRMWARE_MANIFEST := $(FIRMWARE_DIR)/Cargo.toml
+FIRMWARE_LIB := $(FIRMWARE_DIR)/target/release/libarso_firmware.a
+FIRMWARE_TEST := $(FIRMWARE_DIR)/target/test_firmware
+
+# Step counts whose difference gives instructions per step under callgrind.
+CALLGRIND_N1 ?= 10000
+CALLGRIND_N2 ?= 110000
+
+.PHONY: rust-test nostd firmware bench-build bench callgrind sizes
+
+# --- Python and umbrella targets ------------------------------------------------------------
+
+PYTHON ?= python3
+STAMP := $(VENV)/.requirements-installed
+
+.PHONY: test venv develop pytest typecheck paper
+
+# Everything CI runs: Rust tests, the no_std and firmware builds, the benches built, the
+# Python package built into $(VENV) and its tests and type check.
+test: rust-test nostd firmware bench-build pytest typecheck
+
+# $(VENV) with the pinned requirements (re-made when they change).
+venv: $(STAMP)
+$(STAMP): requirements.txt requirements-dev.txt
+	$(PYTHON) -m venv $(VENV)
+	$(PY) -m pip install --quiet --disable-pip-version-check -r requirements-dev.txt
+	touch $@
+
+# Build the extension (release) and install the package, editable, into $(VENV).
+develop: venv
+	VIRTUAL_ENV=$(abspath $(VENV)) $(VENV)/bin/maturin develop --release --quiet
+
+pytest: develop
+	$(PY) -m pytest
+
+typecheck: develop
+	$(PY) -m mypy python/arso
+
+# The paper's experiment in simulation: figures, tables and report in out/paper.
+paper: develop
+	$(VENV)/bin/arso paper --out out/paper
+
+# --- Rust ----------------------------------------------------------------------------------
+
+# Unit, integration, property and allocation tests, examples and benches built and run once
+# in test mode; then the doctests (not part of --all-targets).
+rust-test:
+	$(CARGO) test --all-targets
+	$(CARGO) test --doc
+
+# The core with neither std nor alloc.
+nostd:
+	$(CARGO) build --no-default-features --lib
+
+# The #![no_std] staticlib (debug: proves no std is linked, since the crate defines its own
+# panic handler; release: what firmware links), then the C host test against the release
+# archive. (The debug archive is not linked: on a host target the prebuilt `core` carries
+# unwinding references to `rust_eh_personality` that only the optimised LTO build drops;
+# embedded targets' `core` is built with panic=abort and has none.)
+firmware:
+	$(CARGO) build --manifest-path $(FIRMWARE_MANIFEST) --locked
+	$(CARGO) build --manifest-path $(FIRMWARE_MANIFEST) --locked --release
+	$(CC) $(CFLAGS) -I$(FIRMWARE_DIR)/include $(FIRMWARE_DIR)/c/test_firmware.c $(FIRMWARE_LIB) $(LDLIBS) \
+		-o $(FIRMWARE_TEST)
+	./$(FIRMWARE_TEST)
+
+bench-build:
+	$(CARGO) bench --no-run
+
+# Criterion benches (about a minute: 0.5 s warm-up and 2 s measurement each).
+bench:
+	$(CARGO) bench
+
+# Instructions per step of the 8-state f32 estimator (valgrind).
+callgrind:
+	bash benches/callgrind.sh $(CALLGRIND_N1) $(CALLGRIND_N2)
+
+# size_of the 8-state f32 estimator types (and f64 / 6 states for comparison).
+sizes:
+	$(CARGO) run --release --quiet --example sizes

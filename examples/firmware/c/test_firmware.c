@@ -1,0 +1,242 @@
+/*
+ * Host test of the firmware example: links libarso_firmware.a through include/arso.h.
+ *
+ *   cc -std=c11 -Wall -Wextra -Werror -Iexamples/firmware/include \
+ *      examples/firmware/c/test_firmware.c examples/firmware/target/release/libarso_firmware.a -lm
+ *
+ * Checks the error codes, the row-major matrix layout (against an open-loop reference
+ * computed here), the rejection of NaN/infinite samples with the state left exactly as it
+ * was, clamping, the intermediate signals and reset. Exits non-zero on any failure.
+ */
+#include <math.h>
+#include <stdio.h>
+#include <string.h>
+
+#include "arso.h"
+
+static int passed = 0;
+static int failed = 0;
+
+#define CHECK(cond)                                                                                                    \
+    do {                                                                                                               \
+        if (cond) {                                                                                                    \
+            passed++;                                                                                                  \
+        } else {                                                                                                       \
+            failed++;                                                                                                  \
+            fprintf(stderr, "%s:%d: check failed: %s\n", __FILE__, __LINE__, #cond);                                   \
+        }                                                                                                              \
+    } while (0)
+
+#define NX ARSO_NX
+#define NU ARSO_NU
+#define TS 1e-3f
+#define PI 3.14159265358979f
+
+/* Row-major matrices of a simple valid design. */
+static float phi[NX * NX];
+static float gamma0[NX * NU];
+static float gamma1[NX * NU];
+static float c_row[NX];
+static float d_row[NU];
+static float k_open[NX];   /* zero gain: open loop */
+static float k_closed[NX]; /* small gain: closed loop */
+
+static const arso_dob_params_t dob = {0.059f, 6.43f, 628.0f, TS, 2};
+static const arso_rfob_params_t rfob = {628.0f, TS, 0.0f, 0.0f, 0.0f, 0.0f, 0.0f};
+
+static void make_design(void) {
+    memset(phi, 0, sizeof phi);
+    /* Block-diagonal rotation-and-decay 2x2 blocks (spectral radius 0.99) ... */
+    for (int b = 0; b < NX / 2; b++) {
+        float r = 0.99f, th = 0.05f * (float)(b + 1);
+        int i = 2 * b;
+        phi[i * NX + i] = r * cosf(th);
+        phi[i * NX + i + 1] = r * sinf(th);
+        phi[(i + 1) * NX + i] = -r * sinf(th);
+        phi[(i + 1) * NX + i + 1] = r * cosf(th);
+    }
+    /* ... and a strictly upper coupling (row 0, column 2), so a transposed read shows. */
+    phi[0 * NX + 2] = 0.05f;
+    /* Inputs: x_a (column 0) through both hold terms, i_a (column 2) through gamma0. Column 1
+     * (the DOB's velocity) is left out so the open-loop reference below needs no DOB. */
+    for (int r = 0; r < NX; r++) {
+        gamma0[r * NU + 0] = 0.01f * (float)(r + 1);
+        gamma0[r * NU + 1] = 0.0f;
+        gamma0[r * NU + 2] = 0.002f * (float)(NX - r);
+        gamma1[r * NU + 0] = 0.005f * (float)(r % 3);
+        gamma1[r * NU + 1] = 0.0f;
+        gamma1[r * NU + 2] = 0.0f;
+        c_row[r] = (r == 0) ? 1.0f : (r == 2 ? 0.5f : 0.0f);
+        k_open[r] = 0.0f;
+        k_closed[r] = (r < 4) ? 0.01f : 0.0f;
+    }
+    d_row[0] = 0.0f;
+    d_row[1] = 0.0f;
+    d_row[2] = 0.0f;
+}
+
+static float x_a_at(int k) { return 1e-3f * sinf(2.0f * PI * 5.0f * (float)k * TS); }
+static float i_a_at(int k) { return 0.05f * sinf(2.0f * PI * 3.0f * (float)k * TS + 0.3f); }
+
+static int init_closed(const arso_bounds_t *bounds) {
+    return arso_init(phi, gamma0, gamma1, c_row, d_row, k_closed, ARSO_FORM_CURRENT, &dob, &rfob, bounds);
+}
+
+static int all_finite(const float *x) {
+    for (int i = 0; i < NX; i++) {
+        if (!isfinite(x[i])) return 0;
+    }
+    return 1;
+}
+
+static void test_before_init(void) {
+    float x[NX];
+    CHECK(arso_step(0.0f, 0.0f, x) == ARSO_ERR_NOT_INITIALISED);
+    CHECK(arso_rejected() == 0);
+    CHECK(arso_reset() == ARSO_ERR_NOT_INITIALISED);
+    float v, d, f;
+    CHECK(arso_signals(&v, &d, &f) == ARSO_ERR_NOT_INITIALISED);
+    CHECK(arso_footprint() > sizeof(float) * NX * NX);
+}
+
+static void test_init_errors(void) {
+    arso_dob_params_t bad_dob = dob;
+    arso_rfob_params_t bad_rfob = rfob;
+    arso_bounds_t bad_bounds = {0.1f, -0.1f, -1.0f, 1.0f};
+
+    CHECK(arso_init(NULL, gamma0, gamma1, c_row, d_row, k_closed, 1, &dob, &rfob, NULL) == ARSO_ERR_NULL);
+    CHECK(arso_init(phi, gamma0, gamma1, c_row, d_row, NULL, 1, &dob, &rfob, NULL) == ARSO_ERR_NULL);
+    CHECK(arso_init(phi, gamma0, gamma1, c_row, d_row, k_closed, 1, NULL, &rfob, NULL) == ARSO_ERR_NULL);
+    CHECK(arso_init(phi, gamma0, gamma1, c_row, d_row, k_closed, 2, &dob, &rfob, NULL) == ARSO_ERR_INVALID_ARGUMENT);
+
+    float saved = phi[5 * NX + 3];
+    phi[5 * NX + 3] = NAN;
+    CHECK(init_closed(NULL) == ARSO_ERR_NON_FINITE);
+    phi[5 * NX + 3] = saved;
+
+    bad_dob.mass = -0.059f;
+    CHECK(arso_init(phi, gamma0, gamma1, c_row, d_row, k_closed, 1, &bad_dob, &rfob, NULL) == ARSO_ERR_NOT_POSITIVE);
+    bad_dob = dob;
+    bad_dob.order = 4;
+    CHECK(arso_init(phi, gamma0, gamma1, c_row, d_row, k_closed, 1, &bad_dob, &rfob, NULL) ==
+          ARSO_ERR_INVALID_ARGUMENT);
+    bad_rfob.viscous = -1.0f;
+    CHECK(arso_init(phi, gamma0, gamma1, c_row, d_row, k_closed, 1, &dob, &bad_rfob, NULL) == ARSO_ERR_NEGATIVE);
+    CHECK(init_closed(&bad_bounds) == ARSO_ERR_INVALID_BOUNDS);
+
+    /* None of the failures configured anything. */
+    float x[NX];
+    CHECK(arso_step(0.0f, 0.0f, x) == ARSO_ERR_NOT_INITIALISED);
+}
+
+/* K = 0: the estimate is the model alone, x[k+1] = phi x + gamma0 u[k] + gamma1 u[k+1], which
+ * this file computes itself (in double) from the same row-major arrays. */
+static void test_open_loop_layout(void) {
+    CHECK(arso_init(phi, gamma0, gamma1, c_row, d_row, k_open, ARSO_FORM_CURRENT, &dob, &rfob, NULL) == ARSO_OK);
+    double xi[NX] = {0};
+    double worst = 0.0, scale = 0.0;
+    for (int k = 0; k < 500; k++) {
+        float x_a = x_a_at(k), i_a = i_a_at(k);
+        double u[NU] = {x_a, 0.0, i_a};
+        double x_ref[NX];
+        for (int r = 0; r < NX; r++) {
+            double g1u = 0.0;
+            for (int j = 0; j < NU; j++) g1u += (double)gamma1[r * NU + j] * u[j];
+            x_ref[r] = (k == 0) ? 0.0 : xi[r] + g1u; /* first sample: the initial estimate */
+        }
+        for (int r = 0; r < NX; r++) {
+            double acc = 0.0;
+            for (int j = 0; j < NX; j++) acc += (double)phi[r * NX + j] * x_ref[j];
+            for (int j = 0; j < NU; j++) acc += (double)gamma0[r * NU + j] * u[j];
+            xi[r] = acc;
+        }
+        float x[NX];
+        int status = arso_step(x_a, i_a, x);
+        CHECK(status == ARSO_STATUS_ACCEPTED);
+        for (int r = 0; r < NX; r++) {
+            double err = fabs((double)x[r] - x_ref[r]);
+            if (err > worst) worst = err;
+            if (fabs(x_ref[r]) > scale) scale = fabs(x_ref[r]);
+        }
+    }
+    printf("open loop: max |x_hat - reference| = %.3g (reference up to %.3g)\n", worst, scale);
+    CHECK(scale > 1e-3);          /* the reference really moved */
+    CHECK(worst <= 1e-5 * scale); /* f32 rounding only: a layout error would be O(scale) */
+}
+
+/* Runs `n` steps from sample `first`; returns the last status, writes the last estimate. */
+static int run(int first, int n, float *x) {
+    int status = 0;
+    for (int k = first; k < first + n; k++) {
+        status = arso_step(x_a_at(k), i_a_at(k), x);
+        if (status != ARSO_STATUS_ACCEPTED) return status;
+    }
+    return status;
+}
+
+static void test_rejection(void) {
+    float x[NX], before[NX], after[NX], reference[NX];
+
+    /* Reference: 1500 clean samples. */
+    CHECK(init_closed(NULL) == ARSO_OK);
+    CHECK(run(0, 1500, reference) == ARSO_STATUS_ACCEPTED);
+    CHECK(all_finite(reference));
+
+    /* Same samples with a NaN encoder reading and an infinite current after the first 1000. */
+    CHECK(init_closed(NULL) == ARSO_OK); /* re-init starts from zero and resets the counters */
+    CHECK(arso_rejected() == 0);
+    CHECK(run(0, 1000, before) == ARSO_STATUS_ACCEPTED);
+    float v0, d0, f0, v1, d1, f1;
+    CHECK(arso_signals(&v0, &d0, &f0) == ARSO_OK);
+    CHECK(isfinite(v0) && isfinite(d0) && isfinite(f0));
+
+    CHECK(arso_step(NAN, i_a_at(1000), x) == ARSO_STATUS_REJECTED_INPUT);
+    CHECK(memcmp(x, before, sizeof x) == 0); /* the last estimate is returned */
+    CHECK(arso_rejected() == 1);
+    CHECK(arso_step(x_a_at(1000), INFINITY, x) == ARSO_STATUS_REJECTED_INPUT);
+    CHECK(memcmp(x, before, sizeof x) == 0);
+    CHECK(arso_rejected() == 2);
+    CHECK(arso_signals(&v1, &d1, &f1) == ARSO_OK);
+    CHECK(v0 == v1 && d0 == d1 && f0 == f1);
+
+    /* The rejected samples changed nothing: continuing gives bit for bit the reference. */
+    CHECK(run(1000, 500, after) == ARSO_STATUS_ACCEPTED);
+    CHECK(memcmp(after, reference, sizeof after) == 0);
+    CHECK(arso_rejected() == 2);
+
+    /* A failed re-init keeps the running estimator. */
+    CHECK(arso_init(NULL, gamma0, gamma1, c_row, d_row, k_closed, 1, &dob, &rfob, NULL) == ARSO_ERR_NULL);
+    CHECK(arso_rejected() == 2);
+    CHECK(arso_step(x_a_at(1500), i_a_at(1500), x) == ARSO_STATUS_ACCEPTED);
+
+    CHECK(arso_step(x_a_at(1501), i_a_at(1501), NULL) == ARSO_ERR_NULL);
+
+    CHECK(arso_reset() == ARSO_OK);
+    CHECK(arso_rejected() == 0);
+    CHECK(run(0, 1500, after) == ARSO_STATUS_ACCEPTED);
+    CHECK(memcmp(after, reference, sizeof after) == 0); /* reset is a fresh start */
+}
+
+static void test_bounds(void) {
+    arso_bounds_t bounds = {-2e-3f, 2e-3f, -1.0f, 1.0f};
+    float x[NX];
+    CHECK(init_closed(&bounds) == ARSO_OK);
+    CHECK(run(0, 100, x) == ARSO_STATUS_ACCEPTED);
+    CHECK(arso_step(5e-3f, 0.0f, x) == ARSO_STATUS_CLAMPED);
+    CHECK(arso_step(0.0f, -3.0f, x) == ARSO_STATUS_CLAMPED);
+    CHECK(arso_clamped() == 2);
+    CHECK(arso_rejected() == 0);
+    CHECK(all_finite(x));
+}
+
+int main(void) {
+    make_design();
+    test_before_init();
+    test_init_errors();
+    test_open_loop_layout();
+    test_rejection();
+    test_bounds();
+    printf("static estimator: %u bytes\n", arso_footprint());
+    printf("%d passed, %d failed\n", passed, failed);
+    return failed == 0 ? 0 : 1;
+}

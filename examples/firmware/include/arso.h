@@ -1,0 +1,124 @@
+/*
+ * arso.h - C interface of the arso firmware example (libarso_firmware.a).
+ *
+ * One static action-reaction estimator: 8 states, single precision, estimating a flexible
+ * plant from the actuator's encoder position and motor current only. Configure it once
+ * with arso_init(), then call arso_step() once per sample (e.g. from the control ISR).
+ *
+ * Return codes: negative values are errors; 0 is success for the configuring functions;
+ * arso_step() returns the step status 1..4.
+ *
+ * Concurrency: the estimator is a single static. A call that finds it in use by an
+ * interrupted call returns ARSO_ERR_BUSY and does nothing (no undefined behaviour). On
+ * cores without compare-and-swap (Cortex-M0/M0+) this guard is sound on a single core only.
+ *
+ * Units: SI (m, m/s, A, N, kg, s, rad/s).
+ */
+#ifndef ARSO_H
+#define ARSO_H
+
+#include <stdint.h>
+
+#ifdef __cplusplus
+extern "C" {
+#endif
+
+/* Number of estimated states (actuator + 3 masses: [x_a, v_a, x_1, v_1, x_2, v_2, x_3, v_3]
+ * in the designs shipped with arso; the runtime does not care what the states mean). */
+#define ARSO_NX 8
+/* Number of observer inputs: u = [x_a, v_hat_a, i_a]. */
+#define ARSO_NU 3
+
+/* Success (arso_init, arso_reset, arso_signals). */
+#define ARSO_OK 0
+/* arso_step statuses. */
+#define ARSO_STATUS_ACCEPTED 1       /* sample used as given */
+#define ARSO_STATUS_CLAMPED 2        /* sample outside the bounds, clamped, then used */
+#define ARSO_STATUS_REJECTED_INPUT 3 /* x_a or i_a NaN/infinite: state unchanged, counted */
+#define ARSO_STATUS_REJECTED_STATE 4 /* would have made the state non-finite: unchanged, counted */
+/* Errors. */
+#define ARSO_ERR_NULL (-1)             /* a required pointer was NULL */
+#define ARSO_ERR_NON_FINITE (-2)       /* a parameter or matrix entry NaN/infinite (or a derived gain overflowed) */
+#define ARSO_ERR_NOT_POSITIVE (-3)     /* mass, bandwidth or sample time not > 0 */
+#define ARSO_ERR_NEGATIVE (-4)         /* a friction parameter < 0 */
+#define ARSO_ERR_INVALID_BOUNDS (-5)   /* a bound with min > max */
+#define ARSO_ERR_INVALID_ARGUMENT (-6) /* form or DOB order out of range, or a misaligned pointer */
+#define ARSO_ERR_NOT_INITIALISED (-7)  /* arso_init has not succeeded yet */
+#define ARSO_ERR_BUSY (-8)             /* re-entrant call: the estimator is in use */
+
+/* Observer form (the `form` argument of arso_init). */
+#define ARSO_FORM_PREDICTOR 0 /* x_hat[k|k-1]; k is the predictor gain */
+#define ARSO_FORM_CURRENT 1   /* x_hat[k|k]; k is the filter gain */
+
+/* Disturbance observer: nominal actuator m_n x'' = k_fn i - d. */
+typedef struct {
+    float mass;           /* nominal actuator mass m_n (kg), > 0 */
+    float force_constant; /* nominal force constant k_fn (N/A) */
+    float bandwidth;      /* g (rad/s), > 0; poles at exp(-g Ts) */
+    float sample_time;    /* Ts (s), > 0 */
+    int32_t order;        /* 2: the paper's structure; 3: augmented disturbance state */
+} arso_dob_params_t;
+
+/* Reaction force observer (the paper's eq. 10, exact discrete pole). */
+typedef struct {
+    float bandwidth;            /* g_reac (rad/s), > 0 */
+    float sample_time;          /* Ts (s), > 0 */
+    float mass_error;           /* identified m - m_n (kg) */
+    float force_constant_error; /* identified k_f - k_fn (N/A) */
+    float viscous;              /* viscous friction (N s/m), >= 0 */
+    float coulomb;              /* Coulomb friction (N), >= 0 */
+    float coulomb_velocity;     /* smoothing velocity (m/s), >= 0; 0 = sign function */
+} arso_rfob_params_t;
+
+/* Physical ranges; samples outside are clamped to them and counted. */
+typedef struct {
+    float position_min, position_max; /* encoder (m) */
+    float current_min, current_max;   /* current (A) */
+} arso_bounds_t;
+
+/*
+ * Configures (or reconfigures) the estimator and starts it from a zero state.
+ *
+ * Matrices are row-major float arrays for
+ *     x_hat[k+1] = phi x_hat[k] + gamma0 u[k] + gamma1 u[k+1] + k (y[k] - c x_hat[k] - d u[k]),
+ *     u = [x_a, v_hat_a, i_a],  y = f_hat_reac:
+ * phi 8x8 (64 floats), gamma0 and gamma1 8x3 (24 each), c 1x8 (8), d 1x3 (3), k 8x1 (8).
+ * form: ARSO_FORM_PREDICTOR or ARSO_FORM_CURRENT. bounds may be NULL (no clamping).
+ * Every input is validated; on error the previous configuration and state (if any) stay
+ * as they were. Returns ARSO_OK or a negative ARSO_ERR_* code.
+ */
+int32_t arso_init(const float *phi, const float *gamma0, const float *gamma1, const float *c, const float *d,
+                  const float *k, int32_t form, const arso_dob_params_t *dob, const arso_rfob_params_t *rfob,
+                  const arso_bounds_t *bounds);
+
+/*
+ * One sample. x_a: encoder position (m) read now; i_a: current (A) commanded now and held
+ * until the next call (the estimator keeps it for the next sample's DOB/RFOB).
+ * Writes the ARSO_NX estimated states to x_hat_out (the previous estimate if the sample is
+ * rejected) and returns ARSO_STATUS_* (1..4), or ARSO_ERR_NULL / ARSO_ERR_NOT_INITIALISED /
+ * ARSO_ERR_BUSY, in which case nothing is written and nothing changes.
+ * Never allocates; constant time.
+ */
+int32_t arso_step(float x_a, float i_a, float *x_hat_out);
+
+/* Samples rejected since arso_init/arso_reset (0 before init). */
+uint32_t arso_rejected(void);
+
+/* Samples clamped to the bounds since arso_init/arso_reset (0 before init). */
+uint32_t arso_clamped(void);
+
+/* Intermediate signals of the last accepted sample: v_hat_a (m/s), d_hat (N), f_hat_reac (N).
+ * Returns ARSO_OK or a negative code. */
+int32_t arso_signals(float *velocity, float *disturbance, float *reaction_force);
+
+/* Starts over from the zero state with the same gains; counters restart. */
+int32_t arso_reset(void);
+
+/* Bytes of static RAM the estimator occupies (gains, state and guard). */
+uint32_t arso_footprint(void);
+
+#ifdef __cplusplus
+}
+#endif
+
+#endif /* ARSO_H */

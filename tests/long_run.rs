@@ -29,9 +29,20 @@ struct Design {
 fn design() -> Design {
     let text = std::fs::read_to_string(concat!(env!("CARGO_MANIFEST_DIR"), "/tests/data/golden.json")).unwrap();
     let golden: Value = serde_json::from_str(&text).unwrap();
-    let case = golden["cases"].as_array().unwrap().iter().find(|c| c["name"] == "estimator_full_nx8_predictor_zoh").unwrap();
+    let case = golden["cases"]
+        .as_array()
+        .unwrap()
+        .iter()
+        .find(|c| c["name"] == "estimator_full_nx8_predictor_zoh")
+        .unwrap();
     let p = &case["params"];
-    let flat = |v: &Value| -> Vec<f64> { v.as_array().unwrap().iter().flat_map(|r| r.as_array().unwrap().iter().map(|x| x.as_f64().unwrap())).collect() };
+    let flat = |v: &Value| -> Vec<f64> {
+        v.as_array()
+            .unwrap()
+            .iter()
+            .flat_map(|r| r.as_array().unwrap().iter().map(|x| x.as_f64().unwrap()))
+            .collect()
+    };
     let f = |v: &Value| v.as_f64().unwrap();
     let (o, d, r) = (&p["observer"], &p["dob"], &p["rfob"]);
     Design {
@@ -41,8 +52,22 @@ fn design() -> Design {
         c: flat(&o["c"]),
         d: flat(&o["d"]),
         k: flat(&o["k"]),
-        form: if o["form"] == "current" { Form::Current } else { Form::Predictor },
-        dob: (f(&d["mass"]), f(&d["force_constant"]), f(&d["bandwidth"]), f(&d["sample_time"]), if d["order"] == 2 { DobOrder::Second } else { DobOrder::Third }),
+        form: if o["form"] == "current" {
+            Form::Current
+        } else {
+            Form::Predictor
+        },
+        dob: (
+            f(&d["mass"]),
+            f(&d["force_constant"]),
+            f(&d["bandwidth"]),
+            f(&d["sample_time"]),
+            if d["order"] == 2 {
+                DobOrder::Second
+            } else {
+                DobOrder::Third
+            },
+        ),
         rfob: (f(&r["bandwidth"]), f(&r["sample_time"])),
     }
 }
@@ -51,10 +76,18 @@ fn build<T: RealField + Copy>(d: &Design, cast: fn(f64) -> T) -> ActionReactionE
     fn m<T: RealField + Copy, const R: usize, const C: usize>(v: &[f64], cast: fn(f64) -> T) -> SMatrix<T, R, C> {
         SMatrix::from_row_iterator(v.iter().map(|x| cast(*x)))
     }
-    let observer = ArsoObserver::<T, 8>::new(m(&d.phi, cast), m(&d.gamma0, cast), m(&d.gamma1, cast), m(&d.c, cast), m(&d.d, cast), m(&d.k, cast), d.form)
-        .unwrap()
-        .require_stable()
-        .unwrap();
+    let observer = ArsoObserver::<T, 8>::new(
+        m(&d.phi, cast),
+        m(&d.gamma0, cast),
+        m(&d.gamma1, cast),
+        m(&d.c, cast),
+        m(&d.d, cast),
+        m(&d.k, cast),
+        d.form,
+    )
+    .unwrap()
+    .require_stable()
+    .unwrap();
     let (mass, kf, g, ts, order) = d.dob;
     let dob = Dob::new(&DobParams::new(cast(mass), cast(kf), cast(g), cast(ts), order)).unwrap();
     let rfob = Rfob::new(&RfobParams::new(cast(d.rfob.0), cast(d.rfob.1))).unwrap();
@@ -91,8 +124,21 @@ fn ten_million_f32_steps_stay_bounded_and_close_to_f64() {
     assert_eq!(e32.state().rejected(), 0);
     assert_eq!(e64.state().rejected(), 0);
     for j in 0..8 {
-        assert!(peak[j].is_finite() && peak[j] < 1.0, "state {j} unbounded: peak {}", peak[j]);
-        assert!(worst[j] <= TOLERANCE * peak[j], "state {j}: f32 off by {:e}, {:e} of peak {:e}", worst[j], worst[j] / peak[j], peak[j]);
+        assert!(
+            peak[j].is_finite() && peak[j] < 1.0,
+            "state {j} unbounded: peak {}",
+            peak[j]
+        );
+        assert!(
+            worst[j] <= TOLERANCE * peak[j],
+            "state {j}: f32 off by {:e}, {:e} of peak {:e}",
+            worst[j],
+            worst[j] / peak[j],
+            peak[j]
+        );
     }
-    println!("f32 vs f64 worst / peak per state: {:?}", worst.component_div(&peak).as_slice());
+    println!(
+        "f32 vs f64 worst / peak per state: {:?}",
+        worst.component_div(&peak).as_slice()
+    );
 }

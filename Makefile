@@ -24,7 +24,7 @@ FIRMWARE_TEST := $(FIRMWARE_DIR)/target/test_firmware
 CALLGRIND_N1 ?= 10000
 CALLGRIND_N2 ?= 110000
 
-.PHONY: rust-test nostd firmware bench-build bench callgrind sizes
+.PHONY: rust-test nostd firmware bench-build bench callgrind sizes fuzz
 
 # --- Python and umbrella targets ------------------------------------------------------------
 
@@ -84,6 +84,11 @@ firmware:
 
 bench-build:
 	$(CARGO) bench --no-run
+
+# Longer run of the fault-injection property tests (the fuzzing CI runs with 256 cases).
+FUZZ_CASES ?= 20000
+fuzz:
+	ARSO_FUZZ_CASES=$(FUZZ_CASES) $(CARGO) test --release --test faults -- --nocapture
 
 # Criterion benches (about a minute: 0.5 s warm-up and 2 s measurement each).
 bench:

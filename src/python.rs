@@ -501,6 +501,7 @@ struct ObserverMatrices {
     k: Vec<f64>,
     form: Form,
     initial: Vec<f64>,
+    require_stable: bool,
 }
 
 /// Object-safe face of `LinearObserver<T, NX, PAD_INPUTS, PAD_OUTPUTS>` for any NX.
@@ -508,6 +509,7 @@ trait DynObserver<T: Scalar>: Send + Sync {
     fn step(&mut self, u: &[f64], y: &[f64], out: &mut [T]);
     fn reset(&mut self);
     fn error_matrix(&self) -> Vec<T>;
+    fn spectral_radius(&self) -> f64;
 }
 
 struct SizedObserver<T: Scalar, const NX: usize> {
@@ -528,10 +530,13 @@ impl<T: Scalar, const NX: usize> DynObserver<T> for SizedObserver<T, NX> {
     fn error_matrix(&self) -> Vec<T> {
         self.observer.error_matrix().transpose().as_slice().to_vec()
     }
+    fn spectral_radius(&self) -> f64 {
+        self.observer.spectral_radius().to_subset().unwrap_or(f64::INFINITY)
+    }
 }
 
 fn sized_observer<T: Scalar, const NX: usize>(m: &ObserverMatrices) -> Result<Box<dyn DynObserver<T>>, crate::Error> {
-    let observer = LinearObserver::<T, NX, PAD_INPUTS, PAD_OUTPUTS>::new(
+    let mut observer = LinearObserver::<T, NX, PAD_INPUTS, PAD_OUTPUTS>::new(
         padded(&m.phi, m.nx, m.nx),
         padded(&m.gamma0, m.nx, m.nu),
         padded(&m.gamma1, m.nx, m.nu),
@@ -540,6 +545,9 @@ fn sized_observer<T: Scalar, const NX: usize>(m: &ObserverMatrices) -> Result<Bo
         padded(&m.k, m.nx, m.ny),
         m.form,
     )?;
+    if m.require_stable {
+        observer = observer.require_stable()?;
+    }
     let state = ObserverState::new(padded(&m.initial, m.nx, 1));
     Ok(Box::new(SizedObserver { observer, state }))
 }
@@ -610,7 +618,7 @@ impl PyLinearObserver {
 #[pymethods]
 impl PyLinearObserver {
     #[new]
-    #[pyo3(signature = (phi, gamma0, gamma1, c, d, k, form = "predictor", x0 = None, dtype = "float64"))]
+    #[pyo3(signature = (phi, gamma0, gamma1, c, d, k, form = "predictor", x0 = None, dtype = "float64", require_stable = false))]
     #[allow(clippy::too_many_arguments)]
     fn new(
         phi: &Bound<'_, PyAny>,
@@ -622,6 +630,7 @@ impl PyLinearObserver {
         form: &str,
         x0: Option<&Bound<'_, PyAny>>,
         dtype: &str,
+        require_stable: bool,
     ) -> PyResult<Self> {
         let (nx, phi) = square(phi, "phi")?;
         if nx > MAX_STATES {
@@ -680,6 +689,7 @@ impl PyLinearObserver {
             k: matrix(k, "k", nx, ny)?,
             form: parse_form(form)?,
             initial,
+            require_stable,
         };
         Self::build(matrices, precision(dtype)?)
     }
@@ -767,6 +777,14 @@ impl PyLinearObserver {
             AnyObserver::F32(o) => o.error_matrix().into_iter().map(|v| v as f64).collect(),
         };
         out_2d(py, nx, nx, crop(full)).into_any()
+    }
+
+    /// Spectral radius of the error matrix (Gelfand's formula, computed by the runtime).
+    fn spectral_radius(&self) -> f64 {
+        match &self.runner {
+            AnyObserver::F64(o) => o.spectral_radius(),
+            AnyObserver::F32(o) => o.spectral_radius(),
+        }
     }
 
     #[getter]

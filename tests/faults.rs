@@ -230,8 +230,13 @@ fn parameter() -> impl Strategy<Value = f64> {
     prop_oneof![3 => 1e-6..1e4f64, 1 => -1e4..0.0f64, 1 => Just(0.0), 1 => any::<f64>()]
 }
 
+/// Fuzz cases per property: 256 in `cargo test`; `ARSO_FUZZ_CASES=N` for a longer run (`make fuzz`).
+fn fuzz_cases() -> u32 {
+    std::env::var("ARSO_FUZZ_CASES").ok().and_then(|v| v.parse().ok()).unwrap_or(256)
+}
+
 proptest! {
-    #![proptest_config(ProptestConfig { cases: 256, ..ProptestConfig::default() })]
+    #![proptest_config(ProptestConfig { cases: fuzz_cases(), ..ProptestConfig::default() })]
 
     /// Whatever arrives, step never panics, the state stays finite, and the counters add up.
     #[test]

@@ -244,3 +244,17 @@ def test_concurrent_use_of_one_object_is_refused_not_corrupted() -> None:
     fresh = make_estimator(params)
     fresh.run(x, i)
     np.testing.assert_array_equal(est.estimate, fresh.estimate)
+
+
+def test_require_stable_refuses_an_unstable_design_and_reports_the_radius() -> None:
+    z = np.zeros((2, 3))
+    rotation = 1.05 * np.array([[np.cos(0.2), -np.sin(0.2)], [np.sin(0.2), np.cos(0.2)]])
+    args = (rotation, z, z, np.zeros((1, 2)), np.zeros((1, 3)), np.zeros((2, 1)))
+    assert abs(arso.LinearObserver(*args).spectral_radius() - 1.05) < 1e-9
+    with pytest.raises(ValueError, match=r"unstable: spectral radius of the discrete error matrix is 1\.05"):
+        arso.LinearObserver(*args, require_stable=True)
+    stable = case(ESTIMATOR_CASES[0])["params"]["observer"]
+    obs = make_observer(stable)
+    assert abs(obs.spectral_radius() - max(abs(np.linalg.eigvals(obs.error_matrix())))) < 1e-9
+    ob = stable
+    arso.LinearObserver(ob["phi"], ob["gamma0"], ob["gamma1"], ob["c"], ob["d"], ob["k"], form=ob["form"], require_stable=True)

@@ -1,8 +1,10 @@
 """arso: sensorless state estimation of flexible plants from actuator encoder and current.
 
 The runtime (disturbance observer, reaction force observer, linear observer and the
-action-reaction estimator) is compiled Rust, the same code that runs in firmware; the
-design toolkit around it is Python.
+action-reaction estimator) is compiled Rust, the same code that runs in firmware. Around it:
+models and discretisation, observability, pole placement and Kalman design, the paper-form,
+discrete and lag-compensated ARSO designs, simulation of the sampled-data loop, the
+comparison with encoder Kalman filters, plots and the paper replica.
 """
 
 from arso._core import (
@@ -13,6 +15,104 @@ from arso._core import (
     ReactionForceObserver,
     status_codes,
 )
+from arso.models import (
+    LinearModel,
+    MassSpringChain,
+    as_model,
+)
+from arso.discretize import (
+    c2d,
+    c2d_hold,
+    hold_integrals,
+)
+from arso.observability import (
+    UnobservableMode,
+    ObservabilityReport,
+    obsv,
+    observability,
+)
+from arso.place import (
+    ObserverPlacement,
+    place_observer,
+    match_poles,
+)
+from arso.design import (
+    DOBParams,
+    RFOBParams,
+    RuntimeModel,
+    ObserverDesign,
+    PaperFormDesign,
+    runtime_model,
+    paper_error_matrix,
+    paper_gain_to_state_gain,
+    state_gain_to_paper_gain,
+    design_paper_form,
+    design_arso,
+    PAPER_M,
+)
+from arso.lag import (
+    DOBErrorModel,
+    dob_error_model,
+    lag_model,
+    design_lag_compensated,
+)
+from arso.kalman import (
+    NoiseModel,
+    kalman_gain,
+    kalman_reaction,
+    kalman_encoder,
+    reaction_noise_variance,
+)
+from arso.simulate import (
+    Reference,
+    multisine,
+    chirp,
+    steps,
+    PositionLoop,
+    Scenario,
+    Record,
+    perturb,
+    simulate_plant,
+    Metrics,
+    metrics,
+    EstimateTrace,
+    Estimator,
+    SimulationResult,
+    simulate,
+)
+from arso.compare import (
+    PAPER_SLOWEST_POLES,
+    SCENARIOS,
+    modal_poles,
+    paper_poles,
+    DesignEstimator,
+    IdentifiedEstimator,
+    estimators,
+    scenario_suite,
+    ComparisonRow,
+    Comparison,
+    compare,
+)
+from arso.paper import (
+    TABLE_I,
+    ASSUMED_STIFFNESS,
+    ASSUMED_DAMPING,
+    TARGET_MAX_ERROR_PCT,
+    TARGET_CONVERGENCE_S,
+    BEST_ARSO,
+    paper_chain,
+    paper_m_eigenvalues,
+    replica_scenario,
+    identified_chain,
+    Replica,
+    replicate,
+)
+from arso.plot import (
+    plot_estimates,
+    plot_experiments,
+    plot_reaction_force,
+    plot_summary,
+)
 
 __all__ = [
     "MAX_STATES",
@@ -21,4 +121,80 @@ __all__ = [
     "LinearObserver",
     "ReactionForceObserver",
     "status_codes",
+    "LinearModel",
+    "MassSpringChain",
+    "as_model",
+    "c2d",
+    "c2d_hold",
+    "hold_integrals",
+    "UnobservableMode",
+    "ObservabilityReport",
+    "obsv",
+    "observability",
+    "ObserverPlacement",
+    "place_observer",
+    "match_poles",
+    "DOBParams",
+    "RFOBParams",
+    "RuntimeModel",
+    "ObserverDesign",
+    "PaperFormDesign",
+    "runtime_model",
+    "paper_error_matrix",
+    "paper_gain_to_state_gain",
+    "state_gain_to_paper_gain",
+    "design_paper_form",
+    "design_arso",
+    "PAPER_M",
+    "DOBErrorModel",
+    "dob_error_model",
+    "lag_model",
+    "design_lag_compensated",
+    "NoiseModel",
+    "kalman_gain",
+    "kalman_reaction",
+    "kalman_encoder",
+    "reaction_noise_variance",
+    "Reference",
+    "multisine",
+    "chirp",
+    "steps",
+    "PositionLoop",
+    "Scenario",
+    "Record",
+    "perturb",
+    "simulate_plant",
+    "Metrics",
+    "metrics",
+    "EstimateTrace",
+    "Estimator",
+    "SimulationResult",
+    "simulate",
+    "PAPER_SLOWEST_POLES",
+    "SCENARIOS",
+    "modal_poles",
+    "paper_poles",
+    "DesignEstimator",
+    "IdentifiedEstimator",
+    "estimators",
+    "scenario_suite",
+    "ComparisonRow",
+    "Comparison",
+    "compare",
+    "TABLE_I",
+    "ASSUMED_STIFFNESS",
+    "ASSUMED_DAMPING",
+    "TARGET_MAX_ERROR_PCT",
+    "TARGET_CONVERGENCE_S",
+    "BEST_ARSO",
+    "paper_chain",
+    "paper_m_eigenvalues",
+    "replica_scenario",
+    "identified_chain",
+    "Replica",
+    "replicate",
+    "plot_estimates",
+    "plot_experiments",
+    "plot_reaction_force",
+    "plot_summary",
 ]

@@ -78,7 +78,12 @@ class LinearObserver:
         form: Literal["predictor", "current", "filter"] = "predictor",
         x0: ArrayLike | None = None,
         dtype: Dtype = "float64",
-    ) -> None: ...
+        require_stable: bool = False,
+    ) -> None:
+        """Raises ValueError naming the argument on a bad shape or value, and on a design whose
+        error matrix has spectral radius >= 1 when ``require_stable`` is true."""
+    def spectral_radius(self) -> float:
+        """Spectral radius of :meth:`error_matrix` (Gelfand's formula, computed by the runtime)."""
     def step(self, u: ArrayLike, y: ArrayLike) -> FloatArray:
         """One sample; returns the estimate of x[k] (predictor: from y up to k-1; current: up to k)."""
     def run(self, u: ArrayLike, y: ArrayLike) -> FloatArray:

@@ -61,6 +61,7 @@ def _parser() -> argparse.ArgumentParser:
                       help=f"scenarios to run (default all: {', '.join(repr(s) for s in SCENARIOS)})")
     comp.add_argument("--duration", type=_positive_float, default=2.0, help="length of each run in s (default 2)")
     comp.add_argument("--out", type=pathlib.Path, help="also write table.md and table.csv here")
+    comp.add_argument("--no-identify", action="store_true", help="leave out the identified-then-ARSO method (faster)")
     comp.add_argument("--quiet", action="store_true", help="no progress bar")
 
     return parser
@@ -85,7 +86,7 @@ def _compare(args: argparse.Namespace) -> int:
 
     chain = paper_chain()
     c = compare(chain, scenario_suite(Scenario(duration=args.duration), range(args.seeds), args.scenarios),
-                estimators(chain, identify=identified_chain), progress=not args.quiet)
+                estimators(chain, identify=None if args.no_identify else identified_chain), progress=not args.quiet)
     print(c.to_markdown())
     if args.out is not None:
         args.out.mkdir(parents=True, exist_ok=True)

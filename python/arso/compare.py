@@ -15,7 +15,7 @@ import io
 import math
 from collections.abc import Callable, Iterable, Sequence
 from dataclasses import dataclass, field
-from typing import Any
+from typing import Any, Literal
 
 import numpy as np
 from numpy.typing import NDArray
@@ -33,6 +33,8 @@ __all__ = [
     "modal_poles",
     "paper_poles",
     "DesignEstimator",
+    "IdentifiedEstimator",
+    "SCENARIOS",
     "estimators",
     "scenario_suite",
     "ComparisonRow",
@@ -46,7 +48,7 @@ PAPER_SLOWEST_POLES = (-18.51 + 1.92j, -18.51 - 1.92j)
 
 def _plant_modes(chain: MassSpringChain) -> NDArray[np.complex128]:
     """Open-loop plant-side poles (actuator held), slowest mode first."""
-    poles = np.linalg.eigvals(chain.plant_model().A)
+    poles = np.linalg.eigvals(chain.plant_model().A).astype(np.complex128)
     return poles[np.lexsort((poles.imag, np.abs(poles)))]
 
 
@@ -136,7 +138,7 @@ class DesignEstimator:
 
     name: str
     design: ObserverDesign
-    dtype: str = "float64"
+    dtype: Literal["float64", "float32"] = "float64"
 
     def estimate(self, record: Record) -> EstimateTrace:
         """Runs the runtime on ``record.x_encoder`` and ``record.i_command``.
@@ -215,7 +217,7 @@ def _dob_for(chain: MassSpringChain, dob: DOBParams) -> DOBParams:
 
 def _open_loop(design: ObserverDesign) -> ObserverDesign:
     return dataclasses.replace(design, method="open-loop", k=np.zeros_like(design.k), requested_poles=None,
-                               achieved_poles=np.linalg.eigvals(design.phi), placement=None)
+                               achieved_poles=np.linalg.eigvals(design.phi).astype(np.complex128), placement=None)
 
 
 def estimators(

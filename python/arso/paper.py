@@ -41,7 +41,7 @@ __all__ = [
 ]
 
 #: Table I of the paper.
-TABLE_I = {
+TABLE_I: dict[str, Any] = {
     "actuator_mass": 0.059,
     "force_constant": 6.43,
     "masses": (0.019, 0.019, 0.019),
@@ -79,7 +79,7 @@ def paper_chain(stiffness_scale: float = 1.0, damping_scale: float = 1.0) -> Mas
     (0.019, 0.019, 0.019)
     """
     return MassSpringChain(
-        TABLE_I["actuator_mass"], TABLE_I["force_constant"], TABLE_I["masses"],  # type: ignore[arg-type]
+        TABLE_I["actuator_mass"], TABLE_I["force_constant"], TABLE_I["masses"],
         tuple(stiffness_scale * k for k in ASSUMED_STIFFNESS), tuple(damping_scale * c for c in ASSUMED_DAMPING),
     )
 
@@ -131,7 +131,7 @@ def replica_scenario(**changes: Any) -> Scenario:
     -------
     Scenario
     """
-    base = Scenario(name="paper replica", initial_offset=0.002, duration=2.0, sample_time=TABLE_I["sample_time"])  # type: ignore[arg-type]
+    base = Scenario(name="paper replica", initial_offset=0.002, duration=2.0, sample_time=TABLE_I["sample_time"])
     return base.with_(**changes)
 
 
@@ -246,7 +246,7 @@ def replicate(
     """
     start = time.perf_counter()
     chain = paper_chain()
-    methods = estimators(chain, TABLE_I["sample_time"], identify=identified_chain if identify else None)  # type: ignore[arg-type]
+    methods = estimators(chain, TABLE_I["sample_time"], identify=identified_chain if identify else None)
     steps_total = 3 + len(scenarios) * len(seeds)
     bar = _progress(progress, steps_total)
     replica = simulate(chain, methods, replica_scenario(duration=duration))
@@ -283,7 +283,7 @@ def _sensitivity(duration: float) -> list[dict[str, Any]]:
     rows = []
     for ks, cs in ((0.5, 1.0), (1.0, 1.0), (2.0, 1.0), (1.0, 0.5), (1.0, 2.0)):
         chain = paper_chain(ks, cs)
-        methods = [m for m in estimators(chain, TABLE_I["sample_time"]) if m.name in (BEST_ARSO, "Kalman on encoder")]  # type: ignore[arg-type]
+        methods = [m for m in estimators(chain, TABLE_I["sample_time"]) if m.name in (BEST_ARSO, "Kalman on encoder")]
         res = simulate(chain, methods, replica_scenario(duration=duration))
         modes = chain.natural_frequencies("plant") / (2 * math.pi)
         rows.append({

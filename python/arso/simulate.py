@@ -422,7 +422,7 @@ def simulate_plant(chain: MassSpringChain, scenario: Scenario, loop: PositionLoo
     loop = PositionLoop.for_chain(chain) if loop is None else loop
     ts = scenario.sample_time
     n = int(round(scenario.duration / ts))
-    t = np.arange(n) * ts
+    t: FloatArray = np.arange(n, dtype=np.float64) * ts
     model = true.full_model(outputs=("f_reac",))
     a, b = model.A, model.B
     nx = a.shape[0]
@@ -538,7 +538,7 @@ def metrics(t: FloatArray, truth: FloatArray, estimate: FloatArray, t_eval: floa
     ValueError
         If the shapes disagree or the window is empty.
     """
-    truth, estimate = np.asarray(truth, float), np.asarray(estimate, float)
+    truth, estimate = np.asarray(truth, dtype=np.float64), np.asarray(estimate, dtype=np.float64)
     if truth.shape != estimate.shape or truth.ndim != 2 or truth.shape[0] != len(t):
         raise ValueError(f"truth and estimate must both have shape ({len(t)}, m), got {truth.shape} and {estimate.shape}")
     window = t >= t_eval
@@ -587,7 +587,10 @@ class EstimateTrace:
 class Estimator(Protocol):
     """Anything that turns a record's encoder and current into plant-state estimates."""
 
-    name: str
+    @property
+    def name(self) -> str:
+        """Label in tables and plots."""
+        ...
 
     def estimate(self, record: Record) -> EstimateTrace:
         """Runs on ``record.x_encoder`` and ``record.i_command`` only."""

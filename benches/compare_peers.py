@@ -1,0 +1,117 @@
+"""Side-by-side speed of one observer run by arso and by the tools people would otherwise use.
+
+The observer is the 8-state encoder-output steady-state Kalman filter of the paper's set-up
+(predictor form, so every peer computes exactly the same recursion). Each peer runs it over
+the same samples in this one process; the script checks that they agree, then prints the
+median ns/sample over repeats and the ratios to arso.
+
+    .venv/bin/python benches/compare_peers.py [--samples 1000000] [--repeats 3]
+"""
+
+from __future__ import annotations
+
+import argparse
+import platform
+import statistics
+import time
+from collections.abc import Callable
+
+import numpy as np
+import scipy.signal
+
+import arso
+from arso.kalman import kalman_encoder
+from arso.paper import paper_chain
+
+
+def main() -> None:
+    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    parser.add_argument("--samples", type=int, default=1_000_000)
+    parser.add_argument("--repeats", type=int, default=3)
+    parser.add_argument("--slow-samples", type=int, default=200_000, help="samples for the per-step Python peers (their ns/sample does not depend on it)")
+    args = parser.parse_args()
+
+    design = kalman_encoder(paper_chain(), 1e-3, form="predictor")
+    phi, k, c = design.phi, design.k, design.c
+    b = design.gamma0[:, 2:3]  # the current column; x_a, v_a columns are zero for this design
+    nx = phi.shape[0]
+    rng = np.random.default_rng(0)
+    n = args.samples
+    current = 0.3 * np.sin(np.arange(n) * 2e-3) + 0.01 * rng.standard_normal(n)
+    encoder = 1e-3 * np.sin(np.arange(n) * 1e-3) + 1e-6 * rng.standard_normal(n)
+
+    # The observer as a plain linear system with input [i, x_a]: what dlsim needs.
+    a_obs = phi - k @ c
+    b_obs = np.hstack([b, k])
+    c_obs = np.eye(nx)
+    d_obs = np.zeros((nx, 2))
+
+    def run_arso(m: int) -> np.ndarray:
+        obs = arso.LinearObserver(phi, b, np.zeros_like(b), c, np.zeros((1, 1)), k, form="predictor")
+        return obs.run(current[:m].reshape(-1, 1), encoder[:m])
+
+    def run_dlsim(m: int) -> np.ndarray:
+        _, y, _ = scipy.signal.dlsim((a_obs, b_obs, c_obs, d_obs, 1e-3), np.column_stack([current[:m], encoder[:m]]))
+        return y
+
+    def run_numpy(m: int) -> np.ndarray:
+        out = np.empty((m, nx))
+        x = np.zeros(nx)
+        bb, kk, cc = b[:, 0], k[:, 0], c[0]
+        for i in range(m):
+            out[i] = x
+            x = phi @ x + bb * current[i] + kk * (encoder[i] - cc @ x)
+        return out
+
+    # filterpy propagates the covariance every step; started at the steady state, with the
+    # Q and R that make it the Riccati fixed point, it runs exactly the same filter.
+    p_prior = design.covariance
+    s_innov = float((phi @ p_prior @ c.T)[0, 0] / k[0, 0])
+    r_meas = s_innov - float((c @ p_prior @ c.T)[0, 0])
+    q_proc = p_prior - phi @ p_prior @ phi.T + s_innov * (k @ k.T)
+
+    def run_filterpy(m: int) -> np.ndarray:
+        from filterpy.kalman import KalmanFilter
+
+        kf = KalmanFilter(dim_x=nx, dim_z=1, dim_u=1)
+        kf.F, kf.H, kf.B, kf.Q, kf.R, kf.P = phi, c, b, q_proc, np.array([[r_meas]]), p_prior.copy()
+        kf.x = np.zeros((nx, 1))
+        out = np.empty((m, nx))
+        for i in range(m):
+            out[i] = kf.x[:, 0]
+            kf.update(encoder[i])
+            kf.predict(u=current[i])
+        return out
+
+    peers: dict[str, tuple[Callable[[int], np.ndarray], int]] = {
+        "arso LinearObserver.run (Rust)": (run_arso, n),
+        "scipy.signal.dlsim": (run_dlsim, n),
+        "NumPy per-step loop": (run_numpy, args.slow_samples),
+        "filterpy KalmanFilter (fixed gain)": (run_filterpy, args.slow_samples),
+    }
+    check = min(n, args.slow_samples, 20_000)
+    reference = run_arso(check)
+    for name, (fn, _) in peers.items():
+        got = fn(check)
+        err = np.max(np.abs(got - reference)) / np.max(np.abs(reference))
+        assert err < 1e-9, f"{name} disagrees with arso: relative error {err:.2e}"
+
+    medians: dict[str, float] = {}
+    for name, (fn, m) in peers.items():
+        times = []
+        for _ in range(args.repeats):
+            t0 = time.perf_counter()
+            fn(m)
+            times.append((time.perf_counter() - t0) / m * 1e9)
+        medians[name] = statistics.median(times)
+
+    print(f"{platform.processor() or platform.machine()}, Python {platform.python_version()}, numpy {np.__version__}, scipy {scipy.__version__}")
+    print(f"8-state observer, {n} samples (per-step Python peers: {args.slow_samples}), median of {args.repeats} repeats")
+    base = medians["arso LinearObserver.run (Rust)"]
+    print(f"{'peer':40s} {'ns/sample':>12s} {'x arso':>10s}")
+    for name, ns in medians.items():
+        print(f"{name:40s} {ns:12.1f} {ns / base:10.1f}")
+
+
+if __name__ == "__main__":
+    main()

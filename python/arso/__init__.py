@@ -107,6 +107,24 @@ from arso.paper import (
     Replica,
     replicate,
 )
+from arso.identify import (
+    IdentificationResult,
+    chain_parameters,
+    identify,
+    predicted_reaction_force,
+    reaction_force,
+    with_parameters,
+)
+from arso.robustness import (
+    AugmentedSystem,
+    RobustnessResult,
+    augmented_system,
+    pd_loop,
+    relative_intervals,
+    robustness,
+)
+from arso.plot_robustness import plot_eigenvalue_cloud, plot_histogram as plot_robustness_histogram
+from arso.export import RuntimeConfig, from_json, to_json, to_rust
 from arso.plot import (
     plot_estimates,
     plot_experiments,
@@ -193,6 +211,24 @@ __all__ = [
     "identified_chain",
     "Replica",
     "replicate",
+    "IdentificationResult",
+    "chain_parameters",
+    "identify",
+    "predicted_reaction_force",
+    "reaction_force",
+    "with_parameters",
+    "AugmentedSystem",
+    "RobustnessResult",
+    "augmented_system",
+    "pd_loop",
+    "relative_intervals",
+    "robustness",
+    "plot_eigenvalue_cloud",
+    "plot_robustness_histogram",
+    "RuntimeConfig",
+    "from_json",
+    "to_json",
+    "to_rust",
     "plot_estimates",
     "plot_experiments",
     "plot_reaction_force",

@@ -1,4 +1,4 @@
-"""The ``arso`` command: ``arso paper`` and ``arso compare``.
+"""The ``arso`` command: ``arso paper``, ``arso compare`` and ``arso robustness``.
 
 Bad options give one line on standard error and exit status 2, never a traceback.
 """
@@ -9,6 +9,8 @@ import argparse
 import math
 import pathlib
 import sys
+
+import numpy as np
 from collections.abc import Sequence
 from typing import NoReturn
 
@@ -42,11 +44,18 @@ def _positive_float(text: str) -> float:
     return value
 
 
+def _fraction(text: str) -> float:
+    value = _positive_float(text)
+    if value >= 1:
+        raise argparse.ArgumentTypeError(f"expected a fraction between 0 and 1, got {text!r}")
+    return value
+
+
 def _parser() -> argparse.ArgumentParser:
     from arso.compare import SCENARIOS
 
     parser = _Parser(prog="arso", description="Sensorless state estimation of flexible plants: the paper's experiment in simulation.")
-    sub = parser.add_subparsers(dest="command", required=True, parser_class=_Parser, metavar="{paper,compare}")
+    sub = parser.add_subparsers(dest="command", required=True, parser_class=_Parser, metavar="{paper,compare,robustness}")
 
     paper = sub.add_parser("paper", help="replicate the paper's experiment: figures, comparison table and report")
     paper.add_argument("--out", type=pathlib.Path, default=pathlib.Path("out/paper"), help="output directory (default out/paper)")
@@ -64,6 +73,11 @@ def _parser() -> argparse.ArgumentParser:
     comp.add_argument("--no-identify", action="store_true", help="leave out the identified-then-ARSO method (faster)")
     comp.add_argument("--quiet", action="store_true", help="no progress bar")
 
+    rob = sub.add_parser("robustness", help="the best ARSO design under parameter intervals: loop radius and error gain")
+    rob.add_argument("--samples", type=_positive_int, default=1000, help="Monte Carlo samples besides the interval vertices (default 1000)")
+    rob.add_argument("--spread", type=_fraction, default=0.1, help="relative half-width of every parameter interval (default 0.1)")
+    rob.add_argument("--seed", type=int, default=0, help="Monte Carlo seed (default 0)")
+    rob.add_argument("--out", type=pathlib.Path, default=pathlib.Path("out/robustness"), help="where the plots go (default out/robustness)")
     return parser
 
 
@@ -96,6 +110,34 @@ def _compare(args: argparse.Namespace) -> int:
     return 0
 
 
+def _robustness(args: argparse.Namespace) -> int:
+    import matplotlib.pyplot as plt
+
+    from arso.compare import DesignEstimator, estimators
+    from arso.paper import BEST_ARSO, paper_chain
+    from arso.plot_robustness import plot_eigenvalue_cloud, plot_histogram
+    from arso.robustness import relative_intervals, robustness
+
+    chain = paper_chain()
+    best = estimators(chain, include=[BEST_ARSO])[0]
+    assert isinstance(best, DesignEstimator)
+    intervals = relative_intervals(chain, args.spread)
+    print(f"{BEST_ARSO}: {len(intervals)} parameters ±{100 * args.spread:g}%, {args.samples} random cases plus the interval vertices ...", flush=True)
+    r = robustness(best.design, intervals, nominal=chain, samples=args.samples, seed=args.seed)
+    print(f"cases: {len(r.radius)}, loop stable in {100 * r.fraction_stable:.1f}%")
+    print(f"estimator error matrix spectral radius: {r.estimator_radius.max():.6f} (mismatch cannot move it: the estimator does not act on the plant)")
+    print(f"loop spectral radius: nominal {r.nominal_radius:.6f}, worst {r.worst_radius:.6f}")
+    print(f"error gain (worst steady-state estimation error / response): nominal {r.nominal_error_gain:.4f}, "
+          f"median {float(np.median(r.error_gain)):.4f}, worst {r.worst_error_gain:.4f}")
+    print("worst error-gain case: " + ", ".join(f"{k}={v:.4g}" for k, v in r.worst_error_parameters.items()))
+    args.out.mkdir(parents=True, exist_ok=True)
+    for name, fig in (("error_gain_histogram.png", plot_histogram(r, "error_gain")), ("eigenvalue_cloud.png", plot_eigenvalue_cloud(r))):
+        fig.savefig(args.out / name, dpi=110)
+        plt.close(fig)
+    print(f"wrote {args.out / 'error_gain_histogram.png'} and {args.out / 'eigenvalue_cloud.png'}")
+    return 0
+
+
 def main(argv: Sequence[str] | None = None) -> int:
     """Entry point of the ``arso`` console script.
 
@@ -113,7 +155,9 @@ def main(argv: Sequence[str] | None = None) -> int:
     try:
         if args.command == "paper":
             return _paper(args)
-        return _compare(args)
+        if args.command == "compare":
+            return _compare(args)
+        return _robustness(args)
     except (OSError, ValueError) as exc:
         print(f"arso {args.command}: error: {exc}", file=sys.stderr)
         return 1

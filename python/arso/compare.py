@@ -199,15 +199,30 @@ class IdentifiedEstimator:
         -------
         EstimateTrace
         """
-        from arso.simulate import chirp, simulate_plant
-
-        experiment = record.scenario.with_(
-            name="identification", reference=chirp(0.003, 0.5, 60.0, 4.0), duration=4.0, seed=record.scenario.seed + 1000,
-            initial_offset=0.0, mismatch=0.0,
-        )
-        id_record = simulate_plant(record.true_chain, experiment)
-        chain = self.identify(id_record, self.nominal)
+        chain = _identified(self.identify, self.nominal, record.true_chain, record.scenario)
         return DesignEstimator(self.name, self.design(chain)).estimate(record)
+
+
+_IDENTIFIED: dict[tuple[Any, ...], MassSpringChain] = {}
+
+
+def _identified(
+    identify: Callable[[Record, MassSpringChain], MassSpringChain], nominal: MassSpringChain, true: MassSpringChain, scenario: Scenario
+) -> MassSpringChain:
+    """The identification experiment: a 2 s chirp (0.5-60 Hz) on the true set-up under the
+    scenario's friction and noise, with its own fixed seed. Cached per set-up and conditions,
+    since repeating the same experiment would give the same fit."""
+    from arso.simulate import chirp, simulate_plant
+
+    key = (identify, nominal, true, scenario.viscous_friction, scenario.coulomb_friction, scenario.current_noise,
+           scenario.encoder_resolution, scenario.sample_time)
+    if key not in _IDENTIFIED:
+        experiment = Scenario(name="identification", reference=chirp(0.003, 0.5, 60.0, 2.0), duration=2.0,
+                              sample_time=scenario.sample_time, viscous_friction=scenario.viscous_friction,
+                              coulomb_friction=scenario.coulomb_friction, current_noise=scenario.current_noise,
+                              encoder_resolution=scenario.encoder_resolution, seed=1000)
+        _IDENTIFIED[key] = identify(simulate_plant(true, experiment), nominal)
+    return _IDENTIFIED[key]
 
 
 def _dob_for(chain: MassSpringChain, dob: DOBParams) -> DOBParams:

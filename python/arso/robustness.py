@@ -1,0 +1,715 @@
+"""Robustness of an observer design to parameter mismatch: the true loop, sampled over intervals.
+
+A design fixes the observer ``(Phi, Gamma0, Gamma1, C, D, K, form)`` and the DOB/RFOB on a
+*nominal* chain. The set-up it runs on has other parameters. This module builds the exact
+linear discrete-time loop of what then happens, sample by sample, and evaluates it over
+parameter intervals (Monte Carlo and interval vertices).
+
+The true loop
+-------------
+State ``Z[k]``, everything known before sample ``k`` is processed:
+
+* the true physics ``s = [x_a, v_a, x_1, v_1, ...]`` (the perturbed chain, full system,
+  zero-order hold of the current: exact);
+* the actuator's PD position loop on the encoder, ``i = r - k_p x_a - k_d (x_a[k] -
+  x_a[k-1])/Ts`` (register ``x_a[k-1]``), the reference current ``r`` being the exogenous
+  input;
+* the runtime's DOB (posterior state, register ``i_a[k-1]``) and RFOB (filter state) with
+  the design's *nominal* parameters, exactly as in ``docs/runtime.md`` (Coulomb friction is
+  not linear and is left out; viscous compensation is kept);
+* the observer's pending state ``xi`` with ``u = [x_a, v_hat_a, i_a]``, ``y = f_hat``;
+* optionally an estimate-feedback law ``i = ... - F x_hat`` (observer-based control).
+
+``Z[k+1] = A Z[k] + B r[k]`` and the estimation error of the states the observer shares
+with the physics (matched by name: ``x_a, v_a, x1, v1, ...``), ``eps[k] = x[k] -
+x_hat[k]``, is ``C_e Z[k] + D_e r[k]``.
+
+What "error dynamics under mismatch" means
+------------------------------------------
+With exact parameters the error is autonomous: ``e[k+1] = (Phi - K_p C) e[k]``. With
+mismatch it is not. Write the true plant in the observer's coordinates as
+``Phi_t, C_t, ...``; with ``e = x - x_hat``,
+
+    e[k+1] = (Phi - K_p C) e[k] + [(Phi_t - Phi) - K_p (C_t - C)] x[k] + (input terms),
+
+so the error is *driven* by the true state. Together with ``x[k+1] = Phi_t x[k] + ...``
+the pair ``(x, e)`` has the block-triangular matrix
+
+    [[Phi_t,                       0        ],
+     [(Phi_t - Phi) - K_p (C_t - C), Phi - K_p C]],
+
+whose eigenvalues are ``eig(Phi_t) U eig(Phi - K_p C)``. The same holds for the complete
+loop above: as long as the estimate does not act on the plant, the estimator (DOB, RFOB,
+observer) is a cascade *downstream* of the physics, ``A`` is block lower-triangular, and
+**mismatch cannot move the estimator's eigenvalues**: they stay those of the nominal
+design, whatever the parameters (``estimator_radius`` is constant). The true-vs-nominal
+coupling sits only in the off-diagonal block; its effect is a forced error, the estimate
+following a wrong model of the plant's motion. That is measured here by
+``error_gain``: the largest steady-state error of any shared state for a sinusoidal
+reference current, relative to that state's largest response, over a frequency band
+(``max_j max_w |G_eps,j(w)| / max_w |G_x,j(w)|``). The spectral radius of the whole loop,
+``radius``, is then just ``max(radius of the physics under its PD loop, estimator
+radius)``.
+
+Eigenvalues do move when the loop is closed *through the estimate* (``feedback``): ``A``
+is then no longer triangular, the separation principle holds only at the nominal
+parameters, and the radius, the abscissa and the fraction of stable cases are the
+quantities to watch.
+
+``radius`` is the discrete spectral radius, ``abscissa = ln(radius) / Ts`` its
+continuous-time equivalent in rad/s (negative: stable).
+
+Sampling
+--------
+Monte Carlo draws each parameter uniformly in its interval (``numpy.random.Generator``,
+seeded). Vertices: all ``2^p`` corners when ``p <= 12``; otherwise a documented subset of
+4096 corners: the two all-low/all-high corners, the ``2p`` corners with one parameter at
+one end and all others at the other, and seeded random corners for the rest.
+"""
+
+from __future__ import annotations
+
+import itertools
+import math
+from collections.abc import Mapping, Sequence
+from dataclasses import dataclass
+from typing import Any, Literal
+
+import numpy as np
+import scipy.linalg
+from numpy.typing import ArrayLike, NDArray
+
+from .identify import chain_parameters, with_parameters
+from .models import MassSpringChain
+
+__all__ = [
+    "AugmentedSystem",
+    "RobustnessResult",
+    "augmented_system",
+    "pd_loop",
+    "relative_intervals",
+    "robustness",
+]
+
+FloatArray = NDArray[np.float64]
+ComplexArray = NDArray[np.complex128]
+
+#: Largest number of parameters whose 2^p vertices are all evaluated.
+MAX_FULL_VERTICES = 12
+#: Number of vertices evaluated when p exceeds MAX_FULL_VERTICES.
+VERTEX_SUBSET = 4096
+
+
+@dataclass(frozen=True, eq=False)
+class AugmentedSystem:
+    """The true loop ``Z[k+1] = A Z[k] + B r[k]``, ``eps[k] = C_e Z[k] + D_e r[k]``.
+
+    Parameters
+    ----------
+    A : ndarray, shape (nz, nz)
+        Transition matrix of the complete loop.
+    B : ndarray, shape (nz, 1)
+        Weight of the reference current ``r`` (A).
+    C_err : ndarray, shape (ne, nz)
+        Estimation error ``x - x_hat`` of the shared states.
+    D_err : ndarray, shape (ne, 1)
+        Feed-through of ``r`` into the error.
+    C_true : ndarray, shape (ne, nz)
+        The true shared states themselves.
+    D_true : ndarray, shape (ne, 1)
+        Feed-through of ``r`` into them (zero).
+    names : tuple of str
+        Names of the shared states (rows of ``C_err``).
+    blocks : dict of str to slice
+        Where each part lives in ``Z``: ``"physics"``, ``"loop"`` (register ``x_a[k-1]``),
+        ``"current"`` (register ``i_a[k-1]``), ``"dob"``, ``"rfob"``, ``"observer"``
+        (absent parts have empty slices).
+    physical : slice
+        The physical side (physics and registers): ``Z[physical]`` does not depend on the
+        estimator unless ``cascade`` is False.
+    cascade : bool
+        True when the estimate does not act on the plant (no feedback): ``A`` is then
+        block lower-triangular (physical side first).
+    dt : float
+        Sample time in s.
+    """
+
+    A: FloatArray
+    B: FloatArray
+    C_err: FloatArray
+    D_err: FloatArray
+    C_true: FloatArray
+    D_true: FloatArray
+    names: tuple[str, ...]
+    blocks: dict[str, slice]
+    physical: slice
+    cascade: bool
+    dt: float
+
+    @property
+    def nstates(self) -> int:
+        """Number of loop states."""
+        return int(self.A.shape[0])
+
+    def eigenvalues(self) -> ComplexArray:
+        """Eigenvalues of ``A``.
+
+        Returns
+        -------
+        ndarray of complex, shape (nz,)
+            The loop's discrete poles.
+        """
+        return np.asarray(scipy.linalg.eigvals(self.A), dtype=np.complex128)
+
+    def estimator_eigenvalues(self) -> ComplexArray:
+        """Eigenvalues of the estimator block of ``A`` (DOB, RFOB, observer).
+
+        In a cascade these are the eigenvalues that govern the error's homogeneous part,
+        and they do not depend on the true parameters (module notes).
+
+        Returns
+        -------
+        ndarray of complex
+            Eigenvalues of ``A[est, est]``.
+        """
+        est = slice(self.physical.stop, self.nstates)
+        return np.asarray(scipy.linalg.eigvals(self.A[est, est]), dtype=np.complex128)
+
+    def frequency_response(self, frequencies: ArrayLike) -> tuple[ComplexArray, ComplexArray]:
+        """Frequency responses from the reference current to the error and to the true states.
+
+        Parameters
+        ----------
+        frequencies : array_like, shape (nf,)
+            Frequencies in Hz, below the Nyquist frequency ``1 / (2 Ts)``.
+
+        Returns
+        -------
+        G_err : ndarray of complex, shape (nf, ne)
+            Error per unit reference current (state units per A).
+        G_true : ndarray of complex, shape (nf, ne)
+            True shared states per unit reference current.
+
+        Raises
+        ------
+        ValueError
+            If a frequency is negative, not finite or above the Nyquist frequency.
+        """
+        f = np.atleast_1d(np.asarray(frequencies, dtype=np.float64)).ravel()
+        if not np.all(np.isfinite(f)) or np.any(f < 0.0) or np.any(f > 0.5 / self.dt):
+            raise ValueError(f"frequencies must be finite, in Hz, between 0 and the Nyquist frequency {0.5 / self.dt:g}")
+        z = np.exp(2j * np.pi * f * self.dt)
+        n = self.nstates
+        M = z[:, None, None] * np.eye(n)[None] - self.A[None]
+        X = np.linalg.solve(M, np.broadcast_to(self.B.astype(np.complex128), (f.size, n, 1)))[..., 0]
+        G_err = X @ self.C_err.T + self.D_err[:, 0][None, :]
+        G_true = X @ self.C_true.T + self.D_true[:, 0][None, :]
+        return np.asarray(G_err, dtype=np.complex128), np.asarray(G_true, dtype=np.complex128)
+
+
+def _attr(design: Any, name: str) -> Any:
+    if not hasattr(design, name):
+        raise TypeError(f"design must have attribute {name!r} (an ObserverDesign or RuntimeConfig), "
+                        f"got {type(design).__name__}")
+    return getattr(design, name)
+
+
+def _zoh(a: FloatArray, b: FloatArray, dt: float) -> tuple[FloatArray, FloatArray]:
+    n = a.shape[0]
+    big = np.zeros((n + 1, n + 1))
+    big[:n, :n] = a * dt
+    big[:n, n] = b * dt
+    ex = scipy.linalg.expm(big)
+    return ex[:n, :n], ex[:n, n]
+
+
+def _dob_matrices(mass: float, force_constant: float, bandwidth: float, order: int,
+                  dt: float) -> dict[str, Any]:
+    """The runtime's DOB (docs/runtime.md): model, filter gain and output weights."""
+    q = -math.expm1(-bandwidth * dt)
+    p = 1.0 - q
+    g = force_constant / mass
+    if order == 2:
+        phi = np.array([[1.0, dt], [0.0, 1.0]])
+        gam = g * np.array([dt * dt / 2.0, dt])
+        lc = np.array([1.0 - p * p, q * q / dt])
+        l1, l2 = 2.0 * q, q * q / dt
+        return {"phi": phi, "gamma": gam, "lc": lc, "beta": -mass * q * q / dt**2, "gamma_v": l1 / dt - 1.5 * l2}
+    if order == 3:
+        phi = np.array([[1.0, dt, -dt * dt / (2.0 * mass)], [0.0, 1.0, -dt / mass], [0.0, 0.0, 1.0]])
+        gam = g * np.array([dt * dt / 2.0, dt, 0.0])
+        a, b, c = 3.0 * q, 3.0 * q * q - q**3 / 2.0, -(q**3)
+        lc = np.array([a - b - c / 2.0, (b + c) / dt, c * mass / dt**2])
+        return {"phi": phi, "gamma": gam, "lc": lc}
+    raise ValueError(f"design.dob.order must be 2 or 3, got {order!r}")
+
+
+def pd_loop(chain: MassSpringChain, bandwidth_hz: float = 15.0, damping_ratio: float = 0.7) -> tuple[float, float]:
+    """PD gains ``(k_p, k_d)`` in A/m and A s/m placing the rigid-body loop at a bandwidth.
+
+    Parameters
+    ----------
+    chain : MassSpringChain
+        Nominal set-up (its total moving mass and force constant are used).
+    bandwidth_hz : float, optional
+        Closed-loop natural frequency in Hz (default 15, as
+        :meth:`arso.simulate.PositionLoop.for_chain`).
+    damping_ratio : float, optional
+        Closed-loop damping ratio (default 0.7).
+
+    Returns
+    -------
+    tuple of float
+        ``(k_p, k_d)``.
+
+    Raises
+    ------
+    ValueError
+        If ``bandwidth_hz`` or ``damping_ratio`` is not positive.
+    """
+    if not (math.isfinite(bandwidth_hz) and bandwidth_hz > 0.0):
+        raise ValueError(f"bandwidth_hz must be positive, got {bandwidth_hz!r}")
+    if not (math.isfinite(damping_ratio) and damping_ratio > 0.0):
+        raise ValueError(f"damping_ratio must be positive, got {damping_ratio!r}")
+    total = chain.actuator_mass + sum(chain.masses)
+    wn = 2.0 * math.pi * bandwidth_hz
+    return total * wn * wn / chain.force_constant, 2.0 * damping_ratio * wn * total / chain.force_constant
+
+
+def augmented_system(design: Any, chain: MassSpringChain, *,
+                     loop: tuple[float, float] | None | Literal["auto"] = "auto",
+                     feedback: ArrayLike | None = None) -> AugmentedSystem:
+    """The exact linear loop of a design running on a (possibly perturbed) set-up.
+
+    Parameters
+    ----------
+    design : ObserverDesign or RuntimeConfig
+        Any object with ``phi, gamma0, gamma1, c, d, k`` (runtime matrices, three input
+        columns ``[x_a, v_hat_a, i_a]``), ``form``, ``sample_time``, ``dob`` and ``rfob``
+        (``None`` for an encoder-output design, whose ``y`` is ``x_a``) and
+        ``state_names``.
+    chain : MassSpringChain
+        The true set-up.
+    loop : (float, float), None or "auto", optional
+        PD position loop gains ``(k_p, k_d)`` in A/m and A s/m on the encoder (backward
+        difference velocity). ``"auto"`` (default): :func:`pd_loop` of the design's nominal
+        chain (``design.chain``) or, without one, of ``chain``. ``None``: no loop (a free
+        chain then keeps its rigid-body poles at ``z = 1``).
+    feedback : array_like, shape (nx,), optional
+        Estimate feedback ``i = ... - feedback @ x_hat`` in A per state unit.
+
+    Returns
+    -------
+    AugmentedSystem
+        Matrices of the loop and of the estimation error.
+
+    Raises
+    ------
+    TypeError
+        If ``design`` lacks a needed attribute or ``chain`` is not a MassSpringChain.
+    ValueError
+        If shapes are inconsistent, no observer state is shared with the physics, an
+        encoder-output design uses the velocity input column, or the loop through the
+        estimate is algebraic and singular.
+    """
+    if not isinstance(chain, MassSpringChain):
+        raise TypeError(f"chain must be a MassSpringChain, got {type(chain).__name__}")
+    dt = float(_attr(design, "sample_time"))
+    phi = np.asarray(_attr(design, "phi"), dtype=np.float64)
+    nx = phi.shape[0]
+    g0 = np.asarray(_attr(design, "gamma0"), dtype=np.float64).reshape(nx, 3)
+    g1 = np.asarray(_attr(design, "gamma1"), dtype=np.float64).reshape(nx, 3)
+    c = np.asarray(_attr(design, "c"), dtype=np.float64).reshape(1, nx)
+    d = np.asarray(_attr(design, "d"), dtype=np.float64).reshape(1, 3)
+    k = np.asarray(_attr(design, "k"), dtype=np.float64).reshape(nx, 1)
+    form = str(_attr(design, "form"))
+    if form not in ("predictor", "current"):
+        raise ValueError(f"design.form must be 'predictor' or 'current', got {form!r}")
+    dob = _attr(design, "dob")
+    rfob = _attr(design, "rfob")
+    names = tuple(_attr(design, "state_names") or ())
+    if len(names) != nx:
+        raise ValueError(f"design.state_names must have {nx} entries to name the observer states, got {len(names)}")
+    true_names = chain.full_state_names()
+    shared = [(j, true_names.index(nm)) for j, nm in enumerate(names) if nm in true_names]
+    if not shared:
+        raise ValueError(f"design.state_names {names} share no state with the chain {true_names}")
+    if dob is None and (np.any(g0[:, 1]) or np.any(g1[:, 1]) or np.any(d[:, 1])):
+        raise ValueError("design has no DOB but uses the velocity input column v_hat_a")
+    if loop == "auto":
+        nominal = getattr(design, "chain", None)
+        kp, kd = pd_loop(nominal if isinstance(nominal, MassSpringChain) else chain)
+    elif loop is None:
+        kp = kd = 0.0
+    else:
+        kp, kd = (float(v) for v in loop)
+    F = np.zeros(nx) if feedback is None else np.asarray(feedback, dtype=np.float64).ravel()
+    if F.size != nx:
+        raise ValueError(f"feedback must have {nx} entries (one per observer state), got {F.size}")
+    cascade = not np.any(F)
+
+    # Layout of Z.
+    ns = 2 * chain.nmasses + 2
+    sizes = [("physics", ns), ("loop", 1 if loop is not None else 0), ("current", 1 if dob is not None else 0)]
+    dm: dict[str, Any] | None = None
+    if dob is not None:
+        dm = _dob_matrices(float(dob.mass), float(dob.force_constant), float(dob.bandwidth), int(dob.order), dt)
+        sizes += [("dob", int(dob.order)), ("rfob", 1)]
+    else:
+        sizes += [("dob", 0), ("rfob", 0)]
+    sizes.append(("observer", nx))
+    blocks: dict[str, slice] = {}
+    pos = 0
+    for name, size in sizes:
+        blocks[name] = slice(pos, pos + size)
+        pos += size
+    nz = pos
+    # Linear forms over [Z (nz), r, i] (i: the current of this sample, eliminated below).
+    ncol = nz + 2
+    R, I = nz, nz + 1
+    eye = np.eye(ncol)
+
+    def rows(block: str) -> FloatArray:
+        return eye[blocks[block]]
+
+    s = rows("physics")
+    xa = s[0]
+    if dob is not None and rfob is not None and dm is not None:
+        iota = rows("current")[0]
+        sigma = rows("dob")
+        prior = dm["phi"] @ sigma + np.outer(dm["gamma"], iota)
+        e = xa - prior[0]
+        post = prior + np.outer(dm["lc"], e)
+        if int(dob.order) == 2:
+            dhat = dm["beta"] * e
+            vhat = post[1] + dm["gamma_v"] * e
+        else:
+            dhat = post[2]
+            vhat = post[1]
+        a = math.exp(-float(rfob.bandwidth) * dt)
+        pseudo = -math.expm1(-float(rfob.bandwidth) * dt) / (a * dt) * float(rfob.mass_error)
+        w = dhat + float(rfob.force_constant_error) * iota - float(rfob.viscous) * vhat + pseudo * vhat
+        yr = rows("rfob")[0]
+        yr_new = a * yr + (1.0 - a) * w
+        y = yr_new - pseudo * vhat
+    else:
+        vhat = np.zeros(ncol)
+        y = xa
+    u = np.vstack([xa, vhat, eye[I]])
+    xi = rows("observer")
+    xprior = xi + g1 @ u
+    resid = y - c[0] @ xprior - d[0] @ u
+    if form == "predictor":
+        ret = xprior
+        xi_new = phi @ xprior + g0 @ u + np.outer(k[:, 0], resid)
+    else:
+        ret = xprior + np.outer(k[:, 0], resid)
+        xi_new = phi @ ret + g0 @ u
+    current = eye[R] - kp * xa - F @ ret
+    if loop is not None:
+        current = current - kd * (xa - rows("loop")[0]) / dt
+    # current = base + coef * i  =>  i = base / (1 - coef)
+    coef = float(current[I])
+    if abs(1.0 - coef) < 1e-12:
+        raise ValueError("feedback makes the current depend on itself with gain 1 (singular algebraic loop)")
+    i_form = current.copy()
+    i_form[I] = 0.0
+    i_form /= 1.0 - coef
+
+    def subst(f: FloatArray) -> FloatArray:
+        f = np.atleast_2d(f)
+        return np.asarray(f[:, :I] + np.outer(f[:, I], i_form[:I]), dtype=np.float64)
+
+    fm = chain.full_model(outputs=("x_a",))
+    phys_phi, phys_gam = _zoh(fm.A, fm.B[:, 0], dt)
+    new = np.zeros((nz, nz + 1))
+    new[blocks["physics"]] = subst(phys_phi @ s + np.outer(phys_gam, eye[I]))
+    if loop is not None:
+        new[blocks["loop"]] = subst(xa)
+    if dob is not None:
+        new[blocks["current"]] = subst(eye[I])
+        new[blocks["dob"]] = subst(post)
+        new[blocks["rfob"]] = subst(yr_new)
+    new[blocks["observer"]] = subst(xi_new)
+    obs_idx = [j for j, _ in shared]
+    true_idx = [t for _, t in shared]
+    err = subst(s[true_idx] - ret[obs_idx])
+    truth = subst(s[true_idx])
+    physical = slice(0, blocks["observer"].start if dob is None else blocks["dob"].start)
+    return AugmentedSystem(
+        A=new[:, :nz], B=new[:, nz:nz + 1], C_err=err[:, :nz], D_err=err[:, nz:nz + 1], C_true=truth[:, :nz],
+        D_true=truth[:, nz:nz + 1], names=tuple(names[j] for j in obs_idx), blocks=blocks, physical=physical,
+        cascade=cascade, dt=dt,
+    )
+
+
+def relative_intervals(chain: MassSpringChain, fraction: float = 0.1,
+                       names: Sequence[str] | None = None) -> dict[str, tuple[float, float]]:
+    """Intervals ``value * (1 -+ fraction)`` around a chain's parameters.
+
+    Parameters
+    ----------
+    chain : MassSpringChain
+        Nominal set-up.
+    fraction : float, optional
+        Relative half-width, in ``(0, 1)``. Default 0.1 (±10 %).
+    names : sequence of str, optional
+        Parameters (see :func:`arso.identify.chain_parameters`). Default: ``m_a``, ``k_f``
+        and every plant mass, stiffness and damping that is non-zero.
+
+    Returns
+    -------
+    dict of str to (float, float)
+        ``{name: (low, high)}``.
+
+    Raises
+    ------
+    ValueError
+        If ``fraction`` is not in ``(0, 1)`` or a name is unknown.
+    """
+    if not (math.isfinite(fraction) and 0.0 < fraction < 1.0):
+        raise ValueError(f"fraction must be in (0, 1), got {fraction!r}")
+    values = chain_parameters(chain)
+    if names is None:
+        names = [n for n, v in values.items() if v > 0.0]
+    out = {}
+    for n in names:
+        if n not in values:
+            raise ValueError(f"names: unknown parameter {n!r}; known: {', '.join(values)}")
+        v = values[n]
+        out[n] = (v * (1.0 - fraction), v * (1.0 + fraction))
+    return out
+
+
+@dataclass(frozen=True, eq=False)
+class RobustnessResult:
+    """Result of :func:`robustness`: one row per evaluated parameter set.
+
+    Parameters
+    ----------
+    names : tuple of str
+        Perturbed parameters.
+    nominal : ndarray, shape (p,)
+        Their nominal values.
+    samples : ndarray, shape (ns, p)
+        Parameter values of every case: the Monte Carlo draws first, then the vertices.
+    is_vertex : ndarray of bool, shape (ns,)
+        Which rows are interval vertices.
+    radius : ndarray, shape (ns,)
+        Spectral radius of the complete true loop.
+    abscissa : ndarray, shape (ns,)
+        ``ln(radius) / Ts``: continuous-equivalent spectral abscissa in rad/s.
+    estimator_radius : ndarray, shape (ns,)
+        Spectral radius of the estimator block (constant for a cascade, module notes).
+    error_gain : ndarray, shape (ns,)
+        Worst steady-state relative error of a shared state (module notes), dimensionless.
+    eigenvalues : ndarray of complex, shape (ns, nz)
+        Eigenvalues of the complete loop, for the eigenvalue cloud.
+    nominal_radius : float
+        Radius at the nominal parameters.
+    nominal_error_gain : float
+        Error gain at the nominal parameters (not zero: model simplifications such as the
+        DOB/RFOB lag of a design that does not compensate it).
+    nominal_eigenvalues : ndarray of complex, shape (nz,)
+        Eigenvalues at the nominal parameters.
+    cascade : bool
+        True when the estimate does not act on the plant.
+    dt : float
+        Sample time in s.
+    frequencies : ndarray, shape (nf,)
+        Frequency grid (Hz) of the error gain.
+    """
+
+    names: tuple[str, ...]
+    nominal: FloatArray
+    samples: FloatArray
+    is_vertex: NDArray[np.bool_]
+    radius: FloatArray
+    abscissa: FloatArray
+    estimator_radius: FloatArray
+    error_gain: FloatArray
+    eigenvalues: ComplexArray
+    nominal_radius: float
+    nominal_error_gain: float
+    nominal_eigenvalues: ComplexArray
+    cascade: bool
+    dt: float
+    frequencies: FloatArray
+
+    @property
+    def stable(self) -> NDArray[np.bool_]:
+        """Whether each case's loop is asymptotically stable (``radius < 1``)."""
+        return np.asarray(self.radius < 1.0)
+
+    @property
+    def fraction_stable(self) -> float:
+        """Fraction of evaluated cases with a stable loop."""
+        return float(np.mean(self.stable))
+
+    @property
+    def worst_index(self) -> int:
+        """Row of the largest ``radius``."""
+        return int(np.argmax(self.radius))
+
+    @property
+    def worst_radius(self) -> float:
+        """Largest ``radius`` over all cases."""
+        return float(self.radius[self.worst_index])
+
+    @property
+    def worst_parameters(self) -> dict[str, float]:
+        """Parameters of the case with the largest ``radius``."""
+        return dict(zip(self.names, (float(v) for v in self.samples[self.worst_index])))
+
+    @property
+    def worst_error_index(self) -> int:
+        """Row of the largest ``error_gain``."""
+        return int(np.argmax(self.error_gain))
+
+    @property
+    def worst_error_gain(self) -> float:
+        """Largest ``error_gain`` over all cases."""
+        return float(self.error_gain[self.worst_error_index])
+
+    @property
+    def worst_error_parameters(self) -> dict[str, float]:
+        """Parameters of the case with the largest ``error_gain``."""
+        return dict(zip(self.names, (float(v) for v in self.samples[self.worst_error_index])))
+
+
+def _vertices(p: int, rng: np.random.Generator) -> NDArray[np.bool_]:
+    """Corners as booleans (True = high end); see the module notes for p > MAX_FULL_VERTICES."""
+    if p <= MAX_FULL_VERTICES:
+        return np.array(list(itertools.product([False, True], repeat=p)), dtype=bool).reshape(-1, p)
+    rows = [np.zeros(p, dtype=bool), np.ones(p, dtype=bool)]
+    for j in range(p):
+        one = np.zeros(p, dtype=bool)
+        one[j] = True
+        rows += [one, ~one]
+    seen = {r.tobytes() for r in rows}
+    while len(rows) < VERTEX_SUBSET:
+        r = rng.random(p) < 0.5
+        if r.tobytes() not in seen:
+            seen.add(r.tobytes())
+            rows.append(r)
+    return np.array(rows, dtype=bool)
+
+
+def _metrics(system: AugmentedSystem, frequencies: FloatArray) -> tuple[float, float, float, ComplexArray]:
+    eig = system.eigenvalues()
+    radius = float(np.max(np.abs(eig)))
+    est = system.estimator_eigenvalues()
+    est_radius = float(np.max(np.abs(est))) if est.size else 0.0
+    if radius < 1.0:
+        G_err, G_true = system.frequency_response(frequencies)
+        peak_true = np.max(np.abs(G_true), axis=0)
+        peak_err = np.max(np.abs(G_err), axis=0)
+        gain = float(np.max(peak_err / np.maximum(peak_true, np.finfo(float).tiny)))
+    else:
+        gain = math.inf
+    return radius, est_radius, gain, eig
+
+
+def robustness(design: Any, intervals: Mapping[str, tuple[float, float]] | float, *,
+               nominal: MassSpringChain | None = None, samples: int = 1000, seed: int = 0, vertices: bool = True,
+               loop: tuple[float, float] | None | Literal["auto"] = "auto", feedback: ArrayLike | None = None,
+               frequencies: ArrayLike | None = None) -> RobustnessResult:
+    """Evaluate a design on set-ups whose parameters range over intervals.
+
+    Parameters
+    ----------
+    design : ObserverDesign or RuntimeConfig
+        The design (see :func:`augmented_system` for the attributes used).
+    intervals : mapping of str to (float, float), or float
+        ``{name: (low, high)}`` in SI units, names as in
+        :func:`arso.identify.chain_parameters`; or a relative half-width applied to the
+        default parameters of :func:`relative_intervals` (e.g. ``0.1`` for ±10 %).
+    nominal : MassSpringChain, optional
+        Nominal set-up (default ``design.chain``).
+    samples : int, optional
+        Number of Monte Carlo draws (uniform in the intervals). Default 1000.
+    seed : int, optional
+        Seed of the ``numpy.random.Generator``. Default 0.
+    vertices : bool, optional
+        Also evaluate the interval vertices (module notes). Default True.
+    loop : (float, float), None or "auto", optional
+        PD position loop of the set-up (see :func:`augmented_system`).
+    feedback : array_like, shape (nx,), optional
+        Estimate feedback gain (observer-based control), A per state unit.
+    frequencies : array_like, optional
+        Frequency grid in Hz for the error gain (default 200 points from 0.5 Hz to a
+        quarter of the sampling rate, log-spaced).
+
+    Returns
+    -------
+    RobustnessResult
+        Per-case radius, abscissa, estimator radius, error gain and eigenvalues; worst
+        cases and the fraction of stable cases as properties.
+
+    Raises
+    ------
+    TypeError
+        If ``design`` lacks a needed attribute, or no nominal chain is available.
+    ValueError
+        If an interval is empty, non-positive or names an unknown parameter, or ``samples``
+        is negative, or nothing would be evaluated.
+    """
+    chain = nominal if nominal is not None else getattr(design, "chain", None)
+    if not isinstance(chain, MassSpringChain):
+        raise TypeError("nominal must be a MassSpringChain (the design carries none)")
+    if isinstance(intervals, (int, float)):
+        bounds = relative_intervals(chain, float(intervals))
+    else:
+        bounds = {str(n): (float(lo), float(hi)) for n, (lo, hi) in intervals.items()}
+    known = chain_parameters(chain)
+    for n, (lo, hi) in bounds.items():
+        if n not in known:
+            raise ValueError(f"intervals: unknown parameter {n!r}; known: {', '.join(known)}")
+        if not (math.isfinite(lo) and math.isfinite(hi) and 0.0 <= lo <= hi):
+            raise ValueError(f"intervals[{n!r}] must be finite with 0 <= low <= high, got {(lo, hi)}")
+    if not bounds:
+        raise ValueError("intervals must name at least one parameter")
+    samples = int(samples)
+    if samples < 0:
+        raise ValueError(f"samples must be non-negative, got {samples}")
+    if samples == 0 and not vertices:
+        raise ValueError("nothing to evaluate: samples is 0 and vertices is False")
+    dt = float(_attr(design, "sample_time"))
+    freqs = (np.geomspace(0.5, 0.25 / dt, 200) if frequencies is None
+             else np.atleast_1d(np.asarray(frequencies, dtype=np.float64)).ravel())
+    names = tuple(bounds)
+    low = np.array([bounds[n][0] for n in names])
+    high = np.array([bounds[n][1] for n in names])
+    rng = np.random.default_rng(seed)
+    draws = low + (high - low) * rng.random((samples, len(names)))
+    if vertices:
+        corners = _vertices(len(names), rng)
+        vals = np.where(corners, high, low)
+        table = np.vstack([draws, vals])
+    else:
+        table = draws
+    is_vertex = np.arange(table.shape[0]) >= samples
+    if loop == "auto":
+        loop = pd_loop(chain)
+
+    cascade = feedback is None or not np.any(np.asarray(feedback, dtype=np.float64))
+
+    def evaluate(values: Mapping[str, float]) -> tuple[float, float, float, ComplexArray]:
+        system = augmented_system(design, with_parameters(chain, values), loop=loop, feedback=feedback)
+        return _metrics(system, freqs)
+
+    nom = evaluate({})
+    radius = np.empty(table.shape[0])
+    est = np.empty(table.shape[0])
+    gain = np.empty(table.shape[0])
+    eigs = np.empty((table.shape[0], nom[3].size), dtype=np.complex128)
+    for row, values in enumerate(table):
+        radius[row], est[row], gain[row], eigs[row] = evaluate(dict(zip(names, values)))
+    with np.errstate(divide="ignore"):
+        abscissa = np.log(radius) / dt
+    return RobustnessResult(
+        names=names, nominal=np.array([known[n] for n in names]), samples=table, is_vertex=is_vertex,
+        radius=radius, abscissa=abscissa, estimator_radius=est, error_gain=gain, eigenvalues=eigs,
+        nominal_radius=nom[0], nominal_error_gain=nom[2], nominal_eigenvalues=nom[3], cascade=cascade,
+        dt=dt, frequencies=freqs,
+    )

@@ -1,0 +1,345 @@
+"""Export (arso.export): Rust source compiled against the crate, and exact JSON.
+
+The Rust test: designs are written with ``to_rust`` into a temporary crate (a
+``#![no_std]`` library depending on this repository with ``default-features = false``,
+plus a std binary that steps the estimators and prints every estimate), which cargo builds
+and runs offline with the repository's Cargo.lock. The printed estimates are compared with
+the Python runtime (``arso._core``) fed the same samples.
+
+Tolerances, fixed before measuring: f64 within 1e-12 of each state's peak (same code and
+constants; only libm's ``exp`` in the no_std constructors may differ from std's by an
+ulp); f32 within 1e-4 of each state's peak (the golden-vector tests allow 1e-3). Literals
+and JSON are checked bit for bit.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import json
+import math
+import os
+import re
+import shutil
+import struct
+import subprocess
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+from arso.design import DOBParams, ObserverDesign, RFOBParams, design_arso, design_paper_form
+from arso.export import FORMAT, VERSION, RuntimeConfig, from_json, to_json, to_rust
+from arso.kalman import kalman_encoder, kalman_reaction
+from arso.lag import design_lag_compensated
+from arso.models import MassSpringChain
+from arso.robustness import robustness
+
+REPO = Path(__file__).resolve().parents[1]
+TARGET = REPO / "target" / "export-test"
+DT = 1e-3
+CHAIN = MassSpringChain(0.059, 6.43, [0.019] * 3, [300.0, 250.0, 350.0], [0.10, 0.08, 0.15])
+POLES = np.array([-60 + 40j, -60 - 40j, -80 + 90j, -80 - 90j, -100 + 150j, -100 - 150j])
+STEPS = 300
+
+
+def estimator_design() -> ObserverDesign:
+    """Lag-compensated, current form, third-order DOB, RFOB corrections, non-zero x0."""
+    d = design_lag_compensated(CHAIN, POLES, DT, form="current", dob=DOBParams(0.059, 6.43, 628.0, 3),
+                               rfob=RFOBParams(mass_error=0.002, force_constant_error=0.1, viscous=0.05))
+    return dataclasses.replace(d, x0=np.linspace(-1e-3, 2e-3, d.nstates))
+
+
+def encoder_design() -> ObserverDesign:
+    return kalman_encoder(CHAIN, DT)
+
+
+def inputs() -> tuple[np.ndarray, np.ndarray]:
+    t = np.arange(STEPS) * DT
+    x = 1e-3 * np.sin(2 * np.pi * 3 * t) + 2e-4 * np.sin(2 * np.pi * 17 * t + 0.4)
+    x = np.round(x / 1e-6) * 1e-6  # 1 µm encoder
+    i = 0.05 * np.sin(2 * np.pi * 5 * t + 0.3) + 0.02 * np.sin(2 * np.pi * 40 * t)
+    return x, i
+
+
+MAIN_RS = """
+use arso_export_check::{enc_f32, enc_f64, est_f32, est_f64, inputs, unstable};
+
+macro_rules! run_estimator {
+    ($m:ident, $t:ty, $tag:expr) => {{
+        let mut e = $m::build().expect("build");
+        for k in 0..inputs::X_A.len() {
+            let x = e.step(inputs::X_A[k] as $t, inputs::I_A[k] as $t);
+            let v: Vec<String> = x.iter().map(|v| format!("{:?}", v)).collect();
+            println!("{} {} {}", $tag, k, v.join(" "));
+        }
+    }};
+}
+
+macro_rules! run_encoder {
+    ($m:ident, $t:ty, $tag:expr) => {{
+        let o = $m::build().expect("build");
+        let mut s = $m::initial_state();
+        for k in 0..inputs::X_A.len() {
+            let (xa, ia) = (inputs::X_A[k] as $t, inputs::I_A[k] as $t);
+            let x = o.step(&mut s, &arso::nalgebra::Vector3::new(xa, 0.0, ia), &arso::nalgebra::Vector1::new(xa));
+            let v: Vec<String> = x.iter().map(|v| format!("{:?}", v)).collect();
+            println!("{} {} {}", $tag, k, v.join(" "));
+        }
+    }};
+}
+
+fn main() {
+    run_estimator!(est_f32, f32, "est_f32");
+    run_estimator!(est_f64, f64, "est_f64");
+    run_encoder!(enc_f32, f32, "enc_f32");
+    run_encoder!(enc_f64, f64, "enc_f64");
+    match unstable::build() {
+        Err(arso::Error::Unstable { spectral_radius }) => println!("unstable rejected {:?}", spectral_radius),
+        Err(e) => println!("unstable other error {}", e),
+        Ok(_) => println!("unstable accepted"),
+    }
+}
+"""
+
+
+@pytest.fixture(scope="session")
+def rust_output(tmp_path_factory) -> dict[str, np.ndarray]:
+    """Build and run the generated crate once per session; estimates by tag, shape (STEPS, nx)."""
+    cargo = shutil.which("cargo")
+    if cargo is None:
+        pytest.skip("cargo is not installed")
+    root = tmp_path_factory.mktemp("export-crate")
+    src = root / "src"
+    src.mkdir()
+    (root / "Cargo.toml").write_text(
+        '[package]\nname = "arso-export-check"\nversion = "0.0.0"\nedition = "2021"\npublish = false\n\n'
+        "[workspace]\n\n[dependencies]\n"
+        f'arso = {{ path = "{REPO.as_posix()}", default-features = false }}\n')
+    shutil.copy(REPO / "Cargo.lock", root / "Cargo.lock")
+    est, enc = estimator_design(), encoder_design()
+    for scalar in ("f32", "f64"):
+        to_rust(est, src / f"est_{scalar}.rs", scalar)
+        to_rust(enc, src / f"enc_{scalar}.rs", scalar, name="ENCODER")
+    unstable = RuntimeConfig(np.eye(2) * 1.01, np.zeros((2, 3)), np.zeros((2, 3)), [[1.0, 0.0]], np.zeros((1, 3)),
+                             np.zeros((2, 1)), "predictor", DT, DOBParams(0.059, 6.43), RFOBParams())
+    to_rust(unstable, src / "unstable.rs", "f64", name="UNSTABLE")
+    x, i = inputs()
+    (src / "inputs.rs").write_text(
+        f"pub const X_A: [f64; {STEPS}] = [{', '.join(repr(float(v)) for v in x)}];\n"
+        f"pub const I_A: [f64; {STEPS}] = [{', '.join(repr(float(v)) for v in i)}];\n")
+    (src / "lib.rs").write_text("#![no_std]\npub mod est_f32;\npub mod est_f64;\npub mod enc_f32;\npub mod enc_f64;\n"
+                                "pub mod inputs;\npub mod unstable;\n")
+    (src / "main.rs").write_text(MAIN_RS)
+    env = {**os.environ, "CARGO_TARGET_DIR": str(TARGET)}
+    proc = subprocess.run([cargo, "run", "--offline", "--quiet"], cwd=root, env=env, capture_output=True, text=True,
+                          timeout=900)
+    assert proc.returncode == 0, proc.stderr[-4000:]
+    out: dict[str, list[list[float]]] = {}
+    for line in proc.stdout.splitlines():
+        if line.startswith("unstable"):
+            out.setdefault("unstable", []).append([1.0 if "rejected" in line else 0.0])
+            continue
+        tag, k, *vals = line.split()
+        rows = out.setdefault(tag, [])
+        assert int(k) == len(rows)
+        rows.append([float(v) for v in vals])
+    return {tag: np.array(rows) for tag, rows in out.items()}
+
+
+def assert_close_to_peak(got: np.ndarray, want: np.ndarray, rtol: float) -> float:
+    assert got.shape == want.shape
+    peak = np.max(np.abs(want), axis=0)
+    err = np.max(np.abs(got - want), axis=0)
+    assert np.all(peak > 0.0)
+    worst = float(np.max(err / peak))
+    assert worst <= rtol, f"worst relative error {worst:.3g} > {rtol:g}"
+    return worst
+
+
+@pytest.mark.parametrize("scalar, rtol", [("f64", 1e-12), ("f32", 1e-4)])
+def test_rust_estimator_matches_python(rust_output, scalar, rtol):
+    dtype = "float64" if scalar == "f64" else "float32"
+    cast = np.float64 if scalar == "f64" else np.float32
+    x, i = inputs()
+    want = estimator_design().build(dtype=dtype).run(x.astype(cast).astype(np.float64),
+                                                     i.astype(cast).astype(np.float64))["x_hat"]
+    got = rust_output[f"est_{scalar}"]
+    assert got.shape == (STEPS, estimator_design().nstates)
+    assert_close_to_peak(got, np.asarray(want, dtype=np.float64), rtol)
+    # x0 was exported: starting from zero instead gives a visibly different first estimate.
+    zero = dataclasses.replace(estimator_design(), x0=None).build(dtype=dtype).run(x, i)["x_hat"]
+    assert np.max(np.abs(got[0] - zero[0])) > 1e-4
+
+
+@pytest.mark.parametrize("scalar, rtol", [("f64", 1e-12), ("f32", 1e-4)])
+def test_rust_encoder_observer_matches_python(rust_output, scalar, rtol):
+    dtype = "float64" if scalar == "f64" else "float32"
+    cast = np.float64 if scalar == "f64" else np.float32
+    x, i = inputs()
+    xc, ic = x.astype(cast).astype(np.float64), i.astype(cast).astype(np.float64)
+    obs = encoder_design().build(dtype=dtype)
+    want = obs.run(np.column_stack([xc, np.zeros_like(xc), ic]), xc[:, None])
+    assert_close_to_peak(rust_output[f"enc_{scalar}"], np.asarray(want, dtype=np.float64), rtol)
+
+
+def test_rust_build_rejects_an_unstable_observer(rust_output):
+    assert rust_output["unstable"].tolist() == [[1.0]]
+
+
+def constant(text: str, name: str) -> list[str]:
+    m = re.search(rf"pub const {name}: \[f(32|64); (\d+)\] = \[(.*?)\];", text, re.S)
+    assert m, name
+    items = [v.strip() for v in m.group(3).replace("\n", " ").split(",") if v.strip()]
+    assert len(items) == int(m.group(2))
+    return items
+
+
+@pytest.mark.parametrize("scalar", ["f32", "f64"])
+def test_rust_literals_are_exact_and_row_major(tmp_path, scalar):
+    d = estimator_design()
+    text = to_rust(d, tmp_path / "e.rs", scalar, name="GAINS").read_text()
+    cast = np.float32 if scalar == "f32" else np.float64
+    for field, name in (("phi", "PHI"), ("gamma0", "GAMMA0"), ("gamma1", "GAMMA1"), ("c", "C"), ("d", "D"),
+                        ("k", "K"), ("x0", "X0")):
+        got = np.array([cast(float(v)) for v in constant(text, f"GAINS_{name}")])
+        want = np.asarray(getattr(d, field), dtype=np.float64).astype(cast).ravel()  # row-major
+        assert got.tobytes() == want.tobytes(), field
+    assert f"pub const GAINS_NX: usize = {d.nstates};" in text
+    assert "arso::Form::Current" in text and "arso::DobOrder::Third" in text
+    assert "mass_error: 0.002," in text and "#![" not in text and "\nuse " not in text
+
+
+def test_to_rust_errors(tmp_path):
+    d = estimator_design()
+    with pytest.raises(ValueError, match="scalar must be 'f32' or 'f64'"):
+        to_rust(d, tmp_path / "x.rs", "f16")  # type: ignore[arg-type]
+    with pytest.raises(ValueError, match="name must be an upper-case Rust identifier"):
+        to_rust(d, tmp_path / "x.rs", name="estimator")
+    big = dataclasses.replace(d, x0=np.full(d.nstates, 1e39))
+    with pytest.raises(ValueError, match=r"ESTIMATOR_X0\[0\] = 1e\+39 is not finite in f32"):
+        to_rust(big, tmp_path / "x.rs", "f32")
+    with pytest.raises(ValueError, match="design has no 'k'"):
+        to_rust({"phi": d.phi, "gamma0": d.gamma0, "gamma1": d.gamma1, "c": d.c, "d": d.d}, tmp_path / "x.rs")
+
+
+# ---------------------------------------------------------------------------------------
+# JSON
+
+
+def assert_identical(a, b, where="design"):
+    """Same type and bit-identical content, recursively."""
+    assert type(a) is type(b), where
+    if dataclasses.is_dataclass(a):
+        for f in dataclasses.fields(a):
+            assert_identical(getattr(a, f.name), getattr(b, f.name), f"{where}.{f.name}")
+    elif isinstance(a, np.ndarray):
+        assert a.dtype == b.dtype and a.shape == b.shape, where
+        assert a.tobytes() == b.tobytes(), where
+    elif isinstance(a, float):
+        assert struct.pack("<d", a) == struct.pack("<d", b), where
+    elif isinstance(a, complex):
+        assert struct.pack("<dd", a.real, a.imag) == struct.pack("<dd", b.real, b.imag), where
+    elif isinstance(a, (tuple, list)):
+        assert len(a) == len(b), where
+        for j, (x, y) in enumerate(zip(a, b)):
+            assert_identical(x, y, f"{where}[{j}]")
+    elif isinstance(a, dict):
+        assert list(a) == list(b), where
+        for key in a:
+            assert_identical(a[key], b[key], f"{where}[{key!r}]")
+    else:
+        assert a == b, where
+
+
+def json_designs():
+    special = np.array([[-0.0, math.inf, -math.inf], [math.nan, 5e-324, 1.7976931348623157e308]])
+    cfg = RuntimeConfig.from_design(estimator_design())
+    return {
+        "arso": design_arso(CHAIN, POLES, DT),
+        "lag-current-x0": estimator_design(),
+        "kalman-encoder": encoder_design(),
+        "kalman-reaction": kalman_reaction(CHAIN, DT),
+        "paper-form": design_paper_form(CHAIN, POLES),
+        "paper-form-discretized": design_paper_form(CHAIN, POLES).discretize(DT),
+        "special-floats": dataclasses.replace(design_arso(CHAIN, POLES, DT), covariance=special),
+        "runtime-config": dataclasses.replace(cfg, metadata={"author": "test", "run": 3, "gain": 0.1, "ok": True,
+                                                             "none": None}),
+    }
+
+
+@pytest.mark.parametrize("name", list(json_designs()))
+def test_json_round_trip_is_exact(name):
+    d = json_designs()[name]
+    text = to_json(d)
+    back = from_json(text)
+    assert_identical(d, back)
+    assert to_json(back) == text
+    doc = json.loads(text)
+    assert doc["format"] == FORMAT and doc["version"] == VERSION and doc["kind"] == type(d).__name__
+
+
+def corrupt(text: str, edit) -> str:
+    doc = json.loads(text)
+    edit(doc)
+    return json.dumps(doc)
+
+
+def test_json_errors_name_the_field():
+    text = to_json(design_arso(CHAIN, POLES, DT))
+    cases = [
+        (lambda d: d["data"].pop("phi"), "ObserverDesign.phi: missing field"),
+        (lambda d: d["data"]["dob"]["fields"].pop("mass"), "ObserverDesign.dob.mass: missing field"),
+        (lambda d: d["data"]["phi"]["ndarray"]["data"].pop(), r"ObserverDesign.phi.data: expected 36 entries"),
+        (lambda d: d["data"]["phi"]["ndarray"]["data"].__setitem__(3, "x"),
+         r"ObserverDesign.phi.data\[3\]: expected a number"),
+        (lambda d: d["data"].__setitem__("sample_time", "1 ms"), "ObserverDesign.sample_time: expected float"),
+        (lambda d: d["data"]["dob"]["fields"].__setitem__("mass", -1.0),
+         "ObserverDesign.dob: invalid DOBParams: mass must be finite and positive"),
+        (lambda d: d["data"]["gamma0"]["ndarray"].__setitem__("shape", [5, 3]),
+         r"ObserverDesign.gamma0.data: expected 15 entries"),
+        (lambda d: d["data"].__setitem__("extra", 1), "ObserverDesign.extra: unknown field"),
+        (lambda d: d["data"]["placement"].__setitem__("dataclass", "Evil"), "ObserverDesign.placement: unknown class"),
+        (lambda d: d.__setitem__("version", VERSION + 1), "version: 2 is newer"),
+        (lambda d: d.__setitem__("format", "other"), "format: expected 'arso-design'"),
+        (lambda d: d.__setitem__("kind", "DOBParams"), "kind: expected one of"),
+        (lambda d: d.pop("data"), "data: missing field of the document"),
+    ]
+    for edit, message in cases:
+        with pytest.raises(ValueError, match=message):
+            from_json(corrupt(text, edit))
+    # Consistent shapes are checked across fields, not only per array.
+    bad = corrupt(text, lambda d: d["data"]["k"]["ndarray"].update(shape=[5, 1], data=[0.0] * 5))
+    with pytest.raises(ValueError, match=r"ObserverDesign.k must have shape \(6, 1\)"):
+        from_json(bad)
+    with pytest.raises(ValueError, match="text is not valid JSON"):
+        from_json(text[:-5])
+    with pytest.raises(TypeError, match="design must be an ObserverDesign, PaperFormDesign or RuntimeConfig"):
+        to_json(CHAIN)
+
+
+def test_runtime_config_is_a_design_everywhere():
+    d = estimator_design()
+    cfg = RuntimeConfig.from_design(d)
+    for f in ("phi", "gamma0", "gamma1", "c", "d", "k", "x0"):
+        np.testing.assert_array_equal(getattr(cfg, f), getattr(d, f))
+    assert (cfg.form, cfg.sample_time, cfg.dob, cfg.rfob) == (d.form, d.sample_time, d.dob, d.rfob)
+    assert cfg.state_names == d.state_names and cfg.method == d.method and cfg.output == "f_reac"
+    x, i = inputs()
+    np.testing.assert_array_equal(cfg.build().run(x, i)["x_hat"], d.build().run(x, i)["x_hat"])
+    mapping = {f: getattr(d, f) for f in ("phi", "gamma0", "gamma1", "c", "d", "k", "form", "sample_time", "dob",
+                                          "rfob")}
+    assert_identical(RuntimeConfig.from_design(mapping).phi, cfg.phi)
+    # The robustness analysis accepts it (no chain inside: pass the nominal).
+    iv = {"k0": (270.0, 330.0), "m_a": (0.055, 0.063)}
+    a = robustness(d, iv, samples=10)
+    b = robustness(cfg, iv, samples=10, nominal=CHAIN)
+    np.testing.assert_array_equal(a.error_gain, b.error_gain)
+    with pytest.raises(ValueError, match="form must be 'predictor' or 'current'"):
+        dataclasses.replace(cfg, form="filter")
+    with pytest.raises(ValueError, match="dob and rfob must both be given"):
+        dataclasses.replace(cfg, rfob=None)
+    n = cfg.nstates
+    with pytest.raises(ValueError, match=rf"gamma0 must have shape \({n}, 3\)"):
+        dataclasses.replace(cfg, gamma0=np.zeros((n, 2)))
+    with pytest.raises(ValueError, match=r"metadata\['x'\] must map a str"):
+        dataclasses.replace(cfg, metadata={"x": [1, 2]})

@@ -24,7 +24,7 @@ FIRMWARE_TEST := $(FIRMWARE_DIR)/target/test_firmware
 CALLGRIND_N1 ?= 10000
 CALLGRIND_N2 ?= 110000
 
-.PHONY: rust-test nostd firmware bench-build bench callgrind sizes fuzz
+.PHONY: rust-test nostd firmware bench-build bench callgrind sizes fuzz cargo-fuzz
 
 # --- Python and umbrella targets ------------------------------------------------------------
 
@@ -84,6 +84,13 @@ firmware:
 
 bench-build:
 	$(CARGO) bench --no-run
+
+# Coverage-guided fuzzing with cargo-fuzz (`cargo install cargo-fuzz`; libFuzzer needs the
+# unstable flags that RUSTC_BOOTSTRAP unlocks on a stable toolchain). Not part of `test`.
+FUZZ_SECONDS ?= 60
+cargo-fuzz:
+	cd fuzz && RUSTC_BOOTSTRAP=1 cargo fuzz run step -s none corpus/step -- -max_total_time=$(FUZZ_SECONDS) -max_len=4096
+	cd fuzz && RUSTC_BOOTSTRAP=1 cargo fuzz run constructors -s none corpus/constructors -- -max_total_time=$(FUZZ_SECONDS) -max_len=128
 
 # Longer run of the fault-injection property tests (the fuzzing CI runs with 256 cases).
 FUZZ_CASES ?= 20000

@@ -1,7 +1,7 @@
 //! Disturbance observer (DOB): encoder position and current in, actuator velocity and
 //! disturbance force out, designed in discrete time (see `docs/runtime.md`).
 
-use crate::error::{finite, positive, Error};
+use crate::error::{positive, Error};
 use nalgebra::RealField;
 
 /// Structure of the disturbance observer.
@@ -151,7 +151,8 @@ impl<T: RealField + Copy> Dob<T> {
     /// Designs the observer: validates the parameters and places its poles at `exp(−g Ts)`.
     ///
     /// # Errors
-    /// [`Error::NonFinite`] or [`Error::NotPositive`] naming the offending parameter.
+    /// [`Error::NonFinite`] or [`Error::NotPositive`] naming the offending parameter (mass,
+    /// force constant, bandwidth and sample time must all be finite and positive).
     ///
     /// ```
     /// use arso::{Dob, DobOrder, DobParams};
@@ -160,7 +161,7 @@ impl<T: RealField + Copy> Dob<T> {
     /// ```
     pub fn new(params: &DobParams<T>) -> Result<Self, Error> {
         let m = positive(params.mass, "mass")?;
-        let kf = finite(params.force_constant, "force_constant")?;
+        let kf = positive(params.force_constant, "force_constant")?;
         let g = positive(params.bandwidth, "bandwidth")?;
         let ts = positive(params.sample_time, "sample_time")?;
         let two: T = nalgebra::convert(2.0);

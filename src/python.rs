@@ -671,7 +671,16 @@ impl PyLinearObserver {
             )));
         }
         let initial = match x0 {
-            Some(x0) => matrix(x0, "x0", nx, 1)?,
+            Some(x0) => signal(x0, "x0", None).and_then(|v| {
+                if v.len() == nx {
+                    Ok(v)
+                } else {
+                    Err(PyValueError::new_err(format!(
+                        "x0 must have shape ({nx},) to match phi, got ({},)",
+                        v.len()
+                    )))
+                }
+            })?,
             None => vec![0.0; nx],
         };
         if initial.iter().any(|v| !v.is_finite()) {

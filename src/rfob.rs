@@ -67,8 +67,9 @@ pub struct Rfob<T> {
     force_constant_error: T,
     viscous: T,
     coulomb: T,
-    /// `1/v_ε`, or zero for the sign function.
-    inverse_coulomb_velocity: T,
+    /// `v_ε`, zero for the sign function. Divided by, not inverted: the inverse of a
+    /// subnormal `v_ε` overflows and `0 · ∞` would poison the state.
+    coulomb_velocity: T,
 }
 
 /// Mutable state of an [`Rfob`]: the low-pass filter output.
@@ -120,18 +121,13 @@ impl<T: RealField + Copy> Rfob<T> {
         if !pseudo_derivative.is_finite() {
             return Err(Error::NonFinite("derived RFOB gain"));
         }
-        let inverse_coulomb_velocity = if coulomb_velocity > T::zero() {
-            T::one() / coulomb_velocity
-        } else {
-            T::zero()
-        };
         Ok(Self {
             pole,
             pseudo_derivative,
             force_constant_error,
             viscous,
             coulomb,
-            inverse_coulomb_velocity,
+            coulomb_velocity,
         })
     }
 
@@ -155,8 +151,8 @@ impl<T: RealField + Copy> Rfob<T> {
     /// assert_eq!(rfob.friction(0.0), 0.0);
     /// ```
     pub fn friction(&self, v: T) -> T {
-        let direction = if self.inverse_coulomb_velocity > T::zero() {
-            (v * self.inverse_coulomb_velocity).clamp(-T::one(), T::one())
+        let direction = if self.coulomb_velocity > T::zero() {
+            (v / self.coulomb_velocity).clamp(-T::one(), T::one())
         } else if v > T::zero() {
             T::one()
         } else if v < T::zero() {

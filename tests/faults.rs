@@ -232,7 +232,10 @@ fn parameter() -> impl Strategy<Value = f64> {
 
 /// Fuzz cases per property: 256 in `cargo test`; `ARSO_FUZZ_CASES=N` for a longer run (`make fuzz`).
 fn fuzz_cases() -> u32 {
-    std::env::var("ARSO_FUZZ_CASES").ok().and_then(|v| v.parse().ok()).unwrap_or(256)
+    std::env::var("ARSO_FUZZ_CASES")
+        .ok()
+        .and_then(|v| v.parse().ok())
+        .unwrap_or(256)
 }
 
 proptest! {

@@ -358,7 +358,7 @@ def scenario_suite(base: Scenario | None = None, seeds: Sequence[int] = (0, 1, 2
 class ComparisonRow:
     """One estimator on one scenario run.
 
-    Attributes
+    Parameters
     ----------
     method, scenario : str
         Names.
@@ -387,7 +387,7 @@ class ComparisonRow:
 class Comparison:
     """All rows of a comparison, with the per-run results kept for plotting.
 
-    Attributes
+    Parameters
     ----------
     rows : tuple of ComparisonRow
         One per (method, scenario, seed).

@@ -38,7 +38,9 @@ from numpy.typing import ArrayLike, NDArray
 
 from .discretize import c2d_hold
 from .models import LinearModel, MassSpringChain, as_model
-from .place import ObserverPlacement, match_poles, place_observer
+from .observability import observability
+from .place import (ObserverPlacement, _as_poles, _check_stable, _format_poles, _pole_array, match_poles,
+                    place_observer)
 
 __all__ = [
     "DOBParams", "RFOBParams", "RuntimeModel", "ObserverDesign", "PaperFormDesign",
@@ -59,15 +61,22 @@ PAPER_M: FloatArray = np.array([0.3, 0.1, 0.3, 0.3, 0.1, 0.2, 3.0, 3.0])
 NU = 3
 
 
+def _real(value: Any, name: str) -> float:
+    try:
+        return float(value)
+    except (TypeError, ValueError) as exc:
+        raise TypeError(f"{name} must be a real number, got {value!r}") from exc
+
+
 def _positive(value: float, name: str) -> float:
-    v = float(value)
+    v = _real(value, name)
     if not (np.isfinite(v) and v > 0.0):
         raise ValueError(f"{name} must be finite and positive, got {value!r}")
     return v
 
 
 def _finite(value: float, name: str) -> float:
-    v = float(value)
+    v = _real(value, name)
     if not np.isfinite(v):
         raise ValueError(f"{name} must be finite, got {value!r}")
     return v
@@ -94,6 +103,8 @@ class DOBParams:
     ------
     ValueError
         If a value is not positive and finite or ``order`` is not 2 or 3.
+    TypeError
+        If a value is not a number.
     """
 
     mass: float
@@ -105,8 +116,9 @@ class DOBParams:
         object.__setattr__(self, "mass", _positive(self.mass, "mass"))
         object.__setattr__(self, "force_constant", _positive(self.force_constant, "force_constant"))
         object.__setattr__(self, "bandwidth", _positive(self.bandwidth, "bandwidth"))
-        if self.order not in (2, 3):
+        if isinstance(self.order, bool) or self.order not in (2, 3):
             raise ValueError(f"order must be 2 or 3, got {self.order!r}")
+        object.__setattr__(self, "order", int(self.order))  # 3.0 -> 3: the runtime takes an int
 
 
 @dataclass(frozen=True)
@@ -133,6 +145,8 @@ class RFOBParams:
     ValueError
         If a value is not finite, ``bandwidth`` is not positive, or a friction value is
         negative.
+    TypeError
+        If a value is not a number.
     """
 
     bandwidth: float = 628.0
@@ -462,14 +476,34 @@ def _check_form(form: str) -> None:
 
 
 def _discrete_poles(poles: ArrayLike, dt: float, pole_domain: str) -> tuple[ComplexArray, ComplexArray | None]:
-    p = np.atleast_1d(np.asarray(poles, dtype=np.complex128)).ravel()
+    """Validate requested poles (finite, stable in their domain) and map them to ``z``."""
+    if pole_domain not in ("s", "z"):
+        raise ValueError(f"pole_domain must be 's' or 'z', got {pole_domain!r}")
+    p = _pole_array(poles)
+    if not np.all(np.isfinite(p)):
+        raise ValueError(f"poles must be finite, got {_format_poles(p[~np.isfinite(p)])}")
+    _as_poles(p, p.size)  # conjugate pairs, checked on the poles as given (not after exp)
     if pole_domain == "s":
+        _check_stable(p, "continuous")
         return np.exp(p * dt), p
-    if pole_domain == "z":
-        if np.any(np.abs(p) >= 1.0):
-            raise ValueError("poles in domain 'z' must lie inside the unit circle")
-        return p, None
-    raise ValueError(f"pole_domain must be 's' or 'z', got {pole_domain!r}")
+    _check_stable(p, "discrete")
+    return p, None
+
+
+def _check_observable(model: RuntimeModel) -> None:
+    """ValueError naming the first unobservable mode of ``(phi, c)``, in ``z`` and as ``s = log(z)/Ts``."""
+    n = model.nstates
+    report = observability(LinearModel(model.phi, np.zeros((n, 1)), model.c, np.zeros((1, 1)), model.dt,
+                                       model.state_names))
+    if report.is_observable:
+        return
+    mode = report.unobservable[0]
+    z = complex(mode.eigenvalue)
+    s_txt = f", s = log(z)/Ts = {np.log(z) / model.dt:.6g} rad/s" if z != 0 else ""
+    more = len(report.unobservable) - 1
+    tail = f" ({more} more unobservable mode{'s' if more > 1 else ''})" if more else ""
+    raise ValueError(f"system: the design model (Phi, C) is unobservable: the {mode.name} (eigenvalue z = {z:.6g}"
+                     f"{s_txt}) is invisible to the output, so no gain can move it{tail}")
 
 
 def placed_design(model: RuntimeModel, poles: ArrayLike, *, method: str, form: str, pole_domain: str = "s",
@@ -503,13 +537,19 @@ def placed_design(model: RuntimeModel, poles: ArrayLike, *, method: str, form: s
     Raises
     ------
     ValueError
-        If ``form`` or ``pole_domain`` is unknown, the number of poles is wrong, or the
-        model is unobservable.
+        If ``form`` or ``pole_domain`` is unknown, the number of poles is wrong, a pole is
+        not finite or not stable in its domain (``Re >= 0`` for ``"s"``, ``|z| >= 1`` for
+        ``"z"``), or the model is unobservable (the message names the mode).
+    TypeError
+        If ``poles`` are not numbers.
     """
     _check_form(form)
     dt = model.dt
     zp, sp = _discrete_poles(poles, dt, pole_domain)
-    pl = place_observer(model.phi, model.c, zp, state_names=model.state_names, shift=1.0)
+    if zp.size != model.nstates:
+        raise ValueError(f"poles must have {model.nstates} entries (one per state), got {zp.size}")
+    _check_observable(model)
+    pl = place_observer(model.phi, model.c, zp, state_names=model.state_names, shift=1.0, domain="discrete")
     kp = pl.gain
     k = kp if form == "predictor" else scipy.linalg.solve(model.phi, kp)
     return ObserverDesign(method, form, model.hold, dt, model.phi, model.gamma0, model.gamma1, model.c, model.d, k,
@@ -563,8 +603,12 @@ def design_arso(system: Any, poles: ArrayLike, dt: float, form: Form = "predicto
     Raises
     ------
     ValueError
-        If an option is unknown, the number of poles is wrong, ``dob`` is missing for a
-        plain model, or the pair ``(Phi, C)`` is unobservable.
+        If an option is unknown, the number of poles is wrong, a pole is not finite or is
+        unstable (``Re >= 0`` for ``pole_domain="s"``, ``|z| >= 1`` for ``"z"``; the message
+        lists them), ``dob`` is missing for a plain model, or the pair ``(Phi, C)`` is
+        unobservable (the message names the mode).
+    TypeError
+        If ``poles`` are not numbers.
     """
     model = runtime_model(system, dt, hold, view)
     return placed_design(model, poles, method="arso" if view == "plant" else "arso-full", form=form,
@@ -894,8 +938,11 @@ def design_paper_form(system: Any, poles: ArrayLike, *, view: str = "plant", sti
     ------
     ValueError
         If the observed position's derivative is not a state (``L A`` is not a unit row,
-        so the paper form is not the state form), the pair is unobservable, or an option
-        is unknown.
+        so the paper form is not the state form), the number of poles is wrong, a pole is
+        not finite or has ``Re >= 0`` (the error dynamics must be stable), the pair is
+        unobservable (the message names the mode), or an option is unknown.
+    TypeError
+        If ``poles`` are not numbers.
     """
     if isinstance(system, MassSpringChain):
         if view not in ("plant", "full"):
@@ -911,7 +958,7 @@ def design_paper_form(system: Any, poles: ArrayLike, *, view: str = "plant", sti
     if not (np.isclose(la[j], 1.0, rtol=1e-12, atol=0.0) and np.count_nonzero(la) == 1):
         raise ValueError("observed: the derivative of the observed position must be a state (L A a unit row)")
     C = (-ks * row - cs * la).reshape(1, n)
-    pl = place_observer(A, C, poles, state_names=names)
+    pl = place_observer(A, C, poles, state_names=names, domain="continuous")
     M = state_gain_to_paper_gain(pl.gain, cs, row)
     err = paper_error_matrix(system, M, stiffness=k, damping=c, observed=obs, convention=convention)
     ach = match_poles(scipy.linalg.eigvals(err), pl.requested)

@@ -28,7 +28,10 @@ Hold = Literal["zoh", "foh"]
 
 
 def _check_dt(dt: float) -> float:
-    dt = float(dt)
+    try:
+        dt = float(dt)
+    except (TypeError, ValueError) as exc:
+        raise TypeError(f"dt must be a positive sample time, got {dt!r}") from exc
     if not (np.isfinite(dt) and dt > 0.0):
         raise ValueError(f"dt must be a positive sample time, got {dt!r}")
     return dt
@@ -75,6 +78,8 @@ def c2d_hold(model: Any, dt: float, hold: Hold = "foh") -> tuple[FloatArray, Flo
     ------
     ValueError
         If the model is discrete, ``dt`` is not positive or ``hold`` is unknown.
+    TypeError
+        If ``dt`` is not a number.
 
     Notes
     -----
@@ -138,16 +143,23 @@ def hold_integrals(model: Any, dt: float, hold: Hold = "foh", zoh_inputs: Any = 
     ------
     ValueError
         If the model is discrete, ``dt`` is not positive, ``hold`` is unknown or
-        ``zoh_inputs`` has the wrong number of rows.
+        ``zoh_inputs`` has the wrong number of rows or is not finite.
+    TypeError
+        If ``dt`` or ``zoh_inputs`` is not numeric.
     """
     m = _continuous(model)
     dt = _check_dt(dt)
     if hold not in ("zoh", "foh"):
         raise ValueError(f"hold must be 'zoh' or 'foh', got {hold!r}")
     n, nu, p = m.nstates, m.ninputs, m.noutputs
-    G = np.zeros((n, 0)) if zoh_inputs is None else np.atleast_2d(np.asarray(zoh_inputs, dtype=np.float64))
-    if G.shape[0] != n:
-        raise ValueError(f"zoh_inputs must have {n} rows, got shape {G.shape}")
+    try:
+        G = np.zeros((n, 0)) if zoh_inputs is None else np.atleast_2d(np.asarray(zoh_inputs, dtype=np.float64))
+    except (TypeError, ValueError) as exc:
+        raise TypeError("zoh_inputs must be a real numeric array") from exc
+    if G.ndim != 2 or G.shape[0] != n:
+        raise ValueError(f"zoh_inputs must have shape ({n}, r), got shape {G.shape}")
+    if not np.all(np.isfinite(G)):
+        raise ValueError("zoh_inputs must be finite")
     r = G.shape[1]
     # Augmented state z = [x, q1, q2]: q1' = C x + D u, q2' = q1.
     na = n + 2 * p
@@ -217,11 +229,62 @@ def _matched(m: LinearModel, dt: float) -> LinearModel:
     zdc = zd[np.concatenate([np.abs(z) >= tol, np.ones(len(zd) - len(z), dtype=bool)])]
     pdc = pd[np.abs(p) >= tol]
     cont_low = k * np.prod(-zc) / np.prod(-pc)
-    disc_low = np.prod(1.0 - zdc) / np.prod(1.0 - pdc) * dt ** (nz0 - np0)
+    # 1 - exp(x dt) via expm1: at fast sampling every pole is near z = 1.
+    one_minus_zd = np.concatenate([-np.expm1(z * dt), 1.0 - zd[len(z):]])
+    one_minus = np.concatenate([one_minus_zd[np.concatenate([np.abs(z) >= tol, np.ones(len(zd) - len(z), dtype=bool)])]])
+    disc_low = np.prod(one_minus) / np.prod(-np.expm1(pc * dt)) * dt ** (nz0 - np0)
     gain = float(np.real(cont_low / disc_low))
-    numd, dend = scipy.signal.zpk2tf(zd, pd, gain)
-    ad, bd, cd, dd = scipy.signal.tf2ss(np.real(numd), np.real(dend))
-    return LinearModel(ad, bd, cd, dd, dt)
+    return _cascade(_sections(zd, pd), gain, dt)
+
+
+def _groups(roots: NDArray[np.complex128]) -> list[NDArray[np.complex128]]:
+    """Roots as conjugate pairs, then real roots two by two (a lone real root last)."""
+    # A real model's complex roots come in conjugate pairs: keep the upper ones, pair each
+    # with its exact conjugate.
+    tol = 1e-9 * max(1.0, float(np.max(np.abs(roots)))) if len(roots) else 0.0
+    groups = [np.array([r, np.conj(r)]) for r in roots if r.imag > tol]
+    real = np.sort(np.real(roots[np.abs(roots.imag) <= tol]))
+    groups += [real[i:i + 2].astype(np.complex128) for i in range(0, len(real), 2)]
+    return groups
+
+
+def _sections(zd: NDArray[np.complex128], pd: NDArray[np.complex128]) -> list[tuple[FloatArray, FloatArray]]:
+    """Proper sections of order <= 2: each pole group takes the nearest zero group that fits."""
+    poles = _groups(pd)
+    capacity = [len(g) for g in poles]
+    zeros: list[list[complex]] = [[] for _ in poles]
+    for group in sorted(_groups(zd), key=len, reverse=True):
+        fits = [i for i, cap in enumerate(capacity) if cap >= len(group)]
+        if not fits:  # two lone real zeros split over sections
+            for zero in group:
+                i = max(range(len(poles)), key=lambda j: capacity[j])
+                zeros[i].append(complex(zero))
+                capacity[i] -= 1
+            continue
+        i = min(fits, key=lambda j: float(np.min(np.abs(poles[j][:, None] - group[None, :]))))
+        zeros[i] += [complex(v) for v in group]
+        capacity[i] -= len(group)
+    return [(np.real(np.poly(zeros[i])) if zeros[i] else np.ones(1), np.real(np.poly(poles[i]))) for i in range(len(poles))]
+
+
+def _cascade(sections: list[tuple[FloatArray, FloatArray]], gain: float, dt: float) -> LinearModel:
+    """State space of low-order sections in series, times ``gain``.
+
+    One high-order polynomial (``zpk2tf`` then ``tf2ss``) is hopelessly ill-conditioned
+    when every pole sits near ``z = 1`` (fast sampling); sections of order two are not.
+    """
+    a = np.zeros((0, 0))
+    b = np.zeros((0, 1))
+    c = np.zeros((1, 0))
+    d = np.full((1, 1), gain)
+    for num, den in sections:
+        ai, bi, ci, di = scipy.signal.tf2ss(num, den)
+        n, ni = a.shape[0], ai.shape[0]
+        a = np.block([[a, np.zeros((n, ni))], [bi @ c, ai]])
+        b = np.vstack([b, bi @ d])
+        c = np.hstack([di @ c, ci])
+        d = di @ d
+    return LinearModel(a, b, c, d, dt)
 
 
 def c2d(model: Any, dt: float, method: str = "zoh", prewarp: float | None = None) -> LinearModel:
@@ -258,6 +321,8 @@ def c2d(model: Any, dt: float, method: str = "zoh", prewarp: float | None = None
         If the model is discrete, ``dt`` or ``prewarp`` is not positive, ``prewarp`` is
         given for a method other than Tustin, the method is unknown, or ``"matched"`` is
         asked of a model that is not SISO or whose transfer function is zero.
+    TypeError
+        If ``dt`` or ``prewarp`` is not a number.
     """
     m = _continuous(model)
     dt = _check_dt(dt)
@@ -272,7 +337,10 @@ def c2d(model: Any, dt: float, method: str = "zoh", prewarp: float | None = None
     if method in ("tustin", "bilinear"):
         if prewarp is None:
             return _tustin(m, dt)
-        w = float(prewarp)
+        try:
+            w = float(prewarp)
+        except (TypeError, ValueError) as exc:
+            raise TypeError(f"prewarp must be a positive frequency in rad/s, got {prewarp!r}") from exc
         if not (np.isfinite(w) and w > 0.0):
             raise ValueError(f"prewarp must be a positive frequency in rad/s, got {prewarp!r}")
         if w * dt >= np.pi:

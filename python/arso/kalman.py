@@ -38,6 +38,7 @@ from .design import (NU, DOBParams, Form, Hold, ObserverDesign, RFOBParams, Runt
 from .discretize import c2d_hold
 from .lag import _chain_force_inputs, lag_model
 from .models import LinearModel, MassSpringChain
+from .observability import observability
 from .place import match_poles
 
 __all__ = ["NoiseModel", "kalman_gain", "kalman_reaction", "kalman_encoder", "reaction_noise_variance"]
@@ -90,7 +91,34 @@ class NoiseModel:
         return self.encoder_resolution**2 / 12.0
 
 
-def kalman_gain(phi: FloatArray, c: FloatArray, Q: FloatArray, R: FloatArray) -> tuple[FloatArray, FloatArray, FloatArray]:
+def _matrix(value: Any, name: str) -> FloatArray:
+    try:
+        arr = np.asarray(value, dtype=np.float64)
+    except (TypeError, ValueError) as exc:
+        raise TypeError(f"{name} must be a real numeric array") from exc
+    if arr.ndim != 2:
+        raise ValueError(f"{name} must be 2-D, got an array of shape {arr.shape}")
+    if not np.all(np.isfinite(arr)):
+        raise ValueError(f"{name} must be finite")
+    return arr
+
+
+def _undetectable(phi: FloatArray, c: FloatArray, state_names: tuple[str, ...] | None) -> str | None:
+    """Text naming the first mode of ``phi`` on or outside the unit circle that ``c`` cannot see."""
+    n = phi.shape[0]
+    names = state_names if state_names is not None and len(state_names) == n else None
+    report = observability(LinearModel(phi, np.zeros((n, 1)), c, np.zeros((c.shape[0], 1)), 1.0, names))
+    bad = [m for m in report.unobservable if abs(m.eigenvalue) >= 1.0 - 1e-9]
+    if not bad:
+        return None
+    m = bad[0]
+    return (f"phi, c: the pair is not detectable: the {m.name}, eigenvalue z = {complex(m.eigenvalue):.6g} "
+            f"(|z| = {abs(m.eigenvalue):.6g} >= 1), is invisible to the output and does not decay by itself, so no "
+            "gain makes the estimation error converge")
+
+
+def kalman_gain(phi: FloatArray, c: FloatArray, Q: FloatArray, R: FloatArray, *,
+                state_names: tuple[str, ...] | None = None) -> tuple[FloatArray, FloatArray, FloatArray]:
     """Steady-state Kalman gains of ``x[k+1] = phi x[k] + w``, ``y = c x + v``.
 
     Parameters
@@ -103,6 +131,8 @@ def kalman_gain(phi: FloatArray, c: FloatArray, Q: FloatArray, R: FloatArray) ->
         Process noise covariance (symmetric, positive semi-definite).
     R : ndarray, shape (p, p)
         Measurement noise covariance (positive definite).
+    state_names : tuple of str, optional
+        State names, used to name an undetectable mode in the error message.
 
     Returns
     -------
@@ -116,23 +146,55 @@ def kalman_gain(phi: FloatArray, c: FloatArray, Q: FloatArray, R: FloatArray) ->
     Raises
     ------
     ValueError
-        If the Riccati equation has no stabilising solution (e.g. an unobservable or
-        undisturbed mode on the unit circle) or a shape is wrong.
+        If a matrix is not finite or has the wrong shape, ``Q`` is not positive
+        semi-definite, ``R`` is not symmetric positive definite, the pair ``(phi, c)`` is
+        not detectable (a mode on or outside the unit circle is invisible to the output;
+        the message names it), or the Riccati equation has no stabilising solution for
+        another reason (e.g. an undisturbed mode on the unit circle).
+    TypeError
+        If a matrix is not numeric.
     """
+    phi = _matrix(phi, "phi")
     n = phi.shape[0]
+    if phi.shape != (n, n) or n == 0:
+        raise ValueError(f"phi must be square with at least one state, got shape {phi.shape}")
+    c = _matrix(c, "c")
+    if c.shape[1] != n or c.shape[0] == 0:
+        raise ValueError(f"c must have shape (p, {n}) to match phi, got {c.shape}")
+    Q = _matrix(Q, "Q")
+    R = _matrix(R, "R")
     if Q.shape != (n, n):
         raise ValueError(f"Q must have shape ({n}, {n}), got {Q.shape}")
     if R.shape != (c.shape[0], c.shape[0]):
         raise ValueError(f"R must have shape ({c.shape[0]}, {c.shape[0]}), got {R.shape}")
     Qs = 0.5 * (Q + Q.T)
+    qeig = scipy.linalg.eigvalsh(Qs)
+    if qeig[0] < -1e-9 * max(float(np.max(np.abs(qeig))), 1e-300):
+        raise ValueError(f"Q must be positive semi-definite, got smallest eigenvalue {qeig[0]:.6g}")
+    if not np.allclose(R, R.T, rtol=1e-12, atol=0.0):
+        raise ValueError("R must be symmetric")
+    reig = scipy.linalg.eigvalsh(R)
+    if not reig[0] > 0.0:
+        raise ValueError(f"R must be positive definite, got smallest eigenvalue {reig[0]:.6g}")
     try:
         P = scipy.linalg.solve_discrete_are(phi.T, c.T, Qs, R)
     except (np.linalg.LinAlgError, ValueError) as exc:
-        raise ValueError(f"Q, R: the Riccati equation has no stabilising solution ({exc})") from exc
+        raise ValueError(_undetectable(phi, c, state_names)
+                         or f"Q, R: the Riccati equation has no stabilising solution ({exc})") from exc
     P = 0.5 * (P + P.T)
     S = c @ P @ c.T + R
     kc = scipy.linalg.solve(S.T, (P @ c.T).T).T
-    return phi @ kc, kc, P
+    kp = phi @ kc
+    rho = float(np.max(np.abs(scipy.linalg.eigvals(phi - kp @ c))))
+    if not (np.all(np.isfinite(P)) and rho < 1.0 - 1e-6):
+        # An unobservable mode keeps its eigenvalue under any gain: when the error has a
+        # pole this close to the unit circle, say whether it is one.
+        why = _undetectable(phi, c, state_names)
+        if why is not None:
+            raise ValueError(why)
+        if not (np.all(np.isfinite(P)) and rho < 1.0):
+            raise ValueError(f"Q, R: the Riccati solution does not stabilise the error (spectral radius {rho:.6g})")
+    return kp, kc, P
 
 
 def reaction_noise_variance(model: RuntimeModel, noise: NoiseModel) -> float:
@@ -172,7 +234,7 @@ def reaction_noise_variance(model: RuntimeModel, noise: NoiseModel) -> float:
 def _kalman_design(model: RuntimeModel, Q: FloatArray, R: float, *, method: str, form: str, dob: DOBParams | None,
                    rfob: RFOBParams | None, chain: MassSpringChain | None, output: str) -> ObserverDesign:
     _check_form(form)
-    kp, kc, P = kalman_gain(model.phi, model.c, Q, np.array([[R]]))
+    kp, kc, P = kalman_gain(model.phi, model.c, Q, np.array([[R]]), state_names=model.state_names)
     poles = scipy.linalg.eigvals(model.phi - kp @ model.c)
     poles = match_poles(poles, np.sort_complex(poles))
     return ObserverDesign(method, form, model.hold, model.dt, model.phi, model.gamma0, model.gamma1, model.c, model.d,
@@ -215,7 +277,8 @@ def kalman_reaction(system: Any, dt: float, form: Form = "current", hold: Hold =
     TypeError
         If ``system`` is not a MassSpringChain.
     ValueError
-        If an option is unknown or the Riccati equation has no stabilising solution.
+        If an option is unknown, the plant-side model is not detectable from ``f_hat``
+        (the message names the mode) or the Riccati equation has no stabilising solution.
     """
     if not isinstance(system, MassSpringChain):
         raise TypeError(f"system must be a MassSpringChain (the noise model needs its masses), got {type(system).__name__}")

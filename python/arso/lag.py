@@ -45,6 +45,7 @@ from .design import (NU, DOBParams, Form, Hold, ObserverDesign, RFOBParams, Runt
                      _plant3, placed_design)
 from .discretize import hold_integrals
 from .models import LinearModel, MassSpringChain
+from .place import _pole_array
 
 __all__ = ["DOBErrorModel", "dob_error_model", "lag_model", "design_lag_compensated"]
 
@@ -358,13 +359,17 @@ def design_lag_compensated(system: Any, poles: ArrayLike, dt: float, form: Form 
     Raises
     ------
     ValueError
-        If the number of poles fits neither count, an option is unknown, or the augmented
-        pair is unobservable.
+        If the number of poles fits neither count, a pole is not finite or is unstable
+        (``Re >= 0`` for ``pole_domain="s"``, ``|z| >= 1`` for ``"z"``; the message lists
+        them), an option is unknown, or the augmented pair is unobservable (the message
+        names the mode).
+    TypeError
+        If ``poles`` are not numbers.
     """
     dob = _default_dob(system, dob)
     rfob = rfob or RFOBParams()
     model = lag_model(system, dt, hold, dob, rfob)
-    p = np.atleast_1d(np.asarray(poles, dtype=np.complex128)).ravel()
+    p = _pole_array(poles)
     nplant = model.nstates - dob.order - 1
     if p.size == nplant:
         extra_s = np.array([-dob.bandwidth] * dob.order + [-rfob.bandwidth], dtype=np.complex128)

@@ -27,12 +27,17 @@ __all__ = ["LinearModel", "MassSpringChain", "as_model"]
 FloatArray = NDArray[np.float64]
 
 
-def _frozen(a: ArrayLike, name: str) -> FloatArray:
-    """Return a read-only 2-D float copy of ``a``."""
+def _float_array(a: ArrayLike, name: str) -> FloatArray:
+    """``a`` as a float array; TypeError naming ``name`` if it is not numeric."""
     try:
-        arr = np.array(a, dtype=np.float64)
+        return np.array(a, dtype=np.float64)
     except (TypeError, ValueError) as exc:
         raise TypeError(f"{name} must be a real numeric array") from exc
+
+
+def _frozen(a: ArrayLike, name: str) -> FloatArray:
+    """Return a read-only 2-D float copy of ``a``."""
+    arr = _float_array(a, name)
     if arr.ndim == 0:
         arr = arr.reshape(1, 1)
     if arr.ndim != 2:
@@ -70,7 +75,7 @@ class LinearModel:
         If a matrix has the wrong shape or is not finite, if ``dt`` is not positive, or if
         a list of names has the wrong length.
     TypeError
-        If a matrix is not numeric.
+        If a matrix or ``dt`` is not numeric.
 
     Notes
     -----
@@ -92,11 +97,11 @@ class LinearModel:
         n = A.shape[0]
         if A.shape != (n, n):
             raise ValueError(f"A must be square, got shape {A.shape}")
-        B = np.asarray(self.B, dtype=np.float64)
+        B = _float_array(self.B, "B")
         if B.ndim == 1 and n > 0:
             B = B.reshape(n, 1) if B.shape[0] == n else B.reshape(1, -1)
         B = _frozen(B, "B")
-        C = np.asarray(self.C, dtype=np.float64)
+        C = _float_array(self.C, "C")
         if C.ndim == 1:
             C = C.reshape(1, -1)
         C = _frozen(C, "C")
@@ -105,7 +110,7 @@ class LinearModel:
         if C.shape[1] != n:
             raise ValueError(f"C must have shape (p, {n}) to match A, got {C.shape}")
         p, m = C.shape[0], B.shape[1]
-        D = np.asarray(self.D, dtype=np.float64)
+        D = _float_array(self.D, "D")
         if D.size == 0 or (D.ndim == 0 and float(D) == 0.0):
             D = np.zeros((p, m))
         elif D.ndim < 2:
@@ -115,7 +120,10 @@ class LinearModel:
             raise ValueError(f"D must have shape ({p}, {m}) to match B and C, got {D.shape}")
         dt = self.dt
         if dt is not None:
-            dt = float(dt)
+            try:
+                dt = float(dt)
+            except (TypeError, ValueError) as exc:
+                raise TypeError(f"dt must be a positive sample time or None, got {self.dt!r}") from exc
             if not (np.isfinite(dt) and dt > 0.0):
                 raise ValueError(f"dt must be a positive sample time or None, got {self.dt!r}")
         object.__setattr__(self, "A", A)
@@ -247,12 +255,24 @@ def as_model(obj: Any, dt: float | None = None) -> LinearModel:
     raise TypeError(f"obj must be a LinearModel, an (A, B, C, D) tuple or have A, B, C, D attributes, got {type(obj).__name__}")
 
 
-def _positive(values: Sequence[float] | float, name: str, allow_zero: bool) -> tuple[float, ...]:
-    vals = tuple(float(v) for v in np.atleast_1d(np.asarray(values, dtype=np.float64)))
-    for v in vals:
+def _positive(values: Sequence[float] | float, name: str, allow_zero: bool, scalar: bool = False) -> tuple[float, ...]:
+    """Validated float values of a parameter; ``scalar``: a single number, else a 1-D sequence."""
+    try:
+        arr = np.asarray(values, dtype=np.float64)
+    except (TypeError, ValueError) as exc:
+        kind = "a real number" if scalar else "a sequence of real numbers"
+        raise TypeError(f"{name} must be {kind}, got {values!r}") from exc
+    if scalar and arr.ndim != 0:
+        raise ValueError(f"{name} must be a single number, got an array of shape {arr.shape}")
+    if not scalar and arr.ndim > 1:
+        raise ValueError(f"{name} must be a 1-D sequence (one value per mass), got an array of shape {arr.shape}")
+    vals = tuple(float(v) for v in np.atleast_1d(arr))
+    kind = "non-negative" if allow_zero else "positive"
+    for i, v in enumerate(vals):
         if not np.isfinite(v) or v < 0.0 or (v == 0.0 and not allow_zero):
-            kind = "non-negative" if allow_zero else "positive"
-            raise ValueError(f"{name} must be finite and {kind}, got {values!r}")
+            if scalar:
+                raise ValueError(f"{name} must be finite and {kind}, got {values!r}")
+            raise ValueError(f"{name}[{i}] must be finite and {kind}, got {v!r} ({name} = {values!r})")
     return vals
 
 
@@ -289,7 +309,11 @@ class MassSpringChain:
     ------
     ValueError
         If a parameter is not finite, a mass is not positive, a spring or damper is
-        negative, ``k_0`` is zero, or ``stiffness``/``damping`` do not have ``N`` entries.
+        negative, ``k_0`` is zero, ``masses`` is empty, a scalar parameter is an array or
+        a sequence is not 1-D, or ``stiffness``/``damping`` do not have ``N`` entries. The
+        message names the parameter (and the entry, e.g. ``masses[1]``).
+    TypeError
+        If a parameter is not numeric.
 
     Examples
     --------
@@ -309,13 +333,15 @@ class MassSpringChain:
     ground_damping: float = 0.0
 
     def __post_init__(self) -> None:
-        (ma,) = _positive([self.actuator_mass], "actuator_mass", False)
-        (kf,) = _positive([self.force_constant], "force_constant", False)
+        (ma,) = _positive(self.actuator_mass, "actuator_mass", False, scalar=True)
+        (kf,) = _positive(self.force_constant, "force_constant", False, scalar=True)
         m = _positive(self.masses, "masses", False)
         k = _positive(self.stiffness, "stiffness", True)
         c = _positive(self.damping, "damping", True)
-        (kg,) = _positive([self.ground_stiffness], "ground_stiffness", True)
-        (cg,) = _positive([self.ground_damping], "ground_damping", True)
+        (kg,) = _positive(self.ground_stiffness, "ground_stiffness", True, scalar=True)
+        (cg,) = _positive(self.ground_damping, "ground_damping", True, scalar=True)
+        if not m:
+            raise ValueError("masses must have at least one entry (N >= 1), got an empty sequence")
         if len(k) != len(m):
             raise ValueError(f"stiffness must have {len(m)} entries (one per mass), got {len(k)}")
         if len(c) != len(m):

@@ -163,7 +163,7 @@ def identified_chain(record: Record, nominal: MassSpringChain) -> MassSpringChai
 class Replica:
     """Everything :func:`replicate` computed, and where it wrote it.
 
-    Attributes
+    Parameters
     ----------
     chain : MassSpringChain
         The assumed set-up.

@@ -79,12 +79,50 @@ class ObserverPlacement:
     gain_norm: float
 
 
+def _format_poles(p: ArrayLike) -> str:
+    """Short text of a pole list for error messages."""
+    arr = np.atleast_1d(np.asarray(p, dtype=np.complex128)).ravel()
+    arr = arr + 0.0  # no "-0" in the text
+    items = [f"{complex(z).real:.6g}" if complex(z).imag == 0.0 else f"{complex(z):.6g}" for z in arr[:8]]
+    more = f", ... ({arr.size} in all)" if arr.size > 8 else ""
+    return "[" + ", ".join(items) + more + "]"
+
+
+def _pole_array(poles: ArrayLike, name: str = "poles") -> ComplexArray:
+    """Flat complex array of ``poles``; TypeError naming ``name`` if they are not numbers."""
+    try:
+        return np.atleast_1d(np.asarray(poles, dtype=np.complex128)).ravel()
+    except (TypeError, ValueError) as exc:
+        raise TypeError(f"{name} must be an array of real or complex numbers, got {poles!r}") from exc
+
+
+def _check_stable(poles: ArrayLike, domain: str, name: str = "poles") -> None:
+    """Raise ValueError naming ``name`` if ``poles`` are not strictly stable in ``domain``.
+
+    ``domain`` is ``"continuous"`` (every ``Re p < 0``) or ``"discrete"`` (every
+    ``|z| < 1``); the message lists the offending poles.
+    """
+    p = _pole_array(poles, name)
+    if domain == "continuous":
+        bad = p[~(p.real < 0.0)]
+        if bad.size:
+            raise ValueError(f"{name} must be stable: got {_format_poles(bad)} with Re >= 0 "
+                             "(continuous poles need Re < 0)")
+    elif domain == "discrete":
+        bad = p[~(np.abs(p) < 1.0)]
+        if bad.size:
+            raise ValueError(f"{name} must be stable: got {_format_poles(bad)} with |z| >= 1 "
+                             "(discrete poles must lie inside the unit circle)")
+    else:
+        raise ValueError(f"domain must be 'continuous', 'discrete' or None, got {domain!r}")
+
+
 def _as_poles(poles: ArrayLike, n: int) -> ComplexArray:
-    p = np.atleast_1d(np.asarray(poles, dtype=np.complex128)).ravel()
+    p = _pole_array(poles)
     if p.size != n:
         raise ValueError(f"poles must have {n} entries (one per state), got {p.size}")
     if not np.all(np.isfinite(p)):
-        raise ValueError("poles must be finite")
+        raise ValueError(f"poles must be finite, got {_format_poles(p[~np.isfinite(p)])}")
     out = []
     used = np.zeros(p.size, dtype=bool)
     scale = max(float(np.max(np.abs(p))), 1e-300)
@@ -150,7 +188,7 @@ def _pole_errors(achieved: ComplexArray, requested: ComplexArray) -> tuple[float
 
 
 def place_observer(A: ArrayLike, C: ArrayLike, poles: ArrayLike, *, state_names: tuple[str, ...] | None = None,
-                   shift: float | None = None) -> ObserverPlacement:
+                   shift: float | None = None, domain: str | None = None) -> ObserverPlacement:
     """Observer gain ``L`` with ``eig(A - L C)`` at ``poles``, for a single output.
 
     Works for continuous (``A`` a state matrix, poles in the left half plane) and discrete
@@ -171,6 +209,12 @@ def place_observer(A: ArrayLike, C: ArrayLike, poles: ArrayLike, *, state_names:
         Real shift ``sigma`` applied before placing (``A - sigma I``, ``poles - sigma``);
         the result is the same in exact arithmetic. Default: the mean of the real parts of
         ``poles``, which keeps the factors ``(H - lambda I)`` small.
+    domain : {"continuous", "discrete"}, optional
+        What ``A`` is, for checking that the requested error dynamics are stable:
+        ``"continuous"`` requires every ``Re(pole) < 0``, ``"discrete"`` every
+        ``|pole| < 1`` (and names an unobservable mode in per-sample terms). Default
+        ``None``: no stability requirement, any poles are placed (e.g. to check a gain
+        formula), and modes are named as continuous ones.
 
     Returns
     -------
@@ -180,20 +224,40 @@ def place_observer(A: ArrayLike, C: ArrayLike, poles: ArrayLike, *, state_names:
     Raises
     ------
     ValueError
-        If shapes do not match, ``C`` has more than one row, a complex pole lacks its
-        conjugate, or ``(A, C)`` is unobservable (the message names the mode, whose
-        eigenvalue no gain can move).
+        If shapes do not match, ``A`` or ``C`` is not finite, ``C`` has more than one row,
+        the number of poles is not ``n``, a pole is not finite, a complex pole lacks its
+        conjugate, a pole is unstable for the given ``domain`` (the message lists the
+        offending poles), ``domain`` is unknown, or ``(A, C)`` is unobservable (the
+        message names the mode, whose eigenvalue no gain can move).
+    TypeError
+        If ``A``, ``C`` or ``poles`` are not numbers.
     """
-    a = np.atleast_2d(np.asarray(A, dtype=np.float64))
+    try:
+        a = np.atleast_2d(np.asarray(A, dtype=np.float64))
+    except (TypeError, ValueError) as exc:
+        raise TypeError("A must be a real numeric array") from exc
     n = a.shape[0]
-    if a.shape != (n, n):
+    if a.ndim != 2 or a.shape != (n, n):
         raise ValueError(f"A must be square, got shape {a.shape}")
-    c = np.atleast_2d(np.asarray(C, dtype=np.float64))
+    if n == 0:
+        raise ValueError("A must have at least one state, got shape (0, 0)")
+    try:
+        c = np.atleast_2d(np.asarray(C, dtype=np.float64))
+    except (TypeError, ValueError) as exc:
+        raise TypeError("C must be a real numeric array") from exc
     if c.shape != (1, n):
         raise ValueError(f"C must be a single output row of shape (1, {n}), got {c.shape}")
+    if domain not in (None, "continuous", "discrete"):
+        raise ValueError(f"domain must be 'continuous', 'discrete' or None, got {domain!r}")
     req = _as_poles(poles, n)
+    if domain is not None:
+        _check_stable(req, domain)
     report = observability(LinearModel(a, np.zeros((n, 1)), c, np.zeros((1, 1)), None, state_names))
     if not report.is_observable:
+        if domain == "discrete":
+            # Same PBH verdict; dt=1 only makes the mode be named in discrete (per-sample) terms.
+            named = observability(LinearModel(a, np.zeros((n, 1)), c, np.zeros((1, 1)), 1.0, state_names))
+            report = named if named.unobservable else report
         mode = report.unobservable[0]
         raise ValueError(f"(A, C) is unobservable: the {mode.name} (eigenvalue {mode.eigenvalue:.6g}) "
                          "is invisible to the output, so no gain can move it")

@@ -323,7 +323,7 @@ class Scenario:
 class Record:
     """What happened in one simulated experiment.
 
-    Attributes
+    Parameters
     ----------
     t : ndarray, shape (n,)
         Sample instants, s.
@@ -488,7 +488,7 @@ def simulate_plant(chain: MassSpringChain, scenario: Scenario, loop: PositionLoo
 class Metrics:
     """Accuracy of one estimate against the truth.
 
-    Attributes
+    Parameters
     ----------
     max_error_pct : ndarray, shape (m,)
         Per state, the largest absolute error for ``t ≥ t_eval`` as % of that state's
@@ -569,7 +569,7 @@ def metrics(t: FloatArray, truth: FloatArray, estimate: FloatArray, t_eval: floa
 class EstimateTrace:
     """An estimator's output over a record.
 
-    Attributes
+    Parameters
     ----------
     plant_states : ndarray, shape (n, 2N)
         Estimated ``[x_1, v_1, ...]``.
@@ -593,7 +593,17 @@ class Estimator(Protocol):
         ...
 
     def estimate(self, record: Record) -> EstimateTrace:
-        """Runs on ``record.x_encoder`` and ``record.i_command`` only."""
+        """Runs on ``record.x_encoder`` and ``record.i_command`` only.
+
+        Parameters
+        ----------
+        record : Record
+            The simulated experiment.
+
+        Returns
+        -------
+        EstimateTrace
+        """
         ...
 
 
@@ -601,7 +611,7 @@ class Estimator(Protocol):
 class SimulationResult:
     """A record plus every estimator's output and metrics.
 
-    Attributes
+    Parameters
     ----------
     record : Record
         The simulated experiment.

@@ -87,7 +87,7 @@ def main() -> None:
         "arso LinearObserver.run (Rust)": (run_arso, n),
         "scipy.signal.dlsim": (run_dlsim, n),
         "NumPy per-step loop": (run_numpy, args.slow_samples),
-        "filterpy KalmanFilter (fixed gain)": (run_filterpy, args.slow_samples),
+        "filterpy KalmanFilter (predict+update)": (run_filterpy, args.slow_samples),
     }
     check = min(n, args.slow_samples, 20_000)
     reference = run_arso(check)

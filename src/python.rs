@@ -507,6 +507,8 @@ struct ObserverMatrices {
 /// Object-safe face of `LinearObserver<T, NX, PAD_INPUTS, PAD_OUTPUTS>` for any NX.
 trait DynObserver<T: Scalar>: Send + Sync {
     fn step(&mut self, u: &[f64], y: &[f64], out: &mut [T]);
+    /// Every sample of a batch in one call, so the loop is monomorphic (no call per sample).
+    fn run(&mut self, u: &[f64], y: &[f64], widths: (usize, usize), out: &mut [T]);
     fn reset(&mut self);
     fn error_matrix(&self) -> Vec<T>;
     fn spectral_radius(&self) -> f64;
@@ -518,6 +520,12 @@ struct SizedObserver<T: Scalar, const NX: usize> {
 }
 
 impl<T: Scalar, const NX: usize> DynObserver<T> for SizedObserver<T, NX> {
+    fn run(&mut self, u: &[f64], y: &[f64], (nu, ny): (usize, usize), out: &mut [T]) {
+        for ((uk, yk), xk) in u.chunks_exact(nu).zip(y.chunks_exact(ny)).zip(out.chunks_exact_mut(NX)) {
+            self.step(uk, yk, xk);
+        }
+    }
+    #[inline]
     fn step(&mut self, u: &[f64], y: &[f64], out: &mut [T]) {
         let u = SVector::<T, PAD_INPUTS>::from_fn(|r, _| u.get(r).map_or(T::zero(), |v| T::of_f64(*v)));
         let y = SVector::<T, PAD_OUTPUTS>::from_fn(|r, _| y.get(r).map_or(T::zero(), |v| T::of_f64(*v)));
@@ -752,13 +760,7 @@ impl PyLinearObserver {
         ) -> Bound<'py, PyAny> {
             let out = py.detach(|| {
                 let mut out = vec![T::zero(); n * nx];
-                for k in 0..n {
-                    o.step(
-                        &u[k * nu..(k + 1) * nu],
-                        &y[k * ny..(k + 1) * ny],
-                        &mut out[k * nx..(k + 1) * nx],
-                    );
-                }
+                o.run(u, y, (nu, ny), &mut out);
                 out
             });
             out_2d(py, n, nx, out).into_any()
@@ -833,13 +835,44 @@ impl PyLinearObserver {
 // ---------------------------------------------------------------- the estimator
 
 /// Object-safe face of `ActionReactionEstimator<T, NX>` for any NX.
+/// What `run` records per sample.
+struct Trace<T> {
+    x_hat: Vec<T>,
+    v: Vec<T>,
+    d: Vec<T>,
+    f: Vec<T>,
+    status: Vec<u8>,
+}
+
 trait DynEstimator<T: Scalar>: Send + Sync {
     fn step(&mut self, x_a: T, i_a: T) -> Status;
+    /// Every sample of a batch in one call, so the loop is monomorphic (no call per sample).
+    fn run(&mut self, x: &[f64], i: &[f64]) -> Trace<T>;
     fn state_view(&self) -> (&[T], T, T, T, u32, u32, Status);
     fn reset(&mut self);
 }
 
 impl<T: Scalar, const NX: usize> DynEstimator<T> for ActionReactionEstimator<T, NX> {
+    fn run(&mut self, x: &[f64], i: &[f64]) -> Trace<T> {
+        let n = x.len();
+        let mut t = Trace {
+            x_hat: Vec::with_capacity(n * NX),
+            v: Vec::with_capacity(n),
+            d: Vec::with_capacity(n),
+            f: Vec::with_capacity(n),
+            status: Vec::with_capacity(n),
+        };
+        for (&xk, &ik) in x.iter().zip(i) {
+            let estimate = ActionReactionEstimator::step(self, T::of_f64(xk), T::of_f64(ik));
+            let s = self.state();
+            t.x_hat.extend_from_slice(estimate.as_slice());
+            t.v.push(s.velocity());
+            t.d.push(s.disturbance());
+            t.f.push(s.reaction_force());
+            t.status.push(status_code(s.status()));
+        }
+        t
+    }
     fn step(&mut self, x_a: T, i_a: T) -> Status {
         ActionReactionEstimator::step(self, x_a, i_a);
         self.state().status()
@@ -993,25 +1026,7 @@ impl PyActionReactionEstimator {
             i: &[f64],
         ) -> PyResult<Bound<'py, PyDict>> {
             let n = x.len();
-            let (x_hat, v, d, f, status) = py.detach(|| {
-                let mut x_hat = Vec::with_capacity(n * nx);
-                let (mut v, mut d, mut f, mut status) = (
-                    Vec::with_capacity(n),
-                    Vec::with_capacity(n),
-                    Vec::with_capacity(n),
-                    Vec::with_capacity(n),
-                );
-                for k in 0..n {
-                    let s = e.step(T::of_f64(x[k]), T::of_f64(i[k]));
-                    let (est, vk, dk, fk, ..) = e.state_view();
-                    x_hat.extend_from_slice(est);
-                    v.push(vk);
-                    d.push(dk);
-                    f.push(fk);
-                    status.push(status_code(s));
-                }
-                (x_hat, v, d, f, status)
-            });
+            let Trace { x_hat, v, d, f, status } = py.detach(|| e.run(x, i));
             let out = PyDict::new(py);
             out.set_item("x_hat", out_2d(py, n, nx, x_hat))?;
             out.set_item("v_a", PyArray1::from_vec(py, v))?;

@@ -205,12 +205,21 @@ fn constructors_name_the_bad_parameter() {
         Error::NonFinite("force_constant")
     );
     assert_eq!(
-        Dob::new(&DobParams { force_constant: -6.43, ..ok }).unwrap_err(),
+        Dob::new(&DobParams {
+            force_constant: -6.43,
+            ..ok
+        })
+        .unwrap_err(),
         Error::NotPositive("force_constant")
     );
     let r = RfobParams::new(628.0, TS);
     // A subnormal smoothing velocity is legal and must not turn the friction term into NaN.
-    let tiny = Rfob::new(&RfobParams { coulomb: 0.1, coulomb_velocity: 5e-324, ..r }).unwrap();
+    let tiny = Rfob::new(&RfobParams {
+        coulomb: 0.1,
+        coulomb_velocity: 5e-324,
+        ..r
+    })
+    .unwrap();
     assert_eq!(tiny.friction(0.0), 0.0);
     assert_eq!(tiny.friction(1e-3), 0.1);
     assert_eq!(

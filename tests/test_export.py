@@ -343,3 +343,17 @@ def test_runtime_config_is_a_design_everywhere():
         dataclasses.replace(cfg, gamma0=np.zeros((n, 2)))
     with pytest.raises(ValueError, match=r"metadata\['x'\] must map a str"):
         dataclasses.replace(cfg, metadata={"x": [1, 2]})
+
+
+def test_design_methods_delegate_to_export(tmp_path: Path) -> None:
+    """``design.to_rust`` / ``design.to_json`` are the issue's spelling of the export functions."""
+    from arso.export import from_json, to_json, to_rust
+    from arso.paper import paper_chain
+    from arso.kalman import kalman_encoder
+
+    design = kalman_encoder(paper_chain(), 1e-3)
+    assert design.to_json() == to_json(design)
+    assert np.array_equal(from_json(design.to_json()).k, design.k)
+    written = design.to_rust(tmp_path / "a.rs", scalar="f64")
+    to_rust(design, tmp_path / "b.rs", scalar="f64")
+    assert written.read_text() == (tmp_path / "b.rs").read_text()

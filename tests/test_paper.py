@@ -123,3 +123,13 @@ def test_estimates_follow_the_truth_on_the_replica(replica) -> None:  # type: ig
     truth = replica.record.plant_states[500:, 0]
     est = replica.estimates[BEST_ARSO].plant_states[500:, 0]
     assert np.corrcoef(truth, est)[0, 1] > 0.9999
+
+
+def test_cli_robustness_reports_and_plots(tmp_path: pathlib.Path, capsys: pytest.CaptureFixture[str]) -> None:
+    assert main(["robustness", "--samples", "20", "--spread", "0.05", "--out", str(tmp_path)]) == 0
+    printed = capsys.readouterr().out
+    assert "loop stable in 100.0%" in printed and "error gain" in printed
+    for name in ("error_gain_histogram.png", "eigenvalue_cloud.png"):
+        assert (tmp_path / name).read_bytes()[:4] == b"\x89PNG"
+    with pytest.raises(SystemExit):
+        main(["robustness", "--spread", "1.5"])

@@ -29,6 +29,9 @@ sign convention (force on the plant, or innovation ``f_model - f_hat``) flips ``
 
 from __future__ import annotations
 
+import os
+import pathlib
+
 from dataclasses import dataclass, field
 from typing import Any, Literal, cast
 
@@ -431,6 +434,39 @@ class ObserverDesign:
     def error_matrix(self) -> FloatArray:
         """Error dynamics of the prior estimate, ``phi - K_pred c``."""
         return self.phi - self.predictor_gain @ self.c
+
+    def to_rust(self, path: str | os.PathLike[str], scalar: Literal["f32", "f64"] = "f32", name: str = "ESTIMATOR") -> pathlib.Path:
+        """Write a Rust source file of ``const`` matrices that builds this estimator in a ``no_std`` crate.
+
+        Parameters
+        ----------
+        path : str or path-like
+            File to write.
+        scalar : {"f32", "f64"}, optional
+            Scalar type of the firmware.
+        name : str, optional
+            Prefix of the generated constants.
+
+        Returns
+        -------
+        pathlib.Path
+            The file written (see :func:`arso.export.to_rust`).
+        """
+        from arso.export import to_rust
+
+        return to_rust(self, path, scalar=scalar, name=name)
+
+    def to_json(self) -> str:
+        """Serialise this design exactly; :func:`arso.export.from_json` reads it back.
+
+        Returns
+        -------
+        str
+            JSON text.
+        """
+        from arso.export import to_json
+
+        return to_json(self)
 
     def build(self, dtype: Dtype = "float64") -> Any:
         """Construct the Rust runtime for this design.

@@ -488,22 +488,10 @@ class ObserverDesign:
         ImportError
             If the compiled extension ``arso._core`` is not available.
         """
-        import arso._core as core
+        from arso.export import RuntimeConfig
 
-        obs = core.LinearObserver(
-            np.ascontiguousarray(self.phi), np.ascontiguousarray(self.gamma0), np.ascontiguousarray(self.gamma1),
-            np.ascontiguousarray(self.c), np.ascontiguousarray(self.d), np.ascontiguousarray(self.k),
-            form=cast(Form, self.form), x0=None if self.x0 is None else np.ascontiguousarray(self.x0), dtype=dtype,
-        )
-        if self.dob is None or self.rfob is None:
-            return obs
-        dob = core.DisturbanceObserver(self.dob.mass, self.dob.force_constant, self.dob.bandwidth, self.sample_time,
-                                       order=cast(Literal[2, 3], self.dob.order), dtype=dtype)
-        r = self.rfob
-        rfob = core.ReactionForceObserver(r.bandwidth, self.sample_time, mass_error=r.mass_error,
-                                          force_constant_error=r.force_constant_error, viscous=r.viscous,
-                                          coulomb=r.coulomb, coulomb_velocity=r.coulomb_velocity, dtype=dtype)
-        return core.ActionReactionEstimator(dob, rfob, obs)
+        # One place builds runtimes from matrices: the exported configuration.
+        return RuntimeConfig.from_design(self).build(dtype)
 
 
 def _check_form(form: str) -> None:

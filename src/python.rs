@@ -14,6 +14,7 @@ use numpy::{IntoPyArray, PyArray1, PyArray2, PyArrayMethods, PyUntypedArrayMetho
 use pyo3::exceptions::{PyTypeError, PyValueError};
 use pyo3::prelude::*;
 use pyo3::types::PyDict;
+use pyo3::PyClass;
 
 /// Largest observer size the bindings instantiate.
 const MAX_STATES: usize = 16;
@@ -164,6 +165,44 @@ fn batch(obj: &Bound<'_, PyAny>, name: &str, width: usize) -> PyResult<(usize, V
     }
 }
 
+/// A real number; a wrong type gets a message naming the argument (pyo3's own only says
+/// "must be real number" and puts the name in a note).
+fn number(obj: &Bound<'_, PyAny>, name: &str) -> PyResult<f64> {
+    obj.extract::<f64>().map_err(|_| {
+        let kind = obj
+            .get_type()
+            .name()
+            .map(|n| n.to_string())
+            .unwrap_or_else(|_| "?".to_string());
+        PyTypeError::new_err(format!("{name} must be a real number, got {kind}"))
+    })
+}
+
+/// `from_py_with` converters, one per scalar argument, so each error names its argument.
+macro_rules! number_args {
+    ($($f:ident => $name:literal),* $(,)?) => {
+        $(fn $f(obj: &Bound<'_, PyAny>) -> PyResult<f64> { number(obj, $name) })*
+    };
+}
+number_args!(
+    arg_mass => "mass", arg_force_constant => "force_constant", arg_bandwidth => "bandwidth",
+    arg_sample_time => "sample_time", arg_mass_error => "mass_error",
+    arg_force_constant_error => "force_constant_error", arg_viscous => "viscous", arg_coulomb => "coulomb",
+    arg_coulomb_velocity => "coulomb_velocity", arg_x_a => "x_a", arg_i_a => "i_a",
+);
+
+/// A runtime object argument of the expected class, with a message naming the argument.
+fn runtime_arg<'py, T: PyClass>(obj: &Bound<'py, PyAny>, name: &str, class: &str) -> PyResult<PyRef<'py, T>> {
+    obj.extract::<PyRef<'py, T>>().map_err(|_| {
+        let kind = obj
+            .get_type()
+            .name()
+            .map(|n| n.to_string())
+            .unwrap_or_else(|_| "?".to_string());
+        PyTypeError::new_err(format!("{name} must be an arso.{class}, got {kind}"))
+    })
+}
+
 fn padded<T: Scalar, const R: usize, const C: usize>(data: &[f64], rows: usize, cols: usize) -> SMatrix<T, R, C> {
     SMatrix::from_fn(|r, c| {
         if r < rows && c < cols {
@@ -237,7 +276,14 @@ fn dob_params(mass: f64, force_constant: f64, bandwidth: f64, sample_time: f64, 
 impl DisturbanceObserver {
     #[new]
     #[pyo3(signature = (mass, force_constant, bandwidth, sample_time, order = 2, dtype = "float64"))]
-    fn new(mass: f64, force_constant: f64, bandwidth: f64, sample_time: f64, order: u8, dtype: &str) -> PyResult<Self> {
+    fn new(
+        #[pyo3(from_py_with = arg_mass)] mass: f64,
+        #[pyo3(from_py_with = arg_force_constant)] force_constant: f64,
+        #[pyo3(from_py_with = arg_bandwidth)] bandwidth: f64,
+        #[pyo3(from_py_with = arg_sample_time)] sample_time: f64,
+        order: u8,
+        dtype: &str,
+    ) -> PyResult<Self> {
         let params = dob_params(mass, force_constant, bandwidth, sample_time, order)?;
         let precision = precision(dtype)?;
         // Validate in f64 first so the message does not depend on the precision.
@@ -254,7 +300,11 @@ impl DisturbanceObserver {
     }
 
     /// One sample: encoder position and the current commanded now; returns (velocity, disturbance).
-    fn step(&mut self, x_a: f64, i_a: f64) -> (f64, f64) {
+    fn step(
+        &mut self,
+        #[pyo3(from_py_with = arg_x_a)] x_a: f64,
+        #[pyo3(from_py_with = arg_i_a)] i_a: f64,
+    ) -> (f64, f64) {
         match &mut self.runner {
             AnyDob::F64(r) => r.step(x_a, i_a),
             AnyDob::F32(r) => {
@@ -379,13 +429,13 @@ impl ReactionForceObserver {
     #[pyo3(signature = (bandwidth, sample_time, mass_error = 0.0, force_constant_error = 0.0, viscous = 0.0, coulomb = 0.0, coulomb_velocity = 0.0, dtype = "float64"))]
     #[allow(clippy::too_many_arguments)]
     fn new(
-        bandwidth: f64,
-        sample_time: f64,
-        mass_error: f64,
-        force_constant_error: f64,
-        viscous: f64,
-        coulomb: f64,
-        coulomb_velocity: f64,
+        #[pyo3(from_py_with = arg_bandwidth)] bandwidth: f64,
+        #[pyo3(from_py_with = arg_sample_time)] sample_time: f64,
+        #[pyo3(from_py_with = arg_mass_error)] mass_error: f64,
+        #[pyo3(from_py_with = arg_force_constant_error)] force_constant_error: f64,
+        #[pyo3(from_py_with = arg_viscous)] viscous: f64,
+        #[pyo3(from_py_with = arg_coulomb)] coulomb: f64,
+        #[pyo3(from_py_with = arg_coulomb_velocity)] coulomb_velocity: f64,
         dtype: &str,
     ) -> PyResult<Self> {
         let params = RfobParams {
@@ -949,12 +999,15 @@ impl PyActionReactionEstimator {
     #[new]
     #[pyo3(signature = (dob, rfob, observer, position_bounds = None, current_bounds = None))]
     fn new(
-        dob: PyRef<'_, DisturbanceObserver>,
-        rfob: PyRef<'_, ReactionForceObserver>,
-        observer: PyRef<'_, PyLinearObserver>,
+        dob: &Bound<'_, PyAny>,
+        rfob: &Bound<'_, PyAny>,
+        observer: &Bound<'_, PyAny>,
         position_bounds: Option<(f64, f64)>,
         current_bounds: Option<(f64, f64)>,
     ) -> PyResult<Self> {
+        let dob = runtime_arg::<DisturbanceObserver>(dob, "dob", "DisturbanceObserver")?;
+        let rfob = runtime_arg::<ReactionForceObserver>(rfob, "rfob", "ReactionForceObserver")?;
+        let observer = runtime_arg::<PyLinearObserver>(observer, "observer", "LinearObserver")?;
         let precision = dob.precision;
         if rfob.precision != precision || observer.precision != precision {
             return Err(PyValueError::new_err(format!(
@@ -995,7 +1048,12 @@ impl PyActionReactionEstimator {
     }
 
     /// One sample (timing contract: x_a[k] read at t_k, i_a[k] commanded at t_k); returns the estimate (nx,).
-    fn step<'py>(&mut self, py: Python<'py>, x_a: f64, i_a: f64) -> Bound<'py, PyAny> {
+    fn step<'py>(
+        &mut self,
+        py: Python<'py>,
+        #[pyo3(from_py_with = arg_x_a)] x_a: f64,
+        #[pyo3(from_py_with = arg_i_a)] i_a: f64,
+    ) -> Bound<'py, PyAny> {
         match &mut self.runner {
             AnyEstimator::F64(e) => {
                 e.step(x_a, i_a);

@@ -258,3 +258,14 @@ def test_require_stable_refuses_an_unstable_design_and_reports_the_radius() -> N
     assert abs(obs.spectral_radius() - max(abs(np.linalg.eigvals(obs.error_matrix())))) < 1e-9
     ob = stable
     arso.LinearObserver(ob["phi"], ob["gamma0"], ob["gamma1"], ob["c"], ob["d"], ob["k"], form=ob["form"], require_stable=True)
+
+
+def test_wrong_argument_types_name_the_argument() -> None:
+    with pytest.raises(TypeError, match="mass must be a real number, got str"):
+        arso.DisturbanceObserver("x", 6.43, 628.0, 1e-3)
+    with pytest.raises(TypeError, match="coulomb_velocity must be a real number, got list"):
+        arso.ReactionForceObserver(628.0, 1e-3, coulomb_velocity=[1.0])
+    with pytest.raises(TypeError, match="dob must be an arso.DisturbanceObserver, got int"):
+        arso.ActionReactionEstimator(1, arso.ReactionForceObserver(628.0, 1e-3), None)
+    with pytest.raises(TypeError, match="i_a must be a real number, got NoneType"):
+        arso.DisturbanceObserver(0.059, 6.43, 628.0, 1e-3).step(0.0, None)

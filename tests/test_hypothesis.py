@@ -1011,5 +1011,5 @@ def test_estimator_construction_errors_name_the_cause(dob: dict[str, Any], n: in
     else:
         raises_naming(ValueError, rf"observer must have nu = 3 inputs .* got nu = {nu}, ny = {ny}",
                       lambda: arso.ActionReactionEstimator(d_obs, r_obs, lo))
-    raises_naming(TypeError, r"'dob'", lambda: arso.ActionReactionEstimator(r_obs, d_obs, lo))  # type: ignore[arg-type]
-    raises_naming(TypeError, r"'observer'", lambda: arso.ActionReactionEstimator(d_obs, r_obs, None))  # type: ignore[arg-type]
+    raises_naming(TypeError, r"dob must be an arso.DisturbanceObserver", lambda: arso.ActionReactionEstimator(r_obs, d_obs, lo))  # type: ignore[arg-type]
+    raises_naming(TypeError, r"observer must be an arso.LinearObserver", lambda: arso.ActionReactionEstimator(d_obs, r_obs, None))  # type: ignore[arg-type]

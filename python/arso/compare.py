@@ -263,7 +263,8 @@ def estimators(
     dob, rfob : DOBParams, RFOBParams, optional
         DOB and RFOB settings (default the paper's 628 rad/s, second-order DOB).
     identify : callable, optional
-        ``identify(record, nominal) -> MassSpringChain``; adds "identified + ARSO (lag, Kalman)".
+        ``identify(record, nominal) -> MassSpringChain``; adds "identified + ARSO lag/Kalman" and
+        "identified + Kalman on encoder + disturbance".
     include : iterable of str, optional
         Only these names.
 
@@ -297,6 +298,12 @@ def estimators(
     ]
     if identify is not None:
         out.insert(6, IdentifiedEstimator("identified + ARSO lag/Kalman", chain, kalman_lag, identify))
+
+        def kalman_disturbance(c: MassSpringChain) -> ObserverDesign:
+            return kalman_encoder(c, dt, form="current", disturbance=True, noise=noise)
+
+        # The fair counterpart: the best encoder filter on the same identified model.
+        out.append(IdentifiedEstimator("identified + Kalman on encoder + disturbance", chain, kalman_disturbance, identify))
     if include is not None:
         wanted = list(include)
         unknown = [w for w in wanted if w not in {e.name for e in out}]

@@ -106,8 +106,7 @@ fn main() {
 def rust_output(tmp_path_factory) -> dict[str, np.ndarray]:
     """Build and run the generated crate once per session; estimates by tag, shape (STEPS, nx)."""
     cargo = shutil.which("cargo")
-    if cargo is None:
-        pytest.skip("cargo is not installed")
+    assert cargo is not None, "cargo is needed to compile the exported Rust (it builds the package too)"
     root = tmp_path_factory.mktemp("export-crate")
     src = root / "src"
     src.mkdir()

@@ -33,7 +33,7 @@ import os
 import pathlib
 
 from dataclasses import dataclass, field
-from typing import Any, Literal, cast
+from typing import Any, Literal
 
 import numpy as np
 import scipy.linalg

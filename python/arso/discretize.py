@@ -226,8 +226,6 @@ def _matched(m: LinearModel, dt: float) -> LinearModel:
     np0 = int(np.sum(np.abs(p) < tol))
     zc = z[np.abs(z) >= tol]
     pc = p[np.abs(p) >= tol]
-    zdc = zd[np.concatenate([np.abs(z) >= tol, np.ones(len(zd) - len(z), dtype=bool)])]
-    pdc = pd[np.abs(p) >= tol]
     cont_low = k * np.prod(-zc) / np.prod(-pc)
     # 1 - exp(x dt) via expm1: at fast sampling every pole is near z = 1.
     one_minus_zd = np.concatenate([-np.expm1(z * dt), 1.0 - zd[len(z):]])

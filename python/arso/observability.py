@@ -17,7 +17,7 @@ import numpy as np
 import scipy.linalg
 from numpy.typing import ArrayLike, NDArray
 
-from .models import LinearModel, as_model
+from .models import as_model
 
 __all__ = ["UnobservableMode", "ObservabilityReport", "obsv", "observability"]
 

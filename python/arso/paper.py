@@ -23,7 +23,7 @@ import numpy as np
 from arso.compare import SCENARIOS, Comparison, compare, estimators, scenario_suite
 from arso.design import PAPER_M, paper_error_matrix
 from arso.models import MassSpringChain
-from arso.simulate import Estimator, Record, Scenario, SimulationResult, chirp, multisine, simulate, steps
+from arso.simulate import Record, Scenario, SimulationResult, chirp, multisine, simulate, steps
 
 __all__ = [
     "TABLE_I",

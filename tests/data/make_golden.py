@@ -698,7 +698,6 @@ def build_cases() -> list[dict[str, Any]]:
         }
         out = ref.run_estimator(plant["x_a"], plant["i_meas"], dp, rp, obs)
         truth = plant["z"][:, 2:] if view == "plant" else plant["z"]
-        half = n_est // 2
         cases.append(
             {
                 "name": name,

@@ -1,10 +1,12 @@
 //! Faults: bad samples never enter the state, the estimator recovers, constructors refuse bad
 //! parameters without panicking. Property tests here are the fuzzing that CI runs.
 
+mod common;
+
 use arso::*;
+use common::{case, dob_params, list, observer, rfob_params};
 use nalgebra::{Matrix4, SMatrix, SVector};
 use proptest::prelude::*;
-use serde_json::Value;
 
 /// The golden plant-side design (6 states, current form, first-order hold): a realistic
 /// stable estimator built from the checked-in reference data.
@@ -15,73 +17,18 @@ fn golden_estimator() -> (ActionReactionEstimator<f64, 6>, Vec<f64>, Vec<f64>) {
 }
 
 fn load_golden_estimator() -> (ActionReactionEstimator<f64, 6>, Vec<f64>, Vec<f64>) {
-    let text = std::fs::read_to_string(concat!(env!("CARGO_MANIFEST_DIR"), "/tests/data/golden.json")).unwrap();
-    let golden: Value = serde_json::from_str(&text).unwrap();
-    let case = golden["cases"]
-        .as_array()
-        .unwrap()
-        .iter()
-        .find(|c| c["name"] == "estimator_plant_nx6_current_foh")
-        .unwrap()
-        .clone();
+    let case = case("estimator_plant_nx6_current_foh");
     let p = &case["params"];
-    let f = |v: &Value| v.as_f64().unwrap();
-    let m = |v: &Value, r: usize, c: usize| -> Vec<f64> {
-        let rows = v.as_array().unwrap();
-        (0..r * c).map(|i| f(&rows[i / c][i % c])).collect()
-    };
-    fn mat<const R: usize, const C: usize>(data: Vec<f64>) -> SMatrix<f64, R, C> {
-        SMatrix::from_row_slice(&data)
-    }
-    let d = &p["dob"];
-    let order = if d["order"].as_i64().unwrap() == 2 {
-        DobOrder::Second
-    } else {
-        DobOrder::Third
-    };
-    let dob = Dob::new(&DobParams::new(
-        f(&d["mass"]),
-        f(&d["force_constant"]),
-        f(&d["bandwidth"]),
-        f(&d["sample_time"]),
-        order,
-    ))
-    .unwrap();
-    let r = &p["rfob"];
-    let rfob = Rfob::new(&RfobParams {
-        mass_error: f(&r["delta_mass"]),
-        force_constant_error: f(&r["delta_force_constant"]),
-        viscous: f(&r["viscous"]),
-        coulomb: f(&r["coulomb"]),
-        coulomb_velocity: f(&r["smoothing_velocity"]),
-        ..RfobParams::new(f(&r["bandwidth"]), f(&r["sample_time"]))
-    })
-    .unwrap();
-    let o = &p["observer"];
-    let form = if o["form"] == "current" {
-        Form::Current
-    } else {
-        Form::Predictor
-    };
-    let observer = ArsoObserver::<f64, 6>::new(
-        mat(m(&o["phi"], 6, 6)),
-        mat(m(&o["gamma0"], 6, 3)),
-        mat(m(&o["gamma1"], 6, 3)),
-        mat(m(&o["c"], 1, 6)),
-        mat(m(&o["d"], 1, 3)),
-        mat(m(&o["k"], 6, 1)),
-        form,
-    )
-    .unwrap()
-    .require_stable()
-    .unwrap();
-    let x: Vec<f64> = case["inputs"]["x_a"].as_array().unwrap().iter().map(f).collect();
-    let i: Vec<f64> = case["inputs"]["i_a"].as_array().unwrap().iter().map(f).collect();
-    (
-        ActionReactionEstimator::new(EstimatorGains::new(dob, rfob, observer)),
-        x,
-        i,
-    )
+    let as_f64 = |v: f64| v;
+    let dob = Dob::new(&dob_params(&p["dob"], as_f64)).unwrap();
+    let rfob = Rfob::new(&rfob_params(&p["rfob"], as_f64)).unwrap();
+    let observer = observer::<f64, 6, 3>(&p["observer"], as_f64)
+        .0
+        .require_stable()
+        .unwrap();
+    // Started from zero, not from the case's x0.
+    let est = ActionReactionEstimator::new(EstimatorGains::new(dob, rfob, observer));
+    (est, list(&case["inputs"]["x_a"]), list(&case["inputs"]["i_a"]))
 }
 
 fn peak(trace: &[SVector<f64, 6>]) -> SVector<f64, 6> {

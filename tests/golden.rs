@@ -7,46 +7,15 @@
 //! slowest golden design (spectral radius 0.9987) and by the DOB's gain on position
 //! quantisation (|β|·ulp(x) ≈ 5e-5 N against forces of order 1 N), with a margin of ~20.
 
+mod common;
+
 use arso::*;
-use nalgebra::{RealField, SMatrix};
+use common::*;
+use nalgebra::RealField;
 use serde_json::Value;
 
 const F64_TOLERANCE: f64 = 1e-9;
 const F32_TOLERANCE: f64 = 1e-3;
-
-fn golden() -> Value {
-    let text = std::fs::read_to_string(concat!(env!("CARGO_MANIFEST_DIR"), "/tests/data/golden.json"))
-        .expect("tests/data/golden.json is checked in");
-    serde_json::from_str(&text).expect("golden.json parses")
-}
-
-fn cases(kind: &str) -> Vec<Value> {
-    let all = golden()["cases"].as_array().unwrap().clone();
-    let selected: Vec<Value> = all.into_iter().filter(|c| c["kind"] == kind).collect();
-    assert!(!selected.is_empty(), "no golden case of kind {kind}");
-    selected
-}
-
-fn num(v: &Value) -> f64 {
-    v.as_f64().unwrap_or_else(|| panic!("expected a number, got {v}"))
-}
-
-fn list(v: &Value) -> Vec<f64> {
-    v.as_array().unwrap().iter().map(num).collect()
-}
-
-fn rows(v: &Value) -> Vec<Vec<f64>> {
-    v.as_array().unwrap().iter().map(list).collect()
-}
-
-fn mat<T: RealField + Copy + From<f32>, const R: usize, const C: usize>(
-    v: &Value,
-    cast: fn(f64) -> T,
-) -> SMatrix<T, R, C> {
-    let r = rows(v);
-    assert_eq!((r.len(), r[0].len()), (R, C), "matrix shape");
-    SMatrix::from_fn(|i, j| cast(r[i][j]))
-}
 
 /// Compares one signal against the reference; the tolerance is relative to the signal's peak.
 fn compare(name: &str, signal: &str, got: &[f64], want: &[f64], tolerance: f64) {
@@ -62,36 +31,6 @@ fn compare(name: &str, signal: &str, got: &[f64], want: &[f64], tolerance: f64) 
         worst <= tolerance * peak,
         "{name}/{signal}: worst error {worst:e} at sample {worst_k} exceeds {tolerance:e} × peak {peak:e}"
     );
-}
-
-fn order(p: &Value) -> DobOrder {
-    match p["order"].as_i64().unwrap() {
-        2 => DobOrder::Second,
-        3 => DobOrder::Third,
-        o => panic!("order {o}"),
-    }
-}
-
-fn dob_params<T: RealField + Copy>(p: &Value, cast: fn(f64) -> T) -> DobParams<T> {
-    DobParams::new(
-        cast(num(&p["mass"])),
-        cast(num(&p["force_constant"])),
-        cast(num(&p["bandwidth"])),
-        cast(num(&p["sample_time"])),
-        order(p),
-    )
-}
-
-fn rfob_params<T: RealField + Copy>(p: &Value, cast: fn(f64) -> T) -> RfobParams<T> {
-    RfobParams {
-        bandwidth: cast(num(&p["bandwidth"])),
-        sample_time: cast(num(&p["sample_time"])),
-        mass_error: cast(num(&p["delta_mass"])),
-        force_constant_error: cast(num(&p["delta_force_constant"])),
-        viscous: cast(num(&p["viscous"])),
-        coulomb: cast(num(&p["coulomb"])),
-        coulomb_velocity: cast(num(&p["smoothing_velocity"])),
-    }
 }
 
 fn as_f64(v: f64) -> f64 {
@@ -132,32 +71,6 @@ fn check_rfob<T: RealField + Copy + Into<f64>>(cast: fn(f64) -> T, tolerance: f6
             .collect();
         compare(name, "f_reac", &f, &list(&case["outputs"]["f_reac"]), tolerance);
     }
-}
-
-fn form(p: &Value) -> Form {
-    match p["form"].as_str().unwrap() {
-        "predictor" => Form::Predictor,
-        "current" => Form::Current,
-        f => panic!("form {f}"),
-    }
-}
-
-fn observer<T: RealField + Copy + From<f32>, const NX: usize, const NU: usize>(
-    p: &Value,
-    cast: fn(f64) -> T,
-) -> (LinearObserver<T, NX, NU, 1>, ObserverState<T, NX>) {
-    let x0 = list(&p["x0"]);
-    let obs = LinearObserver::new(
-        mat(&p["phi"], cast),
-        mat(&p["gamma0"], cast),
-        mat(&p["gamma1"], cast),
-        mat(&p["c"], cast),
-        mat(&p["d"], cast),
-        mat(&p["k"], cast),
-        form(p),
-    )
-    .unwrap();
-    (obs, ObserverState::new(nalgebra::SVector::from_fn(|r, _| cast(x0[r]))))
 }
 
 fn check_observer_case<T: RealField + Copy + From<f32> + Into<f64>, const NX: usize, const NU: usize>(

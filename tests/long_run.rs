@@ -7,102 +7,40 @@
 //! accumulate; it is amplified by at most ~1/(1 − ρ) ≈ 160 plus the DOB's gain on position
 //! rounding, about 1e-5 of peak in all, and 1e-3 leaves a margin of ~100.
 
+mod common;
+
 use arso::*;
+use common::{case, dob_params, mat, num, observer};
 use nalgebra::{RealField, SMatrix, SVector};
 use serde_json::Value;
 
 const STEPS: usize = 10_000_000;
 const TOLERANCE: f64 = 1e-3;
 
-struct Design {
-    phi: Vec<f64>,
-    gamma0: Vec<f64>,
-    gamma1: Vec<f64>,
-    c: Vec<f64>,
-    d: Vec<f64>,
-    k: Vec<f64>,
-    form: Form,
-    dob: (f64, f64, f64, f64, DobOrder),
-    rfob: (f64, f64),
-}
-
-fn design() -> Design {
-    let text = std::fs::read_to_string(concat!(env!("CARGO_MANIFEST_DIR"), "/tests/data/golden.json")).unwrap();
-    let golden: Value = serde_json::from_str(&text).unwrap();
-    let case = golden["cases"]
-        .as_array()
-        .unwrap()
-        .iter()
-        .find(|c| c["name"] == "estimator_full_nx8_predictor_zoh")
-        .unwrap();
-    let p = &case["params"];
-    let flat = |v: &Value| -> Vec<f64> {
-        v.as_array()
-            .unwrap()
-            .iter()
-            .flat_map(|r| r.as_array().unwrap().iter().map(|x| x.as_f64().unwrap()))
-            .collect()
-    };
-    let f = |v: &Value| v.as_f64().unwrap();
-    let (o, d, r) = (&p["observer"], &p["dob"], &p["rfob"]);
-    Design {
-        phi: flat(&o["phi"]),
-        gamma0: flat(&o["gamma0"]),
-        gamma1: flat(&o["gamma1"]),
-        c: flat(&o["c"]),
-        d: flat(&o["d"]),
-        k: flat(&o["k"]),
-        form: if o["form"] == "current" {
-            Form::Current
-        } else {
-            Form::Predictor
-        },
-        dob: (
-            f(&d["mass"]),
-            f(&d["force_constant"]),
-            f(&d["bandwidth"]),
-            f(&d["sample_time"]),
-            if d["order"] == 2 {
-                DobOrder::Second
-            } else {
-                DobOrder::Third
-            },
-        ),
-        rfob: (f(&r["bandwidth"]), f(&r["sample_time"])),
-    }
-}
-
-fn build<T: RealField + Copy>(d: &Design, cast: fn(f64) -> T) -> ActionReactionEstimator<T, 8> {
-    fn m<T: RealField + Copy, const R: usize, const C: usize>(v: &[f64], cast: fn(f64) -> T) -> SMatrix<T, R, C> {
-        SMatrix::from_row_iterator(v.iter().map(|x| cast(*x)))
-    }
-    let observer = ArsoObserver::<T, 8>::new(
-        m(&d.phi, cast),
-        m(&d.gamma0, cast),
-        m(&d.gamma1, cast),
-        m(&d.c, cast),
-        m(&d.d, cast),
-        m(&d.k, cast),
-        d.form,
-    )
-    .unwrap()
-    .require_stable()
+/// The golden 8-state full-system design (nominal RFOB: no Δm, Δk_f or friction terms).
+fn build<T: RealField + Copy>(p: &Value, cast: fn(f64) -> T) -> ActionReactionEstimator<T, 8> {
+    let observer = observer::<T, 8, 3>(&p["observer"], cast).0.require_stable().unwrap();
+    let dob = Dob::new(&dob_params(&p["dob"], cast)).unwrap();
+    let r = &p["rfob"];
+    let rfob = Rfob::new(&RfobParams::new(
+        cast(num(&r["bandwidth"])),
+        cast(num(&r["sample_time"])),
+    ))
     .unwrap();
-    let (mass, kf, g, ts, order) = d.dob;
-    let dob = Dob::new(&DobParams::new(cast(mass), cast(kf), cast(g), cast(ts), order)).unwrap();
-    let rfob = Rfob::new(&RfobParams::new(cast(d.rfob.0), cast(d.rfob.1))).unwrap();
     ActionReactionEstimator::new(EstimatorGains::new(dob, rfob, observer))
 }
 
 #[test]
 fn ten_million_f32_steps_stay_bounded_and_close_to_f64() {
-    let design = design();
-    let mut e64 = build(&design, |v| v);
-    let mut e32 = build(&design, |v| v as f32);
+    let case = case("estimator_full_nx8_predictor_zoh");
+    let params = &case["params"];
+    let mut e64 = build(params, |v| v);
+    let mut e32 = build(params, |v| v as f32);
     // The nominal full-system model (the observer's Φ and the current column of Γ₀) is the
     // plant; a collocated PD position loop imposes a multi-sine motion.
-    let phi: SMatrix<f64, 8, 8> = SMatrix::from_row_slice(&design.phi);
-    let b: SVector<f64, 8> = SVector::from_fn(|r, _| design.gamma0[r * 3 + 2]);
+    let phi: SMatrix<f64, 8, 8> = mat(&params["observer"]["phi"], |v| v);
+    let gamma0: SMatrix<f64, 8, 3> = mat(&params["observer"]["gamma0"], |v| v);
+    let b: SVector<f64, 8> = gamma0.column(2).into_owned();
     let (kp, kd) = (331.0, 2.44); // ~30 Hz closed-loop bandwidth on the 0.059 kg actuator
     let mut x = SVector::<f64, 8>::zeros();
     let mut peak = SVector::<f64, 8>::zeros();

@@ -286,10 +286,10 @@ impl DisturbanceObserver {
     ) -> PyResult<Self> {
         let params = dob_params(mass, force_constant, bandwidth, sample_time, order)?;
         let precision = precision(dtype)?;
-        // Validate in f64 first so the message does not depend on the precision.
-        DobRunner::<f64>::new(&params).map_err(to_py_err)?;
+        // Validated in f64 first so the message does not depend on the precision.
+        let checked = DobRunner::<f64>::new(&params).map_err(to_py_err)?;
         let runner = match precision {
-            Precision::F64 => AnyDob::F64(DobRunner::new(&params).map_err(to_py_err)?),
+            Precision::F64 => AnyDob::F64(checked),
             Precision::F32 => AnyDob::F32(DobRunner::new(&params).map_err(to_py_err)?),
         };
         Ok(Self {
@@ -448,9 +448,10 @@ impl ReactionForceObserver {
             coulomb_velocity,
         };
         let precision = precision(dtype)?;
-        Rfob::new(&params).map_err(to_py_err)?;
+        // Validated in f64 first so the message does not depend on the precision.
+        let checked = Rfob::new(&params).map_err(to_py_err)?;
         let runner = match precision {
-            Precision::F64 => AnyRfob::F64(Rfob::new(&params).map_err(to_py_err)?, RfobState::default()),
+            Precision::F64 => AnyRfob::F64(checked, RfobState::default()),
             Precision::F32 => AnyRfob::F32(
                 Rfob::new(&rfob_params(&params)).map_err(to_py_err)?,
                 RfobState::default(),

@@ -287,7 +287,7 @@ def _sensitivity(duration: float) -> list[dict[str, Any]]:
     rows = []
     for ks, cs in ((0.5, 1.0), (1.0, 1.0), (2.0, 1.0), (1.0, 0.5), (1.0, 2.0)):
         chain = paper_chain(ks, cs)
-        methods = [m for m in estimators(chain, TABLE_I["sample_time"]) if m.name in (BEST_ARSO, "Kalman on encoder")]
+        methods = estimators(chain, TABLE_I["sample_time"], include=[BEST_ARSO, "Kalman on encoder"])
         res = simulate(chain, methods, replica_scenario(duration=duration))
         modes = chain.natural_frequencies("plant") / (2 * math.pi)
         rows.append({

@@ -7,12 +7,16 @@ without the compiled extension; the build() tests then check the extension again
 
 from __future__ import annotations
 
-from typing import Any
+import re
+from typing import Any, Callable
 
 import numpy as np
 import pytest
 import scipy.linalg
+from hypothesis import assume, given
+from hypothesis import strategies as st
 
+import arso
 from arso.design import (PAPER_M, DOBParams, ObserverDesign, RFOBParams, design_arso, design_paper_form,
                          paper_error_matrix, paper_gain_to_state_gain, runtime_model, state_gain_to_paper_gain)
 from arso.discretize import c2d_hold
@@ -21,6 +25,8 @@ from arso.lag import dob_error_model, design_lag_compensated, lag_model
 from arso.models import LinearModel, MassSpringChain
 from arso.observability import observability
 from arso.place import match_poles
+from checks import assert_placed, raises_naming
+from strategies import FAST, FILTER_BANDWIDTH, QUICK, SAMPLE_TIMES, physical_chains, stable_pole_sets
 
 TS = 1e-3
 REL = 1e-8
@@ -484,3 +490,213 @@ def test_build_encoder_baseline_is_linear_observer() -> None:
     ref = RefObserver(d)
     expected = np.array([ref.step(u[k], X[k, 0]) for k in range(len(i_a))])
     np.testing.assert_allclose(out, expected, rtol=1e-9, atol=1e-12 * np.abs(expected).max())
+
+# ---------------------------------------------------------------------------------------
+# Properties over random valid and invalid input (hypothesis)
+
+
+def run_design(design: arso.ObserverDesign, dtype: str, samples: int = 40) -> None:
+    """build() works and a short run on random small signals stays finite."""
+    rng = np.random.default_rng(0)
+    x = 1e-5 * np.cumsum(rng.standard_normal(samples))
+    i = 0.3 * rng.standard_normal(samples)
+    est = design.build(dtype)
+    if design.dob is None:  # encoder baseline: the bare observer, y = x_a
+        u = np.column_stack([x, np.zeros(samples), i])
+        out = est.run(u, x.reshape(-1, 1))
+        assert out.shape == (samples, design.nstates) and np.all(np.isfinite(out))
+        return
+    res = est.run(x, i)
+    assert res["x_hat"].shape == (samples, design.nstates)
+    for key in ("x_hat", "v_a", "d", "f_reac"):
+        assert np.all(np.isfinite(res[key])), key
+    assert np.all(res["status"] == arso.status_codes()["Accepted"])
+
+
+def assert_stable_design(design: arso.ObserverDesign) -> None:
+    assert np.all(np.isfinite(design.k)) and design.k.shape == (design.nstates, 1)
+    rho = float(np.max(np.abs(scipy.linalg.eigvals(design.error_matrix))))
+    assert rho < 1.0
+    assert np.max(np.abs(design.achieved_poles)) < 1.0
+
+
+@FAST
+@given(physical_chains(), SAMPLE_TIMES, st.sampled_from(["predictor", "current"]), st.sampled_from(["zoh", "foh"]),
+       st.sampled_from(["s", "z"]), st.sampled_from(["float64", "float32"]), st.data())
+def test_design_arso_random_chains(chain: arso.MassSpringChain, dt: float, form: str, hold: str, domain: str,
+                                   dtype: str, data: st.DataObject) -> None:
+    _, poles = data.draw(stable_pole_sets(2 * chain.nmasses))
+    given_poles = poles if domain == "s" else list(np.exp(np.asarray(poles) * dt))
+    d = arso.design_arso(chain, given_poles, dt, form, hold, pole_domain=domain)  # type: ignore[arg-type]
+    assert d.method == "arso" and d.form == form and d.nstates == 2 * chain.nmasses
+    assert d.placement is not None
+    assert_placed(d.placement, d.phi - d.placement.gain @ d.c)
+    assert_stable_design(d)
+    run_design(d, dtype)
+
+
+@FAST
+@given(physical_chains(), st.data())
+def test_design_paper_form_random_chains(chain: arso.MassSpringChain, data: st.DataObject) -> None:
+    _, poles = data.draw(stable_pole_sets(2 * chain.nmasses))
+    d = arso.design_paper_form(chain, poles)
+    assert_placed(d.placement, d.A - d.placement.gain @ d.C)
+    assert np.all(d.achieved_poles.real < 0.0)
+    # Paper form and state form have the same error dynamics (eq. 14).
+    err = arso.paper_error_matrix(chain, d.M)
+    lam = arso.match_poles(scipy.linalg.eigvals(err), d.requested_poles)
+    assert np.all(np.isfinite(lam)) and np.all(lam.real < 0.0)
+
+
+@FAST
+@given(physical_chains(), SAMPLE_TIMES, st.sampled_from(["predictor", "current"]), st.sampled_from(["float64", "float32"]),
+       st.booleans(), st.data())
+def test_design_lag_compensated_random_chains(chain: arso.MassSpringChain, dt: float, form: str, dtype: str,
+                                              augmented: bool, data: st.DataObject) -> None:
+    # Plant poles at most half the filter bandwidth, so they stay a cluster apart from the
+    # DOB/RFOB poles (at 628 rad/s when only the plant poles are given).
+    nplant = 2 * chain.nmasses
+    _, poles = data.draw(stable_pole_sets(nplant, top=FILTER_BANDWIDTH / 2))
+    if augmented:
+        # All 2N + 3 poles given: the filter states get distinct poles of their own.
+        poles = poles + [complex(-FILTER_BANDWIDTH * 1.4**j) for j in range(3)]
+    d = arso.design_lag_compensated(chain, poles, dt, form)  # type: ignore[arg-type]
+    assert d.nstates == nplant + 3 and d.method == "arso-lag-compensated"
+    assert d.placement is not None
+    assert_placed(d.placement, d.phi - d.placement.gain @ d.c)
+    assert_stable_design(d)
+    run_design(d, dtype)
+
+
+@FAST
+@given(physical_chains(), SAMPLE_TIMES, st.sampled_from(["predictor", "current"]), st.sampled_from(["float64", "float32"]),
+       st.sampled_from(["reaction", "reaction-lag", "encoder", "encoder-disturbance"]))
+def test_kalman_designs_random_chains(chain: arso.MassSpringChain, dt: float, form: str, dtype: str,
+                                      which: str) -> None:
+    if which.startswith("reaction"):
+        d = arso.kalman_reaction(chain, dt, form, lag=which.endswith("lag"))  # type: ignore[arg-type]
+    else:
+        d = arso.kalman_encoder(chain, dt, form, disturbance=which.endswith("disturbance"))  # type: ignore[arg-type]
+    assert d.covariance is not None
+    P = d.covariance
+    assert P.shape == (d.nstates, d.nstates) and np.all(np.isfinite(P))
+    np.testing.assert_allclose(P, P.T, rtol=0, atol=1e-12 * float(np.max(np.abs(P))))
+    assert float(np.min(scipy.linalg.eigvalsh(P))) >= -1e-9 * float(np.max(np.abs(P)))
+    assert_stable_design(d)
+    run_design(d, dtype)
+
+
+@QUICK
+@given(physical_chains(), SAMPLE_TIMES, st.data())
+def test_designs_reject_invalid_pole_sets(chain: arso.MassSpringChain, dt: float, data: st.DataObject) -> None:
+    n = 2 * chain.nmasses
+    good = [-200.0 * 1.3**j for j in range(n)]
+    fn = data.draw(st.sampled_from(["arso", "lag", "paper"]))
+    what = data.draw(st.sampled_from(["count", "nan", "unstable-s", "unstable-z"]))
+    if fn == "paper" and what == "unstable-z":
+        what = "unstable-s"  # the paper form takes continuous poles only
+
+    def call(poles: Any, domain: str = "s") -> Callable[[], Any]:
+        if fn == "arso":
+            return lambda: arso.design_arso(chain, poles, dt, pole_domain=domain)
+        if fn == "lag":
+            return lambda: arso.design_lag_compensated(chain, poles, dt, pole_domain=domain)
+        return lambda: arso.design_paper_form(chain, poles)
+
+    j = data.draw(st.integers(0, n - 1))
+    if what == "count":
+        wrong = data.draw(st.sampled_from([n - 1, n + 1]))
+        raises_naming(ValueError, r"poles must have", call(good[:1] * wrong))
+    elif what == "nan":
+        bad = list(good)
+        bad[j] = data.draw(st.sampled_from([np.nan, np.inf, -np.inf, complex(np.nan, 1.0)]))
+        raises_naming(ValueError, r"poles must be finite", call(bad))
+    elif what == "unstable-s":
+        bad = list(good)
+        bad[j] = data.draw(st.sampled_from([0.0, 1e-6, 50.0, 0.0 + 0.0j]))
+        raises_naming(ValueError, r"poles must be stable: got .* with Re >= 0", call(bad))
+    else:
+        bad = list(np.exp(np.asarray(good) * dt))
+        bad[j] = data.draw(st.sampled_from([1.0, 1.0 + 1e-12, -1.0, 3.0]))
+        raises_naming(ValueError, r"poles must be stable: got .* with \|z\| >= 1", call(bad, "z"))
+
+
+@QUICK
+@given(physical_chains(max_n=3), SAMPLE_TIMES, st.data())
+def test_designs_name_the_unobservable_mode(chain: arso.MassSpringChain, dt: float, data: st.DataObject) -> None:
+    # Cut the chain after mass 1: masses 2..N move without the reaction force seeing them.
+    assume(chain.nmasses >= 2)
+    cut = arso.MassSpringChain(chain.actuator_mass, chain.force_constant, chain.masses,
+                               (chain.stiffness[0], 0.0, *chain.stiffness[2:]),
+                               (chain.damping[0], 0.0, *chain.damping[2:]), chain.ground_stiffness,
+                               chain.ground_damping)
+    poles = [-200.0 * 1.3**j for j in range(2 * cut.nmasses)]
+    fn = data.draw(st.sampled_from(["arso", "lag", "paper", "kalman"]))
+    if fn == "arso":
+        raises_naming(ValueError, r"unobservable: the .*mode", lambda: arso.design_arso(cut, poles, dt))
+    elif fn == "lag":
+        raises_naming(ValueError, r"unobservable: the .*mode", lambda: arso.design_lag_compensated(cut, poles, dt))
+    elif fn == "paper":
+        raises_naming(ValueError, r"unobservable: the .*mode", lambda: arso.design_paper_form(cut, poles))
+    else:
+        # A Kalman filter needs only detectability: it fails exactly when an invisible mode
+        # does not decay (no ground spring/damper on a cut-off part, or an undamped one).
+        sub = cut.plant_model()
+        rep = arso.observability(sub)
+        undetectable = any(m.eigenvalue.real >= -1e-9 * max(1.0, abs(m.eigenvalue)) for m in rep.unobservable)
+        if undetectable:
+            raises_naming(ValueError, r"not detectable: the .*mode", lambda: arso.kalman_reaction(cut, dt))
+        else:
+            assert_stable_design(arso.kalman_reaction(cut, dt))
+
+
+@QUICK
+@given(st.sampled_from(["mass", "force_constant", "bandwidth"]),
+       st.sampled_from([0.0, -1.0, float("nan"), float("inf"), "x", None]))
+def test_dob_params_reject_bad_values_naming_them(name: str, bad: Any) -> None:
+    kwargs: dict[str, Any] = dict(mass=0.06, force_constant=6.0, bandwidth=628.0)
+    kwargs[name] = bad
+    exc = TypeError if isinstance(bad, str) or bad is None else ValueError
+    raises_naming(exc, re.escape(name), lambda: arso.DOBParams(**kwargs))
+
+
+@QUICK
+@given(st.integers(1, 6), st.data())
+def test_kalman_gain_rejects_bad_matrices_naming_them(n: int, data: st.DataObject) -> None:
+    rng = np.random.default_rng(data.draw(st.integers(0, 2**32 - 1)))
+    phi = 0.5 * np.eye(n) + 0.1 * rng.standard_normal((n, n)) / n
+    c = rng.standard_normal((1, n))
+    Q = np.eye(n)
+    R = np.eye(1)
+    kp, kc, P = arso.kalman_gain(phi, c, Q, R)
+    assert np.max(np.abs(scipy.linalg.eigvals(phi - kp @ c))) < 1.0
+    np.testing.assert_allclose(kp, phi @ kc, rtol=1e-12, atol=1e-14)
+    what = data.draw(st.sampled_from(["phi-shape", "c-shape", "Q-shape", "R-shape", "Q-nan", "R-neg", "Q-neg",
+                                      "type"]))
+    args: list[Any] = [phi, c, Q, R]
+    if what == "phi-shape":
+        args[0] = np.ones((n, n + 1))
+        pattern = r"phi must be square"
+    elif what == "c-shape":
+        args[1] = np.ones((1, n + 1))
+        pattern = rf"c must have shape \(p, {n}\)"
+    elif what == "Q-shape":
+        args[2] = np.eye(n + 1)
+        pattern = rf"Q must have shape \({n}, {n}\)"
+    elif what == "R-shape":
+        args[3] = np.eye(2)
+        pattern = r"R must have shape \(1, 1\)"
+    elif what == "Q-nan":
+        args[2] = Q * np.nan
+        pattern = r"Q must be finite"
+    elif what == "R-neg":
+        args[3] = -R
+        pattern = r"R must be positive definite"
+    elif what == "Q-neg":
+        args[2] = -Q
+        pattern = r"Q must be positive semi-definite"
+    else:
+        args[0] = [["a"] * n] * n
+        raises_naming(TypeError, r"phi must be a real numeric array", lambda: arso.kalman_gain(*args))
+        return
+    raises_naming(ValueError, pattern, lambda: arso.kalman_gain(*args))

@@ -2,15 +2,21 @@
 
 from __future__ import annotations
 
+from typing import Any
+
 import numpy as np
 import pytest
 import scipy.integrate
+import scipy.linalg
 import scipy.signal
-from hypothesis import given, settings
+from hypothesis import assume, given, settings
 from hypothesis import strategies as st
 
+import arso
 from arso.discretize import c2d, c2d_hold, hold_integrals
 from arso.models import LinearModel, MassSpringChain
+from checks import raises_naming
+from strategies import FAST, QUICK, finite
 
 DT = 1e-3
 CHAIN = MassSpringChain(0.059, 6.43, [0.019] * 3, [100.0] * 3, [0.05] * 3)
@@ -173,3 +179,136 @@ def test_random_chains_equal_scipy(n: int, k: float, c: float, dt: float) -> Non
         close(ours.A, ad)
         close(ours.B, bd)
         close(ours.D, dd)
+
+# ---------------------------------------------------------------------------------------
+# Properties over random valid and invalid input (hypothesis)
+#
+# Agreement with scipy.signal.cont2discrete to DISC relative to the matrix norm, for models
+# whose state matrix is normal with ||A dt|| <= 2; discrete poles of such models to 1e-12
+# absolute. The matched transform: DC gain to 1e-6 relative.
+
+DISC = 1e-9
+
+
+@st.composite
+def stable_models(draw: st.DrawFn, siso: bool = False) -> tuple[arso.LinearModel, float]:
+    """A normal, stable A (orthogonal similarity of real and 2x2 rotation blocks), random B, C, D."""
+    n = draw(st.integers(1, 5))
+    m, p = (1, 1) if siso else (draw(st.integers(1, 2)), draw(st.integers(1, 2)))
+    seed = draw(st.integers(0, 2**32 - 1))
+    dt = draw(st.sampled_from([1e-3, 5e-3, 1e-2]))
+    rng = np.random.default_rng(seed)
+    blocks = []
+    i = 0
+    while i < n:
+        re_ = -rng.uniform(1.0, 100.0)
+        if i + 1 < n and rng.random() < 0.5:
+            im = rng.uniform(1.0, 100.0)
+            blocks.append(np.array([[re_, im], [-im, re_]]))
+            i += 2
+        else:
+            blocks.append(np.array([[re_]]))
+            i += 1
+    q, _ = np.linalg.qr(rng.standard_normal((n, n)))
+    A = q @ scipy.linalg.block_diag(*blocks) @ q.T
+    B = rng.standard_normal((n, m))
+    C = rng.standard_normal((p, n))
+    D = rng.standard_normal((p, m)) * draw(st.sampled_from([0.0, 1.0]))
+    return arso.LinearModel(A, B, C, D), dt
+
+
+def assert_close(a: np.ndarray, b: np.ndarray, what: str) -> None:
+    scale = max(1.0, float(np.max(np.abs(b))) if b.size else 1.0)
+    assert a.shape == b.shape, f"{what}: shape {a.shape} != {b.shape}"
+    assert np.max(np.abs(a - b), initial=0.0) <= DISC * scale, f"{what}: differs from scipy"
+
+
+@FAST
+@given(stable_models(), st.sampled_from(["zoh", "foh", "tustin", "bilinear"]))
+def test_c2d_matches_scipy_and_maps_poles(model_dt: tuple[arso.LinearModel, float], method: str) -> None:
+    model, dt = model_dt
+    d = arso.c2d(model, dt, method)
+    n, m, p = model.nstates, model.ninputs, model.noutputs
+    assert d.isdiscrete and d.dt == dt
+    assert (d.A.shape, d.B.shape, d.C.shape, d.D.shape) == ((n, n), (n, m), (p, n), (p, m))
+    ref = scipy.signal.cont2discrete((model.A, model.B, model.C, model.D), dt,
+                                     method="bilinear" if method == "tustin" else method)
+    for got, want, name in zip((d.A, d.B, d.C, d.D), ref[:4], "ABCD"):
+        assert_close(got, np.asarray(want), f"{method} {name}")
+    s = model.poles()
+    z = np.exp(s * dt) if method in ("zoh", "foh") else (1 + s * dt / 2) / (1 - s * dt / 2)
+    ach = arso.match_poles(scipy.linalg.eigvals(d.A), z)
+    assert np.max(np.abs(ach - z)) <= 1e-12  # |z| < 1 and normal matrices: eigenvalues to ~n eps
+    assert np.all(np.abs(ach) < 1.0)
+
+
+@FAST
+@given(stable_models(), finite(0.05, 0.9))
+def test_c2d_tustin_prewarp_matches_the_response_at_the_warped_frequency(
+        model_dt: tuple[arso.LinearModel, float], frac: float) -> None:
+    model, dt = model_dt
+    w = frac * np.pi / dt
+    d = arso.c2d(model, dt, "tustin", prewarp=w)
+    n = model.nstates
+    hc = model.C @ np.linalg.solve(1j * w * np.eye(n) - model.A, model.B) + model.D
+    z = np.exp(1j * w * dt)
+    hd = d.C @ np.linalg.solve(z * np.eye(n) - d.A, d.B) + d.D
+    scale = max(float(np.max(np.abs(hc))), 1e-300)
+    assert np.max(np.abs(hd - hc)) <= 1e-8 * max(scale, float(np.linalg.norm(model.D)))
+
+
+@FAST
+@given(stable_models(siso=True))
+def test_c2d_matched_keeps_the_dc_gain_and_the_poles(model_dt: tuple[arso.LinearModel, float]) -> None:
+    model, dt = model_dt
+    n = model.nstates
+    h0 = (model.D - model.C @ np.linalg.solve(model.A, model.B))[0, 0]
+    bound = float(np.linalg.norm(model.C) * np.linalg.norm(np.linalg.inv(model.A)) * np.linalg.norm(model.B)
+                  + abs(model.D[0, 0]))
+    assume(abs(h0) > 1e-6 * bound)  # a (near) zero DC gain is not matched relative to itself
+    d = arso.c2d(model, dt, "matched")
+    assert d.isdiscrete and d.ninputs == d.noutputs == 1 and np.all(np.isfinite(d.A))
+    hd = (d.D + d.C @ np.linalg.solve(np.eye(d.nstates) - d.A, d.B))[0, 0]
+    assert abs(hd - h0) <= 1e-6 * abs(h0)
+    # Poles of the realisation map by z = exp(s dt); a companion form, so checked through
+    # its characteristic polynomial rather than its (sensitive) eigenvalues.
+    assert d.nstates == n
+    want = np.poly(np.exp(model.poles() * dt)).real
+    np.testing.assert_allclose(np.poly(d.A), want, rtol=0, atol=1e-9 * float(np.max(np.abs(want))))
+
+
+@pytest.mark.parametrize("dt", [1e-3, 1e-4])
+def test_c2d_matched_three_mass_plant_at_servo_rates(dt: float) -> None:
+    """Found while writing the test above: with every pole near ``z = 1`` (fast sampling) the
+    matched model, built through polynomial coefficients, loses the DC gain and the poles.
+    The paper-like 3-mass plant (f_reac from x_a) at 1 kHz and 10 kHz: DC gain to 1e-6 relative
+    as above, poles to 1e-9 absolute (they are simple and well separated)."""
+    chain = arso.MassSpringChain(0.059, 6.43, [0.019] * 3, [300.0] * 3, [0.1] * 3, ground_stiffness=100.0)
+    model = chain.plant_model().select(inputs=[0])
+    h0 = (model.D - model.C @ np.linalg.solve(model.A, model.B))[0, 0]
+    d = arso.c2d(model, dt, "matched")
+    hd = (d.D + d.C @ np.linalg.solve(np.eye(d.nstates) - d.A, d.B))[0, 0]
+    z = np.exp(model.poles() * dt)
+    ach = arso.match_poles(scipy.linalg.eigvals(d.A), z)
+    assert abs(hd - h0) <= 1e-6 * abs(h0), f"DC gain {hd:.9g} vs {h0:.9g}"
+    assert np.max(np.abs(ach - z)) <= 1e-9, f"poles off by {np.max(np.abs(ach - z)):.3g}"
+
+
+@QUICK
+@given(stable_models(), st.sampled_from(["zoh", "foh", "tustin", "matched"]),
+       st.sampled_from([0.0, -1e-3, float("nan"), float("inf"), "fast"]))
+def test_c2d_rejects_bad_sample_time(model_dt: tuple[arso.LinearModel, float], method: str, dt: Any) -> None:
+    model, _ = model_dt
+    exc = TypeError if isinstance(dt, str) else ValueError
+    raises_naming(exc, r"\bdt\b", lambda: arso.c2d(model, dt, method))
+
+
+@QUICK
+@given(stable_models())
+def test_c2d_rejects_discrete_models_and_unknown_methods(model_dt: tuple[arso.LinearModel, float]) -> None:
+    model, dt = model_dt
+    disc = arso.c2d(model, dt)
+    raises_naming(ValueError, "continuous", lambda: arso.c2d(disc, dt))
+    raises_naming(ValueError, "method must be", lambda: arso.c2d(model, dt, "euler"))
+    if model.ninputs * model.noutputs > 1:
+        raises_naming(ValueError, "SISO", lambda: arso.c2d(model, dt, "matched"))

@@ -2,13 +2,19 @@
 
 from __future__ import annotations
 
+import re
+from typing import Any
+
 import numpy as np
 import pytest
 import scipy.linalg
-from hypothesis import given, settings
+from hypothesis import assume, given, settings
 from hypothesis import strategies as st
 
+import arso
 from arso.models import LinearModel, MassSpringChain, as_model
+from checks import EPS, raises_naming
+from strategies import QUICK, physical_chains
 
 PAPER = dict(actuator_mass=0.059, force_constant=6.43, masses=[0.019] * 3, stiffness=[100.0] * 3, damping=[0.05] * 3)
 
@@ -158,3 +164,75 @@ class TestChain:
         np.testing.assert_allclose(A[1::2, 0::2], -np.linalg.solve(Mm, K), rtol=1e-12, atol=1e-9)
         np.testing.assert_allclose(A[1::2, 1::2], -np.linalg.solve(Mm, Cd), rtol=1e-12, atol=1e-12)
         assert np.allclose(K, K.T) and np.all(np.linalg.eigvalsh(K) >= -1e-9 * np.abs(K).max())
+
+# ---------------------------------------------------------------------------------------
+# Properties over random valid and invalid input (hypothesis)
+
+
+@QUICK
+@given(physical_chains(max_n=4))
+def test_chain_models_have_the_right_shapes_and_are_finite(chain: arso.MassSpringChain) -> None:
+    n = chain.nmasses
+    full = chain.full_model()
+    plant = chain.plant_model()
+    assert (full.nstates, full.ninputs, full.noutputs) == (2 * n + 2, 1, 2)
+    assert (plant.nstates, plant.ninputs, plant.noutputs) == (2 * n, 2, 1)
+    for m in (full, plant):
+        for mat in (m.A, m.B, m.C, m.D):
+            assert np.all(np.isfinite(mat))
+    k0, c0 = chain.stiffness[0], chain.damping[0]
+    np.testing.assert_array_equal(plant.D, [[k0, c0]])
+    np.testing.assert_array_equal(plant.C[0, :2], [-k0, -c0])
+    assert chain.mass_matrix().shape == chain.stiffness_matrix().shape == (n + 1, n + 1)
+    np.testing.assert_array_equal(chain.stiffness_matrix(), chain.stiffness_matrix().T)
+    # A passive mechanical system: no pole in the open right half plane. The free chain's
+    # rigid-body double zero is a 2x2 Jordan block, computed split by +-sqrt(eps ||A||).
+    for m in (full, plant):
+        p = m.poles()
+        assert np.all(p.real <= 10.0 * np.sqrt(EPS * float(np.linalg.norm(m.A, 2))))
+    w_full, w_plant = chain.natural_frequencies("full"), chain.natural_frequencies("plant")
+    assert w_full.shape == (n + 1,) and w_plant.shape == (n,)
+    assert np.all(np.isfinite(w_full)) and np.all(w_full >= 0.0) and np.all(np.diff(w_full) >= 0.0)
+    if chain.ground_stiffness == 0.0:  # free end: the rigid-body mode has zero frequency
+        assert w_full[0] <= 1e-6 * w_full[-1]
+
+
+BAD_NUMBERS = st.sampled_from([0.0, -1.0, -1e-9, float("nan"), float("inf"), float("-inf")])
+
+
+@QUICK
+@given(physical_chains(), st.data())
+def test_chain_rejects_invalid_parameters_naming_them(chain: arso.MassSpringChain, data: st.DataObject) -> None:
+    kwargs: dict[str, Any] = dict(actuator_mass=chain.actuator_mass, force_constant=chain.force_constant,
+                                  masses=list(chain.masses), stiffness=list(chain.stiffness),
+                                  damping=list(chain.damping), ground_stiffness=chain.ground_stiffness,
+                                  ground_damping=chain.ground_damping)
+    n = chain.nmasses
+    what = data.draw(st.sampled_from(["scalar", "entry", "length", "type", "empty"]))
+    if what == "scalar":
+        name = data.draw(st.sampled_from(["actuator_mass", "force_constant", "ground_stiffness", "ground_damping"]))
+        bad = data.draw(BAD_NUMBERS)
+        assume(not (name.startswith("ground") and bad == 0.0))  # a free end is valid
+        kwargs[name] = bad
+        raises_naming(ValueError, re.escape(name), lambda: arso.MassSpringChain(**kwargs))
+    elif what == "entry":
+        name = data.draw(st.sampled_from(["masses", "stiffness", "damping"]))
+        i = data.draw(st.integers(0, n - 1))
+        bad = data.draw(BAD_NUMBERS)
+        # Zero is allowed for springs and dampers except the first spring.
+        assume(not (bad == 0.0 and (name == "damping" or (name == "stiffness" and i > 0))))
+        kwargs[name][i] = bad
+        raises_naming(ValueError, re.escape(name), lambda: arso.MassSpringChain(**kwargs))
+    elif what == "length":
+        name = data.draw(st.sampled_from(["stiffness", "damping"]))
+        size = data.draw(st.sampled_from([n - 1, n + 1]))
+        assume(size >= 1)
+        kwargs[name] = [1.0] * size
+        raises_naming(ValueError, rf"{name} must have {n} entries", lambda: arso.MassSpringChain(**kwargs))
+    elif what == "type":
+        name = data.draw(st.sampled_from(["actuator_mass", "masses", "stiffness"]))
+        kwargs[name] = "heavy" if name == "actuator_mass" else ["heavy"] * n
+        raises_naming(TypeError, re.escape(name), lambda: arso.MassSpringChain(**kwargs))
+    else:
+        kwargs.update(masses=[], stiffness=[], damping=[])
+        raises_naming(ValueError, "masses must have at least one entry", lambda: arso.MassSpringChain(**kwargs))

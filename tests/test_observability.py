@@ -7,9 +7,11 @@ import pytest
 from hypothesis import given, settings
 from hypothesis import strategies as st
 
+import arso
 from arso.discretize import c2d
 from arso.models import LinearModel, MassSpringChain
 from arso.observability import obsv, observability
+from strategies import QUICK, physical_chains
 
 PAPER = MassSpringChain(0.059, 6.43, [0.019] * 3, [100.0] * 3, [0.05] * 3)
 
@@ -101,3 +103,30 @@ def test_random_chains(n: int, data: st.DataObject) -> None:
     assert observability(ch.plant_model()).is_observable
     rep = observability(ch.full_model(outputs=("f_reac",)))
     assert [u.name for u in rep.unobservable] == ["rigid-body translation"]
+
+# ---------------------------------------------------------------------------------------
+# Properties over random valid and invalid input (hypothesis)
+
+
+@QUICK
+@given(physical_chains(max_n=4))
+def test_observability_of_random_chains(chain: arso.MassSpringChain) -> None:
+    n = chain.nmasses
+    plant = arso.observability(chain.plant_model())
+    assert plant.is_observable and plant.rank == 2 * n and not plant.unobservable
+    full = arso.observability(chain.full_model(outputs=("f_reac",)))
+    if chain.ground_stiffness > 0.0:
+        assert full.is_observable, full.summary()
+    else:
+        # Free end: the uniform translation does not stretch the first spring.
+        assert not full.is_observable
+        assert [m.name for m in full.unobservable] == ["rigid-body translation"]
+        mode = full.unobservable[0]
+        assert abs(mode.eigenvalue) <= 1e-6 * float(np.max(np.abs(chain.full_model().poles())))
+        positions = np.abs(mode.shape[0::2])
+        np.testing.assert_allclose(positions, positions[0], rtol=1e-6)
+        np.testing.assert_allclose(np.abs(mode.shape[1::2]), 0.0, atol=1e-6)
+        # The unobservable subspace: position and velocity of the translation, unless the
+        # ground damper makes the uniform velocity decay (then only the position).
+        expected_rank = 2 * n + 2 - (1 if chain.ground_damping > 0.0 else 2)
+        assert full.rank == expected_rank, full.summary()

@@ -9,9 +9,12 @@ import scipy.signal
 from hypothesis import given, settings
 from hypothesis import strategies as st
 
+import arso
 from arso.discretize import c2d_hold
 from arso.models import MassSpringChain
 from arso.place import match_poles, place_observer
+from checks import assert_placed, raises_naming
+from strategies import FAST, QUICK, SAMPLE_TIMES, finite, physical_chains, stable_pole_sets
 
 DT = 1e-3
 REL = 1e-8  # the tolerance on placed poles
@@ -110,3 +113,66 @@ def test_random_chains_and_poles(n: int, data: st.DataObject) -> None:
     res = place_observer(phi, model.C, zp)
     mult = 2 * n if spread == 0.0 else 1
     check(phi, model.C, res.gain, zp, mult)
+
+# ---------------------------------------------------------------------------------------
+# Properties over random valid and invalid input (hypothesis)
+
+
+@FAST
+@given(physical_chains(), SAMPLE_TIMES, st.booleans(), st.data())
+def test_place_observer_places_random_stable_poles(chain: arso.MassSpringChain, dt: float, discrete: bool,
+                                                   data: st.DataObject) -> None:
+    model = chain.plant_model()
+    _, poles = data.draw(stable_pole_sets(model.nstates))
+    A = arso.c2d_hold(model, dt, "foh")[0] if discrete else model.A
+    req = np.exp(np.asarray(poles) * dt) if discrete else np.asarray(poles)
+    pl = arso.place_observer(A, model.C, req, domain="discrete" if discrete else "continuous")
+    assert pl.gain.shape == (model.nstates, 1)
+    assert_placed(pl, A - pl.gain @ model.C)
+    np.testing.assert_allclose(np.sort_complex(pl.requested), np.sort_complex(req.astype(complex)), rtol=1e-15)
+
+
+@QUICK
+@given(physical_chains(), st.data())
+def test_place_observer_rejects_invalid_pole_sets(chain: arso.MassSpringChain, data: st.DataObject) -> None:
+    model = chain.plant_model()
+    n = model.nstates
+    good = [-200.0 - 10.0 * j for j in range(n)]
+    what = data.draw(st.sampled_from(["count", "nan", "unstable-s", "unstable-z", "conjugate", "type"]))
+    if what == "count":
+        count = data.draw(st.sampled_from([n - 1, n + 1, 0]))
+        raises_naming(ValueError, rf"poles must have {n} entries", lambda: arso.place_observer(model.A, model.C,
+                                                                                             good[:1] * count))
+    elif what == "nan":
+        bad = list(good)
+        bad[data.draw(st.integers(0, n - 1))] = data.draw(st.sampled_from([np.nan, np.inf, -np.inf]))
+        raises_naming(ValueError, "poles must be finite", lambda: arso.place_observer(model.A, model.C, bad))
+    elif what == "unstable-s":
+        bad = list(good)
+        bad[data.draw(st.integers(0, n - 1))] = data.draw(finite(0.0, 1e3))
+        raises_naming(ValueError, r"poles must be stable: got .* with Re >= 0",
+                      lambda: arso.place_observer(model.A, model.C, bad, domain="continuous"))
+    elif what == "unstable-z":
+        phi = arso.c2d_hold(model, 1e-3)[0]
+        bad = list(np.exp(np.asarray(good) * 1e-3))
+        bad[data.draw(st.integers(0, n - 1))] = data.draw(st.sampled_from([1.0, -1.0, 1.5, -2.0]))
+        raises_naming(ValueError, r"poles must be stable: got .* with \|z\| >= 1",
+                      lambda: arso.place_observer(phi, model.C, bad, domain="discrete"))
+    elif what == "conjugate":
+        bad = list(good)
+        bad[0] = complex(-100.0, data.draw(finite(1.0, 100.0)))
+        raises_naming(ValueError, "conjugate", lambda: arso.place_observer(model.A, model.C, bad))
+    else:
+        raises_naming(TypeError, "poles must be", lambda: arso.place_observer(model.A, model.C, ["fast"] * n))
+
+
+@QUICK
+@given(physical_chains())
+def test_place_observer_names_the_unobservable_mode(chain: arso.MassSpringChain) -> None:
+    full = chain.full_model(outputs=("f_reac",))
+    poles = [-300.0] * full.nstates
+    if chain.ground_stiffness > 0.0:
+        assert arso.place_observer(full.A, full.C, poles).pole_error <= REL
+    else:
+        raises_naming(ValueError, r"unobservable: the rigid-body translation",
+                      lambda: arso.place_observer(full.A, full.C, poles, state_names=full.state_names))

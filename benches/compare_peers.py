@@ -20,7 +20,7 @@ import numpy as np
 import scipy.signal
 
 import arso
-from arso.kalman import kalman_encoder
+from arso.kalman_design import kalman_encoder
 from arso.paper import paper_chain
 
 

@@ -1,7 +1,7 @@
 """Assertions shared by the property tests: errors that name their cause, placed poles.
 
 Tolerance on placed poles: ``REL = 1e-8`` relative, for a repeated pole on the centroid of
-its cluster (see ``arso.place``). A *simple* pole is only as accurate as the eigenvalue
+its cluster (see ``arso.placement``). A *simple* pole is only as accurate as the eigenvalue
 problem of ``A - L C`` allows -- any correct gain gives the same closed loop, and rounding
 alone moves eigenvalue ``i`` by about ``eps * kappa_i * ||A - L C||`` (``kappa_i`` its
 condition number) -- so a simple pole is checked to
@@ -19,7 +19,7 @@ import scipy.linalg
 import scipy.optimize
 
 import arso
-from arso.place import match_poles
+from arso.placement import match_poles
 
 EPS = float(np.finfo(np.float64).eps)
 REL = 1e-8

@@ -46,7 +46,7 @@ def stable_pole_sets(draw: st.DrawFn, count: int, top: float = 1500.0) -> tuple[
     """Stable continuous pole sets in rad/s, all of modulus <= ``top``: one repeated real
     pole, distinct real poles a factor r >= 1.3 apart, or complex pairs r apart.
 
-    Clusters closer than a factor 1.3 are the caveat documented in ``arso.place``, where even
+    Clusters closer than a factor 1.3 are the caveat documented in ``arso.placement``, where even
     the centroid of a cluster is not defined."""
     kind = draw(st.sampled_from(["repeated", "distinct", "complex"]))
     r = draw(finite(1.3, 1.6))

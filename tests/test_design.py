@@ -1,4 +1,4 @@
-"""Tests of arso.design, arso.lag and arso.kalman.
+"""Tests of arso.designs, arso.lag and arso.kalman_design.
 
 A small NumPy transcription of docs/runtime.md (DOB, RFOB, linear observer, estimator) lives
 here so that the lag-compensation derivation can be checked against the runtime's equations
@@ -17,14 +17,14 @@ from hypothesis import assume, given
 from hypothesis import strategies as st
 
 import arso
-from arso.design import (PAPER_M, DOBParams, ObserverDesign, RFOBParams, design_arso, design_paper_form,
+from arso.designs import (PAPER_M, DOBParams, ObserverDesign, RFOBParams, design_arso, design_paper_form,
                          paper_error_matrix, paper_gain_to_state_gain, runtime_model, state_gain_to_paper_gain)
 from arso.discretize import c2d_hold
-from arso.kalman import NoiseModel, kalman_encoder, kalman_gain, kalman_reaction, reaction_noise_variance
+from arso.kalman_design import NoiseModel, kalman_encoder, kalman_gain, kalman_reaction, reaction_noise_variance
 from arso.lag import dob_error_model, design_lag_compensated, lag_model
 from arso.models import LinearModel, MassSpringChain
 from arso.observability import observability
-from arso.place import match_poles
+from arso.placement import match_poles
 from checks import assert_placed, raises_naming
 from strategies import FAST, FILTER_BANDWIDTH, QUICK, SAMPLE_TIMES, physical_chains, stable_pole_sets
 

@@ -27,9 +27,9 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from arso.design import DOBParams, ObserverDesign, RFOBParams, design_arso, design_paper_form
+from arso.designs import DOBParams, ObserverDesign, RFOBParams, design_arso, design_paper_form
 from arso.export import FORMAT, VERSION, RuntimeConfig, from_json, to_json, to_rust
-from arso.kalman import kalman_encoder, kalman_reaction
+from arso.kalman_design import kalman_encoder, kalman_reaction
 from arso.lag import design_lag_compensated
 from arso.models import MassSpringChain
 from arso.robustness import robustness
@@ -348,7 +348,7 @@ def test_design_methods_delegate_to_export(tmp_path: Path) -> None:
     """``design.to_rust`` / ``design.to_json`` are the issue's spelling of the export functions."""
     from arso.export import from_json, to_json, to_rust
     from arso.paper import paper_chain
-    from arso.kalman import kalman_encoder
+    from arso.kalman_design import kalman_encoder
 
     design = kalman_encoder(paper_chain(), 1e-3)
     assert design.to_json() == to_json(design)

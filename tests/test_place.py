@@ -1,4 +1,4 @@
-"""Tests of arso.place: repeated, complex, continuous and discrete poles on chains of 1-3 masses."""
+"""Tests of arso.placement: repeated, complex, continuous and discrete poles on chains of 1-3 masses."""
 
 from __future__ import annotations
 
@@ -12,7 +12,7 @@ from hypothesis import strategies as st
 import arso
 from arso.discretize import c2d_hold
 from arso.models import MassSpringChain
-from arso.place import match_poles, place_observer
+from arso.placement import match_poles, place_observer
 from checks import assert_placed, raises_naming
 from strategies import FAST, QUICK, SAMPLE_TIMES, finite, physical_chains, stable_pole_sets
 

@@ -22,9 +22,9 @@ import numpy as np
 import pytest
 import scipy.linalg
 
-from arso.design import DOBParams, RFOBParams, design_arso
+from arso.designs import DOBParams, RFOBParams, design_arso
 from arso.identify import with_parameters
-from arso.kalman import kalman_encoder
+from arso.kalman_design import kalman_encoder
 from arso.lag import design_lag_compensated
 from arso.models import MassSpringChain
 from arso.plot_robustness import plot_eigenvalue_cloud, plot_histogram

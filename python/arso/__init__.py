@@ -31,12 +31,13 @@ from arso.observability import (
     obsv,
     observability,
 )
-from arso.place import (
+from arso.placement import (
     ObserverPlacement,
     place_observer,
+    place,
     match_poles,
 )
-from arso.design import (
+from arso.designs import (
     DOBParams,
     RFOBParams,
     RuntimeModel,
@@ -56,9 +57,11 @@ from arso.lag import (
     lag_model,
     design_lag_compensated,
 )
-from arso.kalman import (
+from arso.kalman_design import (
     NoiseModel,
     kalman_gain,
+    lqe,
+    dlqe,
     kalman_reaction,
     kalman_encoder,
     reaction_noise_variance,
@@ -125,7 +128,7 @@ from arso.robustness import (
 )
 from arso.plot_robustness import plot_eigenvalue_cloud, plot_histogram as plot_robustness_histogram
 from arso.export import RuntimeConfig, from_json, to_json, to_rust
-from arso.plot import (
+from arso.plotting import (
     plot_estimates,
     plot_experiments,
     plot_reaction_force,
@@ -151,6 +154,7 @@ __all__ = [
     "observability",
     "ObserverPlacement",
     "place_observer",
+    "place",
     "match_poles",
     "DOBParams",
     "RFOBParams",
@@ -170,6 +174,8 @@ __all__ = [
     "design_lag_compensated",
     "NoiseModel",
     "kalman_gain",
+    "lqe",
+    "dlqe",
     "kalman_reaction",
     "kalman_encoder",
     "reaction_noise_variance",
@@ -234,3 +240,15 @@ __all__ = [
     "plot_reaction_force",
     "plot_summary",
 ]
+
+
+def __getattr__(name: str) -> object:
+    # The modules renamed after 0.1 (arso.design, .kalman, .plot) stay reachable as attributes
+    # for one release; importing them warns. (arso.place is the function above.)
+    from arso._deprecated import RENAMED
+
+    if name in RENAMED:
+        import importlib
+
+        return importlib.import_module(f"arso.{name}")
+    raise AttributeError(f"module 'arso' has no attribute {name!r}")

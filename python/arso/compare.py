@@ -20,8 +20,8 @@ from typing import Any, Literal
 import numpy as np
 from numpy.typing import NDArray
 
-from arso.design import DOBParams, ObserverDesign, RFOBParams, design_arso, design_paper_form
-from arso.kalman import NoiseModel, kalman_encoder, kalman_reaction
+from arso.designs import DOBParams, ObserverDesign, RFOBParams, design_arso, design_paper_form
+from arso.kalman_design import NoiseModel, kalman_encoder, kalman_reaction
 from arso.lag import design_lag_compensated
 from arso.models import MassSpringChain
 from arso.simulate import EstimateTrace, Estimator, PositionLoop, Record, Scenario, SimulationResult, simulate
@@ -124,7 +124,7 @@ def _plant_columns(state_names: Sequence[str], nmasses: int) -> list[int]:
 
 @dataclass(frozen=True)
 class DesignEstimator:
-    """An :class:`~arso.design.ObserverDesign` run in the Rust runtime on a record.
+    """An :class:`~arso.designs.ObserverDesign` run in the Rust runtime on a record.
 
     Parameters
     ----------

@@ -42,7 +42,7 @@ from numpy.typing import ArrayLike, NDArray
 from .discretize import c2d_hold
 from .models import LinearModel, MassSpringChain, as_model
 from .observability import observability
-from .place import (ObserverPlacement, _as_poles, _check_stable, _format_poles, _pole_array, match_poles,
+from .placement import (ObserverPlacement, _as_poles, _check_stable, _format_poles, _pole_array, match_poles,
                     place_observer)
 
 __all__ = [
@@ -934,7 +934,7 @@ def design_paper_form(system: Any, poles: ArrayLike, *, view: str = "plant", sti
     """Paper-form gain ``M`` whose error matrix (eq. 14) has the given eigenvalues.
 
     Places ``M'`` on the state form ``(A, C = -k L - c L A)`` with
-    :func:`arso.place.place_observer` and maps it back with ``M = M' / (1 + c L M')``.
+    :func:`arso.placement.place_observer` and maps it back with ``M = M' / (1 + c L M')``.
 
     Parameters
     ----------

@@ -9,9 +9,9 @@ shortest decimal that reads back as that same ``f32``; for ``f64`` the shortest 
 that reads back as the same ``f64`` (Python's ``repr``). Rust parses float literals
 correctly rounded, so the firmware's constants are bit-identical to Python's.
 
-``to_json`` / ``from_json`` serialise an :class:`~arso.design.ObserverDesign` (every field,
+``to_json`` / ``from_json`` serialise an :class:`~arso.designs.ObserverDesign` (every field,
 including the placement report, the covariance and the chain), a
-:class:`~arso.design.PaperFormDesign` or a :class:`RuntimeConfig` so that reading gives
+:class:`~arso.designs.PaperFormDesign` or a :class:`RuntimeConfig` so that reading gives
 back bit-identical arrays and floats (floats via ``repr``; NaN and infinities, which JSON
 lacks, as tagged strings). The document is ``{"format": "arso-design", "version": 1,
 "kind": <class name>, "data": <fields>}``; values are JSON numbers, strings, booleans and
@@ -37,9 +37,9 @@ from typing import Any, Literal
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
-from .design import DOBParams, ObserverDesign, PaperFormDesign, RFOBParams
+from .designs import DOBParams, ObserverDesign, PaperFormDesign, RFOBParams
 from .models import MassSpringChain
-from .place import ObserverPlacement
+from .placement import ObserverPlacement
 
 __all__ = ["RuntimeConfig", "to_rust", "to_json", "from_json", "FORMAT", "VERSION"]
 
@@ -183,7 +183,7 @@ class RuntimeConfig:
     def from_design(cls, design: Any) -> RuntimeConfig:
         """The runtime parameter set of a design.
 
-        Duck-typed on the attribute names of :class:`~arso.design.ObserverDesign`:
+        Duck-typed on the attribute names of :class:`~arso.designs.ObserverDesign`:
         ``phi, gamma0, gamma1, c, d, k, form, sample_time, dob, rfob`` (required) and
         ``x0, state_names, output, method`` (optional). A mapping with those keys works
         too. A :class:`RuntimeConfig` is returned as is.

@@ -31,17 +31,17 @@ from typing import Any
 
 import numpy as np
 import scipy.linalg
-from numpy.typing import NDArray
+from numpy.typing import ArrayLike, NDArray
 
-from .design import (NU, DOBParams, Form, Hold, ObserverDesign, RFOBParams, RuntimeModel, _check_form, _default_dob,
+from .designs import (NU, DOBParams, Form, Hold, ObserverDesign, RFOBParams, RuntimeModel, _check_form, _default_dob,
                      runtime_model)
 from .discretize import c2d_hold
 from .lag import _chain_force_inputs, lag_model
 from .models import LinearModel, MassSpringChain
 from .observability import observability
-from .place import match_poles
+from .placement import match_poles
 
-__all__ = ["NoiseModel", "kalman_gain", "kalman_reaction", "kalman_encoder", "reaction_noise_variance"]
+__all__ = ["NoiseModel", "kalman_gain", "lqe", "dlqe", "kalman_reaction", "kalman_encoder", "reaction_noise_variance"]
 
 FloatArray = NDArray[np.float64]
 
@@ -195,6 +195,152 @@ def kalman_gain(phi: FloatArray, c: FloatArray, Q: FloatArray, R: FloatArray, *,
         if not (np.all(np.isfinite(P)) and rho < 1.0):
             raise ValueError(f"Q, R: the Riccati solution does not stabilise the error (spectral radius {rho:.6g})")
     return kp, kc, P
+
+
+def _lqe_matrices(A: ArrayLike, G: ArrayLike, C: ArrayLike, QN: ArrayLike, RN: ArrayLike,
+                  NN: ArrayLike | None) -> tuple[FloatArray, FloatArray, FloatArray, FloatArray, FloatArray, FloatArray]:
+    """Checked ``A, C, G QN G^T, RN, G NN`` for :func:`lqe` and :func:`dlqe`, and ``G``."""
+    a = _matrix(A, "A")
+    n = a.shape[0]
+    if a.shape != (n, n) or n == 0:
+        raise ValueError(f"A must be square with at least one state, got shape {a.shape}")
+    g = _matrix(G, "G")
+    if g.shape[0] != n:
+        raise ValueError(f"G must have shape ({n}, m) to match A, got {g.shape}")
+    c = _matrix(C, "C")
+    if c.shape[1] != n or c.shape[0] == 0:
+        raise ValueError(f"C must have shape (p, {n}) to match A, got {c.shape}")
+    m, p = g.shape[1], c.shape[0]
+    q = _matrix(QN, "QN")
+    r = _matrix(RN, "RN")
+    if q.shape != (m, m):
+        raise ValueError(f"QN must have shape ({m}, {m}) to match G, got {q.shape}")
+    if r.shape != (p, p):
+        raise ValueError(f"RN must have shape ({p}, {p}) to match C, got {r.shape}")
+    cross = np.zeros((m, p)) if NN is None else _matrix(NN, "NN")
+    if cross.shape != (m, p):
+        raise ValueError(f"NN must have shape ({m}, {p}), got {cross.shape}")
+    if not scipy.linalg.eigvalsh(0.5 * (r + r.T))[0] > 0.0:
+        raise ValueError("RN must be positive definite")
+    return a, c, g @ q @ g.T, r, g @ cross, g
+
+
+def lqe(A: ArrayLike, G: ArrayLike, C: ArrayLike, QN: ArrayLike, RN: ArrayLike,
+        NN: ArrayLike | None = None) -> tuple[FloatArray, FloatArray, NDArray[np.complex128]]:
+    """Continuous steady-state Kalman gain, with python-control's ``lqe`` semantics.
+
+    For ``dx/dt = A x + G w``, ``y = C x + v`` with ``E[w w^T] = QN``, ``E[v v^T] = RN`` and
+    ``E[w v^T] = NN`` (white, intensities), ``L = (P C^T + G NN) RN^{-1}`` where ``P``
+    solves the filter Riccati equation (scipy ``solve_continuous_are``).
+
+    Parameters
+    ----------
+    A : array_like, shape (n, n)
+        State matrix.
+    G : array_like, shape (n, m)
+        Process noise input matrix.
+    C : array_like, shape (p, n)
+        Output matrix.
+    QN : array_like, shape (m, m)
+        Process noise intensity.
+    RN : array_like, shape (p, p)
+        Measurement noise intensity (positive definite).
+    NN : array_like, shape (m, p), optional
+        Cross intensity of process and measurement noise. Default zero.
+
+    Returns
+    -------
+    L : ndarray, shape (n, p)
+        Kalman gain.
+    P : ndarray, shape (n, n)
+        Steady-state error covariance.
+    E : ndarray of complex, shape (n,)
+        Eigenvalues of ``A - L C``.
+
+    Raises
+    ------
+    ValueError
+        If a matrix is not finite, shapes do not match, ``RN`` is not positive definite or
+        the Riccati equation has no stabilising solution.
+    TypeError
+        If a matrix is not real numbers.
+
+    Examples
+    --------
+    >>> import numpy as np
+    >>> import arso
+    >>> L, P, E = arso.lqe([[0.0, 1.0], [0.0, 0.0]], [[0.0], [1.0]], [[1.0, 0.0]], [[1.0]], [[1.0]])
+    >>> L.round(6).ravel()
+    array([1.414214, 1.      ])
+    """
+    a, c, qw, r, s, _ = _lqe_matrices(A, G, C, QN, RN, NN)
+    try:
+        P = scipy.linalg.solve_continuous_are(a.T, c.T, qw, r, s=s)
+    except (np.linalg.LinAlgError, ValueError) as exc:
+        raise ValueError(f"QN, RN: the Riccati equation has no stabilising solution ({exc})") from exc
+    gain = scipy.linalg.solve(r, (P @ c.T + s).T, assume_a="pos").T
+    return gain, P, scipy.linalg.eigvals(a - gain @ c)
+
+
+def dlqe(A: ArrayLike, G: ArrayLike, C: ArrayLike, QN: ArrayLike, RN: ArrayLike,
+         NN: ArrayLike | None = None) -> tuple[FloatArray, FloatArray, NDArray[np.complex128]]:
+    """Discrete steady-state Kalman (predictor) gain, with python-control's ``dlqe`` semantics.
+
+    For ``x[k+1] = A x[k] + G w[k]``, ``y[k] = C x[k] + v[k]`` with covariances ``QN``,
+    ``RN`` and cross covariance ``NN``:
+    ``L = (A P C^T + G NN)(C P C^T + RN)^{-1}``, the gain of the predictor
+    ``x[k+1|k] = A x[k|k-1] + L (y[k] - C x[k|k-1])``, with ``P`` the prior covariance from
+    scipy ``solve_discrete_are``. Without ``NN`` this is the ``K_pred`` of
+    :func:`kalman_gain` with ``Q = G QN G^T``.
+
+    Parameters
+    ----------
+    A : array_like, shape (n, n)
+        Transition matrix.
+    G : array_like, shape (n, m)
+        Process noise input matrix.
+    C : array_like, shape (p, n)
+        Output matrix.
+    QN : array_like, shape (m, m)
+        Process noise covariance.
+    RN : array_like, shape (p, p)
+        Measurement noise covariance (positive definite).
+    NN : array_like, shape (m, p), optional
+        Cross covariance of process and measurement noise. Default zero.
+
+    Returns
+    -------
+    L : ndarray, shape (n, p)
+        Predictor gain.
+    P : ndarray, shape (n, n)
+        Steady-state prior covariance.
+    E : ndarray of complex, shape (n,)
+        Eigenvalues of ``A - L C``.
+
+    Raises
+    ------
+    ValueError
+        If a matrix is not finite, shapes do not match, ``RN`` is not positive definite or
+        the Riccati equation has no stabilising solution.
+    TypeError
+        If a matrix is not real numbers.
+
+    Examples
+    --------
+    >>> import numpy as np
+    >>> import arso
+    >>> L, P, E = arso.dlqe([[1.0, 0.1], [0.0, 1.0]], np.eye(2), [[1.0, 0.0]], 0.01 * np.eye(2), [[1.0]])
+    >>> bool(np.all(np.abs(E) < 1.0))
+    True
+    """
+    a, c, qw, r, s, _ = _lqe_matrices(A, G, C, QN, RN, NN)
+    try:
+        P = scipy.linalg.solve_discrete_are(a.T, c.T, qw, r, s=s)
+    except (np.linalg.LinAlgError, ValueError) as exc:
+        raise ValueError(f"QN, RN: the Riccati equation has no stabilising solution ({exc})") from exc
+    innovation = c @ P @ c.T + r
+    gain = scipy.linalg.solve(innovation.T, (a @ P @ c.T + s).T).T
+    return gain, P, scipy.linalg.eigvals(a - gain @ c)
 
 
 def reaction_noise_variance(model: RuntimeModel, noise: NoiseModel) -> float:

@@ -41,11 +41,11 @@ from typing import Any
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
-from .design import (NU, DOBParams, Form, Hold, ObserverDesign, RFOBParams, RuntimeModel, _default_dob, _full3,
+from .designs import (NU, DOBParams, Form, Hold, ObserverDesign, RFOBParams, RuntimeModel, _default_dob, _full3,
                      _plant3, placed_design)
 from .discretize import hold_integrals
 from .models import LinearModel, MassSpringChain
-from .place import _pole_array
+from .placement import _pole_array
 
 __all__ = ["DOBErrorModel", "dob_error_model", "lag_model", "design_lag_compensated"]
 
@@ -341,7 +341,7 @@ def design_lag_compensated(system: Any, poles: ArrayLike, dt: float, form: Form 
     dt : float
         Sample time in s.
     form : {"predictor", "current"}, optional
-        Form of the gain (see :func:`arso.design.design_arso`).
+        Form of the gain (see :func:`arso.designs.design_arso`).
     hold : {"zoh", "foh"}, optional
         Hold of the ``x_a, v_a`` inputs.
     pole_domain : {"s", "z"}, optional

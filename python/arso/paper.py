@@ -21,7 +21,7 @@ from typing import Any
 import numpy as np
 
 from arso.compare import SCENARIOS, Comparison, compare, estimators, scenario_suite
-from arso.design import PAPER_M, paper_error_matrix
+from arso.designs import PAPER_M, paper_error_matrix
 from arso.models import MassSpringChain
 from arso.simulate import Record, Scenario, SimulationResult, chirp, multisine, simulate, steps
 
@@ -364,7 +364,7 @@ def _write(r: Replica, out: pathlib.Path, figures: bool) -> dict[str, pathlib.Pa
     if figures:
         import matplotlib.pyplot as plt
 
-        from arso.plot import plot_estimates, plot_experiments, plot_reaction_force, plot_summary
+        from arso.plotting import plot_estimates, plot_experiments, plot_reaction_force, plot_summary
 
         for key, fig in (
             ("fig4", plot_estimates(r.replica, BEST_ARSO)),

@@ -33,7 +33,7 @@ from numpy.typing import ArrayLike, NDArray
 from .models import LinearModel
 from .observability import observability
 
-__all__ = ["ObserverPlacement", "place_observer", "match_poles"]
+__all__ = ["ObserverPlacement", "place_observer", "place", "match_poles"]
 
 FloatArray = NDArray[np.float64]
 ComplexArray = NDArray[np.complex128]
@@ -306,3 +306,45 @@ def place_observer(A: ArrayLike, C: ArrayLike, poles: ArrayLike, *, state_names:
     cond_v = float(np.linalg.cond(v))
     return ObserverPlacement(gain, req, achieved, err, spread, report.cond_scaled, cond_v,
                              float(np.linalg.norm(gain)))
+
+
+def place(A: ArrayLike, C: ArrayLike, poles: ArrayLike) -> FloatArray:
+    """Observer gain ``L`` with ``eig(A - L C)`` at ``poles`` (single output).
+
+    The observer counterpart of python-control's ``place(A, B, p)``, which returns ``K``
+    with ``eig(A - B K) = p``: ``arso.place(A, C, p)`` equals
+    ``control.place(A.T, C.T, p).T`` where both succeed, and unlike it accepts repeated
+    poles. :func:`place_observer` returns the same gain with the achieved poles and the
+    conditioning.
+
+    Parameters
+    ----------
+    A : array_like, shape (n, n)
+        State (or transition) matrix.
+    C : array_like, shape (1, n) or (n,)
+        Output row.
+    poles : array_like of complex, shape (n,)
+        Desired eigenvalues of ``A - L C``; complex ones in conjugate pairs.
+
+    Returns
+    -------
+    ndarray, shape (n, 1)
+        The gain ``L``.
+
+    Raises
+    ------
+    ValueError, TypeError
+        As :func:`place_observer`.
+
+    Examples
+    --------
+    >>> import numpy as np
+    >>> import arso
+    >>> A = np.array([[0.0, 1.0], [0.0, 0.0]])
+    >>> L = arso.place(A, [[1.0, 0.0]], [-2.0, -3.0])
+    >>> L.ravel()
+    array([5., 6.])
+    >>> np.sort(np.linalg.eigvals(A - L @ [[1.0, 0.0]])).round(12)
+    array([-3., -2.])
+    """
+    return place_observer(A, C, poles).gain

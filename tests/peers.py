@@ -1,0 +1,22 @@
+"""Loads the peers' test cases transcribed under ``tests/data/peers/``."""
+
+from __future__ import annotations
+
+import importlib.util
+import pathlib
+from typing import Any
+
+PEERS = pathlib.Path(__file__).parent / "data" / "peers"
+
+
+def peer_cases(name: str) -> list[dict[str, Any]]:
+    """The ``CASES`` list of ``tests/data/peers/<name>.py``."""
+    spec = importlib.util.spec_from_file_location(f"peer_{name}", PEERS / f"{name}.py")
+    assert spec is not None and spec.loader is not None
+    module = importlib.util.module_from_spec(spec)
+    spec.loader.exec_module(module)
+    return list(module.CASES)
+
+
+def case_ids(cases: list[dict[str, Any]]) -> list[str]:
+    return [str(c["name"]) for c in cases]

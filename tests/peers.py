@@ -9,13 +9,13 @@ from typing import Any
 PEERS = pathlib.Path(__file__).parent / "data" / "peers"
 
 
-def peer_cases(name: str) -> list[dict[str, Any]]:
-    """The ``CASES`` list of ``tests/data/peers/<name>.py``."""
+def peer_cases(name: str, group: str = "CASES") -> list[dict[str, Any]]:
+    """The list ``group`` of ``tests/data/peers/<name>.py``."""
     spec = importlib.util.spec_from_file_location(f"peer_{name}", PEERS / f"{name}.py")
     assert spec is not None and spec.loader is not None
     module = importlib.util.module_from_spec(spec)
     spec.loader.exec_module(module)
-    return list(module.CASES)
+    return list(getattr(module, group))
 
 
 def case_ids(cases: list[dict[str, Any]]) -> list[str]:

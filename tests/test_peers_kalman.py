@@ -1,0 +1,59 @@
+"""Peers' discrete Riccati cases (scipy's DAREX benchmarks, python-control dlqe) through ``arso.kalman_gain``.
+
+The data, its sources and scipy's per-case tolerances are in
+``tests/data/peers/riccati_cases.py``. ``kalman_gain(phi, c, Q, R)`` solves the filter
+Riccati equation, the dual of the control one: with ``phi = A^T`` and ``c = B^T`` its
+covariance ``P`` is the solution ``X`` of the benchmark's equation in ``(A, B, Q, R)``.
+"""
+
+from __future__ import annotations
+
+import builtins
+import warnings
+from typing import Any
+
+import numpy as np
+import pytest
+import scipy.linalg
+
+import arso
+from checks import raises_naming
+from peers import case_ids, peer_cases
+
+DARE = peer_cases("riccati_cases", "DARE")
+DLQE = peer_cases("riccati_cases", "DLQE")
+
+
+def known_bug(case: dict[str, Any]) -> Any:
+    """A strict xfail for a case arso fails today: once fixed, the marker must go."""
+    if "known_bug" not in case:
+        return case
+    return pytest.param(case, marks=pytest.mark.xfail(strict=True, reason=case["known_bug"]))
+
+
+@pytest.mark.parametrize("case", [known_bug(c) for c in DARE], ids=case_ids(DARE))
+def test_peer_dare_case(case: dict[str, Any]) -> None:
+    a, b, q, r = case["a"], case["b"], case["q"], case["r"]
+    if "refuse" in case:
+        exc = getattr(builtins, case.get("exception", "ValueError"))
+        with warnings.catch_warnings():
+            warnings.simplefilter("ignore", np.exceptions.ComplexWarning)  # the refusal is what counts
+            raises_naming(exc, case["refuse"], lambda: arso.kalman_gain(a.T, b.T, q, r))
+        return
+    _, _, x = arso.kalman_gain(a.T, b.T, q, r)
+    # scipy's residual check, verbatim in meaning.
+    bh = b.conj().T
+    xa, xb = x @ a, x @ b
+    res = a.conj().T @ xa - x + q
+    res -= a.conj().T @ xb @ (scipy.linalg.solve(r + bh @ xb, bh) @ xa)
+    np.testing.assert_allclose(res, np.zeros_like(res), atol=case["max_tol"])
+
+
+@pytest.mark.parametrize("case", DLQE, ids=case_ids(DLQE))
+def test_peer_dlqe_case(case: dict[str, Any]) -> None:
+    G = case["G"]
+    k_pred, _, P = arso.kalman_gain(case["A"], case["C"], G @ case["QN"] @ G.T, case["RN"])
+    poles = np.linalg.eigvals(case["A"] - k_pred @ case["C"])
+    np.testing.assert_almost_equal(P, case["expected_P"], decimal=case["decimal"])
+    np.testing.assert_almost_equal(k_pred, case["expected_L"], decimal=case["decimal"])
+    np.testing.assert_almost_equal(poles, case["expected_poles"], decimal=case["decimal"])

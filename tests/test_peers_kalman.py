@@ -1,9 +1,11 @@
-"""Peers' discrete Riccati cases (scipy's DAREX benchmarks, python-control dlqe) through ``arso.kalman_gain``.
+"""Peers' Riccati cases (scipy's DAREX benchmarks, python-control lqe/dlqe) through arso's Kalman functions.
 
 The data, its sources and scipy's per-case tolerances are in
 ``tests/data/peers/riccati_cases.py``. ``kalman_gain(phi, c, Q, R)`` solves the filter
 Riccati equation, the dual of the control one: with ``phi = A^T`` and ``c = B^T`` its
 covariance ``P`` is the solution ``X`` of the benchmark's equation in ``(A, B, Q, R)``.
+python-control's cases go through ``arso.lqe``/``arso.dlqe`` (its own calling convention)
+and, for dlqe, through ``kalman_gain`` with ``Q = G QN G^T``.
 """
 
 from __future__ import annotations
@@ -22,6 +24,7 @@ from peers import case_ids, peer_cases
 
 DARE = peer_cases("riccati_cases", "DARE")
 DLQE = peer_cases("riccati_cases", "DLQE")
+LQE = peer_cases("riccati_cases", "LQE")
 
 
 def known_bug(case: dict[str, Any]) -> Any:
@@ -49,11 +52,21 @@ def test_peer_dare_case(case: dict[str, Any]) -> None:
     np.testing.assert_allclose(res, np.zeros_like(res), atol=case["max_tol"])
 
 
+def assert_lqe_result(L: np.ndarray, P: np.ndarray, poles: np.ndarray, case: dict[str, Any]) -> None:
+    np.testing.assert_almost_equal(P, case["expected_P"], decimal=case["decimal"])
+    np.testing.assert_almost_equal(L, case["expected_L"], decimal=case["decimal"])
+    np.testing.assert_almost_equal(poles, case["expected_poles"], decimal=case["decimal"])
+
+
+@pytest.mark.parametrize("case", LQE, ids=case_ids(LQE))
+def test_peer_lqe_case(case: dict[str, Any]) -> None:
+    assert_lqe_result(*arso.lqe(case["A"], case["G"], case["C"], case["QN"], case["RN"]), case)
+
+
 @pytest.mark.parametrize("case", DLQE, ids=case_ids(DLQE))
 def test_peer_dlqe_case(case: dict[str, Any]) -> None:
+    assert_lqe_result(*arso.dlqe(case["A"], case["G"], case["C"], case["QN"], case["RN"]), case)
     G = case["G"]
     k_pred, _, P = arso.kalman_gain(case["A"], case["C"], G @ case["QN"] @ G.T, case["RN"])
     poles = np.linalg.eigvals(case["A"] - k_pred @ case["C"])
-    np.testing.assert_almost_equal(P, case["expected_P"], decimal=case["decimal"])
-    np.testing.assert_almost_equal(k_pred, case["expected_L"], decimal=case["decimal"])
-    np.testing.assert_almost_equal(poles, case["expected_poles"], decimal=case["decimal"])
+    assert_lqe_result(k_pred, P, poles, case)

@@ -8,13 +8,13 @@ of scipy's own -- with scipy's per-case tolerance ``max_tol`` on the residual of
 instead (complex data, R = 0, an indefinite Q: outside ``kalman_gain``'s contract);
 ``known_bug``: arso fails the case today for this reason.
 
-``DLQE``: python-control's ``test_DLQE``.
+``DLQE``, ``LQE``: python-control's ``test_DLQE`` and ``test_LQE``.
 """
 
 import numpy as np
 
 SCIPY_SOLVERS = "scipy/scipy: scipy/linalg/tests/test_solvers.py::TestSolveDiscreteAre"
-PC_STOCHSYS = "python-control/python-control: control/tests/stochsys_test.py::test_DLQE"
+PC_STOCHSYS = "python-control/python-control: control/tests/stochsys_test.py"
 
 # scipy's min_decimal, max_tol = 1.5 * 10**-min_decimal, and its two relaxations (gh-20335).
 MIN_DECIMAL = (12, 14, 13, 14, 13, 16, 18, 14, 14, 13, 14, 13, 13, 14, 12, 2, 4, 6, 10)
@@ -120,6 +120,13 @@ DARE = [dict(name=f"scipy-dare-{j}", source=f"{SCIPY_SOLVERS}.cases[{j}]", a=a, 
 
 # dlqe(A, G, C, QN, RN) with A = 0, G = 0.1, C = 1, QN = 10, RN = 2: P = G QN G, L = 0, poles 0
 # (np.testing.assert_almost_equal: 7 decimals).
-DLQE = [dict(name="pc-dlqe-scalar", source=PC_STOCHSYS, A=np.array([[0.0]]), G=np.array([[0.1]]),
+DLQE = [dict(name="pc-dlqe-scalar", source=PC_STOCHSYS + "::test_DLQE", A=np.array([[0.0]]), G=np.array([[0.1]]),
              C=np.array([[1.0]]), QN=np.array([[10.0]]), RN=np.array([[2.0]]), decimal=7,
              expected_P=np.array([[0.1 * 10.0 * 0.1]]), expected_L=np.array([[0.0]]), expected_poles=[0.0])]
+
+# lqe with the same numbers: P = sqrt(G QN G RN), L = P / RN, poles -L (check_LQE).
+LQE = [dict(name="pc-lqe-scalar", source=PC_STOCHSYS + "::test_LQE", A=np.array([[0.0]]), G=np.array([[0.1]]),
+            C=np.array([[1.0]]), QN=np.array([[10.0]]), RN=np.array([[2.0]]), decimal=7,
+            expected_P=np.sqrt(np.array([[0.1 * 10.0 * 0.1 * 2.0]])),
+            expected_L=np.sqrt(np.array([[0.1 * 10.0 * 0.1 * 2.0]])) / 2.0,
+            expected_poles=[-np.sqrt(0.1 * 10.0 * 0.1 * 2.0) / 2.0])]

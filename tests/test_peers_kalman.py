@@ -28,10 +28,12 @@ LQE = peer_cases("riccati_cases", "LQE")
 
 
 def known_bug(case: dict[str, Any]) -> Any:
-    """A strict xfail for a case arso fails today: once fixed, the marker must go."""
+    """A strict xfail for a case arso fails today (no refusal, or a misleading ValueError):
+    once fixed, the xfail fails and the ``known_bug`` key goes."""
     if "known_bug" not in case:
         return case
-    return pytest.param(case, marks=pytest.mark.xfail(strict=True, reason=case["known_bug"]))
+    return pytest.param(case, marks=pytest.mark.xfail(strict=True, raises=(pytest.fail.Exception, ValueError),
+                                                      reason=case["known_bug"]))
 
 
 @pytest.mark.parametrize("case", [known_bug(c) for c in DARE], ids=case_ids(DARE))

@@ -1,8 +1,8 @@
 """Tests of arso.designs, arso.lag and arso.kalman_design.
 
-A small NumPy transcription of docs/runtime.md (DOB, RFOB, linear observer, estimator) lives
-here so that the lag-compensation derivation can be checked against the runtime's equations
-without the compiled extension; the build() tests then check the extension against it.
+The lag-compensation derivation is checked against the runtime's equations in NumPy
+(``tests/reference.py``, which needs no compiled extension); the build() tests then check
+the extension against the same reference.
 """
 
 from __future__ import annotations
@@ -17,6 +17,7 @@ from hypothesis import assume, given
 from hypothesis import strategies as st
 
 import arso
+import reference
 from arso.designs import (PAPER_M, DOBParams, ObserverDesign, RFOBParams, design_arso, design_paper_form,
                          paper_error_matrix, paper_gain_to_state_gain, runtime_model, state_gain_to_paper_gain)
 from arso.discretize import c2d_hold
@@ -38,85 +39,31 @@ def chain(n: int = 3, damping: float = 0.05) -> MassSpringChain:
 
 
 # --------------------------------------------------------------------------------------
-# NumPy transcription of docs/runtime.md
+# The runtime's equations in NumPy: tests/reference.py (docs/runtime.md)
 
 
-class RefDOB:
-    def __init__(self, p: DOBParams, ts: float) -> None:
-        self.p, self.ts, self.s = p, ts, None
-        m, kf = p.mass, p.force_constant
-        pole = np.exp(-p.bandwidth * ts)
-        q = 1.0 - pole
-        if p.order == 2:
-            self.phi = np.array([[1.0, ts], [0.0, 1.0]])
-            self.gam = kf / m * np.array([ts * ts / 2.0, ts])
-            self.lc = np.array([1.0 - pole * pole, q * q / ts])
-            l1, l2 = 2.0 * q, q * q / ts
-            self.beta = -m * l2 / ts
-            self.gamma = l1 / ts - 1.5 * l2
-        else:
-            self.phi = np.array([[1.0, ts, -ts * ts / (2 * m)], [0.0, 1.0, -ts / m], [0.0, 0.0, 1.0]])
-            self.gam = kf / m * np.array([ts * ts / 2.0, ts, 0.0])
-            a, b, c = 3 * q, 3 * q * q - q**3 / 2, -(q**3)
-            lcs = np.array([a - b - c / 2, b + c, c])
-            self.lc = np.array([lcs[0], lcs[1] / ts, lcs[2] * m / ts**2])
-
-    def step(self, x: float, i_prev: float) -> tuple[float, float]:
-        if self.s is None:
-            self.s = np.zeros(self.p.order)
-            self.s[0] = x
-            return 0.0, 0.0
-        sm = self.phi @ self.s + self.gam * i_prev
-        e = x - sm[0]
-        self.s = sm + self.lc * e
-        if self.p.order == 2:
-            return float(self.s[1] + self.gamma * e), float(self.beta * e)
-        return float(self.s[1]), float(self.s[2])
+def reference_observer(design: ObserverDesign, u: np.ndarray, y: np.ndarray) -> np.ndarray:
+    """The design's linear observer from a zero prior, as the runtime runs it."""
+    return reference.run_observer(u, y, design.phi, design.gamma0, design.gamma1, design.c, design.d, design.k,
+                                  design.form, np.zeros(design.nstates))
 
 
-class RefRFOB:
-    def __init__(self, p: RFOBParams, ts: float) -> None:
-        self.p, self.a, self.y = p, np.exp(-p.bandwidth * ts), 0.0
-        self.G = (1.0 - self.a) / (self.a * ts)
-
-    def step(self, d: float, v: float, i_prev: float) -> float:
-        p = self.p
-        sat = np.sign(v) if p.coulomb_velocity == 0.0 else np.clip(v / p.coulomb_velocity, -1.0, 1.0)
-        w = d + p.force_constant_error * i_prev - (p.viscous * v + p.coulomb * sat) + self.G * p.mass_error * v
-        self.y = self.a * self.y + (1.0 - self.a) * w
-        return float(self.y - self.G * p.mass_error * v)
-
-
-class RefObserver:
-    def __init__(self, d: ObserverDesign) -> None:
-        self.d, self.xi = d, None
-
-    def step(self, u: np.ndarray, y: float) -> np.ndarray:
-        d = self.d
-        xm = np.zeros(d.nstates) if self.xi is None else self.xi + d.gamma1 @ u
-        r = y - d.c[0] @ xm - d.d[0] @ u
-        if d.form == "predictor":
-            self.xi = d.phi @ xm + d.gamma0 @ u + d.k[:, 0] * r
-            return xm
-        xp = xm + d.k[:, 0] * r
-        self.xi = d.phi @ xp + d.gamma0 @ u
-        return xp
-
-
-def ref_estimator(design: ObserverDesign, x_a: np.ndarray, i_a: np.ndarray) -> dict[str, np.ndarray]:
+def reference_estimator(design: ObserverDesign, x_a: np.ndarray, i_a: np.ndarray) -> dict[str, np.ndarray]:
+    """DOB -> RFOB -> observer of a design, as the runtime runs them."""
     assert design.dob is not None and design.rfob is not None
-    dob, rfob, obs = RefDOB(design.dob, design.sample_time), RefRFOB(design.rfob, design.sample_time), RefObserver(design)
-    out: dict[str, list[Any]] = {"x_hat": [], "v_a": [], "d": [], "f_reac": []}
-    i_prev = 0.0
-    for x, i in zip(x_a, i_a):
-        v, dh = dob.step(float(x), i_prev)
-        f = rfob.step(dh, v, i_prev)
-        out["x_hat"].append(obs.step(np.array([x, v, i]), f))
-        out["v_a"].append(v)
-        out["d"].append(dh)
-        out["f_reac"].append(f)
-        i_prev = float(i)
-    return {k: np.array(v) for k, v in out.items()}
+    return reference.run_estimator(x_a, i_a, dob_reference_params(design.dob, design.sample_time),
+                                   rfob_reference_params(design.rfob, design.sample_time),
+                                   dict(phi=design.phi, gamma0=design.gamma0, gamma1=design.gamma1, c=design.c,
+                                        d=design.d, k=design.k, form=design.form, x0=np.zeros(design.nstates)))
+
+
+def dob_reference_params(p: DOBParams, ts: float) -> dict[str, Any]:
+    return dict(mass=p.mass, force_constant=p.force_constant, bandwidth=p.bandwidth, sample_time=ts, order=p.order)
+
+
+def rfob_reference_params(p: RFOBParams, ts: float) -> dict[str, Any]:
+    return dict(delta_mass=p.mass_error, delta_force_constant=p.force_constant_error, viscous=p.viscous,
+                coulomb=p.coulomb, smoothing_velocity=p.coulomb_velocity, bandwidth=p.bandwidth, sample_time=ts)
 
 
 def truth(ch: MassSpringChain, n: int = 1500, seed: int = 0) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
@@ -243,8 +190,7 @@ def test_design_arso_poles_and_error_dynamics(n: int, form: str, hold: str) -> N
     u = np.column_stack([1e-3 * np.cumsum(rng.normal(size=300)) * 0.01, rng.normal(size=300) * 0.01, np.zeros(300)])
     x0 = rng.normal(size=2 * n) * 1e-3
     xs, ys = rm.simulate(u, x0)
-    obs = RefObserver(d)
-    est = np.array([obs.step(u[k], ys[k]) for k in range(300)])
+    est = reference_observer(d, u, ys)
     # predictor: x - x_hat = (Phi - K C)^k x0; current: posterior error
     # ((I - K C) Phi)^k (I - K C) x0 (the first prior is x0 = 0 against x[0]).
     ikc = np.eye(2 * n) - d.k @ d.c
@@ -297,7 +243,7 @@ def test_lag_model_equals_runtime_exactly(order: int) -> None:
     X, i_a, _ = truth(ch)
     dob = DOBParams(0.059, 6.43, 628.0, order)
     design = design_arso(ch, [-300.0] * 6, TS, dob=dob)
-    ref = ref_estimator(design, X[:, 0], i_a)
+    ref = reference_estimator(design, X[:, 0], i_a)
     lm = lag_model(ch, TS, dob=dob, view="full")
     z0 = np.zeros(lm.nstates)
     z0[:8] = X[0]
@@ -334,7 +280,7 @@ def test_lag_model_plant_view_tracks_runtime() -> None:
     ch = chain(3)
     X, i_a, _ = truth(ch)
     design = design_arso(ch, [-300.0] * 6, TS)
-    ref = ref_estimator(design, X[:, 0], i_a)
+    ref = reference_estimator(design, X[:, 0], i_a)
     u = np.column_stack([X[:, 0], X[:, 1], i_a])
     errs = {}
     for hold in ("zoh", "foh"):
@@ -428,11 +374,12 @@ def test_kalman_encoder(disturbance: bool) -> None:
         phi, g, _ = c2d_hold(LinearModel(full.A, np.hstack([full.B, -np.eye(8)[:, [1]] / 0.059]), full.C,
                                          np.zeros((1, 2))), TS, "zoh")
         x = np.zeros(8)
-        obs = RefObserver(d)
+        u, y = np.zeros((3000, 3)), np.zeros(3000)
         for k in range(3000):
-            i = 0.1 * np.sin(2 * np.pi * 3 * k * TS)
-            est = obs.step(np.array([0.0, 0.0, i]), x[0])
-            x = phi @ x + g @ np.array([i, 0.2])
+            u[k, 2] = 0.1 * np.sin(2 * np.pi * 3 * k * TS)
+            y[k] = x[0]
+            x = phi @ x + g @ np.array([u[k, 2], 0.2])
+        est = reference_observer(d, u, y)[-1]
         assert est[-1] == pytest.approx(0.2, rel=1e-3)
 
 
@@ -444,16 +391,16 @@ def test_reaction_noise_variance_monte_carlo() -> None:
     pred = reaction_noise_variance(lag_model(ch, TS), noise)
     rng = np.random.default_rng(5)
     n = 60000
-    dob, rfob = RefDOB(DOBParams(0.059, 6.43), TS), RefRFOB(RFOBParams(), TS)
     x, v = 0.0, 0.0
-    f = np.zeros(n)
+    x_a = np.zeros(n)
     for k in range(n):
-        nx = rng.uniform(-0.5e-6, 0.5e-6)
-        vv, dh = dob.step(x + nx, 0.0)
-        f[k] = rfob.step(dh, vv, 0.0)
+        x_a[k] = x + rng.uniform(-0.5e-6, 0.5e-6)
         ni = 0.01 * rng.standard_normal()
         acc = 6.43 * ni / 0.059
         x, v = x + TS * v + acc * TS * TS / 2, v + acc * TS
+    zero = np.zeros(n)  # no commanded current: the current noise moves the motor only
+    vv, dh = reference.run_dob(x_a, zero, **dob_reference_params(DOBParams(0.059, 6.43), TS))
+    f = reference.run_rfob(dh, vv, zero, **rfob_reference_params(RFOBParams(), TS))
     assert np.var(f[1000:]) == pytest.approx(pred, rel=0.06)
 
 
@@ -472,7 +419,7 @@ def test_build_estimator_matches_reference() -> None:
                    kalman_reaction(ch, TS, lag=True)):
         est = design.build()
         out = est.run(X[:, 0], i_a)
-        ref = ref_estimator(design, X[:, 0], i_a)
+        ref = reference_estimator(design, X[:, 0], i_a)
         for key in ("x_hat", "v_a", "d", "f_reac"):
             np.testing.assert_allclose(out[key], ref[key], rtol=1e-9, atol=1e-12 * np.abs(ref[key]).max())
 
@@ -487,8 +434,7 @@ def test_build_encoder_baseline_is_linear_observer() -> None:
     X, i_a, _ = truth(ch, 400)
     u = np.column_stack([X[:, 0], np.zeros(len(i_a)), i_a])
     out = obs.run(u, X[:, :1])
-    ref = RefObserver(d)
-    expected = np.array([ref.step(u[k], X[k, 0]) for k in range(len(i_a))])
+    expected = reference_observer(d, u, X[:, 0])
     np.testing.assert_allclose(out, expected, rtol=1e-9, atol=1e-12 * np.abs(expected).max())
 
 # ---------------------------------------------------------------------------------------

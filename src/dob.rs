@@ -224,6 +224,17 @@ impl<T: RealField + Copy> Dob<T> {
         self.order
     }
 
+    /// The sample time `Ts` (s) it was designed for.
+    ///
+    /// ```
+    /// use arso::{Dob, DobOrder, DobParams};
+    /// let dob = Dob::<f64>::new(&DobParams::new(0.059, 6.43, 628.0, 1e-3, DobOrder::Third)).unwrap();
+    /// assert_eq!(dob.sample_time(), 1e-3);
+    /// ```
+    pub fn sample_time(&self) -> T {
+        self.sample_time
+    }
+
     /// The filter gain `Lc` on the innovation (third entry zero for the second order).
     ///
     /// ```

@@ -22,14 +22,12 @@ pub enum Error {
     Negative(&'static str),
     /// The named bound has its lower end above its upper end.
     InvalidBounds(&'static str),
-    /// A matrix passed at run time (Python) has the wrong shape.
-    DimensionMismatch {
-        /// Which argument.
-        what: &'static str,
-        /// Expected (rows, columns).
-        expected: (usize, usize),
-        /// Found (rows, columns).
-        found: (usize, usize),
+    /// The DOB and the RFOB were designed for different sample times (values in s attached).
+    SampleTimeMismatch {
+        /// The DOB's sample time.
+        dob: f64,
+        /// The RFOB's sample time.
+        rfob: f64,
     },
     /// The discrete error matrix of the design has spectral radius ≥ 1 (value attached).
     Unstable {
@@ -45,10 +43,9 @@ impl fmt::Display for Error {
             Error::NotPositive(what) => write!(f, "{what} must be > 0"),
             Error::Negative(what) => write!(f, "{what} must be >= 0"),
             Error::InvalidBounds(what) => write!(f, "{what}: lower bound must be <= upper bound"),
-            Error::DimensionMismatch { what, expected, found } => write!(
+            Error::SampleTimeMismatch { dob, rfob } => write!(
                 f,
-                "{what} must have shape ({}, {}), got ({}, {})",
-                expected.0, expected.1, found.0, found.1
+                "the DOB sample time ({dob} s) differs from the RFOB sample time ({rfob} s); both blocks run at the same rate"
             ),
             Error::Unstable { spectral_radius } => write!(
                 f,

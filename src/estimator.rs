@@ -14,13 +14,12 @@ pub type ArsoObserver<T, const NX: usize> = LinearObserver<T, NX, 3, 1>;
 ///
 /// ```
 /// use arso::*;
-/// use nalgebra::{Matrix1, Matrix1x3, Vector1};
+/// use nalgebra::{Matrix1, Vector1};
 /// let dob = Dob::new(&DobParams::new(0.059, 6.43, 628.0, 1e-3, DobOrder::Second)).unwrap();
 /// let rfob = Rfob::new(&RfobParams::new(628.0, 1e-3)).unwrap();
-/// let z = Matrix1x3::zeros();
-/// let observer = ArsoObserver::<f64, 1>::new(
-///     Matrix1::new(0.9), z, z, Matrix1::new(1.0), z, Vector1::new(0.1), Form::Current).unwrap();
-/// let gains = EstimatorGains::new(dob, rfob, observer);
+/// let matrices = ObserverMatrices { phi: Matrix1::new(0.9), c: Matrix1::new(1.0), k: Vector1::new(0.1), ..ObserverMatrices::zeros() };
+/// let observer = ArsoObserver::<f64, 1>::new(&matrices, Form::Current).unwrap();
+/// let gains = EstimatorGains::new(dob, rfob, observer).unwrap();
 /// let mut state = EstimatorState::default();
 /// assert_eq!(gains.step(&mut state, 0.0, 0.0), Status::Accepted);
 /// ```
@@ -162,40 +161,55 @@ impl<T: RealField + Copy, const NX: usize> EstimatorState<T, NX> {
 }
 
 impl<T: RealField + Copy, const NX: usize> EstimatorGains<T, NX> {
-    /// Composes validated blocks (each constructor already checked its own parameters).
+    /// Composes validated blocks (each constructor already checked its own parameters) and
+    /// checks that the DOB and the RFOB run at the same sample time.
+    ///
+    /// # Errors
+    /// [`Error::SampleTimeMismatch`] if the two sample times differ by more than a relative
+    /// `1e-6` (rounding of one value to `f32`, not a different rate).
     ///
     /// ```
-    /// use arso::*;
-    /// use nalgebra::{Matrix1, Matrix1x3, Vector1};
-    /// let z = Matrix1x3::zeros();
-    /// let obs = ArsoObserver::<f32, 1>::new(Matrix1::new(0.5), z, z, Matrix1::new(1.0), z, Vector1::new(0.1), Form::Predictor).unwrap();
-    /// let g = EstimatorGains::new(
-    ///     Dob::new(&DobParams::new(0.059, 6.43, 628.0, 1e-3, DobOrder::Third)).unwrap(),
-    ///     Rfob::new(&RfobParams::new(628.0, 1e-3)).unwrap(), obs);
-    /// assert!(g.bounds().is_none());
+    /// # use arso::*;
+    /// # use nalgebra::{Matrix1, Vector1};
+    /// # let m = ObserverMatrices { phi: Matrix1::new(0.5), c: Matrix1::new(1.0), k: Vector1::new(0.1), ..ObserverMatrices::zeros() };
+    /// # let observer = ArsoObserver::<f64, 1>::new(&m, Form::Predictor).unwrap();
+    /// let dob = Dob::new(&DobParams::new(0.059, 6.43, 628.0, 1e-2, DobOrder::Third)).unwrap();
+    /// let rfob = Rfob::new(&RfobParams::new(628.0, 1e-3)).unwrap();
+    /// assert_eq!(
+    ///     EstimatorGains::new(dob, rfob, observer).unwrap_err(),
+    ///     Error::SampleTimeMismatch { dob: 1e-2, rfob: 1e-3 }
+    /// );
     /// ```
-    pub fn new(dob: Dob<T>, rfob: Rfob<T>, observer: ArsoObserver<T, NX>) -> Self {
-        Self {
+    pub fn new(dob: Dob<T>, rfob: Rfob<T>, observer: ArsoObserver<T, NX>) -> Result<Self, Error> {
+        let (dob_ts, rfob_ts) = (dob.sample_time(), rfob.sample_time());
+        let tolerance: T = nalgebra::convert(1e-6);
+        if (dob_ts - rfob_ts).abs() > tolerance * dob_ts.max(rfob_ts) {
+            return Err(Error::SampleTimeMismatch {
+                dob: dob_ts.to_subset().unwrap_or(f64::NAN),
+                rfob: rfob_ts.to_subset().unwrap_or(f64::NAN),
+            });
+        }
+        Ok(Self {
             dob,
             rfob,
             observer,
             bounds: None,
-        }
+        })
     }
 
     /// The same gains with samples clamped to `bounds` before use.
     ///
     /// ```
-    /// use arso::*;
-    /// use nalgebra::{Matrix1, Matrix1x3, Vector1};
-    /// let z = Matrix1x3::zeros();
-    /// let obs = ArsoObserver::<f64, 1>::new(Matrix1::new(0.5), z, z, Matrix1::new(1.0), z, Vector1::new(0.1), Form::Predictor).unwrap();
-    /// let g = EstimatorGains::new(
-    ///     Dob::new(&DobParams::new(0.059, 6.43, 628.0, 1e-3, DobOrder::Third)).unwrap(),
-    ///     Rfob::new(&RfobParams::new(628.0, 1e-3)).unwrap(), obs)
-    ///     .with_bounds(Bounds::new((-0.1, 0.1), (-3.0, 3.0)).unwrap());
+    /// # use arso::*;
+    /// # use nalgebra::{Matrix1, Vector1};
+    /// # let m = ObserverMatrices { phi: Matrix1::new(0.5), c: Matrix1::new(1.0), k: Vector1::new(0.1), ..ObserverMatrices::zeros() };
+    /// # let observer = ArsoObserver::<f64, 1>::new(&m, Form::Predictor).unwrap();
+    /// # let dob = Dob::new(&DobParams::new(0.059, 6.43, 628.0, 1e-3, DobOrder::Third)).unwrap();
+    /// # let rfob = Rfob::new(&RfobParams::new(628.0, 1e-3)).unwrap();
+    /// # let gains = EstimatorGains::new(dob, rfob, observer).unwrap();
+    /// let gains = gains.with_bounds(Bounds::new((-0.1, 0.1), (-3.0, 3.0)).unwrap());
     /// let mut s = EstimatorState::default();
-    /// assert_eq!(g.step(&mut s, 0.2, 0.0), Status::Clamped);
+    /// assert_eq!(gains.step(&mut s, 0.2, 0.0), Status::Clamped);
     /// assert_eq!(s.clamped(), 1);
     /// ```
     pub fn with_bounds(self, bounds: Bounds<T>) -> Self {
@@ -208,14 +222,14 @@ impl<T: RealField + Copy, const NX: usize> EstimatorGains<T, NX> {
     /// The configured bounds, if any.
     ///
     /// ```
-    /// use arso::*;
-    /// use nalgebra::{Matrix1, Matrix1x3, Vector1};
-    /// let z = Matrix1x3::zeros();
-    /// let obs = ArsoObserver::<f64, 1>::new(Matrix1::new(0.5), z, z, Matrix1::new(1.0), z, Vector1::new(0.1), Form::Predictor).unwrap();
-    /// let g = EstimatorGains::new(
-    ///     Dob::new(&DobParams::new(0.059, 6.43, 628.0, 1e-3, DobOrder::Second)).unwrap(),
-    ///     Rfob::new(&RfobParams::new(628.0, 1e-3)).unwrap(), obs);
-    /// assert_eq!(g.bounds(), None);
+    /// # use arso::*;
+    /// # use nalgebra::{Matrix1, Vector1};
+    /// # let m = ObserverMatrices { phi: Matrix1::new(0.5), c: Matrix1::new(1.0), k: Vector1::new(0.1), ..ObserverMatrices::zeros() };
+    /// # let observer = ArsoObserver::<f64, 1>::new(&m, Form::Predictor).unwrap();
+    /// # let dob = Dob::new(&DobParams::new(0.059, 6.43, 628.0, 1e-3, DobOrder::Second)).unwrap();
+    /// # let rfob = Rfob::new(&RfobParams::new(628.0, 1e-3)).unwrap();
+    /// # let gains = EstimatorGains::new(dob, rfob, observer).unwrap();
+    /// assert_eq!(gains.bounds(), None);
     /// ```
     pub fn bounds(&self) -> Option<Bounds<T>> {
         self.bounds
@@ -224,14 +238,14 @@ impl<T: RealField + Copy, const NX: usize> EstimatorGains<T, NX> {
     /// The observer inside.
     ///
     /// ```
-    /// use arso::*;
-    /// use nalgebra::{Matrix1, Matrix1x3, Vector1};
-    /// let z = Matrix1x3::zeros();
-    /// let obs = ArsoObserver::<f64, 1>::new(Matrix1::new(0.5), z, z, Matrix1::new(1.0), z, Vector1::new(0.1), Form::Current).unwrap();
-    /// let g = EstimatorGains::new(
-    ///     Dob::new(&DobParams::new(0.059, 6.43, 628.0, 1e-3, DobOrder::Second)).unwrap(),
-    ///     Rfob::new(&RfobParams::new(628.0, 1e-3)).unwrap(), obs);
-    /// assert_eq!(g.observer().form(), Form::Current);
+    /// # use arso::*;
+    /// # use nalgebra::{Matrix1, Vector1};
+    /// # let m = ObserverMatrices { phi: Matrix1::new(0.5), c: Matrix1::new(1.0), k: Vector1::new(0.1), ..ObserverMatrices::zeros() };
+    /// # let observer = ArsoObserver::<f64, 1>::new(&m, Form::Current).unwrap();
+    /// # let dob = Dob::new(&DobParams::new(0.059, 6.43, 628.0, 1e-3, DobOrder::Second)).unwrap();
+    /// # let rfob = Rfob::new(&RfobParams::new(628.0, 1e-3)).unwrap();
+    /// # let gains = EstimatorGains::new(dob, rfob, observer).unwrap();
+    /// assert_eq!(gains.observer().form(), Form::Current);
     /// ```
     pub fn observer(&self) -> &ArsoObserver<T, NX> {
         &self.observer
@@ -252,17 +266,17 @@ impl<T: RealField + Copy, const NX: usize> EstimatorGains<T, NX> {
     /// is counted in [`EstimatorState::rejected`]. Never panics, never allocates.
     ///
     /// ```
-    /// use arso::*;
-    /// use nalgebra::{Matrix1, Matrix1x3, Vector1};
-    /// let z = Matrix1x3::zeros();
-    /// let obs = ArsoObserver::<f64, 1>::new(Matrix1::new(0.5), z, z, Matrix1::new(1.0), z, Vector1::new(0.1), Form::Current).unwrap();
-    /// let g = EstimatorGains::new(
-    ///     Dob::new(&DobParams::new(0.059, 6.43, 628.0, 1e-3, DobOrder::Second)).unwrap(),
-    ///     Rfob::new(&RfobParams::new(628.0, 1e-3)).unwrap(), obs);
+    /// # use arso::*;
+    /// # use nalgebra::{Matrix1, Vector1};
+    /// # let m = ObserverMatrices { phi: Matrix1::new(0.5), c: Matrix1::new(1.0), k: Vector1::new(0.1), ..ObserverMatrices::zeros() };
+    /// # let observer = ArsoObserver::<f64, 1>::new(&m, Form::Current).unwrap();
+    /// # let dob = Dob::new(&DobParams::new(0.059, 6.43, 628.0, 1e-3, DobOrder::Second)).unwrap();
+    /// # let rfob = Rfob::new(&RfobParams::new(628.0, 1e-3)).unwrap();
+    /// # let gains = EstimatorGains::new(dob, rfob, observer).unwrap();
     /// let mut s = EstimatorState::default();
-    /// g.step(&mut s, 0.0, 0.1);
+    /// gains.step(&mut s, 0.0, 0.1);
     /// let before = s;
-    /// assert_eq!(g.step(&mut s, f64::NAN, 0.1), Status::RejectedInput);
+    /// assert_eq!(gains.step(&mut s, f64::NAN, 0.1), Status::RejectedInput);
     /// assert_eq!(s.estimate(), before.estimate());
     /// assert_eq!(s.rejected(), 1);
     /// ```
@@ -319,13 +333,14 @@ impl<T: RealField + Copy, const NX: usize> EstimatorGains<T, NX> {
 /// Gains and state together: the estimator a firmware loop or a Python user holds.
 ///
 /// ```
-/// use arso::*;
-/// use nalgebra::{Matrix1, Matrix1x3, Vector1};
-/// let z = Matrix1x3::zeros();
-/// let obs = ArsoObserver::<f64, 1>::new(Matrix1::new(0.5), z, z, Matrix1::new(1.0), z, Vector1::new(0.1), Form::Current).unwrap();
-/// let mut est = ActionReactionEstimator::new(EstimatorGains::new(
-///     Dob::new(&DobParams::new(0.059, 6.43, 628.0, 1e-3, DobOrder::Second)).unwrap(),
-///     Rfob::new(&RfobParams::new(628.0, 1e-3)).unwrap(), obs));
+/// # use arso::*;
+/// # use nalgebra::{Matrix1, Vector1};
+/// # let m = ObserverMatrices { phi: Matrix1::new(0.5), c: Matrix1::new(1.0), k: Vector1::new(0.1), ..ObserverMatrices::zeros() };
+/// # let observer = ArsoObserver::<f64, 1>::new(&m, Form::Current).unwrap();
+/// # let dob = Dob::new(&DobParams::new(0.059, 6.43, 628.0, 1e-3, DobOrder::Second)).unwrap();
+/// # let rfob = Rfob::new(&RfobParams::new(628.0, 1e-3)).unwrap();
+/// # let gains = EstimatorGains::new(dob, rfob, observer).unwrap();
+/// let mut est = ActionReactionEstimator::new(gains);
 /// let x_hat = est.step(0.0, 0.0);
 /// assert_eq!(x_hat.len(), 1);
 /// assert_eq!(est.state().status(), Status::Accepted);
@@ -340,13 +355,14 @@ impl<T: RealField + Copy, const NX: usize> ActionReactionEstimator<T, NX> {
     /// An estimator starting from a zero observer state.
     ///
     /// ```
-    /// use arso::*;
-    /// use nalgebra::{Matrix1, Matrix1x3, Vector1};
-    /// let z = Matrix1x3::zeros();
-    /// let obs = ArsoObserver::<f64, 1>::new(Matrix1::new(0.5), z, z, Matrix1::new(1.0), z, Vector1::new(0.1), Form::Current).unwrap();
-    /// let est = ActionReactionEstimator::new(EstimatorGains::new(
-    ///     Dob::new(&DobParams::new(0.059, 6.43, 628.0, 1e-3, DobOrder::Second)).unwrap(),
-    ///     Rfob::new(&RfobParams::new(628.0, 1e-3)).unwrap(), obs));
+    /// # use arso::*;
+    /// # use nalgebra::{Matrix1, Vector1};
+    /// # let m = ObserverMatrices { phi: Matrix1::new(0.5), c: Matrix1::new(1.0), k: Vector1::new(0.1), ..ObserverMatrices::zeros() };
+    /// # let observer = ArsoObserver::<f64, 1>::new(&m, Form::Current).unwrap();
+    /// # let dob = Dob::new(&DobParams::new(0.059, 6.43, 628.0, 1e-3, DobOrder::Second)).unwrap();
+    /// # let rfob = Rfob::new(&RfobParams::new(628.0, 1e-3)).unwrap();
+    /// # let gains = EstimatorGains::new(dob, rfob, observer).unwrap();
+    /// let est = ActionReactionEstimator::new(gains);
     /// assert_eq!(est.state().estimate()[0], 0.0);
     /// ```
     pub fn new(gains: EstimatorGains<T, NX>) -> Self {
@@ -362,13 +378,13 @@ impl<T: RealField + Copy, const NX: usize> ActionReactionEstimator<T, NX> {
     /// [`Error::NonFinite`] if `initial` has a non-finite entry.
     ///
     /// ```
-    /// use arso::*;
-    /// use nalgebra::{Matrix1, Matrix1x3, Vector1};
-    /// let z = Matrix1x3::zeros();
-    /// let obs = ArsoObserver::<f64, 1>::new(Matrix1::new(0.5), z, z, Matrix1::new(1.0), z, Vector1::new(0.1), Form::Current).unwrap();
-    /// let gains = EstimatorGains::new(
-    ///     Dob::new(&DobParams::new(0.059, 6.43, 628.0, 1e-3, DobOrder::Second)).unwrap(),
-    ///     Rfob::new(&RfobParams::new(628.0, 1e-3)).unwrap(), obs);
+    /// # use arso::*;
+    /// # use nalgebra::{Matrix1, Vector1};
+    /// # let m = ObserverMatrices { phi: Matrix1::new(0.5), c: Matrix1::new(1.0), k: Vector1::new(0.1), ..ObserverMatrices::zeros() };
+    /// # let observer = ArsoObserver::<f64, 1>::new(&m, Form::Current).unwrap();
+    /// # let dob = Dob::new(&DobParams::new(0.059, 6.43, 628.0, 1e-3, DobOrder::Second)).unwrap();
+    /// # let rfob = Rfob::new(&RfobParams::new(628.0, 1e-3)).unwrap();
+    /// # let gains = EstimatorGains::new(dob, rfob, observer).unwrap();
     /// assert!(ActionReactionEstimator::with_initial(gains, Vector1::new(f64::NAN)).is_err());
     /// ```
     pub fn with_initial(gains: EstimatorGains<T, NX>, initial: SVector<T, NX>) -> Result<Self, Error> {
@@ -385,13 +401,14 @@ impl<T: RealField + Copy, const NX: usize> ActionReactionEstimator<T, NX> {
     /// estimate, the previous one if the sample was rejected.
     ///
     /// ```
-    /// use arso::*;
-    /// use nalgebra::{Matrix1, Matrix1x3, Vector1};
-    /// let z = Matrix1x3::zeros();
-    /// let obs = ArsoObserver::<f64, 1>::new(Matrix1::new(0.5), z, z, Matrix1::new(1.0), z, Vector1::new(0.1), Form::Current).unwrap();
-    /// let mut est = ActionReactionEstimator::new(EstimatorGains::new(
-    ///     Dob::new(&DobParams::new(0.059, 6.43, 628.0, 1e-3, DobOrder::Second)).unwrap(),
-    ///     Rfob::new(&RfobParams::new(628.0, 1e-3)).unwrap(), obs));
+    /// # use arso::*;
+    /// # use nalgebra::{Matrix1, Vector1};
+    /// # let m = ObserverMatrices { phi: Matrix1::new(0.5), c: Matrix1::new(1.0), k: Vector1::new(0.1), ..ObserverMatrices::zeros() };
+    /// # let observer = ArsoObserver::<f64, 1>::new(&m, Form::Current).unwrap();
+    /// # let dob = Dob::new(&DobParams::new(0.059, 6.43, 628.0, 1e-3, DobOrder::Second)).unwrap();
+    /// # let rfob = Rfob::new(&RfobParams::new(628.0, 1e-3)).unwrap();
+    /// # let gains = EstimatorGains::new(dob, rfob, observer).unwrap();
+    /// let mut est = ActionReactionEstimator::new(gains);
     /// let a = est.step(0.0, 1.0);
     /// assert_eq!(est.step(f64::INFINITY, 1.0), a);
     /// ```
@@ -403,13 +420,14 @@ impl<T: RealField + Copy, const NX: usize> ActionReactionEstimator<T, NX> {
     /// The gains.
     ///
     /// ```
-    /// use arso::*;
-    /// use nalgebra::{Matrix1, Matrix1x3, Vector1};
-    /// let z = Matrix1x3::zeros();
-    /// let obs = ArsoObserver::<f64, 1>::new(Matrix1::new(0.5), z, z, Matrix1::new(1.0), z, Vector1::new(0.1), Form::Current).unwrap();
-    /// let est = ActionReactionEstimator::new(EstimatorGains::new(
-    ///     Dob::new(&DobParams::new(0.059, 6.43, 628.0, 1e-3, DobOrder::Second)).unwrap(),
-    ///     Rfob::new(&RfobParams::new(628.0, 1e-3)).unwrap(), obs));
+    /// # use arso::*;
+    /// # use nalgebra::{Matrix1, Vector1};
+    /// # let m = ObserverMatrices { phi: Matrix1::new(0.5), c: Matrix1::new(1.0), k: Vector1::new(0.1), ..ObserverMatrices::zeros() };
+    /// # let observer = ArsoObserver::<f64, 1>::new(&m, Form::Current).unwrap();
+    /// # let dob = Dob::new(&DobParams::new(0.059, 6.43, 628.0, 1e-3, DobOrder::Second)).unwrap();
+    /// # let rfob = Rfob::new(&RfobParams::new(628.0, 1e-3)).unwrap();
+    /// # let gains = EstimatorGains::new(dob, rfob, observer).unwrap();
+    /// let est = ActionReactionEstimator::new(gains);
     /// assert!(est.gains().bounds().is_none());
     /// ```
     pub fn gains(&self) -> &EstimatorGains<T, NX> {
@@ -419,13 +437,14 @@ impl<T: RealField + Copy, const NX: usize> ActionReactionEstimator<T, NX> {
     /// The state: estimate, intermediate signals, status and counters.
     ///
     /// ```
-    /// use arso::*;
-    /// use nalgebra::{Matrix1, Matrix1x3, Vector1};
-    /// let z = Matrix1x3::zeros();
-    /// let obs = ArsoObserver::<f64, 1>::new(Matrix1::new(0.5), z, z, Matrix1::new(1.0), z, Vector1::new(0.1), Form::Current).unwrap();
-    /// let est = ActionReactionEstimator::new(EstimatorGains::new(
-    ///     Dob::new(&DobParams::new(0.059, 6.43, 628.0, 1e-3, DobOrder::Second)).unwrap(),
-    ///     Rfob::new(&RfobParams::new(628.0, 1e-3)).unwrap(), obs));
+    /// # use arso::*;
+    /// # use nalgebra::{Matrix1, Vector1};
+    /// # let m = ObserverMatrices { phi: Matrix1::new(0.5), c: Matrix1::new(1.0), k: Vector1::new(0.1), ..ObserverMatrices::zeros() };
+    /// # let observer = ArsoObserver::<f64, 1>::new(&m, Form::Current).unwrap();
+    /// # let dob = Dob::new(&DobParams::new(0.059, 6.43, 628.0, 1e-3, DobOrder::Second)).unwrap();
+    /// # let rfob = Rfob::new(&RfobParams::new(628.0, 1e-3)).unwrap();
+    /// # let gains = EstimatorGains::new(dob, rfob, observer).unwrap();
+    /// let est = ActionReactionEstimator::new(gains);
     /// assert_eq!(est.state().rejected(), 0);
     /// ```
     pub fn state(&self) -> &EstimatorState<T, NX> {
@@ -435,13 +454,14 @@ impl<T: RealField + Copy, const NX: usize> ActionReactionEstimator<T, NX> {
     /// Starts over from the initial estimate, keeping the gains (counters restart too).
     ///
     /// ```
-    /// use arso::*;
-    /// use nalgebra::{Matrix1, Matrix1x3, Vector1};
-    /// let z = Matrix1x3::zeros();
-    /// let obs = ArsoObserver::<f64, 1>::new(Matrix1::new(0.5), z, z, Matrix1::new(1.0), z, Vector1::new(0.1), Form::Current).unwrap();
-    /// let mut est = ActionReactionEstimator::new(EstimatorGains::new(
-    ///     Dob::new(&DobParams::new(0.059, 6.43, 628.0, 1e-3, DobOrder::Second)).unwrap(),
-    ///     Rfob::new(&RfobParams::new(628.0, 1e-3)).unwrap(), obs));
+    /// # use arso::*;
+    /// # use nalgebra::{Matrix1, Vector1};
+    /// # let m = ObserverMatrices { phi: Matrix1::new(0.5), c: Matrix1::new(1.0), k: Vector1::new(0.1), ..ObserverMatrices::zeros() };
+    /// # let observer = ArsoObserver::<f64, 1>::new(&m, Form::Current).unwrap();
+    /// # let dob = Dob::new(&DobParams::new(0.059, 6.43, 628.0, 1e-3, DobOrder::Second)).unwrap();
+    /// # let rfob = Rfob::new(&RfobParams::new(628.0, 1e-3)).unwrap();
+    /// # let gains = EstimatorGains::new(dob, rfob, observer).unwrap();
+    /// let mut est = ActionReactionEstimator::new(gains);
     /// est.step(f64::NAN, 0.0);
     /// est.reset();
     /// assert_eq!(est.state().rejected(), 0);

@@ -17,7 +17,7 @@ pub use dob::{Dob, DobOrder, DobOutput, DobParams, DobState};
 pub use error::Error;
 pub use estimator::{ActionReactionEstimator, ArsoObserver, EstimatorGains, EstimatorState};
 pub use fault::{Bounds, Status};
-pub use observer::{Form, LinearObserver, ObserverState};
+pub use observer::{Form, LinearObserver, ObserverMatrices, ObserverState};
 pub use rfob::{Rfob, RfobParams, RfobState};
 
 /// nalgebra, re-exported so users build matrices with the same version.

@@ -22,15 +22,61 @@ pub enum Form {
     Current = 1,
 }
 
+/// The matrices of a [`LinearObserver`], named so that none can be passed in the place of
+/// another (`Γ₀` and `Γ₁` have the same type).
+///
+/// Start from [`zeros`](Self::zeros) and set what the design needs:
+///
+/// ```
+/// use arso::ObserverMatrices;
+/// use nalgebra::Matrix1;
+/// let m = ObserverMatrices::<f64, 1, 1, 1> { phi: Matrix1::new(1.0), c: Matrix1::new(1.0), ..ObserverMatrices::zeros() };
+/// assert_eq!(m.gamma1[0], 0.0);
+/// ```
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct ObserverMatrices<T: RealField + Copy, const NX: usize, const NU: usize, const NY: usize> {
+    /// State transition `Φ`, `NX × NX`.
+    pub phi: SMatrix<T, NX, NX>,
+    /// Input matrix of `u[k]`, `Γ₀`.
+    pub gamma0: SMatrix<T, NX, NU>,
+    /// Input matrix of `u[k+1]`, `Γ₁` (zero for a zero-order hold).
+    pub gamma1: SMatrix<T, NX, NU>,
+    /// Output matrix `C`.
+    pub c: SMatrix<T, NY, NX>,
+    /// Feedthrough `D`.
+    pub d: SMatrix<T, NY, NU>,
+    /// Observer gain `K`: the predictor gain or the filter gain, as the [`Form`] says.
+    pub k: SMatrix<T, NX, NY>,
+}
+
+impl<T: RealField + Copy, const NX: usize, const NU: usize, const NY: usize> ObserverMatrices<T, NX, NU, NY> {
+    /// All six matrices zero.
+    ///
+    /// ```
+    /// use arso::ObserverMatrices;
+    /// assert_eq!(ObserverMatrices::<f32, 4, 3, 1>::zeros().phi.norm(), 0.0);
+    /// ```
+    pub fn zeros() -> Self {
+        Self {
+            phi: SMatrix::zeros(),
+            gamma0: SMatrix::zeros(),
+            gamma1: SMatrix::zeros(),
+            c: SMatrix::zeros(),
+            d: SMatrix::zeros(),
+            k: SMatrix::zeros(),
+        }
+    }
+}
+
 /// Gains of a discrete linear observer with `NX` states, `NU` inputs and `NY` outputs.
 ///
 /// ```
-/// use arso::{Form, LinearObserver, ObserverState};
+/// use arso::{Form, LinearObserver, ObserverMatrices, ObserverState};
 /// use nalgebra::{Matrix1, Vector1};
 /// // Scalar random walk observed directly, gain 0.5.
 /// let obs = LinearObserver::new(
-///     Matrix1::new(1.0), Matrix1::new(0.0), Matrix1::new(0.0),
-///     Matrix1::new(1.0), Matrix1::new(0.0), Matrix1::new(0.5), Form::Current,
+///     &ObserverMatrices { phi: Matrix1::new(1.0), c: Matrix1::new(1.0), k: Matrix1::new(0.5), ..ObserverMatrices::zeros() },
+///     Form::Current,
 /// ).unwrap();
 /// let mut s = ObserverState::default();
 /// let x = obs.step(&mut s, &Vector1::new(0.0), &Vector1::new(2.0));
@@ -137,22 +183,12 @@ impl<T: RealField + Copy, const NX: usize, const NU: usize, const NY: usize> Lin
     /// [`Error::NonFinite`] naming the first matrix with a NaN or infinite entry.
     ///
     /// ```
-    /// use arso::{Error, Form, LinearObserver};
+    /// use arso::{Error, Form, LinearObserver, ObserverMatrices};
     /// use nalgebra::Matrix1;
-    /// let one = Matrix1::new(1.0);
-    /// let r = LinearObserver::<f64, 1, 1, 1>::new(
-    ///     one, one, one, one, one, Matrix1::new(f64::NAN), Form::Predictor);
-    /// assert_eq!(r.unwrap_err(), Error::NonFinite("k"));
+    /// let m = ObserverMatrices::<f64, 1, 1, 1> { k: Matrix1::new(f64::NAN), ..ObserverMatrices::zeros() };
+    /// assert_eq!(LinearObserver::new(&m, Form::Predictor).unwrap_err(), Error::NonFinite("k"));
     /// ```
-    pub fn new(
-        phi: SMatrix<T, NX, NX>,
-        gamma0: SMatrix<T, NX, NU>,
-        gamma1: SMatrix<T, NX, NU>,
-        c: SMatrix<T, NY, NX>,
-        d: SMatrix<T, NY, NU>,
-        k: SMatrix<T, NX, NY>,
-        form: Form,
-    ) -> Result<Self, Error> {
+    pub fn new(matrices: &ObserverMatrices<T, NX, NU, NY>, form: Form) -> Result<Self, Error> {
         fn check<T: RealField + Copy, const R: usize, const C: usize>(
             m: &SMatrix<T, R, C>,
             what: &'static str,
@@ -163,6 +199,14 @@ impl<T: RealField + Copy, const NX: usize, const NU: usize, const NY: usize> Lin
                 Err(Error::NonFinite(what))
             }
         }
+        let ObserverMatrices {
+            phi,
+            gamma0,
+            gamma1,
+            c,
+            d,
+            k,
+        } = *matrices;
         check(&phi, "phi")?;
         check(&gamma0, "gamma0")?;
         check(&gamma1, "gamma1")?;
@@ -180,13 +224,30 @@ impl<T: RealField + Copy, const NX: usize, const NU: usize, const NY: usize> Lin
         })
     }
 
+    /// The matrices it was built from.
+    ///
+    /// ```
+    /// use arso::{Form, LinearObserver, ObserverMatrices};
+    /// use nalgebra::Matrix1;
+    /// let m = ObserverMatrices::<f64, 1, 1, 1> { phi: Matrix1::new(0.5), ..ObserverMatrices::zeros() };
+    /// assert_eq!(LinearObserver::new(&m, Form::Current).unwrap().matrices(), m);
+    /// ```
+    pub fn matrices(&self) -> ObserverMatrices<T, NX, NU, NY> {
+        ObserverMatrices {
+            phi: self.phi,
+            gamma0: self.gamma0,
+            gamma1: self.gamma1,
+            c: self.c,
+            d: self.d,
+            k: self.k,
+        }
+    }
+
     /// The form chosen at construction.
     ///
     /// ```
-    /// use arso::{Form, LinearObserver};
-    /// use nalgebra::Matrix1;
-    /// let one = Matrix1::new(1.0);
-    /// let obs = LinearObserver::<f64, 1, 1, 1>::new(one, one, one, one, one, one, Form::Current).unwrap();
+    /// # use arso::{Form, LinearObserver, ObserverMatrices};
+    /// let obs = LinearObserver::<f64, 1, 1, 1>::new(&ObserverMatrices::zeros(), Form::Current).unwrap();
     /// assert_eq!(obs.form(), Form::Current);
     /// ```
     pub fn form(&self) -> Form {
@@ -197,11 +258,12 @@ impl<T: RealField + Copy, const NX: usize, const NU: usize, const NY: usize> Lin
     /// `Φ − K C` (predictor form) or `Φ (I − K C)` (current form).
     ///
     /// ```
-    /// use arso::{Form, LinearObserver};
-    /// use nalgebra::Matrix1;
-    /// let obs = LinearObserver::<f64, 1, 1, 1>::new(
-    ///     Matrix1::new(1.0), Matrix1::new(0.0), Matrix1::new(0.0),
-    ///     Matrix1::new(1.0), Matrix1::new(0.0), Matrix1::new(0.25), Form::Predictor).unwrap();
+    /// # use arso::{Form, LinearObserver, ObserverMatrices};
+    /// # use nalgebra::Matrix1;
+    /// let m = ObserverMatrices::<f64, 1, 1, 1> {
+    ///     phi: Matrix1::new(1.0), c: Matrix1::new(1.0), k: Matrix1::new(0.25), ..ObserverMatrices::zeros()
+    /// };
+    /// let obs = LinearObserver::new(&m, Form::Predictor).unwrap();
     /// assert_eq!(obs.error_matrix()[0], 0.75);
     /// ```
     pub fn error_matrix(&self) -> SMatrix<T, NX, NX> {
@@ -218,13 +280,12 @@ impl<T: RealField + Copy, const NX: usize, const NU: usize, const NY: usize> Lin
     /// bound that is exact to about `ln(cond)/N`, far below f32 resolution for real designs.
     ///
     /// ```
-    /// use arso::{Form, LinearObserver};
-    /// use nalgebra::{Matrix1, Matrix2, Matrix2x1, RowVector2};
+    /// # use arso::{Form, LinearObserver, ObserverMatrices};
+    /// # use nalgebra::Matrix2;
     /// // A rotation by 0.3 rad scaled by 0.9: eigenvalues 0.9·e^{±0.3i}.
     /// let (c, s) = (0.9 * 0.3f64.cos(), 0.9 * 0.3f64.sin());
-    /// let z = Matrix2x1::zeros();
-    /// let obs = LinearObserver::<f64, 2, 1, 1>::new(
-    ///     Matrix2::new(c, -s, s, c), z, z, RowVector2::zeros(), Matrix1::zeros(), z, Form::Predictor).unwrap();
+    /// let m = ObserverMatrices::<f64, 2, 1, 1> { phi: Matrix2::new(c, -s, s, c), ..ObserverMatrices::zeros() };
+    /// let obs = LinearObserver::new(&m, Form::Predictor).unwrap();
     /// assert!((obs.spectral_radius() - 0.9).abs() < 1e-9);
     /// ```
     pub fn spectral_radius(&self) -> T {
@@ -255,11 +316,12 @@ impl<T: RealField + Copy, const NX: usize, const NU: usize, const NY: usize> Lin
     /// [`Error::Unstable`] with the spectral radius found.
     ///
     /// ```
-    /// use arso::{Error, Form, LinearObserver};
-    /// use nalgebra::Matrix1;
-    /// let one = Matrix1::new(1.0);
-    /// let unstable = LinearObserver::<f64, 1, 1, 1>::new(
-    ///     Matrix1::new(1.2), one, one, one, one, Matrix1::new(0.1), Form::Predictor).unwrap();
+    /// # use arso::{Error, Form, LinearObserver, ObserverMatrices};
+    /// # use nalgebra::Matrix1;
+    /// let m = ObserverMatrices::<f64, 1, 1, 1> {
+    ///     phi: Matrix1::new(1.2), c: Matrix1::new(1.0), k: Matrix1::new(0.1), ..ObserverMatrices::zeros()
+    /// };
+    /// let unstable = LinearObserver::new(&m, Form::Predictor).unwrap();
     /// assert!(matches!(unstable.require_stable(), Err(Error::Unstable { .. })));
     /// ```
     pub fn require_stable(self) -> Result<Self, Error> {
@@ -278,13 +340,11 @@ impl<T: RealField + Copy, const NX: usize, const NU: usize, const NY: usize> Lin
     /// [`ActionReactionEstimator`](crate::ActionReactionEstimator) does).
     ///
     /// ```
-    /// use arso::{Form, LinearObserver, ObserverState};
-    /// use nalgebra::{Matrix1, Vector1};
+    /// # use arso::{Form, LinearObserver, ObserverMatrices, ObserverState};
+    /// # use nalgebra::{Matrix1, Vector1};
     /// // Predictor form returns the prior, before y[k] is used.
-    /// let obs = LinearObserver::new(
-    ///     Matrix1::new(1.0), Matrix1::new(0.0), Matrix1::new(0.0),
-    ///     Matrix1::new(1.0), Matrix1::new(0.0), Matrix1::new(0.5), Form::Predictor,
-    /// ).unwrap();
+    /// let m = ObserverMatrices { phi: Matrix1::new(1.0), c: Matrix1::new(1.0), k: Matrix1::new(0.5), ..ObserverMatrices::zeros() };
+    /// let obs = LinearObserver::new(&m, Form::Predictor).unwrap();
     /// let mut s = ObserverState::default();
     /// assert_eq!(obs.step(&mut s, &Vector1::new(0.0), &Vector1::new(2.0))[0], 0.0);
     /// assert_eq!(obs.step(&mut s, &Vector1::new(0.0), &Vector1::new(2.0))[0], 1.0);

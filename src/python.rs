@@ -596,12 +596,14 @@ impl<T: Scalar, const NX: usize> DynObserver<T> for SizedObserver<T, NX> {
 
 fn sized_observer<T: Scalar, const NX: usize>(m: &ObserverMatrices) -> Result<Box<dyn DynObserver<T>>, crate::Error> {
     let mut observer = LinearObserver::<T, NX, PAD_INPUTS, PAD_OUTPUTS>::new(
-        padded(&m.phi, m.nx, m.nx),
-        padded(&m.gamma0, m.nx, m.nu),
-        padded(&m.gamma1, m.nx, m.nu),
-        padded(&m.c, m.ny, m.nx),
-        padded(&m.d, m.ny, m.nu),
-        padded(&m.k, m.nx, m.ny),
+        &crate::ObserverMatrices {
+            phi: padded(&m.phi, m.nx, m.nx),
+            gamma0: padded(&m.gamma0, m.nx, m.nu),
+            gamma1: padded(&m.gamma1, m.nx, m.nu),
+            c: padded(&m.c, m.ny, m.nx),
+            d: padded(&m.d, m.ny, m.nu),
+            k: padded(&m.k, m.nx, m.ny),
+        },
         m.form,
     )?;
     if m.require_stable {
@@ -957,15 +959,17 @@ fn sized_estimator<T: Scalar, const NX: usize>(p: &EstimatorParts) -> Result<Box
     let dob = DobRunner::<T>::new(&p.dob)?.dob;
     let rfob = Rfob::new(&rfob_params::<T>(&p.rfob))?;
     let observer = ArsoObserver::<T, NX>::new(
-        padded(&m.phi, m.nx, m.nx),
-        padded(&m.gamma0, m.nx, m.nu),
-        padded(&m.gamma1, m.nx, m.nu),
-        padded(&m.c, 1, m.nx),
-        padded(&m.d, 1, m.nu),
-        padded(&m.k, m.nx, 1),
+        &crate::ObserverMatrices {
+            phi: padded(&m.phi, m.nx, m.nx),
+            gamma0: padded(&m.gamma0, m.nx, m.nu),
+            gamma1: padded(&m.gamma1, m.nx, m.nu),
+            c: padded(&m.c, 1, m.nx),
+            d: padded(&m.d, 1, m.nu),
+            k: padded(&m.k, m.nx, 1),
+        },
         m.form,
     )?;
-    let mut gains = EstimatorGains::new(dob, rfob, observer);
+    let mut gains = EstimatorGains::new(dob, rfob, observer)?;
     if let Some((x, i)) = p.bounds {
         gains = gains.with_bounds(Bounds::new(
             (T::of_f64(x.0), T::of_f64(x.1)),

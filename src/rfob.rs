@@ -62,6 +62,7 @@ impl<T: RealField + Copy> RfobParams<T> {
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct Rfob<T> {
     pole: T,
+    sample_time: T,
     /// `G Δm` of the pseudo-derivative, with `G = (1 − a)/(a Ts)`.
     pseudo_derivative: T,
     force_constant_error: T,
@@ -123,6 +124,7 @@ impl<T: RealField + Copy> Rfob<T> {
         }
         Ok(Self {
             pole,
+            sample_time: ts,
             pseudo_derivative,
             force_constant_error,
             viscous,
@@ -140,6 +142,16 @@ impl<T: RealField + Copy> Rfob<T> {
     /// ```
     pub fn pole(&self) -> T {
         self.pole
+    }
+
+    /// The sample time `Ts` (s) it was designed for.
+    ///
+    /// ```
+    /// use arso::{Rfob, RfobParams};
+    /// assert_eq!(Rfob::<f64>::new(&RfobParams::new(628.0, 1e-3)).unwrap().sample_time(), 1e-3);
+    /// ```
+    pub fn sample_time(&self) -> T {
+        self.sample_time
     }
 
     /// The identified friction force at velocity `v` (viscous plus smoothed Coulomb).

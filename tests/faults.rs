@@ -27,7 +27,7 @@ fn load_golden_estimator() -> (ActionReactionEstimator<f64, 6>, Vec<f64>, Vec<f6
         .require_stable()
         .unwrap();
     // Started from zero, not from the case's x0.
-    let est = ActionReactionEstimator::new(EstimatorGains::new(dob, rfob, observer));
+    let est = ActionReactionEstimator::new(EstimatorGains::new(dob, rfob, observer).unwrap());
     (est, list(&case["inputs"]["x_a"]), list(&case["inputs"]["i_a"]))
 }
 
@@ -144,17 +144,11 @@ fn require_stable_refuses_an_unstable_design() {
     let (est, ..) = golden_estimator();
     let good = *est.gains().observer();
     assert!(good.spectral_radius() < 1.0);
-    let z = SMatrix::<f64, 6, 3>::zeros();
-    let unstable = ArsoObserver::<f64, 6>::new(
-        SMatrix::identity() * 1.01,
-        z,
-        z,
-        SMatrix::zeros(),
-        SMatrix::zeros(),
-        SVector::zeros(),
-        Form::Current,
-    )
-    .unwrap();
+    let matrices = ObserverMatrices {
+        phi: SMatrix::identity() * 1.01,
+        ..ObserverMatrices::zeros()
+    };
+    let unstable = ArsoObserver::<f64, 6>::new(&matrices, Form::Current).unwrap();
     match unstable.require_stable() {
         Err(Error::Unstable { spectral_radius }) => assert!((spectral_radius - 1.01).abs() < 1e-9),
         other => panic!("expected Unstable, got {other:?}"),
@@ -231,8 +225,7 @@ proptest! {
     #[test]
     fn spectral_radius_matches_eigenvalues(entries in proptest::collection::vec(-1.0..1.0f64, 16)) {
         let a = Matrix4::from_row_slice(&entries);
-        let z = SMatrix::<f64, 4, 1>::zeros();
-        let obs = LinearObserver::<f64, 4, 1, 1>::new(a, z, z, SMatrix::zeros(), SMatrix::zeros(), z, Form::Predictor).unwrap();
+        let obs = LinearObserver::<f64, 4, 1, 1>::new(&ObserverMatrices { phi: a, ..ObserverMatrices::zeros() }, Form::Predictor).unwrap();
         let exact = a.complex_eigenvalues().iter().map(|e| e.norm()).fold(0.0, f64::max);
         prop_assert!((obs.spectral_radius() - exact).abs() <= 1e-6 * exact.max(1e-3), "{} vs {}", obs.spectral_radius(), exact);
     }

@@ -120,7 +120,8 @@ fn check_estimator_case<T: RealField + Copy + From<f32> + Into<f64>, const NX: u
     let dob = Dob::new(&dob_params(&p["dob"], cast)).unwrap();
     let rfob = Rfob::new(&rfob_params(&p["rfob"], cast)).unwrap();
     let (obs, state) = observer::<T, NX, 3>(&p["observer"], cast);
-    let mut est = ActionReactionEstimator::with_initial(EstimatorGains::new(dob, rfob, obs), state.initial()).unwrap();
+    let mut est =
+        ActionReactionEstimator::with_initial(EstimatorGains::new(dob, rfob, obs).unwrap(), state.initial()).unwrap();
     let (x, i) = (list(&case["inputs"]["x_a"]), list(&case["inputs"]["i_a"]));
     let mut x_hat: Vec<Vec<f64>> = vec![Vec::new(); NX];
     let (mut v, mut d, mut f) = (Vec::new(), Vec::new(), Vec::new());

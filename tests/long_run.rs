@@ -27,7 +27,7 @@ fn build<T: RealField + Copy>(p: &Value, cast: fn(f64) -> T) -> ActionReactionEs
         cast(num(&r["sample_time"])),
     ))
     .unwrap();
-    ActionReactionEstimator::new(EstimatorGains::new(dob, rfob, observer))
+    ActionReactionEstimator::new(EstimatorGains::new(dob, rfob, observer).unwrap())
 }
 
 #[test]

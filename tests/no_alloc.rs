@@ -13,7 +13,7 @@ use std::hint::black_box;
 use std::sync::atomic::{AtomicUsize, Ordering};
 
 use arso::nalgebra::{RealField, SMatrix};
-use arso::{ActionReactionEstimator, ArsoObserver, Bounds, Form, Status};
+use arso::{ActionReactionEstimator, ArsoObserver, Bounds, Form, ObserverMatrices, Status};
 
 #[path = "../benches/common/mod.rs"]
 mod common;
@@ -77,19 +77,10 @@ fn count_allocations<R>(f: impl FnOnce() -> R) -> (R, usize) {
 const STEPS: usize = 100_000;
 
 /// The 8-state full-system design as fixed-size matrices (computed outside the count).
-struct Matrices<T: RealField + Copy> {
-    phi: SMatrix<T, 8, 8>,
-    gamma0: SMatrix<T, 8, 3>,
-    gamma1: SMatrix<T, 8, 3>,
-    c: SMatrix<T, 1, 8>,
-    d: SMatrix<T, 1, 3>,
-    k: SMatrix<T, 8, 1>,
-}
-
-fn matrices<T: RealField + Copy>() -> Matrices<T> {
+fn matrices<T: RealField + Copy>() -> ObserverMatrices<T, 8, 3, 1> {
     let design = common::full_system(3);
     let fixed = |m: &arso::nalgebra::DMatrix<f64>| m.map(|v| arso::nalgebra::convert::<f64, T>(v));
-    Matrices {
+    ObserverMatrices {
         phi: SMatrix::from_iterator(fixed(&design.phi).iter().copied()),
         gamma0: SMatrix::from_iterator(fixed(&design.gamma0).iter().copied()),
         gamma1: SMatrix::from_iterator(fixed(&design.gamma1).iter().copied()),
@@ -108,10 +99,13 @@ fn run<T: RealField + Copy>() {
     let nan: T = arso::nalgebra::convert(f64::NAN);
 
     let (mut est, construction) = count_allocations(|| {
-        let observer =
-            ArsoObserver::<T, 8>::new(m.phi, m.gamma0, m.gamma1, m.c, m.d, m.k, Form::Current).expect("finite design");
+        let observer = ArsoObserver::<T, 8>::new(&m, Form::Current).expect("finite design");
         let bounds = Bounds::new((-limit, limit), (-T::one(), T::one())).expect("valid bounds");
-        ActionReactionEstimator::new(arso::EstimatorGains::new(dob, rfob, observer).with_bounds(bounds))
+        ActionReactionEstimator::new(
+            arso::EstimatorGains::new(dob, rfob, observer)
+                .expect("same sample time")
+                .with_bounds(bounds),
+        )
     });
     assert_eq!(construction, 0, "construction allocated {construction} times");
 

@@ -112,7 +112,8 @@ proptest! {
             Form::Current => phi.try_inverse().unwrap() * predictor_gain,
         };
         let gamma = Matrix2x3::new(0.0, 0.0, 0.5 * TS * TS, 0.0, 0.0, TS);
-        let obs = ArsoObserver::<f64, 2>::new(phi, gamma, Matrix2x3::zeros(), RowVector2::new(1.0, 0.0), SMatrix::zeros(), k, form).unwrap();
+        let matrices = ObserverMatrices { phi, gamma0: gamma, c: RowVector2::new(1.0, 0.0), k, ..ObserverMatrices::zeros() };
+        let obs = ArsoObserver::<f64, 2>::new(&matrices, form).unwrap();
         let mut state = ObserverState::new(Vector2::new(x0, v0));
         let (mut x, mut v) = (0.0, 0.0);
         let mut errors = Vec::new();
@@ -141,8 +142,9 @@ proptest! {
         let c = SMatrix::<f64, 1, 4>::from_fn(|_, _| next());
         let d = SMatrix::<f64, 1, 3>::from_fn(|_, _| next());
         let k = SVector::<f64, 4>::from_fn(|_, _| 0.3 * next());
-        let current = ArsoObserver::new(phi, g0, g1, c, d, k, Form::Current).unwrap();
-        let predictor = ArsoObserver::new(phi, g0, g1, c, d, phi * k, Form::Predictor).unwrap();
+        let matrices = ObserverMatrices { phi, gamma0: g0, gamma1: g1, c, d, k };
+        let current = ArsoObserver::new(&matrices, Form::Current).unwrap();
+        let predictor = ArsoObserver::new(&ObserverMatrices { k: phi * k, ..matrices }, Form::Predictor).unwrap();
         let (mut sc, mut sp) = (ObserverState::default(), ObserverState::default());
         for _ in 0..50 {
             let u = Vector3::new(next(), next(), next());
@@ -164,7 +166,18 @@ fn predictor_form_matches_its_definition_with_first_order_hold() {
     let c = RowVector2::new(1.0, -0.5);
     let d = SMatrix::<f64, 1, 3>::new(0.2, 0.0, 0.1);
     let k = Vector2::new(0.3, -0.1);
-    let obs = ArsoObserver::new(phi, g0, g1, c, d, k, Form::Predictor).unwrap();
+    let obs = ArsoObserver::new(
+        &ObserverMatrices {
+            phi,
+            gamma0: g0,
+            gamma1: g1,
+            c,
+            d,
+            k,
+        },
+        Form::Predictor,
+    )
+    .unwrap();
     let x0 = Vector2::new(0.5, -0.25);
     let mut state = ObserverState::new(x0);
     let inputs: Vec<Vector3<f64>> = (0..20)

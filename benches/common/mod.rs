@@ -35,7 +35,10 @@
 #![allow(dead_code)]
 
 use arso::nalgebra::{self, DMatrix, RealField, SMatrix, SVector};
-use arso::{ActionReactionEstimator, ArsoObserver, Dob, DobOrder, DobParams, EstimatorGains, Form, Rfob, RfobParams};
+use arso::{
+    ActionReactionEstimator, ArsoObserver, Dob, DobOrder, DobParams, EstimatorGains, Form, ObserverMatrices, Rfob,
+    RfobParams,
+};
 
 /// Sample time (s).
 pub const TS: f64 = 1e-3;
@@ -252,16 +255,15 @@ fn fixed<T: RealField + Copy, const R: usize, const C: usize>(m: &DMatrix<f64>) 
 
 /// The design as a fixed-size observer (current form).
 pub fn observer<T: RealField + Copy, const NX: usize>(design: &Design) -> ArsoObserver<T, NX> {
-    ArsoObserver::new(
-        fixed(&design.phi),
-        fixed(&design.gamma0),
-        fixed(&design.gamma1),
-        fixed(&design.c),
-        fixed(&design.d),
-        fixed(&design.k),
-        Form::Current,
-    )
-    .expect("finite design")
+    let matrices = ObserverMatrices {
+        phi: fixed(&design.phi),
+        gamma0: fixed(&design.gamma0),
+        gamma1: fixed(&design.gamma1),
+        c: fixed(&design.c),
+        d: fixed(&design.d),
+        k: fixed(&design.k),
+    };
+    ArsoObserver::new(&matrices, Form::Current).expect("finite design")
 }
 
 /// DOB (second order, 628 rad/s) and RFOB (628 rad/s, the actuator's viscous friction) of the set-up.
@@ -286,7 +288,7 @@ pub fn blocks<T: RealField + Copy>() -> (Dob<T>, Rfob<T>) {
 /// Estimator gains for a design.
 pub fn gains<T: RealField + Copy, const NX: usize>(design: &Design) -> EstimatorGains<T, NX> {
     let (dob, rfob) = blocks();
-    EstimatorGains::new(dob, rfob, observer(design))
+    EstimatorGains::new(dob, rfob, observer(design)).expect("same sample time")
 }
 
 /// A ready estimator for a design.

@@ -17,8 +17,9 @@ fn estimator() -> ActionReactionEstimator<f32, 4> {
     let c = SMatrix::<f32, 1, 4>::from_row_slice(&[-300.0, -0.1, 0.0, 0.0]);
     let d = SMatrix::<f32, 1, 3>::from_row_slice(&[300.0, 0.1, 0.0]);
     let k = SVector::<f32, 4>::from_row_slice(&[-1e-4, -1e-3, 0.0, 0.0]);
-    let observer = ArsoObserver::new(phi, g, g * 0.5, c, d, k, Form::Current).unwrap();
-    ActionReactionEstimator::new(EstimatorGains::new(dob, rfob, observer))
+    let matrices = ObserverMatrices { phi, gamma0: g, gamma1: g * 0.5, c, d, k };
+    let observer = ArsoObserver::new(&matrices, Form::Current).unwrap();
+    ActionReactionEstimator::new(EstimatorGains::new(dob, rfob, observer).unwrap())
 }
 
 fuzz_target!(|data: &[u8]| {

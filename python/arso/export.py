@@ -375,8 +375,10 @@ def to_rust(design_or_matrices: Any, path: str | os.PathLike[str], scalar: Scala
     kind = "ArsoObserver" if cfg.dob is not None else "LinearObserver"
     generics = f"{T}, {p}_NX" if cfg.dob is not None else f"{T}, {p}_NX, 3, 1"
     observer = (f"arso::{kind}::<{generics}>::new(\n"
-                f"        {smat}(&{p}_PHI),\n        {smat}(&{p}_GAMMA0),\n        {smat}(&{p}_GAMMA1),\n"
-                f"        {smat}(&{p}_C),\n        {smat}(&{p}_D),\n        {smat}(&{p}_K),\n        {p}_FORM,\n"
+                f"        &arso::ObserverMatrices {{\n"
+                f"            phi: {smat}(&{p}_PHI),\n            gamma0: {smat}(&{p}_GAMMA0),\n"
+                f"            gamma1: {smat}(&{p}_GAMMA1),\n            c: {smat}(&{p}_C),\n"
+                f"            d: {smat}(&{p}_D),\n            k: {smat}(&{p}_K),\n        }},\n        {p}_FORM,\n"
                 f"    )?")
     if require_stable:
         observer += ".require_stable()?"
@@ -401,7 +403,7 @@ def to_rust(design_or_matrices: Any, path: str | os.PathLike[str], scalar: Scala
             f"    let dob = arso::Dob::new(&{p}_DOB)?;\n"
             f"    let rfob = arso::Rfob::new(&{p}_RFOB)?;\n"
             f"    let observer = {observer};\n"
-            f"    Ok(arso::EstimatorGains::new(dob, rfob, observer))\n}}\n")
+            f"    arso::EstimatorGains::new(dob, rfob, observer)\n}}\n")
         parts.append(
             f"/// A fresh estimator whose observer starts from `{p}_X0`.\n"
             f"pub fn build() -> Result<arso::ActionReactionEstimator<{T}, {p}_NX>, arso::Error> {{\n"

@@ -80,16 +80,15 @@ pub fn observer<T: RealField + Copy, const NX: usize, const NU: usize>(
     cast: fn(f64) -> T,
 ) -> (LinearObserver<T, NX, NU, 1>, ObserverState<T, NX>) {
     let x0 = list(&p["x0"]);
-    let obs = LinearObserver::new(
-        mat(&p["phi"], cast),
-        mat(&p["gamma0"], cast),
-        mat(&p["gamma1"], cast),
-        mat(&p["c"], cast),
-        mat(&p["d"], cast),
-        mat(&p["k"], cast),
-        form(p),
-    )
-    .unwrap();
+    let matrices = ObserverMatrices {
+        phi: mat(&p["phi"], cast),
+        gamma0: mat(&p["gamma0"], cast),
+        gamma1: mat(&p["gamma1"], cast),
+        c: mat(&p["c"], cast),
+        d: mat(&p["d"], cast),
+        k: mat(&p["k"], cast),
+    };
+    let obs = LinearObserver::new(&matrices, form(p)).unwrap();
     (obs, ObserverState::new(nalgebra::SVector::from_fn(|r, _| cast(x0[r]))))
 }
 

@@ -32,8 +32,8 @@ use core::sync::atomic::{compiler_fence, AtomicBool, Ordering};
 
 use arso::nalgebra::SMatrix;
 use arso::{
-    ActionReactionEstimator, ArsoObserver, Bounds, Dob, DobOrder, DobParams, Error, EstimatorGains, Form, Rfob,
-    RfobParams,
+    ActionReactionEstimator, ArsoObserver, Bounds, Dob, DobOrder, DobParams, Error, EstimatorGains, Form,
+    ObserverMatrices, Rfob, RfobParams,
 };
 
 /// Number of observer states of this build (actuator + 3 masses, full system).
@@ -179,8 +179,8 @@ fn error_code(error: Error) -> i32 {
         Error::NotPositive(_) => ARSO_ERR_NOT_POSITIVE,
         Error::Negative(_) => ARSO_ERR_NEGATIVE,
         Error::InvalidBounds(_) => ARSO_ERR_INVALID_BOUNDS,
-        // Not produced by the constructors used here (fixed sizes, no stability check).
-        Error::DimensionMismatch { .. } | Error::Unstable { .. } => ARSO_ERR_INVALID_ARGUMENT,
+        // Unstable is not produced here (no stability check).
+        Error::SampleTimeMismatch { .. } | Error::Unstable { .. } => ARSO_ERR_INVALID_ARGUMENT,
     }
 }
 
@@ -269,8 +269,9 @@ unsafe fn build(
         coulomb_velocity: rfob.coulomb_velocity,
     })
     .map_err(error_code)?;
-    let observer = ArsoObserver::<f32, NX>::new(phi, gamma0, gamma1, c, d, k, form).map_err(error_code)?;
-    let mut gains = EstimatorGains::new(dob, rfob, observer);
+    let matrices = ObserverMatrices { phi, gamma0, gamma1, c, d, k };
+    let observer = ArsoObserver::<f32, NX>::new(&matrices, form).map_err(error_code)?;
+    let mut gains = EstimatorGains::new(dob, rfob, observer).map_err(error_code)?;
     if let Some(b) = bounds {
         let bounds =
             Bounds::new((b.position_min, b.position_max), (b.current_min, b.current_max)).map_err(error_code)?;

@@ -21,7 +21,7 @@ import pytest
 import scipy.linalg
 
 from arso.identify import (chain_parameters, identify, predicted_reaction_force, reaction_force,
-                           with_parameters)
+                           validate_identification, with_parameters)
 from arso.models import MassSpringChain
 
 DT = 1e-3
@@ -32,8 +32,12 @@ SIGNS = (1, -1, 1, -1, 1, -1, 1, -1, 1)
 NOISE = 3e-7  # m RMS
 
 
-def simulate(chain: MassSpringChain, noise: float, seed: int) -> tuple[np.ndarray, np.ndarray]:
-    """Encoder and current of the exact sampled-data experiment (see module notes)."""
+def simulate(chain: MassSpringChain, noise: float, seed: int,
+             current: np.ndarray | None = None) -> tuple[np.ndarray, np.ndarray]:
+    """Encoder and current of the exact sampled-data experiment (see module notes).
+
+    With ``current``, that current is played open loop instead (no position loop).
+    """
     fm = chain.full_model(outputs=("x_a",))
     n = fm.nstates
     big = np.zeros((n + 1, n + 1))
@@ -51,12 +55,13 @@ def simulate(chain: MassSpringChain, noise: float, seed: int) -> tuple[np.ndarra
     w = 2 * np.pi * 5.0
     kp, kd = total * w * w / chain.force_constant, 2 * 0.7 * w * total / chain.force_constant
     s = np.zeros(n)
-    x = np.zeros(N)
-    i = np.zeros(N)
+    steps = N if current is None else current.size
+    x = np.zeros(steps)
+    i = np.zeros(steps)
     x_prev = 0.0
-    for k in range(N):
+    for k in range(steps):
         x[k] = s[0] + noise * rng.standard_normal()
-        i[k] = feedforward[k] - kp * x[k] - kd * (x[k] - x_prev) / DT
+        i[k] = feedforward[k] - kp * x[k] - kd * (x[k] - x_prev) / DT if current is None else current[k]
         x_prev = x[k]
         s = phi @ s + gam * i[k]
     return x, i
@@ -112,20 +117,73 @@ def test_actuator_and_plant_share_one_unidentifiable_scale(clean):
     assert np.max(np.abs(a - b)) <= 1e-9 * np.ptp(a)
     with pytest.raises(ValueError, match="m_a and k_f cannot both be fitted"):
         identify(x, i, DT, TRUE, free=[*PLANT, "m_a", "k_f"])
+    assert "k_f" not in identify(x, i, DT, TRUE, max_nfev=1).names  # the default keeps k_f
 
 
 def test_recovers_parameters_20_percent_off_without_noise(clean):
     x, i = clean
-    res = identify(x, i, DT, start())
+    res = identify(x, i, DT, start({"m_a": 0.8 * TRUE.actuator_mass}))
     assert res.success, res.message
-    assert res.names == PLANT
+    assert res.names == ("m_a", *PLANT)  # the default: m_a and the chain, k_f from the data sheet
     err = res.params / truth(res.names) - 1.0
     assert np.max(np.abs(err)) <= 1e-3, dict(zip(res.names, err))
-    # Every plant parameter is identifiable: full-rank, moderately conditioned Jacobian.
-    assert res.singular_values.shape == (9,)
+    # Every parameter is identifiable: full-rank, moderately conditioned Jacobian.
+    assert res.singular_values.shape == (10,)
     assert res.condition < 1e4
     np.testing.assert_allclose(res.chain.masses, TRUE.masses, rtol=1e-3)
-    assert res.chain.actuator_mass == TRUE.actuator_mass  # not free: untouched
+    assert res.chain.force_constant == TRUE.force_constant  # not free: untouched
+    assert res.validation is None  # no holdout asked for
+
+
+def test_actuator_mass_off_the_data_sheet_does_not_bend_a_spring(noisy):
+    # The trap: with m_a 5 % off the data sheet and m_a held fixed, the fit explains the
+    # wrong actuator inertia with a wrong first spring. The default fits m_a, and lands.
+    x, i = noisy
+    sheet = with_parameters(TRUE, {"m_a": 0.95 * TRUE.actuator_mass})
+    fixed = identify(x, i, DT, sheet, free=PLANT, max_relative_std=None)
+    assert abs(fixed.chain.stiffness[0] / TRUE.stiffness[0] - 1.0) > 0.02  # the trap is real on this record
+    res = identify(x, i, DT, sheet)
+    err = res.params / truth(res.names) - 1.0
+    assert np.max(np.abs(err)) <= 0.01, dict(zip(res.names, err))
+    assert abs(res.chain.stiffness[0] / TRUE.stiffness[0] - 1.0) <= 0.005
+
+
+def test_holdout_fits_the_start_and_validates_on_the_end(noisy):
+    x, i = noisy
+    res = identify(x, i, DT, start({"m_a": 1.2 * TRUE.actuator_mass}), holdout=0.25)
+    err = res.params / truth(res.names) - 1.0
+    assert np.max(np.abs(err)) <= 0.01, dict(zip(res.names, err))
+    v = res.validation
+    assert v is not None and v.start == 7500 and v.measured.shape == v.predicted.shape == (2500,)
+    np.testing.assert_allclose(v.t, np.arange(7500, N) * DT)
+    # Held out, the identified chain predicts the force to the noise floor of the fit...
+    assert v.error_rms < 1.5 * res.residual_rms
+    assert v.error_percent == pytest.approx(100.0 * v.error_rms / np.sqrt(np.mean(v.measured**2)))
+    assert v.error_max == pytest.approx(np.max(np.abs(v.error)))
+    # ... and a chain 10 % off in one spring does visibly worse on the same window.
+    wrong = validate_identification(with_parameters(res.chain, {"k1": 1.1 * res.chain.stiffness[1]}), x, i, DT,
+                                    start=7500, mass=TRUE.actuator_mass)
+    assert wrong.error_rms > 3.0 * v.error_rms
+
+
+def test_refuses_records_that_do_not_excite_the_modes(clean):
+    x, i = clean
+    init = start()
+    with pytest.raises(ValueError, match="does not excite the set-up .the current i_a is zero"):
+        identify(np.zeros(N), np.zeros(N), DT, init)
+    with pytest.raises(ValueError, match="encoder x_a never moves"):
+        identify(np.full(N, 1e-3), i, DT, init)
+    # A slow, small current sweep (0.1 A, 0.2-2 Hz, below the first mode) leaves the dampers
+    # poorly determined under encoder noise: refused, with no infinite standard deviation.
+    t = np.arange(2000) * DT
+    slow = 0.1 * np.sin(2 * np.pi * (0.2 * t + 0.45 * t**2))
+    xs, _ = simulate(TRUE, NOISE, 1, current=slow)
+    with pytest.raises(ValueError, match="record a longer or larger excitation"):
+        identify(xs, slow, DT, init)
+    # Motion at the encoder's noise floor (a thousandth of the current): refused.
+    xq, iq = simulate(TRUE, NOISE, 1, current=1e-3 * i[:2000])
+    with pytest.raises(ValueError, match="record a longer or larger excitation"):
+        identify(xq, iq, DT, init)
 
 
 @pytest.mark.parametrize(
@@ -182,9 +240,55 @@ def test_argument_errors(clean):
         identify(x, i, DT, zero_damper, free=["c1"])
     with pytest.raises(ValueError, match="source must be 'dob' or 'actuator'"):
         reaction_force(x, i, DT, 0.059, 6.43, source="encoder")  # type: ignore[arg-type]
-    with pytest.raises(ValueError, match="skip must leave"):
+    with pytest.raises(ValueError, match="skip and holdout must leave"):
         identify(x, i, DT, TRUE, skip=N)
+    with pytest.raises(ValueError, match="holdout must be a fraction of the record in"):
+        identify(x, i, DT, TRUE, holdout=1.0)
+    with pytest.raises(ValueError, match="start must be a sample index"):
+        validate_identification(TRUE, x, i, DT, start=N)
     with pytest.raises(ValueError, match="prediction_gain must be finite and positive"):
         identify(x, i, DT, TRUE, prediction_gain=-1.0)
     with pytest.raises(TypeError, match="initial must be a MassSpringChain"):
         identify(x, i, DT, (0.059, 6.43))  # type: ignore[arg-type]
+
+
+def rig_log(chain: MassSpringChain, duration: float, encoder: float) -> tuple[np.ndarray, np.ndarray]:
+    """A 0.5-60 Hz, 2 mm position chirp played by the rig's own PD loop, integrated by solve_ivp.
+
+    Independent of arso's discretisation (adaptive Runge-Kutta on the continuous plant, the
+    current held over each sample); the encoder is quantised to ``encoder`` m.
+    """
+    from scipy.integrate import solve_ivp
+
+    fm = chain.full_model(outputs=("x_a",))
+    a, b = fm.A, fm.B[:, 0]
+    n = int(round(duration / DT))
+    t = np.arange(n) * DT
+    taper = 0.5 - 0.5 * np.cos(np.pi * np.clip(np.minimum(t, duration - t) / (0.05 * duration), 0.0, 1.0))
+    ref = 2e-3 * np.sin(2 * np.pi * (0.5 * t + (60.0 - 0.5) * t**2 / (2 * duration))) * taper
+    ref_rate = np.gradient(ref, DT)
+    total = chain.actuator_mass + sum(chain.masses)
+    w = 2 * np.pi * 15.0
+    kp, kd = total * w * w / chain.force_constant, 2 * 0.7 * w * total / chain.force_constant
+    s = np.zeros(a.shape[0])
+    x, i = np.zeros(n), np.zeros(n)
+    for k in range(n):
+        x[k] = encoder * np.round(s[0] / encoder)
+        rate = (x[k] - x[k - 1]) / DT if k else 0.0
+        i[k] = kp * (ref[k] - x[k]) + kd * (ref_rate[k] - rate)
+        s = solve_ivp(lambda _t, y, u=i[k]: a @ y + b * u, (0.0, DT), s, method="DOP853", rtol=1e-10,
+                      atol=1e-14).y[:, -1]
+    return x, i
+
+
+def test_four_mass_rig_from_a_3_s_chirp_every_parameter_20_percent_off():
+    rig = MassSpringChain(0.059, 6.43, [0.019] * 4, [300.0, 250.0, 350.0, 280.0], [0.10, 0.08, 0.15, 0.12])
+    x, i = rig_log(rig, 3.0, 1e-6)
+    p = chain_parameters(rig)
+    names = ["m_a"] + [f"m{j + 1}" for j in range(4)] + [f"k{j}" for j in range(4)] + [f"c{j}" for j in range(4)]
+    sheet = with_parameters(rig, {n: p[n] * (1.0 + 0.2 * (-1) ** j) for j, n in enumerate(names)})
+    res = identify(x, i, DT, sheet)
+    assert res.names == tuple(names)
+    err = {n: v / p[n] - 1.0 for n, v in res.as_dict().items()}
+    assert max(abs(e) for n, e in err.items() if n[0] in "mk") <= 0.01, err  # masses and springs
+    assert max(abs(e) for n, e in err.items() if n[0] == "c") <= 0.05, err

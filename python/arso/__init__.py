@@ -112,10 +112,12 @@ from arso.paper import (
 )
 from arso.identify import (
     IdentificationResult,
+    IdentificationValidation,
     chain_parameters,
     identify,
     predicted_reaction_force,
     reaction_force,
+    validate_identification,
     with_parameters,
 )
 from arso.robustness import (
@@ -218,10 +220,12 @@ __all__ = [
     "Replica",
     "replicate",
     "IdentificationResult",
+    "IdentificationValidation",
     "chain_parameters",
     "identify",
     "predicted_reaction_force",
     "reaction_force",
+    "validate_identification",
     "with_parameters",
     "AugmentedSystem",
     "RobustnessResult",

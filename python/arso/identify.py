@@ -1,84 +1,13 @@
 """Identification of the chain's physical parameters from an actuator-side experiment.
 
-Only the actuator is instrumented: the encoder position ``x_a[k]`` and the commanded current
-``i_a[k]`` (held over each sample) are recorded, at sample time ``Ts``, while a rich
-excitation (multi-sine, chirp) moves the set-up, usually under the actuator's own position
-loop. The fit is a least-squares match of the **reaction force**:
-
-* the "measured" reaction force comes from the data through a known linear filter, either
-  the runtime's DOB + RFOB (``source="dob"``, what the firmware computes) or the actuator
-  model ``f = k_f i - m x_a''`` with filtered derivatives (``source="actuator"``);
-* the model's reaction force comes from the plant side ``(A_p, B_p, C_f, D_f)`` of the
-  candidate chain driven by the *measured* actuator motion (inputs ``[x_a, v_a]``).
-
-Comparing like with like
-------------------------
-Both sides must be the same functional of the continuous reaction force. The filters act on
-encoder *samples*, and the samples see the force only through the actuator's double
-integrator, so the model force is taken through exactly that path: with ``P(t)`` the double
-integral of the model force,
-
-    x_model[k] = x_a[0] + (k_f/m_a) II[k] - P(t_k)/m_a,
-
-where ``II`` is the exact double integral of the held current, is the encoder trace the
-candidate set-up would have produced, and the model's force signal is the same filter
-applied to ``(x_model, i_a)``. The residual is ``filter(x_a, i_a) - filter(x_model, i_a)``,
-a force in N; at the true parameters it is zero up to the interpolation below (and the
-noise), whatever the filter's lag, and also when the filter's nominal actuator parameters
-are not the true ones (the same filter is applied to both). For ``source="actuator"`` the
-filter is ``LPF^2[k_f (i[k-2]+i[k-1])/2 - m (x[k] - 2x[k-1] + x[k-2])/Ts^2]``; the bracket is
-exactly the reaction force averaged with a triangular kernel over ``[t_{k-2}, t_k]`` (the
-held current makes the current term exact), so again nothing is approximated.
-
-The plant is driven between samples by the local cubic through ``x_a[k-1..k+2]`` (and its
-derivative as ``v_a``), discretised exactly with one matrix exponential. That interpolation
-is the only approximation: its error is ``O(Ts^4 x_a'''')``, far below encoder resolution at
-1 kHz for plant modes below ~100 Hz. (A zero-order hold of ``[x_a, v_a]`` would be off by
-about 1 % of the force, the design notes' "Input hold".)
-
-Two stages
-----------
-The output-error cost above has local minima: the plant modes are lightly damped, and a
-model resonance more than a few damping ratios away from the true one (20 % off in a
-stiffness is ~10 % in frequency, for damping ratios of ~2 %) does not "see" it. So the fit
-starts with a **prediction-error** stage: a steady-state Kalman predictor of the plant-side
-state, corrected every sample by the exact tri-kernel force
-``k_f (i[k-1]+i[k])/2 - m_a (x[k+1] - 2x[k] + x[k-1])/Ts^2`` (the reaction force averaged
-over ``[t_{k-1}, t_{k+1}]``, no approximation), is fitted to its one-step prediction errors.
-The predictor forgets within its own time constants, so a wrong resonance costs little
-phase and the basin of attraction is wide. Its estimate is biased by noise (the noise model
-is not the true one), so the second stage, the output-error fit above, starts from it;
-that stage gives the reported estimate and its standard deviations.
-
-Assumptions: the record starts at rest (the plant in static equilibrium with ``x_a[0]``, no
-current before ``t_0``); otherwise pass ``skip`` to drop a few plant time constants.
-
-What is identifiable
---------------------
-With force and motion measured at the actuator only, the data determine the dynamic
-stiffness ``Z(s)`` of the chain seen by the actuator (``f_reac = Z(s) x_a``) and the actuator
-ratios ``k_f/m_a``. ``Z(s)`` of a chain (springs with parallel dampers between lumped
-masses, free or grounded end) is a ladder network; for the undamped ladder its
-continued-fraction (Cauer) expansion is unique, and with dampers the tests find the
-Jacobian of the fit full rank (condition number ~4e2 for three masses), so every mass,
-stiffness and damping is identifiable *once the force scale is fixed*. The scale comes from the actuator: scaling ``m_a, k_f`` and every plant parameter by
-the same factor leaves the recorded ``x_a`` for the recorded ``i_a`` unchanged, so ``m_a``
-and ``k_f`` cannot both be fitted together with the plant -- fix one (usually ``k_f``, from
-the data sheet or a static test). Fitting one of them is fine. Parameters that barely move
-the reaction force (a far, stiff spring; a tiny damper) are identifiable in principle but
-poorly conditioned: the result reports the Jacobian's singular values, the standard
-deviations and the correlation matrix to show it.
-
-The standard deviations are the usual ``sqrt(diag((J^T J)^-1) sigma^2)`` with
-``sigma^2 = SSR / (n - p)``; they assume white residuals, which these are not. Encoder noise
-reaches the residual through the (double-differentiating) force filters, so it is
-high-pass, while the parameters are carried by the plant modes at lower frequencies; the
-white-noise formula then *overstates* the spread: on the tests' set-up (0.3 µm encoder
-noise, 12 noise realisations) the empirical standard deviation was 0.2 to 0.3 times the
-reported one, for every parameter. Low-frequency disturbances (unmodelled friction) would
-make them optimistic instead. The same mismatch makes the unweighted force residual
-statistically inefficient for encoder noise; a prefilter weighting the plant band would
-tighten the estimates.
+From the encoder position ``x_a[k]`` and the commanded current ``i_a[k]`` (held over each
+sample) of a rich excitation, :func:`identify` fits the actuator mass and the chain's masses,
+springs and dampers (the force constant stays at its data-sheet value) by matching the
+reaction force the data show through a known filter (the runtime's DOB + RFOB, or the
+actuator model) with the candidate chain's, seen through the same filter. It refuses
+records that do not determine the parameters, and :func:`validate_identification` checks
+a fit on held-out data. The method, why it compares like with like, what is identifiable
+and how far the standard deviations can be trusted: ``docs/identification.md``.
 """
 
 from __future__ import annotations
@@ -97,12 +26,16 @@ from numpy.typing import ArrayLike, NDArray
 from .models import MassSpringChain
 
 __all__ = [
+    "MAX_RELATIVE_STD",
+    "PARAMETER_RANGE",
     "IdentificationResult",
+    "IdentificationValidation",
     "chain_parameters",
     "with_parameters",
     "reaction_force",
     "predicted_reaction_force",
     "identify",
+    "validate_identification",
 ]
 
 FloatArray = NDArray[np.float64]
@@ -526,8 +459,9 @@ def _prediction_error_parts(chain: MassSpringChain, x: FloatArray, i: FloatArray
     drive[:, n] = b * d
     drive[:, n + 1] = b * b * d
     innov = np.column_stack([y_i, y_x, -b * b * d])
-    w = np.stack([np.outer(innov[:, 0], K), np.outer(innov[:, 1], K), drive + np.outer(innov[:, 2], K)], axis=2)
-    w = np.einsum("kjc,mj->kmc", w, Vi)
+    # Modal right-hand sides, shape (N, na, 3): matmul per column (einsum was the hot spot).
+    w = np.stack([np.outer(innov[:, 0], K) @ Vi.T, np.outer(innov[:, 1], K) @ Vi.T,
+                  (drive + np.outer(innov[:, 2], K)) @ Vi.T], axis=2)
     s0 = np.zeros(na)
     s0[:n] = z1[:n] * x[0]
     z0 = Vi @ s0
@@ -535,14 +469,54 @@ def _prediction_error_parts(chain: MassSpringChain, x: FloatArray, i: FloatArray
     for j in range(na):
         zi = np.array([[0.0, 0.0, z0[j]]], dtype=np.complex128)
         zhat[:, j, :] = scipy.signal.lfilter([0.0, 1.0], [1.0, -lam[j]], w[:, j, :], axis=0, zi=zi)[0]
-    shat = np.einsum("kmc,jm->kjc", zhat, V).real
-    e = innov - np.einsum("kjc,j->kc", shat, Ca)
+    # Output Ca s = (Ca V) z, summed over the modes.
+    e = innov - np.real(np.tensordot(zhat, Ca @ V, axes=([1], [0])))
     e = e[skip:]
     return (np.ascontiguousarray(e[:, 0]), np.ascontiguousarray(e[:, 1]), np.ascontiguousarray(e[:, 2]))
 
 
 # ---------------------------------------------------------------------------------------
 # the fit
+
+
+@dataclass(frozen=True, eq=False)
+class IdentificationValidation:
+    """Prediction of the reaction force on a window of a record, by an identified chain.
+
+    Returned by :func:`validate_identification`, and by :func:`identify` (as
+    ``IdentificationResult.validation``) for the held-out part of the record.
+
+    Parameters
+    ----------
+    t : ndarray, shape (m,)
+        Sample instants of the window, s from the start of the record.
+    measured : ndarray, shape (m,)
+        Reaction force seen in the data through the filter (:func:`reaction_force`), N.
+    predicted : ndarray, shape (m,)
+        The chain's reaction force through the same filter
+        (:func:`predicted_reaction_force`), N.
+    start : int
+        First sample of the window in the record.
+    error_rms : float
+        RMS of ``measured - predicted``, N.
+    error_max : float
+        Largest ``|measured - predicted|``, N.
+    error_percent : float
+        ``error_rms`` in % of the RMS of ``measured``.
+    """
+
+    t: FloatArray
+    measured: FloatArray
+    predicted: FloatArray
+    start: int
+    error_rms: float
+    error_max: float
+    error_percent: float
+
+    @property
+    def error(self) -> FloatArray:
+        """``measured - predicted`` in N, the residual to plot."""
+        return np.asarray(self.measured - self.predicted, dtype=np.float64)
 
 
 @dataclass(frozen=True, eq=False)
@@ -558,26 +532,28 @@ class IdentificationResult:
     params : ndarray, shape (p,)
         Estimated values, SI units.
     std : ndarray, shape (p,)
-        Standard deviations (first order: ``value * std(log value)``), ``inf`` for a
-        direction the data do not determine.
+        Standard deviations (first order: ``value * std(log value)``), finite:
+        :func:`identify` refuses a record that leaves a parameter undetermined.
     correlation : ndarray, shape (p, p)
         Correlation matrix of the estimates.
     residual_rms : float
-        RMS of the force residual at the solution, N.
+        RMS of the force residual at the solution on the fitted samples, N.
     success : bool
         Whether the optimiser reported convergence.
     message : str
-        The optimiser's message (and a note when the Jacobian is rank deficient).
+        The optimisers' messages.
     nfev : int
-        Number of residual evaluations.
+        Number of residual evaluations of the output-error stage.
     singular_values : ndarray, shape (p,)
         Singular values of the Jacobian of the residual with respect to the log-parameters
         (N per unit relative change), descending: their spread is the conditioning of the
-        fit; a zero means an unidentifiable combination.
+        fit.
     source : str
         Force filter used, ``"dob"`` or ``"actuator"``.
     initial : ndarray, shape (p,)
         Starting values.
+    validation : IdentificationValidation or None
+        Prediction on the held-out end of the record (``holdout``), else None.
     """
 
     chain: MassSpringChain
@@ -592,6 +568,7 @@ class IdentificationResult:
     singular_values: FloatArray
     source: str
     initial: FloatArray
+    validation: IdentificationValidation | None = None
 
     @property
     def relative_std(self) -> FloatArray:
@@ -600,7 +577,7 @@ class IdentificationResult:
 
     @property
     def condition(self) -> float:
-        """Condition number of the log-parameter Jacobian (``inf`` if rank deficient)."""
+        """Condition number of the log-parameter Jacobian."""
         s = self.singular_values
         return float(s[0] / s[-1]) if s[-1] > 0.0 else math.inf
 
@@ -615,9 +592,28 @@ class IdentificationResult:
         return {n: float(v) for n, v in zip(self.names, self.params)}
 
 
+#: Largest relative standard deviation of a fitted parameter :func:`identify` accepts by default.
+MAX_RELATIVE_STD = 0.25
+
+#: A fitted parameter stays within this factor of its starting value; one that ends on that bound
+#: is not determined by the record (:func:`identify` refuses it).
+PARAMETER_RANGE = 100.0
+
+_ACTUATOR = ("m_a", "k_f")
+
+
+def _log_bounds(theta0: FloatArray) -> tuple[FloatArray, FloatArray]:
+    # Bounds keep an undetermined parameter from running away to a value whose model cannot
+    # be discretised (overflow in expm); they are far from any plausible data-sheet error.
+    span = math.log(PARAMETER_RANGE)
+    return theta0 - span, theta0 + span
+
+
 def _default_free(chain: MassSpringChain) -> tuple[str, ...]:
+    """``m_a``, every plant mass, and every non-zero spring and damper (``k_f`` stays: docs/design.md, "Identifiability")."""
     n = chain.nmasses
-    names = [f"m{j + 1}" for j in range(n)] + [f"k{j}" for j in range(n) if chain.stiffness[j] > 0.0]
+    names = ["m_a"] + [f"m{j + 1}" for j in range(n)]
+    names += [f"k{j}" for j in range(n) if chain.stiffness[j] > 0.0]
     names += [f"c{j}" for j in range(n) if chain.damping[j] > 0.0]
     if chain.ground_stiffness > 0.0:
         names.append("k_g")
@@ -626,11 +622,26 @@ def _default_free(chain: MassSpringChain) -> tuple[str, ...]:
     return tuple(names)
 
 
+def _check_excited(x: FloatArray, i: FloatArray) -> None:
+    if not np.any(i) or np.ptp(x) == 0.0:
+        what = "the current i_a is zero throughout" if not np.any(i) else "the encoder x_a never moves"
+        raise ValueError(f"x_a, i_a: the record does not excite the set-up ({what}); record an excitation "
+                         "that moves the actuator through the chain's resonances (for example a chirp, "
+                         "as `arso excite` writes)")
+
+
+def _fraction(value: float, name: str) -> float:
+    v = float(value)
+    if not (math.isfinite(v) and 0.0 <= v < 1.0):
+        raise ValueError(f"{name} must be a fraction of the record in [0, 1), got {value!r}")
+    return v
+
+
 def _prediction_stage(initial: MassSpringChain, names: tuple[str, ...], x: FloatArray, i: FloatArray, dt: float,
                       gain: float, bandwidth: float, skip: int, max_nfev: int | None) -> tuple[FloatArray, str]:
     """Prediction-error fit of the plant parameters, the actuator parameter (if free) eliminated linearly."""
-    actuator = [n for n in names if n in ("m_a", "k_f")]
-    plant = tuple(n for n in names if n not in ("m_a", "k_f"))
+    actuator = [n for n in names if n in _ACTUATOR]
+    plant = tuple(n for n in names if n not in _ACTUATOR)
     values0 = chain_parameters(initial)
 
     def solve(theta: FloatArray) -> tuple[FloatArray, float, float]:
@@ -651,27 +662,110 @@ def _prediction_stage(initial: MassSpringChain, names: tuple[str, ...], x: Float
 
     theta0 = np.log(np.array([values0[n] for n in plant]))
     res = scipy.optimize.least_squares(lambda th: solve(th)[0], theta0, xtol=1e-8, x_scale=1.0, method="trf",
-                                       max_nfev=None if max_nfev is None else int(max_nfev))
+                                       bounds=_log_bounds(theta0), max_nfev=None if max_nfev is None else int(max_nfev))
     _, m, kf = solve(np.asarray(res.x, dtype=np.float64))
     found = {**dict(zip(plant, np.exp(res.x))), "m_a": m, "k_f": kf}
     start = np.log(np.array([found[n] for n in names]))
     return start, f"prediction-error stage: {res.message} ({res.nfev} evaluations); output-error stage: "
 
 
+def validate_identification(chain: MassSpringChain, x_a: ArrayLike, i_a: ArrayLike, dt: float, *, start: int = 0,
+                            source: Source = "dob", mass: float | None = None, force_constant: float | None = None,
+                            bandwidth: float = 628.0, rfob_bandwidth: float = 628.0,
+                            order: Literal[2, 3] = 2) -> IdentificationValidation:
+    """How well a chain predicts the reaction force of a record, from sample ``start`` on.
+
+    The model is driven by the whole record (it starts at rest at sample 0, as in
+    :func:`identify`), and its reaction force is compared with the data's through the same
+    filter (:func:`predicted_reaction_force`, :func:`reaction_force`) on samples
+    ``start ..`` only. Use it on data the chain was not fitted to: the end of the record
+    that ``identify(..., holdout=...)`` left out, or another experiment.
+
+    Parameters
+    ----------
+    chain : MassSpringChain
+        Identified set-up.
+    x_a : array_like, shape (n,)
+        Encoder position in m, ``x_a[k]`` read at ``t_k``.
+    i_a : array_like, shape (n,)
+        Current in A commanded at ``t_k`` and held until ``t_{k+1}``.
+    dt : float
+        Sample time in s.
+    start : int, optional
+        First sample of the compared window. Default 0 (the whole record).
+    source : {"dob", "actuator"}, optional
+        Force filter (see :func:`reaction_force`). Default ``"dob"``.
+    mass : float, optional
+        Actuator mass the filter assumes, kg (default ``chain.actuator_mass``).
+    force_constant : float, optional
+        Force constant the filter assumes, N/A (default ``chain.force_constant``).
+    bandwidth : float, optional
+        DOB / low-pass bandwidth in rad/s. Default 628.
+    rfob_bandwidth : float, optional
+        RFOB bandwidth in rad/s (``"dob"``). Default 628.
+    order : {2, 3}, optional
+        DOB order (``"dob"``). Default 2.
+
+    Returns
+    -------
+    IdentificationValidation
+        Measured and predicted force on the window, the error in N and in % of the
+        measured force's RMS.
+
+    Raises
+    ------
+    TypeError
+        If ``chain`` is not a :class:`~arso.models.MassSpringChain`.
+    ValueError
+        If the signals are invalid or ``start`` leaves fewer than 2 samples.
+
+    Examples
+    --------
+    >>> from arso.models import MassSpringChain
+    >>> from arso.simulate import Scenario, chirp, simulate_plant
+    >>> chain = MassSpringChain(0.059, 6.43, [0.019] * 2, [300.0, 250.0], [0.1, 0.08])
+    >>> rec = simulate_plant(chain, Scenario(reference=chirp(0.002, 0.5, 60.0, 1.0), duration=1.0))
+    >>> v = validate_identification(chain, rec.x_encoder, rec.i_command, 1e-3, start=750)
+    >>> v.measured.shape, bool(v.error_rms < 0.01)  # N: encoder quantisation, nothing else
+    ((250,), True)
+    """
+    if not isinstance(chain, MassSpringChain):
+        raise TypeError(f"chain must be a MassSpringChain, got {type(chain).__name__}")
+    x, i = _signals(x_a, i_a)
+    dt = _positive(dt, "dt")
+    start = int(start)
+    if not 0 <= start <= x.size - 2:
+        raise ValueError(f"start must be a sample index leaving at least 2 samples of {x.size}, got {start}")
+    f_mass = chain.actuator_mass if mass is None else _positive(mass, "mass")
+    f_kf = chain.force_constant if force_constant is None else _positive(force_constant, "force_constant")
+    measured = reaction_force(x, i, dt, f_mass, f_kf, source=source, bandwidth=bandwidth,
+                              rfob_bandwidth=rfob_bandwidth, order=order)[start:]
+    predicted = predicted_reaction_force(chain, x, i, dt, mass=f_mass, force_constant=f_kf, source=source,
+                                         bandwidth=bandwidth, rfob_bandwidth=rfob_bandwidth, order=order)[start:]
+    err = measured - predicted
+    rms = float(np.sqrt(np.mean(err * err)))
+    scale = float(np.sqrt(np.mean(measured * measured)))
+    return IdentificationValidation(
+        t=np.arange(start, x.size, dtype=np.float64) * dt, measured=measured, predicted=predicted, start=start, error_rms=rms,
+        error_max=float(np.max(np.abs(err))), error_percent=100.0 * rms / scale if scale > 0.0 else math.inf,
+    )
+
+
 def identify(x_a: ArrayLike, i_a: ArrayLike, dt: float, initial: MassSpringChain, *,
              free: Sequence[str] | None = None, source: Source = "dob", mass: float | None = None,
              force_constant: float | None = None, bandwidth: float = 628.0, rfob_bandwidth: float = 628.0,
-             order: Literal[2, 3] = 2, skip: int = 0, prediction_gain: float | None = 1.0, xtol: float = 1e-10,
-             max_nfev: int | None = None, **least_squares_options: Any) -> IdentificationResult:
+             order: Literal[2, 3] = 2, skip: int = 0, holdout: float = 0.0,
+             max_relative_std: float | None = MAX_RELATIVE_STD, prediction_gain: float | None = 1.0,
+             xtol: float = 1e-10, max_nfev: int | None = None, **least_squares_options: Any) -> IdentificationResult:
     """Fit the chain's physical parameters to an actuator-side experiment.
 
     Minimises ``sum_k (f_data[k] - f_model[k; theta])^2`` over ``theta = log(parameters)``
     with :func:`scipy.optimize.least_squares`, where ``f_data`` is
     :func:`reaction_force` of the record and ``f_model`` is
-    :func:`predicted_reaction_force` of the candidate chain (same filter; see the module
-    notes for why this compares like with like, and for what is identifiable). The
-    optimiser starts from the result of a prediction-error stage (module notes, "Two
-    stages") unless ``prediction_gain`` is None.
+    :func:`predicted_reaction_force` of the candidate chain (same filter). The optimiser
+    starts from the result of a prediction-error stage unless ``prediction_gain`` is None.
+    The method, what is identifiable and how far to trust the standard deviations are in
+    ``docs/identification.md``.
 
     Parameters
     ----------
@@ -682,11 +776,14 @@ def identify(x_a: ArrayLike, i_a: ArrayLike, dt: float, initial: MassSpringChain
     dt : float
         Sample time ``Ts`` in s.
     initial : MassSpringChain
-        Starting point; its parameters not in ``free`` are held fixed.
+        Starting point (the data sheet); its parameters not in ``free`` are held fixed.
     free : sequence of str, optional
-        Names of the parameters to estimate (see :func:`chain_parameters`). Default: every
-        plant mass, and every stiffness and damping that is non-zero in ``initial`` (a zero
-        cannot be log-parameterised). ``"m_a"`` or ``"k_f"`` may be added, not both.
+        Names of the parameters to estimate (see :func:`chain_parameters`). Default: the
+        actuator mass ``m_a``, every plant mass, and every stiffness and damping that is
+        non-zero in ``initial`` (a zero cannot be log-parameterised). ``k_f`` stays at
+        its data-sheet value: from actuator-side data, ``k_f`` and a common scale of every
+        mass, spring and damper cannot be told apart (``docs/design.md``,
+        "Identifiability"), so ``m_a`` and ``k_f`` are never fitted together.
     source : {"dob", "actuator"}, optional
         Force filter (see :func:`reaction_force`). Default ``"dob"``.
     mass : float, optional
@@ -703,6 +800,15 @@ def identify(x_a: ArrayLike, i_a: ArrayLike, dt: float, initial: MassSpringChain
     skip : int, optional
         Number of initial samples left out of the residual (start-up transients when the
         record does not start at rest). Default 0.
+    holdout : float, optional
+        Fraction of the record, at its end, left out of the fit and used to validate it
+        (:func:`validate_identification`; the result's ``validation``). Default 0 (fit on
+        everything, no validation); the ``arso identify`` command uses 0.25.
+    max_relative_std : float or None, optional
+        Refuse the fit (``ValueError``) when a parameter's standard deviation exceeds this
+        fraction of its value, or the Jacobian is rank deficient: the record did not excite
+        the modes enough to determine it. Default :data:`MAX_RELATIVE_STD` (0.25). ``None``
+        refuses only a rank-deficient Jacobian.
     prediction_gain : float or None, optional
         Process-force to measurement-noise ratio (N/N) of the Kalman predictor of the
         prediction-error stage; larger forgets faster (wider basin, noisier). Results are
@@ -720,22 +826,40 @@ def identify(x_a: ArrayLike, i_a: ArrayLike, dt: float, initial: MassSpringChain
     -------
     IdentificationResult
         Estimated chain, values, standard deviations, correlations, residual RMS, success
-        flag and message.
+        flag, message and, with ``holdout``, the validation on the held-out samples.
 
     Raises
     ------
     TypeError
         If ``initial`` is not a :class:`~arso.models.MassSpringChain`.
     ValueError
-        If the signals are invalid, ``free`` names an unknown parameter, a zero-valued one,
-        or both ``m_a`` and ``k_f``, ``skip`` leaves fewer residuals than parameters, or
-        ``source`` is unknown.
+        If the signals are invalid or do not excite the set-up (constant encoder, zero
+        current, or a fitted parameter left undetermined: see ``max_relative_std``),
+        ``free`` names an unknown parameter, a zero-valued one, or both ``m_a`` and
+        ``k_f``, ``skip`` or ``holdout`` leaves too few samples, or ``source`` is unknown.
+
+    Examples
+    --------
+    >>> from arso.identify import identify, with_parameters
+    >>> from arso.models import MassSpringChain
+    >>> from arso.simulate import Scenario, chirp, simulate_plant
+    >>> true = MassSpringChain(0.059, 6.43, [0.019] * 2, [300.0, 250.0], [0.1, 0.08])
+    >>> rec = simulate_plant(true, Scenario(reference=chirp(0.002, 0.5, 60.0, 2.0), duration=2.0))
+    >>> sheet = with_parameters(true, {"m_a": 0.055, "k0": 250.0, "k1": 300.0})
+    >>> res = identify(rec.x_encoder, rec.i_command, 1e-3, sheet, holdout=0.25)
+    >>> res.names
+    ('m_a', 'm1', 'm2', 'k0', 'k1', 'c0', 'c1')
+    >>> [round(k) for k in res.chain.stiffness]
+    [300, 250]
+    >>> bool(res.validation.error_rms < 1.5 * res.residual_rms)  # held out: at the fit's noise floor
+    True
     """
     if not isinstance(initial, MassSpringChain):
         raise TypeError(f"initial must be a MassSpringChain, got {type(initial).__name__}")
     x, i = _signals(x_a, i_a)
     dt = _positive(dt, "dt")
     _check_source(source)
+    _check_excited(x, i)
     values0 = chain_parameters(initial)
     names = _default_free(initial) if free is None else tuple(str(n) for n in free)
     if len(names) == 0:
@@ -750,9 +874,18 @@ def identify(x_a: ArrayLike, i_a: ArrayLike, dt: float, initial: MassSpringChain
     if "m_a" in names and "k_f" in names:
         raise ValueError("free: m_a and k_f cannot both be fitted: scaling them and every plant parameter by one "
                          "factor leaves x_a(i_a) unchanged; fix one of them")
+    if max_relative_std is not None:
+        max_relative_std = _positive(max_relative_std, "max_relative_std")
+    n_fit = x.size - int(round(_fraction(holdout, "holdout") * x.size))
     skip = int(skip)
-    if skip < 0 or x.size - skip < 2 * len(names):
-        raise ValueError(f"skip must leave at least {2 * len(names)} samples, got skip={skip} of {x.size}")
+    if skip < 0 or n_fit - skip < 2 * len(names):
+        raise ValueError(f"skip and holdout must leave at least {2 * len(names)} samples to fit, got skip={skip}, "
+                         f"holdout={holdout} of {x.size} samples")
+    if n_fit < x.size and x.size - n_fit < 2:
+        raise ValueError(f"holdout must leave at least 2 samples to validate on, got {holdout} of {x.size} samples")
+    x_all, i_all = x, i
+    x, i = x[:n_fit], i[:n_fit]
+    _check_excited(x, i)
     f_mass = initial.actuator_mass if mass is None else _positive(mass, "mass")
     f_kf = initial.force_constant if force_constant is None else _positive(force_constant, "force_constant")
     data = reaction_force(x, i, dt, f_mass, f_kf, source=source, bandwidth=bandwidth,
@@ -760,7 +893,7 @@ def identify(x_a: ArrayLike, i_a: ArrayLike, dt: float, initial: MassSpringChain
     theta0 = np.log(np.array([values0[n] for n in names]))
     start = theta0
     stage_note = ""
-    if prediction_gain is not None and any(n not in ("m_a", "k_f") for n in names):
+    if prediction_gain is not None and any(n not in _ACTUATOR for n in names):
         gain = _positive(prediction_gain, "prediction_gain")
         start, stage_note = _prediction_stage(initial, names, x, i, dt, gain, bandwidth, max(skip, 1), max_nfev)
 
@@ -770,7 +903,9 @@ def identify(x_a: ArrayLike, i_a: ArrayLike, dt: float, initial: MassSpringChain
                                         bandwidth=bandwidth, rfob_bandwidth=rfob_bandwidth, order=order)
         return np.asarray(data - pred[skip:], dtype=np.float64)
 
-    opts: dict[str, Any] = {"xtol": xtol, "x_scale": 1.0, "method": "trf"}
+    lower, upper = _log_bounds(theta0)
+    start = np.clip(start, lower, upper)
+    opts: dict[str, Any] = {"xtol": xtol, "x_scale": 1.0, "method": "trf", "bounds": (lower, upper)}
     if max_nfev is not None:
         opts["max_nfev"] = int(max_nfev)
     opts.update(least_squares_options)
@@ -780,24 +915,36 @@ def identify(x_a: ArrayLike, i_a: ArrayLike, dt: float, initial: MassSpringChain
     J = np.asarray(res.jac, dtype=np.float64)
     r = np.asarray(res.fun, dtype=np.float64)
     m, p = J.shape
-    dof = max(m - p, 1)
-    sigma2 = float(r @ r) / dof
+    sigma2 = float(r @ r) / max(m - p, 1)
     _, s, vt = np.linalg.svd(J, full_matrices=False)
-    message = stage_note + str(res.message)
     tol = s[0] * max(m, p) * np.finfo(float).eps if s.size and s[0] > 0 else 0.0
-    if s.size and s[-1] > tol:
-        cov_log = (vt.T / s**2) @ vt * sigma2
-        std_log = np.sqrt(np.diag(cov_log))
-        corr = cov_log / np.outer(std_log, std_log)
-    else:
-        message += "; the Jacobian is rank deficient: some parameter combination is not identifiable"
-        std_log = np.full(p, np.inf)
-        corr = np.full((p, p), np.nan)
-        np.fill_diagonal(corr, 1.0)
+    if not (s.size and s[-1] > tol):
+        weakest = ", ".join(f"{n} {w:+.2f}" for n, w in zip(names, vt[-1]) if abs(w) > 0.1)
+        raise ValueError(f"x_a, i_a: the record does not determine the parameters (rank-deficient Jacobian; "
+                         f"undetermined combination: {weakest}); record a longer or larger excitation through "
+                         "the chain's resonances, or fix some of them (free=...)")
+    at_bound = [n for n, t, lo, hi in zip(names, theta, lower, upper) if t <= lo + 1e-6 or t >= hi - 1e-6]
+    if at_bound:
+        raise ValueError(f"x_a, i_a: the record does not determine {', '.join(at_bound)} (the fit ran to "
+                         f"{PARAMETER_RANGE:g} times or 1/{PARAMETER_RANGE:g} of the start); record a longer or "
+                         "larger excitation through the chain's resonances, or fix those parameters (free=...)")
+    cov_log = (vt.T / s**2) @ vt * sigma2
+    std_log = np.sqrt(np.diag(cov_log))
+    if max_relative_std is not None and np.max(std_log) > max_relative_std:
+        worst = ", ".join(f"{n} {100.0 * v:.3g} %" for n, v in zip(names, std_log) if v > max_relative_std)
+        raise ValueError(f"x_a, i_a: the record does not excite the modes enough: relative standard deviation "
+                         f"{worst} (limit {100.0 * max_relative_std:g} %, max_relative_std); record a longer or "
+                         "larger excitation through the chain's resonances, or fix those parameters (free=...)")
+    corr = cov_log / np.outer(std_log, std_log)
     chain = with_parameters(initial, dict(zip(names, params)))
+    validation = None
+    if n_fit < x_all.size:
+        validation = validate_identification(chain, x_all, i_all, dt, start=n_fit, source=source, mass=f_mass,
+                                             force_constant=f_kf, bandwidth=bandwidth, rfob_bandwidth=rfob_bandwidth,
+                                             order=order)
     return IdentificationResult(
         chain=chain, names=names, params=params, std=params * std_log, correlation=corr,
-        residual_rms=float(np.sqrt(np.mean(r * r))), success=bool(res.success), message=message,
-        nfev=int(res.nfev),
-        singular_values=np.asarray(s, dtype=np.float64), source=source, initial=np.exp(theta0),
+        residual_rms=float(np.sqrt(np.mean(r * r))), success=bool(res.success), message=stage_note + str(res.message),
+        nfev=int(res.nfev), singular_values=np.asarray(s, dtype=np.float64), source=source, initial=np.exp(theta0),
+        validation=validation,
     )

@@ -150,13 +150,12 @@ def identified_chain(record: Record, nominal: MassSpringChain) -> MassSpringChai
     MassSpringChain
         The fitted chain.
     """
-    from arso.identify import chain_parameters, identify
+    from arso.identify import identify
 
-    # k_f stays at its data-sheet value: with force and motion measured only at the
-    # actuator, k_f and a common scale of every mass, spring and damper cannot be told
-    # apart, and that scale leaves every position and velocity unchanged.
-    free = tuple(name for name, value in chain_parameters(nominal).items() if name != "k_f" and value != 0)
-    return identify(record.x_encoder, record.i_command, record.scenario.sample_time, nominal, free=free).chain
+    # The default fit: m_a and the chain; k_f stays at its data-sheet value (with force and
+    # motion measured only at the actuator, k_f and a common scale of every mass, spring
+    # and damper cannot be told apart: docs/design.md, "Identifiability").
+    return identify(record.x_encoder, record.i_command, record.scenario.sample_time, nominal).chain
 
 
 @dataclass(frozen=True)

@@ -5,7 +5,8 @@ The data, its sources and scipy's per-case tolerances are in
 Riccati equation, the dual of the control one: with ``phi = A^T`` and ``c = B^T`` its
 covariance ``P`` is the solution ``X`` of the benchmark's equation in ``(A, B, Q, R)``.
 python-control's cases go through ``arso.lqe``/``arso.dlqe`` (its own calling convention)
-and, for dlqe, through ``kalman_gain`` with ``Q = G QN G^T``.
+and, for dlqe, through ``kalman_gain`` with ``Q = G QN G^T``; SLICOT's continuous examples
+through ``arso.lqe``.
 """
 
 from __future__ import annotations
@@ -25,6 +26,7 @@ from peers import case_ids, peer_cases
 DARE = peer_cases("riccati_cases", "DARE")
 DLQE = peer_cases("riccati_cases", "DLQE")
 LQE = peer_cases("riccati_cases", "LQE")
+CARE = peer_cases("riccati_cases", "CARE")
 
 
 def known_bug(case: dict[str, Any]) -> Any:
@@ -72,3 +74,10 @@ def test_peer_dlqe_case(case: dict[str, Any]) -> None:
     k_pred, _, P = arso.kalman_gain(case["A"], case["C"], G @ case["QN"] @ G.T, case["RN"])
     poles = np.linalg.eigvals(case["A"] - k_pred @ case["C"])
     assert_lqe_result(k_pred, P, poles, case)
+
+
+@pytest.mark.parametrize("case", CARE, ids=case_ids(CARE))
+def test_peer_care_case(case: dict[str, Any]) -> None:
+    n = case["A"].shape[0]
+    _, P, _ = arso.lqe(case["A"].T, np.eye(n), case["C"], case["Q"], case["RN"])
+    np.testing.assert_allclose(P, case["expected_X"], rtol=0, atol=case["atol"])

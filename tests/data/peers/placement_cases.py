@@ -24,6 +24,9 @@ SCIPY_A = np.array([1.380, -0.2077, 6.715, -5.676, -0.5814, -4.290, 0,
                     0.6750, 1.067, 4.273, -6.654, 5.893, 0.0480, 4.273,
                     1.343, -2.104]).reshape(4, 4)
 SCIPY_B2 = np.array([0, 5.679, 1.136, 1.136, 0, 0, -3.146, 0]).reshape(4, 2)
+# scipy's test_complex / test_errors system (Jaulin's linearised car).
+JAULIN_A = np.array([0, 7, 0, 0, 0, 0, 0, 7 / 3., 0, 0, 0, 0, 0, 0, 0, 0]).reshape(4, 4)
+JAULIN_B = np.array([0, 0, 0, 0, 1, 0, 0, 1]).reshape(4, 2)
 SCIPY_B4 = np.array([0, 5.679, 1.136, 1.136, 0, 0, -3.146, 0, 1, 2, 3, 4,
                      5, 6, 7, 8]).reshape(4, 4)
 
@@ -66,4 +69,29 @@ CASES = [
                      [0.0, 0.0, -1.0, -2.0]]),
          B=np.array([[1.0], [0.0], [0.0], [0.0]]), poles=[-1.0, -1.0, -1.0, -1.0],
          expected_gain=np.array([[1.0, 29.0, 93.0, -76.0]]), gain_atol=5e-5, rtol=0.0, atol=1e-4),
+    # Input errors: python-control testPlace's dimension checks, scipy test_errors (with the
+    # first column of B, as arso is single-output; the checks fire before observability).
+    dict(name="pc-testPlace-A-not-square", source=PC_STATEFBK + "::testPlace",
+         A=SCIPY_A[1:, :], B=SCIPY_B2[:, :1], poles=[-0.5 + 1j, -0.5 - 1j, -5.0566, -8.6659],
+         refuse=r"A must be square"),
+    dict(name="pc-testPlace-B-rows", source=PC_STATEFBK + "::testPlace",
+         A=SCIPY_A, B=SCIPY_B2[1:, :1], poles=[-0.5 + 1j, -0.5 - 1j, -5.0566, -8.6659],
+         refuse=r"C must be a single output row of shape \(1, 4\)"),
+    dict(name="scipy-errors-A-3d", source=SCIPY_LTISYS + "::TestPlacePoles::test_errors",
+         A=JAULIN_A[:, :, np.newaxis], B=JAULIN_B[:, :1], poles=[-2.1, -2.2, -2.3, -2.4],
+         refuse=r"A must be square"),
+    dict(name="scipy-errors-too-many-poles", source=SCIPY_LTISYS + "::TestPlacePoles::test_errors",
+         A=JAULIN_A, B=JAULIN_B[:, :1], poles=[-2.1, -2.2, -2.3, -2.4, -3], refuse=r"poles must have 4 entries"),
+    dict(name="scipy-errors-too-few-poles", source=SCIPY_LTISYS + "::TestPlacePoles::test_errors",
+         A=JAULIN_A, B=JAULIN_B[:, :1], poles=[-2.1, -2.2, -2.3], refuse=r"poles must have 4 entries"),
+    dict(name="scipy-errors-missing-conjugate", source=SCIPY_LTISYS + "::TestPlacePoles::test_errors",
+         A=JAULIN_A, B=JAULIN_B[:, :1], poles=[-2 + 1j, -2 - 1j, -2 + 3j, -2], refuse=r"no conjugate"),
+    dict(name="scipy-errors-A-not-square", source=SCIPY_LTISYS + "::TestPlacePoles::test_errors",
+         A=JAULIN_A[:, :3], B=JAULIN_B[:, :1], poles=[-2, -3, -4, -5], refuse=r"A must be square"),
+    dict(name="scipy-errors-B-rows", source=SCIPY_LTISYS + "::TestPlacePoles::test_errors",
+         A=JAULIN_A, B=JAULIN_B[:3, :1], poles=[-2, -3, -4, -5],
+         refuse=r"C must be a single output row of shape \(1, 4\)"),
+    dict(name="scipy-errors-uncontrollable", source=SCIPY_LTISYS + "::TestPlacePoles::test_errors",
+         A=np.ones((4, 4)), B=np.ones((4, 1)), poles=[1, 2, 3, 4], domain=None, refuse=r"unobservable"),
 ]
+

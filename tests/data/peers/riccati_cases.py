@@ -9,12 +9,17 @@ instead (complex data, R = 0, an indefinite Q: outside ``kalman_gain``'s contrac
 ``known_bug``: arso fails the case today for this reason.
 
 ``DLQE``, ``LQE``: python-control's ``test_DLQE`` and ``test_LQE``.
+
+``CARE``: SLICOT's SB02MD and SB02OD examples, continuous ``A^T X + X A - X G X + Q = 0``
+with ``G = B R^-1 B^T``, solution ``X`` printed to 4 decimals. They go through ``arso.lqe``
+by duality: ``lqe(A^T, I, C, Q, RN)`` with ``C^T RN^-1 C = G`` solves the same equation.
 """
 
 import numpy as np
 
 SCIPY_SOLVERS = "scipy/scipy: scipy/linalg/tests/test_solvers.py::TestSolveDiscreteAre"
 PC_STOCHSYS = "python-control/python-control: control/tests/stochsys_test.py"
+SLICOT = "SLICOT/SLICOT-Reference: examples/data/{0}.dat, examples/results/{0}.res"
 
 # scipy's min_decimal, max_tol = 1.5 * 10**-min_decimal, and its two relaxations (gh-20335).
 MIN_DECIMAL = (12, 14, 13, 14, 13, 16, 18, 14, 14, 13, 14, 13, 13, 14, 12, 2, 4, 6, 10)
@@ -131,3 +136,16 @@ LQE = [dict(name="pc-lqe-scalar", source=PC_STOCHSYS + "::test_LQE", A=np.array(
             expected_P=np.sqrt(np.array([[0.1 * 10.0 * 0.1 * 2.0]])),
             expected_L=np.sqrt(np.array([[0.1 * 10.0 * 0.1 * 2.0]])) / 2.0,
             expected_poles=[-np.sqrt(0.1 * 10.0 * 0.1 * 2.0) / 2.0])]
+
+CARE = [
+    # SB02MD: DICO = C, HINV = D (G given), UPLO = U; A, Q, G in TSB02MD's reading order:
+    # Q = diag(1, 2), G = [[0, 0], [0, 1]] = C^T RN^-1 C with C = [0, 1], RN = 1.
+    dict(name="slicot-SB02MD", source=SLICOT.format("SB02MD"), A=np.array([[0.0, 1.0], [0.0, 0.0]]),
+         C=np.array([[0.0, 1.0]]), RN=np.array([[1.0]]), Q=np.diag([1.0, 2.0]),
+         expected_X=np.array([[2.0, 1.0], [1.0, 2.0]]), atol=5e-5),
+    # SB02OD: DICO = C, JOBB = B, FACT = B (Q = C^T C, R = D^T D), JOBL = Z (no cross term);
+    # C = [[1, 0], [0, 1], [0, 0]], D = [0, 0, 1]^T give Q = I, R = 1; B = [0, 1]^T.
+    dict(name="slicot-SB02OD", source=SLICOT.format("SB02OD"), A=np.array([[0.0, 1.0], [0.0, 0.0]]),
+         C=np.array([[0.0, 1.0]]), RN=np.array([[1.0]]), Q=np.eye(2),
+         expected_X=np.array([[1.7321, 1.0], [1.0, 1.7321]]), atol=5e-5),
+]

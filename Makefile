@@ -31,11 +31,11 @@ CALLGRIND_N2 ?= 110000
 PYTHON ?= python3
 STAMP := $(VENV)/.requirements-installed
 
-.PHONY: test venv develop pytest typecheck paper
+.PHONY: test venv develop pytest typecheck paper package-check
 
 # Everything CI runs: Rust tests, the no_std and firmware builds, the benches built, the
-# Python package built into $(VENV) and its tests and type check.
-test: rust-test nostd firmware bench-build pytest typecheck
+# Python package built into $(VENV) and its tests and type check, and the packaging checks.
+test: rust-test nostd firmware bench-build pytest typecheck package-check
 
 # $(VENV) with the pinned requirements (re-made when they change).
 venv: $(STAMP)
@@ -53,6 +53,13 @@ pytest: develop
 
 typecheck: develop
 	$(PY) -m mypy python/arso
+	$(PY) -m mypy --strict tests/typecheck_usage.py
+
+# What would be published: wheel < 2 MB with both licence files and Cargo.toml's version,
+# licences in the sdist and `cargo package --list`, `cargo publish --dry-run` (offline).
+# Reuses the release build of `develop`.
+package-check: develop
+	$(PY) .ci/package_check.py
 
 # The paper's experiment in simulation: figures, tables and report in out/paper.
 paper: develop
@@ -82,8 +89,9 @@ firmware:
 		-o $(FIRMWARE_TEST)
 	./$(FIRMWARE_TEST)
 
+# Benches use the `profiling` profile (release + debug info, so perf/callgrind can annotate).
 bench-build:
-	$(CARGO) bench --no-run
+	$(CARGO) bench --no-run --profile profiling
 
 # Coverage-guided fuzzing with cargo-fuzz (`cargo install cargo-fuzz`; libFuzzer needs the
 # unstable flags that RUSTC_BOOTSTRAP unlocks on a stable toolchain). Not part of `test`.
@@ -99,7 +107,7 @@ fuzz:
 
 # Criterion benches (about a minute: 0.5 s warm-up and 2 s measurement each).
 bench:
-	$(CARGO) bench
+	$(CARGO) bench --profile profiling
 
 # Instructions per step of the 8-state f32 estimator (valgrind).
 callgrind:

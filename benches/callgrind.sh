@@ -1,8 +1,9 @@
 #!/usr/bin/env bash
 # Instructions per estimator step, as a firmware-cost figure (`make callgrind`).
 #
-# Runs examples/step_count.rs (8-state f32 estimator, 3-mass chain full system; release
-# profile) under `valgrind --tool=callgrind` for N1 and N2 steps and reports
+# Runs examples/step_count.rs (8-state f32 estimator, 3-mass chain full system; `profiling`
+# profile: release code plus debug info, so callgrind can annotate it) under
+# `valgrind --tool=callgrind` for N1 and N2 steps and reports
 #     (I(N2) - I(N1)) / (N2 - N1)
 # from the `summary:` line of callgrind's output file, so everything but the steps
 # (building the design, the input table, process start-up) cancels. Each counted step also
@@ -21,8 +22,8 @@ if ! [[ "$n1" =~ ^[0-9]+$ && "$n2" =~ ^[0-9]+$ ]] || (( n2 <= n1 )); then
 fi
 command -v valgrind >/dev/null || { echo "valgrind not found (apt-get install valgrind)" >&2; exit 1; }
 
-cargo build --release --example step_count
-bin=target/release/examples/step_count
+cargo build --profile profiling --example step_count
+bin=target/profiling/examples/step_count
 work=$(mktemp -d)
 trap 'rm -rf "$work"' EXIT
 
@@ -38,7 +39,7 @@ instructions() {
 
 i1=$(instructions "$n1")
 i2=$(instructions "$n2")
-echo "$(valgrind --version), $(uname -m), release profile"
+echo "$(valgrind --version), $(uname -m), profiling profile (release + debug info)"
 echo "step_count $n1 steps: $i1 instructions   ($(cat "$work/stdout.$n1"))"
 echo "step_count $n2 steps: $i2 instructions   ($(cat "$work/stdout.$n2"))"
 awk -v i1="$i1" -v i2="$i2" -v n1="$n1" -v n2="$n2" \

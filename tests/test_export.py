@@ -103,8 +103,8 @@ fn main() {
 
 
 @pytest.fixture(scope="session")
-def rust_output(tmp_path_factory) -> dict[str, np.ndarray]:
-    """Build and run the generated crate once per session; estimates by tag, shape (STEPS, nx)."""
+def rust_run(tmp_path_factory) -> subprocess.CompletedProcess[str]:
+    """Build and run the generated crate once per session."""
     cargo = shutil.which("cargo")
     assert cargo is not None, "cargo is needed to compile the exported Rust (it builds the package too)"
     root = tmp_path_factory.mktemp("export-crate")
@@ -126,15 +126,27 @@ def rust_output(tmp_path_factory) -> dict[str, np.ndarray]:
     (src / "inputs.rs").write_text(
         f"pub const X_A: [f64; {STEPS}] = [{', '.join(repr(float(v)) for v in x)}];\n"
         f"pub const I_A: [f64; {STEPS}] = [{', '.join(repr(float(v)) for v in i)}];\n")
+    # Also used as documented, as private modules (`mod estimator; estimator::build()`),
+    # where an unused item would warn.
+    to_rust(est, src / "estimator.rs")
+    to_rust(enc, src / "encoder.rs", name="ENCODER")
     (src / "lib.rs").write_text("#![no_std]\npub mod est_f32;\npub mod est_f64;\npub mod enc_f32;\npub mod enc_f64;\n"
-                                "pub mod inputs;\npub mod unstable;\n")
+                                "pub mod inputs;\npub mod unstable;\nmod estimator;\nmod encoder;\n"
+                                "pub fn private_modules_build() -> bool {\n"
+                                "    estimator::build().is_ok() && encoder::build().is_ok()\n}\n")
     (src / "main.rs").write_text(MAIN_RS)
     env = {**os.environ, "CARGO_TARGET_DIR": str(TARGET)}
     proc = subprocess.run([cargo, "run", "--offline", "--quiet"], cwd=root, env=env, capture_output=True, text=True,
                           timeout=900)
     assert proc.returncode == 0, proc.stderr[-4000:]
+    return proc
+
+
+@pytest.fixture(scope="session")
+def rust_output(rust_run) -> dict[str, np.ndarray]:
+    """Estimates printed by the generated crate, by tag, shape (STEPS, nx)."""
     out: dict[str, list[list[float]]] = {}
-    for line in proc.stdout.splitlines():
+    for line in rust_run.stdout.splitlines():
         if line.startswith("unstable"):
             out.setdefault("unstable", []).append([1.0 if "rejected" in line else 0.0])
             continue
@@ -143,6 +155,10 @@ def rust_output(tmp_path_factory) -> dict[str, np.ndarray]:
         assert int(k) == len(rows)
         rows.append([float(v) for v in vals])
     return {tag: np.array(rows) for tag, rows in out.items()}
+
+
+def test_rust_generated_files_build_without_warnings(rust_run):
+    assert "warning" not in rust_run.stderr, rust_run.stderr[-4000:]
 
 
 def assert_close_to_peak(got: np.ndarray, want: np.ndarray, rtol: float) -> float:

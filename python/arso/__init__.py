@@ -7,6 +7,11 @@ discrete and lag-compensated ARSO designs, simulation of the sampled-data loop, 
 comparison with encoder Kalman filters, plots and the paper replica.
 """
 
+from importlib.metadata import version as _distribution_version
+
+# The one version number lives in Cargo.toml; maturin writes it into the package metadata.
+__version__: str = _distribution_version("arso")
+
 from arso._core import (
     MAX_STATES,
     ActionReactionEstimator,

@@ -313,9 +313,15 @@ def to_rust(design_or_matrices: Any, path: str | os.PathLike[str], scalar: Scala
       ``pub fn initial_state() -> arso::ObserverState<T, NX>`` for an encoder design
       (``dob is None``), to be stepped with ``u = [x_a, 0, i_a]`` and ``y = [x_a]``.
 
-    It uses fully qualified paths and no inner attributes, so it can be a module
-    (``mod estimator;``) or ``include!``-d; two designs need two modules (both define
-    ``build``). The crate needs ``arso = { ..., default-features = false }``.
+    It uses fully qualified paths and no inner attributes, so it can be a module or
+    ``include!``-d; two designs need two modules (both define ``build``). It builds with
+    ``arso`` with or without its default ``std`` feature (firmware uses
+    ``default-features = false``), without warnings also as a private module. Written as
+    ``src/estimator.rs``::
+
+        mod estimator;
+
+        let mut est = estimator::build()?; // arso::ActionReactionEstimator<f32, ESTIMATOR_NX>
 
     Parameters
     ----------
@@ -358,10 +364,14 @@ def to_rust(design_or_matrices: Any, path: str | os.PathLike[str], scalar: Scala
     ]
     for key, val in cfg.metadata.items():
         head.append(f"// {key}: {str(val).replace(chr(10), ' ')}")
-    head.append("// Matrices are row-major. Needs `arso` with default-features = false (no_std).")
+    head.append("// Matrices are row-major. Builds with `arso` with or without default features (std or no_std).")
+    head.append("// Use: `mod estimator;` (this file as src/estimator.rs), then `estimator::build()`.")
     parts = ["\n".join(head) + "\n"]
     parts.append(f"/// Number of observer states.\npub const {p}_NX: usize = {n};\n")
-    parts.append(f"/// Sample time `Ts` in s.\npub const {p}_SAMPLE_TIME: {T} = {lit(cfg.sample_time, 'SAMPLE_TIME')};\n")
+    # The DOB/RFOB read it; an encoder design does not, and a firmware need not either.
+    unused_ok = "" if cfg.dob is not None else "#[allow(dead_code)]\n"
+    parts.append(f"/// Sample time `Ts` in s.\n{unused_ok}"
+                 f"pub const {p}_SAMPLE_TIME: {T} = {lit(cfg.sample_time, 'SAMPLE_TIME')};\n")
     form = "Predictor" if cfg.form == "predictor" else "Current"
     parts.append(f"/// What a step returns (and what `K` means).\npub const {p}_FORM: arso::Form = arso::Form::{form};\n")
     parts.append(_array_const(f"{p}_PHI", cfg.phi, T, f"`Phi`, {n} x {n}."))
@@ -388,12 +398,13 @@ def to_rust(design_or_matrices: Any, path: str | os.PathLike[str], scalar: Scala
         parts.append(
             f"/// Disturbance observer parameters.\npub const {p}_DOB: arso::DobParams<{T}> = arso::DobParams::new(\n"
             f"    {lit(dob.mass, 'DOB.mass')},\n    {lit(dob.force_constant, 'DOB.force_constant')},\n"
-            f"    {lit(dob.bandwidth, 'DOB.bandwidth')},\n    {lit(cfg.sample_time, 'DOB.sample_time')},\n"
+            f"    {lit(dob.bandwidth, 'DOB.bandwidth')},\n    {p}_SAMPLE_TIME,\n"
             f"    arso::DobOrder::{order},\n);\n")
         parts.append(
             f"/// Reaction force observer parameters.\npub const {p}_RFOB: arso::RfobParams<{T}> = arso::RfobParams {{\n"
+            + f"    sample_time: {p}_SAMPLE_TIME,\n"
             + "".join(f"    {fld}: {lit(val, 'RFOB.' + fld)},\n" for fld, val in (
-                ("bandwidth", rfob.bandwidth), ("sample_time", cfg.sample_time), ("mass_error", rfob.mass_error),
+                ("bandwidth", rfob.bandwidth), ("mass_error", rfob.mass_error),
                 ("force_constant_error", rfob.force_constant_error), ("viscous", rfob.viscous),
                 ("coulomb", rfob.coulomb), ("coulomb_velocity", rfob.coulomb_velocity)))
             + "};\n")
@@ -415,7 +426,7 @@ def to_rust(design_or_matrices: Any, path: str | os.PathLike[str], scalar: Scala
             f"pub fn build() -> Result<arso::LinearObserver<{T}, {p}_NX, 3, 1>, arso::Error> {{\n"
             f"    Ok({observer})\n}}\n")
         parts.append(
-            f"/// Its state, starting from `{p}_X0`.\n"
+            f"/// Its state, starting from `{p}_X0`.\n#[allow(dead_code)]\n"
             f"pub fn initial_state() -> arso::ObserverState<{T}, {p}_NX> {{\n"
             f"    arso::ObserverState::new(arso::nalgebra::SVector::from_row_slice(&{p}_X0))\n}}\n")
     out = Path(path)
@@ -625,7 +636,7 @@ def _check_type(value: Any, annotation: str, where: str) -> None:
         elif opt.startswith("tuple[str"):
             if isinstance(value, tuple) and all(isinstance(v, str) for v in value):
                 return
-        elif opt.startswith("tuple[float"):
+        elif opt.startswith("tuple[float") or opt == "Sequence[float]":  # decoded sequences are tuples
             if isinstance(value, tuple) and all(isinstance(v, float) for v in value):
                 return
         elif opt.startswith("dict"):

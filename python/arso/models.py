@@ -326,9 +326,9 @@ class MassSpringChain:
 
     actuator_mass: float
     force_constant: float
-    masses: tuple[float, ...]
-    stiffness: tuple[float, ...]
-    damping: tuple[float, ...]
+    masses: Sequence[float]
+    stiffness: Sequence[float]
+    damping: Sequence[float]
     ground_stiffness: float = 0.0
     ground_damping: float = 0.0
 

@@ -169,6 +169,58 @@ class LinearModel:
         """
         return np.asarray(scipy.linalg.eigvals(self.A), dtype=np.complex128)
 
+    def to_control(self) -> Any:
+        """This model as a python-control ``StateSpace`` (with its signal names).
+
+        Returns
+        -------
+        control.StateSpace
+            Same matrices; ``dt`` is the sample time, or ``0`` for a continuous model.
+
+        Raises
+        ------
+        ImportError
+            If python-control is not installed (``pip install control``).
+
+        Examples
+        --------
+        >>> sys = LinearModel([[0.5]], [[1.0]], [[1.0]], [[0.0]], dt=0.1).to_control()
+        >>> sys.dt, sys.input_labels
+        (0.1, ['u[0]'])
+        """
+        try:
+            import control
+        except ImportError as exc:
+            raise ImportError("LinearModel.to_control needs python-control (pip install control)") from exc
+        names: dict[str, Any] = {}
+        for key, labels in (("states", self.state_names), ("inputs", self.input_names),
+                            ("outputs", self.output_names)):
+            if labels is not None:
+                names[key] = list(labels)
+        return control.ss(self.A, self.B, self.C, self.D, 0 if self.dt is None else self.dt, **names)
+
+    def to_scipy(self) -> Any:
+        """This model as a ``scipy.signal.StateSpace`` (``dlti`` when discrete).
+
+        Returns
+        -------
+        scipy.signal.StateSpace
+            Same matrices and sample time; usable with ``scipy.signal.dlsim``,
+            ``dstep``, ``dimpulse`` (or ``lsim`` for a continuous model).
+
+        Examples
+        --------
+        >>> import scipy.signal
+        >>> sys = LinearModel([[0.5]], [[1.0]], [[1.0]], [[0.0]], dt=0.1)
+        >>> scipy.signal.dlsim(sys.to_scipy(), [1.0, 0.0, 0.0])[1].ravel().tolist()
+        [0.0, 1.0, 0.5]
+        """
+        import scipy.signal
+
+        if self.dt is None:
+            return scipy.signal.StateSpace(self.A, self.B, self.C, self.D)
+        return scipy.signal.StateSpace(self.A, self.B, self.C, self.D, dt=self.dt)
+
     def select(self, outputs: Sequence[int] | None = None, inputs: Sequence[int] | None = None) -> LinearModel:
         """Return the sub-model with the given output rows and input columns.
 
@@ -217,7 +269,9 @@ def as_model(obj: Any, dt: float | None = None) -> LinearModel:
         ``(A, B, C, D)`` or ``(A, B, C, D, dt)``; or any object with ``A``, ``B``, ``C``,
         ``D`` attributes, such as a python-control ``StateSpace`` or a scipy
         ``StateSpace`` (its ``dt`` attribute is used when present: python-control's
-        ``0`` and scipy's ``None`` mean continuous).
+        ``0`` and scipy's ``None`` mean continuous); or a python-control
+        ``TransferFunction`` or scipy ``TransferFunction``/``ZerosPolesGain``, realised
+        by its own library (``control.ss``, ``to_ss``).
     dt : float, optional
         Sample time overriding the one found in ``obj``.
 
@@ -243,6 +297,7 @@ def as_model(obj: Any, dt: float | None = None) -> LinearModel:
             raise TypeError(f"obj as a tuple must be (A, B, C, D) or (A, B, C, D, dt), got {len(obj)} items")
         own_dt = obj[4] if len(obj) == 5 else None
         return LinearModel(obj[0], obj[1], obj[2], obj[3], dt if dt is not None else own_dt)
+    obj = _state_space_of_transfer_function(obj)
     if all(hasattr(obj, name) for name in ("A", "B", "C", "D")):
         own = getattr(obj, "dt", None)
         if isinstance(own, bool):
@@ -253,6 +308,18 @@ def as_model(obj: Any, dt: float | None = None) -> LinearModel:
             own = None
         return LinearModel(obj.A, obj.B, obj.C, obj.D, dt if dt is not None else own)
     raise TypeError(f"obj must be a LinearModel, an (A, B, C, D) tuple or have A, B, C, D attributes, got {type(obj).__name__}")
+
+
+def _state_space_of_transfer_function(obj: Any) -> Any:
+    """A python-control or scipy transfer function (or zeros-poles-gain) converted by its own library."""
+    module = type(obj).__module__.split(".")[0]
+    if module == "control" and hasattr(obj, "num") and not hasattr(obj, "A"):
+        import control
+
+        return control.ss(obj)  # python-control's realisation (tf2ss), dt kept
+    if module == "scipy" and hasattr(obj, "to_ss") and not hasattr(obj, "A"):
+        return obj.to_ss()  # scipy.signal's TransferFunction/ZerosPolesGain, dt kept
+    return obj
 
 
 def _positive(values: Sequence[float] | float, name: str, allow_zero: bool, scalar: bool = False) -> tuple[float, ...]:

@@ -135,6 +135,7 @@ from arso.robustness import (
 )
 from arso.plot_robustness import plot_eigenvalue_cloud, plot_histogram as plot_robustness_histogram
 from arso.export import RuntimeConfig, from_json, to_json, to_rust
+from arso.frequency import estimator_system, frequency_response, plot_estimator_bode
 from arso.plotting import (
     plot_estimates,
     plot_experiments,
@@ -244,6 +245,9 @@ __all__ = [
     "from_json",
     "to_json",
     "to_rust",
+    "estimator_system",
+    "frequency_response",
+    "plot_estimator_bode",
     "plot_estimates",
     "plot_experiments",
     "plot_reaction_force",

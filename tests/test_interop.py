@@ -73,3 +73,35 @@ def test_as_model_of_discrete_transfer_functions_keeps_dt() -> None:
         assert model.dt == 0.01
         np.testing.assert_allclose(model.poles(), [0.5])
     assert as_model(control.tf([1.0], [1.0, 1.0]), dt=0.1).dt == 0.1
+
+
+def test_kalman_gain_g_and_n_match_python_control_dlqe() -> None:
+    from arso.kalman_design import kalman_gain
+
+    A = np.array([[1.0, 1e-3, 0.0], [-0.3, 0.98, 0.01], [0.0, 0.0, 0.95]])
+    G = np.array([[0.0, 0.0], [1.0, 0.0], [0.2, 1.0]])
+    C = np.array([[1.0, 0.0, 0.0]])
+    QN = np.array([[2e-3, 1e-4], [1e-4, 1e-3]])
+    RN = np.array([[1e-4]])
+    NN = np.array([[2e-6], [-1e-6]])
+    L, P_ctl, _ = control.dlqe(A, G, C, QN, RN)  # python-control 0.10 has no cross covariance
+    k_pred, _, P = kalman_gain(A, C, QN, RN, G=G)
+    np.testing.assert_allclose(k_pred, L, rtol=1e-9)
+    np.testing.assert_allclose(P, P_ctl, rtol=1e-9)
+    # With N: the Riccati recursion of the correlated-noise predictor, iterated to convergence.
+    k_pred, k_c, P = kalman_gain(A, C, QN, RN, G=G, N=NN)
+    Pi, Qw, S = np.zeros((3, 3)), G @ QN @ G.T, G @ NN
+    for _ in range(20000):
+        gain = (A @ Pi @ C.T + S) @ np.linalg.inv(C @ Pi @ C.T + RN)
+        Pi = A @ Pi @ A.T + Qw - gain @ (A @ Pi @ C.T + S).T
+    np.testing.assert_allclose(P, Pi, rtol=1e-8)
+    np.testing.assert_allclose(k_pred, gain, rtol=1e-8)
+    np.testing.assert_allclose(k_c, P @ C.T @ np.linalg.inv(C @ P @ C.T + RN), rtol=1e-12)
+    assert not np.allclose(k_pred, A @ k_c, rtol=1e-6)  # N matters
+    # Without N and with G = I this is the plain call.
+    plain = kalman_gain(A, C, G @ QN @ G.T, RN)
+    np.testing.assert_allclose(kalman_gain(A, C, QN, RN, G=G)[0], plain[0], rtol=1e-12)
+    with pytest.raises(ValueError, match=r"Q must have shape \(2, 2\) to match G"):
+        kalman_gain(A, C, np.eye(3), RN, G=G)
+    with pytest.raises(ValueError, match=r"N must have shape \(2, 1\)"):
+        kalman_gain(A, C, QN, RN, G=G, N=np.zeros((3, 1)))

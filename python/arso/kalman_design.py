@@ -118,8 +118,12 @@ def _undetectable(phi: FloatArray, c: FloatArray, state_names: tuple[str, ...] |
 
 
 def kalman_gain(phi: FloatArray, c: FloatArray, Q: FloatArray, R: FloatArray, *,
+                G: ArrayLike | None = None, N: ArrayLike | None = None,
                 state_names: tuple[str, ...] | None = None) -> tuple[FloatArray, FloatArray, FloatArray]:
-    """Steady-state Kalman gains of ``x[k+1] = phi x[k] + w``, ``y = c x + v``.
+    """Steady-state Kalman gains of ``x[k+1] = phi x[k] + G w``, ``y = c x + v``.
+
+    ``G`` and ``N`` follow python-control's ``dlqe``: ``E[w w^T] = Q``, ``E[v v^T] = R``,
+    ``E[w v^T] = N``.
 
     Parameters
     ----------
@@ -127,19 +131,24 @@ def kalman_gain(phi: FloatArray, c: FloatArray, Q: FloatArray, R: FloatArray, *,
         Transition matrix.
     c : ndarray, shape (p, n)
         Output matrix.
-    Q : ndarray, shape (n, n)
+    Q : ndarray, shape (n, n), or (m, m) with ``G``
         Process noise covariance (symmetric, positive semi-definite).
     R : ndarray, shape (p, p)
         Measurement noise covariance (positive definite).
+    G : array_like, shape (n, m), optional
+        Process noise input matrix (default identity: ``Q`` is the state noise).
+    N : array_like, shape (m, p), optional
+        Cross covariance of process and measurement noise (default zero).
     state_names : tuple of str, optional
         State names, used to name an undetectable mode in the error message.
 
     Returns
     -------
     K_pred : ndarray, shape (n, p)
-        Predictor gain ``phi P c^T S^{-1}``.
+        Predictor gain ``(phi P c^T + G N) S^{-1}`` (python-control's ``dlqe`` gain).
     K_c : ndarray, shape (n, p)
-        Filter gain ``P c^T S^{-1}``.
+        Filter gain ``P c^T S^{-1}`` (the estimate of ``x[k]`` given ``y[k]``; with a
+        non-zero ``N`` the predictor gain is no longer ``phi K_c``).
     P : ndarray, shape (n, n)
         Steady-state prior covariance.
 
@@ -163,10 +172,17 @@ def kalman_gain(phi: FloatArray, c: FloatArray, Q: FloatArray, R: FloatArray, *,
         raise ValueError(f"c must have shape (p, {n}) to match phi, got {c.shape}")
     Q = _matrix(Q, "Q")
     R = _matrix(R, "R")
-    if Q.shape != (n, n):
-        raise ValueError(f"Q must have shape ({n}, {n}), got {Q.shape}")
+    g = np.eye(n) if G is None else _matrix(G, "G")
+    if g.shape[0] != n:
+        raise ValueError(f"G must have shape ({n}, m) to match phi, got {g.shape}")
+    m = g.shape[1]
+    if Q.shape != (m, m):
+        raise ValueError(f"Q must have shape ({m}, {m}){' to match G' if G is not None else ''}, got {Q.shape}")
     if R.shape != (c.shape[0], c.shape[0]):
         raise ValueError(f"R must have shape ({c.shape[0]}, {c.shape[0]}), got {R.shape}")
+    cross = np.zeros((m, c.shape[0])) if N is None else _matrix(N, "N")
+    if cross.shape != (m, c.shape[0]):
+        raise ValueError(f"N must have shape ({m}, {c.shape[0]}), got {cross.shape}")
     Qs = 0.5 * (Q + Q.T)
     qeig = scipy.linalg.eigvalsh(Qs)
     if qeig[0] < -1e-9 * max(float(np.max(np.abs(qeig))), 1e-300):
@@ -176,15 +192,16 @@ def kalman_gain(phi: FloatArray, c: FloatArray, Q: FloatArray, R: FloatArray, *,
     reig = scipy.linalg.eigvalsh(R)
     if not reig[0] > 0.0:
         raise ValueError(f"R must be positive definite, got smallest eigenvalue {reig[0]:.6g}")
+    Qs, cross = g @ Qs @ g.T, g @ cross
     try:
-        P = scipy.linalg.solve_discrete_are(phi.T, c.T, Qs, R)
+        P = scipy.linalg.solve_discrete_are(phi.T, c.T, Qs, R, s=cross)
     except (np.linalg.LinAlgError, ValueError) as exc:
         raise ValueError(_undetectable(phi, c, state_names)
                          or f"Q, R: the Riccati equation has no stabilising solution ({exc})") from exc
     P = 0.5 * (P + P.T)
     S = c @ P @ c.T + R
     kc = scipy.linalg.solve(S.T, (P @ c.T).T).T
-    kp = phi @ kc
+    kp = phi @ kc if N is None else scipy.linalg.solve(S.T, (phi @ P @ c.T + cross).T).T
     rho = float(np.max(np.abs(scipy.linalg.eigvals(phi - kp @ c))))
     if not (np.all(np.isfinite(P)) and rho < 1.0 - 1e-6):
         # An unobservable mode keeps its eigenvalue under any gain: when the error has a

@@ -2,6 +2,7 @@
 //! disturbance force out, designed in discrete time (see `docs/runtime.md`).
 
 use crate::error::{positive, Error};
+use crate::fault::Status;
 use nalgebra::RealField;
 
 /// Structure of the disturbance observer.
@@ -86,12 +87,14 @@ pub struct Dob<T> {
     gamma: T,
 }
 
-/// Mutable state of a [`Dob`]: the posterior `[x̂, v̂, d̂]` of the last sample.
+/// Mutable state of a [`Dob`]: the posterior `[x̂, v̂, d̂]` of the last sample, its
+/// output, and what the last step did (status and rejection counter).
 ///
 /// ```
-/// use arso::DobState;
+/// use arso::{DobState, Status};
 /// let s = DobState::<f64>::default();
 /// assert!(!s.is_primed());
+/// assert_eq!(s.status(), Status::Idle);
 /// ```
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct DobState<T> {
@@ -99,6 +102,9 @@ pub struct DobState<T> {
     velocity: T,
     disturbance: T,
     primed: bool,
+    output: DobOutput<T>,
+    status: Status,
+    rejected: u32,
 }
 
 impl<T: RealField + Copy> Default for DobState<T> {
@@ -108,6 +114,12 @@ impl<T: RealField + Copy> Default for DobState<T> {
             velocity: T::zero(),
             disturbance: T::zero(),
             primed: false,
+            output: DobOutput {
+                velocity: T::zero(),
+                disturbance: T::zero(),
+            },
+            status: Status::Idle,
+            rejected: 0,
         }
     }
 }
@@ -126,9 +138,57 @@ impl<T: RealField + Copy> DobState<T> {
         self.primed
     }
 
+    /// The output of the last accepted sample (zero before the first).
+    ///
+    /// ```
+    /// use arso::DobState;
+    /// assert_eq!(DobState::<f32>::default().output().velocity, 0.0);
+    /// ```
+    pub fn output(&self) -> DobOutput<T> {
+        self.output
+    }
+
+    /// What [`Dob::step`] did with the last sample.
+    ///
+    /// ```
+    /// use arso::{Dob, DobOrder, DobParams, DobState, Status};
+    /// let dob = Dob::<f64>::new(&DobParams::new(0.059, 6.43, 628.0, 1e-3, DobOrder::Second)).unwrap();
+    /// let mut s = DobState::default();
+    /// dob.step(&mut s, f64::NAN, 0.0);
+    /// assert_eq!(s.status(), Status::RejectedInput);
+    /// ```
+    pub fn status(&self) -> Status {
+        self.status
+    }
+
+    /// How many samples [`Dob::step`] rejected since construction (saturates at `u32::MAX`).
+    ///
+    /// ```
+    /// use arso::DobState;
+    /// assert_eq!(DobState::<f64>::default().rejected(), 0);
+    /// ```
+    pub fn rejected(&self) -> u32 {
+        self.rejected
+    }
+
     /// Whether every stored value is finite.
     pub(crate) fn is_finite(&self) -> bool {
-        self.position.is_finite() && self.velocity.is_finite() && self.disturbance.is_finite()
+        self.position.is_finite()
+            && self.velocity.is_finite()
+            && self.disturbance.is_finite()
+            && self.output.velocity.is_finite()
+            && self.output.disturbance.is_finite()
+    }
+
+    /// Makes the next sample a first sample again (the output is held until then).
+    pub(crate) fn restart(&mut self) {
+        self.primed = false;
+    }
+
+    fn reject(&mut self, status: Status) -> DobOutput<T> {
+        self.status = status;
+        self.rejected = self.rejected.saturating_add(1);
+        self.output
     }
 }
 
@@ -251,27 +311,51 @@ impl<T: RealField + Copy> Dob<T> {
     /// `i_prev = i_a[k−1]`. The first call only initialises the position estimate and
     /// returns zero velocity and disturbance.
     ///
+    /// **Faults.** A non-finite `x_a` or `i_prev`, or a sample that would make the state
+    /// non-finite, leaves the state as it was, returns the last output, sets
+    /// [`DobState::status`] and counts the sample in [`DobState::rejected`]. A caller that
+    /// keeps `i_prev` itself should keep it too when the status is not accepted (the
+    /// [`ActionReactionEstimator`](crate::ActionReactionEstimator) does). Never panics.
+    ///
     /// ```
-    /// use arso::{Dob, DobOrder, DobParams, DobState};
+    /// use arso::{Dob, DobOrder, DobParams, DobState, Status};
     /// let dob = Dob::<f64>::new(&DobParams::new(0.059, 6.43, 628.0, 1e-3, DobOrder::Third)).unwrap();
     /// let mut s = DobState::default();
     /// // Actuator at rest held by a constant 0.2 N push: the current balances it.
     /// let mut out = dob.step(&mut s, 0.0, 0.0);
     /// for _ in 0..200 { out = dob.step(&mut s, 0.0, 0.2 / 6.43); }
     /// assert!((out.disturbance - 0.2).abs() < 1e-9);
+    /// // A NaN sample is rejected: the output and the state are held.
+    /// assert_eq!(dob.step(&mut s, f64::NAN, 0.0), out);
+    /// assert_eq!((s.status(), s.rejected()), (Status::RejectedInput, 1));
     /// ```
     pub fn step(&self, state: &mut DobState<T>, x_a: T, i_prev: T) -> DobOutput<T> {
+        if !(x_a.is_finite() && i_prev.is_finite()) {
+            return state.reject(Status::RejectedInput);
+        }
+        let mut next = *state;
+        self.advance(&mut next, x_a, i_prev);
+        if !next.is_finite() {
+            return state.reject(Status::RejectedState);
+        }
+        next.status = Status::Accepted;
+        *state = next;
+        state.output
+    }
+
+    /// The unguarded update (the estimator runs it on a copy and checks the whole sample).
+    #[inline]
+    pub(crate) fn advance(&self, state: &mut DobState<T>, x_a: T, i_prev: T) -> DobOutput<T> {
         if !state.primed {
-            *state = DobState {
-                position: x_a,
-                velocity: T::zero(),
-                disturbance: T::zero(),
-                primed: true,
-            };
-            return DobOutput {
+            state.position = x_a;
+            state.velocity = T::zero();
+            state.disturbance = T::zero();
+            state.primed = true;
+            state.output = DobOutput {
                 velocity: T::zero(),
                 disturbance: T::zero(),
             };
+            return state.output;
         }
         let [l0, l1, l2] = self.gain;
         match self.order {
@@ -282,10 +366,11 @@ impl<T: RealField + Copy> Dob<T> {
                 state.position = x_prior + l0 * e;
                 state.velocity = v_prior + l1 * e;
                 state.disturbance = self.beta * e;
-                DobOutput {
+                state.output = DobOutput {
                     velocity: state.velocity + self.gamma * e,
                     disturbance: state.disturbance,
-                }
+                };
+                state.output
             }
             DobOrder::Third => {
                 let x_prior = state.position
@@ -299,10 +384,11 @@ impl<T: RealField + Copy> Dob<T> {
                 state.position = x_prior + l0 * e;
                 state.velocity = v_prior + l1 * e;
                 state.disturbance += l2 * e;
-                DobOutput {
+                state.output = DobOutput {
                     velocity: state.velocity,
                     disturbance: state.disturbance,
-                }
+                };
+                state.output
             }
         }
     }

@@ -2,15 +2,15 @@
 
 use crate::dob::{Dob, DobState};
 use crate::error::Error;
-use crate::fault::{Bounds, Status};
-use crate::observer::{LinearObserver, ObserverState};
+use crate::fault::{Bounds, RecoveryPolicy, Status};
+use crate::observer::{all_finite, LinearObserver, ObserverState};
 use crate::rfob::{Rfob, RfobState};
 use nalgebra::{RealField, SVector, Vector1, Vector3};
 
 /// The observer inside the estimator: `NX` states, input `u = [x_a, v̂_a, i_a]`, output `f̂_reac`.
 pub type ArsoObserver<T, const NX: usize> = LinearObserver<T, NX, 3, 1>;
 
-/// Everything fixed at design time (gains, bounds); may live in flash.
+/// Everything fixed at design time (gains, bounds, recovery policy); may live in flash.
 ///
 /// ```
 /// use arso::*;
@@ -29,6 +29,7 @@ pub struct EstimatorGains<T: RealField + Copy, const NX: usize> {
     rfob: Rfob<T>,
     observer: ArsoObserver<T, NX>,
     bounds: Option<Bounds<T>>,
+    recovery: RecoveryPolicy,
 }
 
 /// Everything that changes from sample to sample; a few dozen bytes of RAM.
@@ -44,13 +45,13 @@ pub struct EstimatorState<T: RealField + Copy, const NX: usize> {
     rfob: RfobState<T>,
     observer: ObserverState<T, NX>,
     previous_current: T,
-    estimate: SVector<T, NX>,
-    velocity: T,
-    disturbance: T,
     reaction_force: T,
     status: Status,
     rejected: u32,
     clamped: u32,
+    /// Consecutive `RejectedState` samples, for the recovery policy.
+    state_rejections: u32,
+    recoveries: u32,
 }
 
 impl<T: RealField + Copy, const NX: usize> Default for EstimatorState<T, NX> {
@@ -74,13 +75,12 @@ impl<T: RealField + Copy, const NX: usize> EstimatorState<T, NX> {
             rfob: RfobState::default(),
             observer: ObserverState::new(initial),
             previous_current: T::zero(),
-            estimate: initial,
-            velocity: T::zero(),
-            disturbance: T::zero(),
             reaction_force: T::zero(),
             status: Status::Idle,
             rejected: 0,
             clamped: 0,
+            state_rejections: 0,
+            recoveries: 0,
         }
     }
 
@@ -91,7 +91,7 @@ impl<T: RealField + Copy, const NX: usize> EstimatorState<T, NX> {
     /// assert_eq!(EstimatorState::<f64, 4>::default().estimate().len(), 4);
     /// ```
     pub fn estimate(&self) -> SVector<T, NX> {
-        self.estimate
+        self.observer.estimate()
     }
 
     /// The latest actuator velocity estimate `v̂_a` (m/s).
@@ -101,7 +101,7 @@ impl<T: RealField + Copy, const NX: usize> EstimatorState<T, NX> {
     /// assert_eq!(EstimatorState::<f64, 2>::default().velocity(), 0.0);
     /// ```
     pub fn velocity(&self) -> T {
-        self.velocity
+        self.dob.output().velocity
     }
 
     /// The latest disturbance estimate `d̂` (N).
@@ -111,7 +111,7 @@ impl<T: RealField + Copy, const NX: usize> EstimatorState<T, NX> {
     /// assert_eq!(EstimatorState::<f64, 2>::default().disturbance(), 0.0);
     /// ```
     pub fn disturbance(&self) -> T {
-        self.disturbance
+        self.dob.output().disturbance
     }
 
     /// The latest reaction force estimate `f̂_reac` (N).
@@ -154,9 +154,19 @@ impl<T: RealField + Copy, const NX: usize> EstimatorState<T, NX> {
         self.clamped
     }
 
+    /// How many times the [`RecoveryPolicy`] re-primed the estimator (saturates).
+    ///
+    /// ```
+    /// use arso::EstimatorState;
+    /// assert_eq!(EstimatorState::<f64, 2>::default().recoveries(), 0);
+    /// ```
+    pub fn recoveries(&self) -> u32 {
+        self.recoveries
+    }
+
     #[cfg(feature = "python")]
     pub(crate) fn estimate_slice(&self) -> &[T] {
-        self.estimate.as_slice()
+        self.observer.estimate_slice()
     }
 }
 
@@ -194,6 +204,7 @@ impl<T: RealField + Copy, const NX: usize> EstimatorGains<T, NX> {
             rfob,
             observer,
             bounds: None,
+            recovery: RecoveryPolicy::default(),
         })
     }
 
@@ -217,6 +228,45 @@ impl<T: RealField + Copy, const NX: usize> EstimatorGains<T, NX> {
             bounds: Some(bounds),
             ..self
         }
+    }
+
+    /// The same gains with another [`RecoveryPolicy`] (the default re-primes after 10
+    /// consecutive state rejections).
+    ///
+    /// ```
+    /// # use arso::*;
+    /// # use nalgebra::{Matrix1, Vector1};
+    /// # let m = ObserverMatrices { phi: Matrix1::new(0.5), c: Matrix1::new(1.0), k: Vector1::new(0.1), ..ObserverMatrices::zeros() };
+    /// # let observer = ArsoObserver::<f32, 1>::new(&m, Form::Current).unwrap();
+    /// # let dob = Dob::new(&DobParams::new(0.059, 6.43, 628.0, 1e-3, DobOrder::Second)).unwrap();
+    /// # let rfob = Rfob::new(&RfobParams::new(628.0, 1e-3)).unwrap();
+    /// # let gains = EstimatorGains::new(dob, rfob, observer).unwrap();
+    /// let gains = gains.with_recovery(RecoveryPolicy::reprime_after(2).unwrap());
+    /// let mut s = EstimatorState::default();
+    /// gains.step(&mut s, 0.0, 0.0);
+    /// gains.step(&mut s, 3e34, 0.0); // finite, but the DOB's response overflows f32
+    /// gains.step(&mut s, 3e34, 0.0); // the second state rejection in a row re-primes
+    /// assert_eq!((s.rejected(), s.recoveries()), (2, 1));
+    /// assert_eq!(gains.step(&mut s, 0.0, 0.0), Status::Accepted);
+    /// ```
+    pub fn with_recovery(self, recovery: RecoveryPolicy) -> Self {
+        Self { recovery, ..self }
+    }
+
+    /// The recovery policy.
+    ///
+    /// ```
+    /// # use arso::*;
+    /// # use nalgebra::{Matrix1, Vector1};
+    /// # let m = ObserverMatrices { phi: Matrix1::new(0.5), c: Matrix1::new(1.0), k: Vector1::new(0.1), ..ObserverMatrices::zeros() };
+    /// # let observer = ArsoObserver::<f64, 1>::new(&m, Form::Current).unwrap();
+    /// # let dob = Dob::new(&DobParams::new(0.059, 6.43, 628.0, 1e-3, DobOrder::Second)).unwrap();
+    /// # let rfob = Rfob::new(&RfobParams::new(628.0, 1e-3)).unwrap();
+    /// # let gains = EstimatorGains::new(dob, rfob, observer).unwrap();
+    /// assert_eq!(gains.recovery(), RecoveryPolicy::default());
+    /// ```
+    pub fn recovery(&self) -> RecoveryPolicy {
+        self.recovery
     }
 
     /// The configured bounds, if any.
@@ -263,7 +313,8 @@ impl<T: RealField + Copy, const NX: usize> EstimatorGains<T, NX> {
     ///
     /// **Faults.** A non-finite `x_a` or `i_a`, or a sample that would make the state
     /// non-finite, leaves the state exactly as it was (including the stored current) and
-    /// is counted in [`EstimatorState::rejected`]. Never panics, never allocates.
+    /// is counted in [`EstimatorState::rejected`]; a run of state rejections may re-prime
+    /// the estimator, as its [`RecoveryPolicy`] says. Never panics, never allocates.
     ///
     /// ```
     /// # use arso::*;
@@ -282,7 +333,9 @@ impl<T: RealField + Copy, const NX: usize> EstimatorGains<T, NX> {
     /// ```
     pub fn step(&self, state: &mut EstimatorState<T, NX>, x_a: T, i_a: T) -> Status {
         if !(x_a.is_finite() && i_a.is_finite()) {
-            return Self::reject(state, Status::RejectedInput);
+            state.rejected = state.rejected.saturating_add(1);
+            state.status = Status::RejectedInput;
+            return state.status;
         }
         let (x_a, i_a, clamped) = match &self.bounds {
             Some(bounds) => bounds.clamp(x_a, i_a),
@@ -292,28 +345,25 @@ impl<T: RealField + Copy, const NX: usize> EstimatorGains<T, NX> {
         // bad reaches the state (copying the whole state instead costs ~40 ns a step).
         let (mut dob_state, mut rfob_state) = (state.dob, state.rfob);
         let i_prev = state.previous_current;
-        let dob = self.dob.step(&mut dob_state, x_a, i_prev);
+        let dob = self.dob.advance(&mut dob_state, x_a, i_prev);
         let force = self.rfob.step(&mut rfob_state, dob.disturbance, dob.velocity, i_prev);
         let u = Vector3::new(x_a, dob.velocity, i_a);
         let (estimate, next) = self.observer.advance(&state.observer, &u, &Vector1::new(force));
+        // The DOB state holds its outputs; the RFOB state is the force plus a finite term.
         let finite = dob_state.is_finite()
             && rfob_state.is_finite()
-            && next.iter().all(|v| v.is_finite())
-            && estimate.iter().all(|v| v.is_finite())
-            && dob.velocity.is_finite()
-            && dob.disturbance.is_finite()
+            && all_finite(&next)
+            && all_finite(&estimate)
             && force.is_finite();
         if !finite {
-            return Self::reject(state, Status::RejectedState);
+            return self.reject_state(state);
         }
         state.dob = dob_state;
         state.rfob = rfob_state;
-        state.observer.commit(next);
-        state.estimate = estimate;
-        state.velocity = dob.velocity;
-        state.disturbance = dob.disturbance;
+        state.observer.commit(estimate, next);
         state.reaction_force = force;
         state.previous_current = i_a;
+        state.state_rejections = 0;
         state.status = if clamped {
             state.clamped = state.clamped.saturating_add(1);
             Status::Clamped
@@ -323,10 +373,21 @@ impl<T: RealField + Copy, const NX: usize> EstimatorGains<T, NX> {
         state.status
     }
 
-    fn reject(state: &mut EstimatorState<T, NX>, status: Status) -> Status {
+    /// Counts a state rejection and re-primes the blocks if the policy says so.
+    fn reject_state(&self, state: &mut EstimatorState<T, NX>) -> Status {
         state.rejected = state.rejected.saturating_add(1);
-        state.status = status;
-        status
+        state.status = Status::RejectedState;
+        state.state_rejections = state.state_rejections.saturating_add(1);
+        if self.recovery.limit().is_some_and(|n| state.state_rejections >= n) {
+            // The next sample starts every block afresh; until then the outputs are held.
+            state.dob.restart();
+            state.rfob = RfobState::default();
+            state.observer.restart();
+            state.previous_current = T::zero();
+            state.state_rejections = 0;
+            state.recoveries = state.recoveries.saturating_add(1);
+        }
+        state.status
     }
 }
 
@@ -414,7 +475,7 @@ impl<T: RealField + Copy, const NX: usize> ActionReactionEstimator<T, NX> {
     /// ```
     pub fn step(&mut self, x_a: T, i_a: T) -> SVector<T, NX> {
         self.gains.step(&mut self.state, x_a, i_a);
-        self.state.estimate
+        self.state.estimate()
     }
 
     /// The gains.

@@ -23,7 +23,8 @@ pub enum Status {
     Clamped = 2,
     /// The encoder or current sample was NaN or infinite: the state was left unchanged.
     RejectedInput = 3,
-    /// The sample would have made the state non-finite: the state was left unchanged.
+    /// The sample would have made the state non-finite: the state was left unchanged (or,
+    /// in the estimator, re-primed as its [`RecoveryPolicy`] says).
     RejectedState = 4,
 }
 
@@ -85,5 +86,88 @@ impl<T: RealField + Copy> Bounds<T> {
         let x = x_a.clamp(self.position.0, self.position.1);
         let i = i_a.clamp(self.current.0, self.current.1);
         (x, i, x != x_a || i != i_a)
+    }
+}
+
+/// What the estimator does when it keeps rejecting samples that are finite but would make
+/// its state non-finite ([`Status::RejectedState`]).
+///
+/// A state that has absorbed absurd but finite samples (an `f32` encoder ramping to `3e34` m)
+/// can refuse every later sample, the sane ones included: left alone it would stay stuck.
+/// With [`reprime_after`](Self::reprime_after)`(n)`, the `n`-th consecutive state rejection
+/// re-primes the estimator: from the next sample on, its DOB, RFOB and observer run as if
+/// freshly built (the observer from its initial estimate, the DOB from that sample; the
+/// last estimates are held until then), the counters are kept and
+/// [`EstimatorState::recoveries`](crate::EstimatorState::recoveries) counts the event.
+/// Accepted samples end a run of rejections; [`Status::RejectedInput`] samples (NaN or
+/// infinite) neither extend nor end it, because they never reach the state.
+///
+/// The default re-primes after [`DEFAULT_REPRIME_AFTER`](Self::DEFAULT_REPRIME_AFTER) = 10
+/// consecutive state rejections (10 ms at 1 kHz): one absurd sample is rejected and the
+/// state kept; only a state that refuses ten in a row is given up.
+///
+/// ```
+/// use arso::RecoveryPolicy;
+/// assert_eq!(RecoveryPolicy::default().limit(), Some(10));
+/// assert_eq!(RecoveryPolicy::never().limit(), None);
+/// assert!(RecoveryPolicy::reprime_after(0).is_err());
+/// ```
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub struct RecoveryPolicy {
+    /// Consecutive state rejections before re-priming; zero means never.
+    limit: u32,
+}
+
+impl RecoveryPolicy {
+    /// The default number of consecutive state rejections before the estimator re-primes.
+    pub const DEFAULT_REPRIME_AFTER: u32 = 10;
+
+    /// Re-prime on the `n`-th consecutive state rejection (`n ≥ 1`).
+    ///
+    /// # Errors
+    /// [`Error::NotPositive`] for `n = 0` (use [`never`](Self::never) to disable).
+    ///
+    /// ```
+    /// use arso::RecoveryPolicy;
+    /// assert_eq!(RecoveryPolicy::reprime_after(3).unwrap().limit(), Some(3));
+    /// ```
+    pub const fn reprime_after(n: u32) -> Result<Self, Error> {
+        if n == 0 {
+            Err(Error::NotPositive("reprime_after"))
+        } else {
+            Ok(Self { limit: n })
+        }
+    }
+
+    /// Never re-prime: a stuck state stays stuck until the caller resets it.
+    ///
+    /// ```
+    /// use arso::RecoveryPolicy;
+    /// assert_ne!(RecoveryPolicy::never(), RecoveryPolicy::default());
+    /// ```
+    pub const fn never() -> Self {
+        Self { limit: 0 }
+    }
+
+    /// The number of consecutive state rejections that triggers a re-prime, if any.
+    ///
+    /// ```
+    /// use arso::RecoveryPolicy;
+    /// assert_eq!(RecoveryPolicy::reprime_after(5).unwrap().limit(), Some(5));
+    /// ```
+    pub const fn limit(&self) -> Option<u32> {
+        if self.limit == 0 {
+            None
+        } else {
+            Some(self.limit)
+        }
+    }
+}
+
+impl Default for RecoveryPolicy {
+    fn default() -> Self {
+        Self {
+            limit: Self::DEFAULT_REPRIME_AFTER,
+        }
     }
 }

@@ -16,7 +16,7 @@ mod python;
 pub use dob::{Dob, DobOrder, DobOutput, DobParams, DobState};
 pub use error::Error;
 pub use estimator::{ActionReactionEstimator, ArsoObserver, EstimatorGains, EstimatorState};
-pub use fault::{Bounds, Status};
+pub use fault::{Bounds, RecoveryPolicy, Status};
 pub use observer::{Form, LinearObserver, ObserverMatrices, ObserverState};
 pub use rfob::{Rfob, RfobParams, RfobState};
 

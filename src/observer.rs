@@ -5,6 +5,7 @@
 //! runtime with other matrices.
 
 use crate::error::Error;
+use crate::fault::Status;
 use nalgebra::{RealField, SMatrix, SVector};
 
 /// Which estimate of `x[k]` a step returns.
@@ -96,7 +97,8 @@ pub struct LinearObserver<T: RealField + Copy, const NX: usize, const NU: usize,
 /// Mutable state of a [`LinearObserver`].
 ///
 /// It holds `ξ`, all of `x̂[k+1]` but the term `Γ₁ u[k+1]`, which is added when `u[k+1]`
-/// arrives, and the initial estimate used by the first step.
+/// arrives, the initial estimate used by the first step, the last estimate, and what the
+/// last [`LinearObserver::step`] did (status and rejection counter).
 ///
 /// ```
 /// use arso::ObserverState;
@@ -108,7 +110,10 @@ pub struct LinearObserver<T: RealField + Copy, const NX: usize, const NU: usize,
 pub struct ObserverState<T: RealField + Copy, const NX: usize> {
     next: SVector<T, NX>,
     initial: SVector<T, NX>,
+    estimate: SVector<T, NX>,
     primed: bool,
+    status: Status,
+    rejected: u32,
 }
 
 impl<T: RealField + Copy, const NX: usize> Default for ObserverState<T, NX> {
@@ -129,7 +134,10 @@ impl<T: RealField + Copy, const NX: usize> ObserverState<T, NX> {
         Self {
             next: initial,
             initial,
+            estimate: initial,
             primed: false,
+            status: Status::Idle,
+            rejected: 0,
         }
     }
 
@@ -155,7 +163,39 @@ impl<T: RealField + Copy, const NX: usize> ObserverState<T, NX> {
         self.next
     }
 
-    /// Forgets the history: the next step starts again from the initial estimate.
+    /// The estimate of the last accepted step (the initial estimate before the first).
+    ///
+    /// ```
+    /// use arso::ObserverState;
+    /// use nalgebra::Vector1;
+    /// assert_eq!(ObserverState::new(Vector1::new(2.0)).estimate()[0], 2.0);
+    /// ```
+    pub fn estimate(&self) -> SVector<T, NX> {
+        self.estimate
+    }
+
+    /// What [`LinearObserver::step`] did with the last sample.
+    ///
+    /// ```
+    /// use arso::{ObserverState, Status};
+    /// assert_eq!(ObserverState::<f64, 2>::default().status(), Status::Idle);
+    /// ```
+    pub fn status(&self) -> Status {
+        self.status
+    }
+
+    /// How many samples [`LinearObserver::step`] rejected since construction or the last
+    /// [`reset`](Self::reset) (saturates at `u32::MAX`).
+    ///
+    /// ```
+    /// use arso::ObserverState;
+    /// assert_eq!(ObserverState::<f64, 2>::default().rejected(), 0);
+    /// ```
+    pub fn rejected(&self) -> u32 {
+        self.rejected
+    }
+
+    /// Forgets the history (counters too): the next step starts again from the initial estimate.
     ///
     /// ```
     /// use arso::ObserverState;
@@ -168,9 +208,26 @@ impl<T: RealField + Copy, const NX: usize> ObserverState<T, NX> {
         *self = Self::new(self.initial);
     }
 
-    /// Stores the next `ξ` computed by [`LinearObserver::advance`].
+    #[cfg(feature = "python")]
+    pub(crate) fn estimate_slice(&self) -> &[T] {
+        self.estimate.as_slice()
+    }
+
+    /// Makes the next step start from the initial estimate again (the estimate is held until then).
+    pub(crate) fn restart(&mut self) {
+        self.primed = false;
+    }
+
+    fn reject(&mut self, status: Status) -> SVector<T, NX> {
+        self.status = status;
+        self.rejected = self.rejected.saturating_add(1);
+        self.estimate
+    }
+
+    /// Stores the estimate and the next `ξ` computed by [`LinearObserver::advance`].
     #[inline]
-    pub(crate) fn commit(&mut self, next: SVector<T, NX>) {
+    pub(crate) fn commit(&mut self, estimate: SVector<T, NX>, next: SVector<T, NX>) {
+        self.estimate = estimate;
         self.next = next;
         self.primed = true;
     }
@@ -336,11 +393,15 @@ impl<T: RealField + Copy, const NX: usize, const NU: usize, const NY: usize> Lin
     }
 
     /// One sample: input `u[k]` and output `y[k]`; returns the estimate of `x[k]` chosen by
-    /// the [`Form`]. Never fails; the caller screens non-finite data (the
-    /// [`ActionReactionEstimator`](crate::ActionReactionEstimator) does).
+    /// the [`Form`].
+    ///
+    /// **Faults.** A non-finite entry of `u` or `y`, or a sample that would make the estimate
+    /// or `ξ` non-finite, leaves the state as it was, returns the last estimate, sets
+    /// [`ObserverState::status`] and counts the sample in [`ObserverState::rejected`]: a
+    /// rejected sample is a sample that never happened. Never panics.
     ///
     /// ```
-    /// # use arso::{Form, LinearObserver, ObserverMatrices, ObserverState};
+    /// # use arso::{Form, LinearObserver, ObserverMatrices, ObserverState, Status};
     /// # use nalgebra::{Matrix1, Vector1};
     /// // Predictor form returns the prior, before y[k] is used.
     /// let m = ObserverMatrices { phi: Matrix1::new(1.0), c: Matrix1::new(1.0), k: Matrix1::new(0.5), ..ObserverMatrices::zeros() };
@@ -348,10 +409,20 @@ impl<T: RealField + Copy, const NX: usize, const NU: usize, const NY: usize> Lin
     /// let mut s = ObserverState::default();
     /// assert_eq!(obs.step(&mut s, &Vector1::new(0.0), &Vector1::new(2.0))[0], 0.0);
     /// assert_eq!(obs.step(&mut s, &Vector1::new(0.0), &Vector1::new(2.0))[0], 1.0);
+    /// // A NaN output is rejected: the estimate is held.
+    /// assert_eq!(obs.step(&mut s, &Vector1::new(0.0), &Vector1::new(f64::NAN))[0], 1.0);
+    /// assert_eq!((s.status(), s.rejected()), (Status::RejectedInput, 1));
     /// ```
     pub fn step(&self, state: &mut ObserverState<T, NX>, u: &SVector<T, NU>, y: &SVector<T, NY>) -> SVector<T, NX> {
+        if !(all_finite(u) && all_finite(y)) {
+            return state.reject(Status::RejectedInput);
+        }
         let (estimate, next) = self.advance(state, u, y);
-        state.commit(next);
+        if !(all_finite(&estimate) && all_finite(&next)) {
+            return state.reject(Status::RejectedState);
+        }
+        state.commit(estimate, next);
+        state.status = Status::Accepted;
         estimate
     }
 
@@ -381,6 +452,12 @@ impl<T: RealField + Copy, const NX: usize, const NU: usize, const NY: usize> Lin
             }
         }
     }
+}
+
+/// Whether every entry is finite.
+#[inline]
+pub(crate) fn all_finite<T: RealField + Copy, const R: usize>(v: &SVector<T, R>) -> bool {
+    v.iter().all(|x| x.is_finite())
 }
 
 /// `m · v` as a sum of scaled columns, in the same order of additions as nalgebra's own

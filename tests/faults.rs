@@ -139,6 +139,114 @@ fn encoder_spike_is_clamped_to_bounds_and_counted() {
     assert_eq!(est.state().rejected(), 0);
 }
 
+/// The golden plant-side design in f32, with the given recovery policy.
+fn golden_estimator_f32(recovery: RecoveryPolicy) -> ActionReactionEstimator<f32, 6> {
+    let case = case("estimator_plant_nx6_current_foh");
+    let p = &case["params"];
+    let as_f32 = |v: f64| v as f32;
+    let dob = Dob::new(&dob_params(&p["dob"], as_f32)).unwrap();
+    let rfob = Rfob::new(&rfob_params(&p["rfob"], as_f32)).unwrap();
+    let observer = observer::<f32, 6, 3>(&p["observer"], as_f32).0;
+    ActionReactionEstimator::new(
+        EstimatorGains::new(dob, rfob, observer)
+            .unwrap()
+            .with_recovery(recovery),
+    )
+}
+
+/// An f32 encoder ramp to 3e34 m is finite, so it is not an input fault; it drives the state
+/// to where no later sample fits. With the default policy the estimator re-primes and, once
+/// sane samples return, runs exactly like a fresh estimator started on them.
+#[test]
+fn absurd_f32_ramp_recovers_by_reprime() {
+    let (_, x, i) = golden_estimator();
+    let ramp = 1000;
+    let feed = |est: &mut ActionReactionEstimator<f32, 6>| {
+        for k in 0..ramp {
+            est.step(3e34 * k as f32 / (ramp - 1) as f32, 0.0);
+        }
+    };
+    let mut stuck = golden_estimator_f32(RecoveryPolicy::never());
+    feed(&mut stuck);
+    for k in 0..200 {
+        stuck.step(x[k] as f32, i[k] as f32);
+    }
+    assert_eq!(
+        stuck.state().status(),
+        Status::RejectedState,
+        "without recovery the state stays stuck"
+    );
+
+    let mut est = golden_estimator_f32(RecoveryPolicy::default());
+    feed(&mut est);
+    // Sane samples again: within the policy's limit the estimator has re-primed.
+    let limit = RecoveryPolicy::DEFAULT_REPRIME_AFTER as usize;
+    let restart = (0..=limit)
+        .find(|&k| {
+            est.step(x[k] as f32, i[k] as f32);
+            est.state().status() == Status::Accepted
+        })
+        .expect("accepted again within the recovery limit");
+    assert!(est.state().recoveries() >= 1);
+    let mut fresh = golden_estimator_f32(RecoveryPolicy::default());
+    for k in restart..x.len() {
+        let (a, b) = if k == restart {
+            (est.state().estimate(), fresh.step(x[k] as f32, i[k] as f32))
+        } else {
+            (est.step(x[k] as f32, i[k] as f32), fresh.step(x[k] as f32, i[k] as f32))
+        };
+        assert_eq!(a, b, "sample {k}: a re-primed estimator runs as a fresh one");
+    }
+    assert_eq!(est.state().status(), Status::Accepted);
+}
+
+/// The standalone DOB holds its state and output on a bad sample, as the estimator does.
+#[test]
+fn standalone_dob_rejects_and_holds() {
+    let case = case("estimator_plant_nx6_current_foh");
+    let dob = Dob::new(&dob_params(&case["params"]["dob"], |v| v)).unwrap();
+    let (_, x, i) = golden_estimator();
+    let mut state = DobState::default();
+    for k in 0..300 {
+        dob.step(&mut state, x[k], i[k]);
+    }
+    let before = state;
+    for (xk, ik, status) in [
+        (f64::NAN, 0.0, Status::RejectedInput),
+        (0.0, f64::INFINITY, Status::RejectedInput),
+        (f64::MAX, 0.0, Status::RejectedState),
+    ] {
+        assert_eq!(dob.step(&mut state, xk, ik), before.output());
+        assert_eq!(state.status(), status);
+        assert_eq!(state.output(), before.output());
+    }
+    assert_eq!(state.rejected(), 3);
+    assert_eq!(
+        dob.step(&mut state, x[300], i[300]),
+        dob.step(&mut { before }, x[300], i[300])
+    );
+    assert_eq!(state.status(), Status::Accepted);
+}
+
+/// The standalone linear observer holds its estimate on a bad sample.
+#[test]
+fn standalone_observer_rejects_and_holds() {
+    let case = case("estimator_plant_nx6_current_foh");
+    let (obs, mut state) = observer::<f64, 6, 3>(&case["params"]["observer"], |v| v);
+    let u = nalgebra::Vector3::new(1e-3, 0.0, 0.1);
+    let y = nalgebra::Vector1::new(0.05);
+    for _ in 0..50 {
+        obs.step(&mut state, &u, &y);
+    }
+    let before = state;
+    let held = obs.step(&mut state, &u, &nalgebra::Vector1::new(f64::NAN));
+    assert_eq!((held, state.status()), (before.estimate(), Status::RejectedInput));
+    let held = obs.step(&mut state, &nalgebra::Vector3::new(f64::MAX, f64::MAX, 0.0), &y);
+    assert_eq!((held, state.status()), (before.estimate(), Status::RejectedState));
+    assert_eq!(state.rejected(), 2);
+    assert_eq!(obs.step(&mut state, &u, &y), obs.step(&mut { before }, &u, &y));
+}
+
 #[test]
 fn require_stable_refuses_an_unstable_design() {
     let (est, ..) = golden_estimator();

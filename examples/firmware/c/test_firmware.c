@@ -79,7 +79,7 @@ static float x_a_at(int k) { return 1e-3f * sinf(2.0f * PI * 5.0f * (float)k * T
 static float i_a_at(int k) { return 0.05f * sinf(2.0f * PI * 3.0f * (float)k * TS + 0.3f); }
 
 static int init_closed(const arso_bounds_t *bounds) {
-    return arso_init(phi, gamma0, gamma1, c_row, d_row, k_closed, ARSO_FORM_CURRENT, &dob, &rfob, bounds);
+    return arso_init(phi, gamma0, gamma1, c_row, d_row, k_closed, ARSO_FORM_CURRENT, &dob, &rfob, bounds, 0);
 }
 
 static int all_finite(const float *x) {
@@ -97,6 +97,7 @@ static void test_before_init(void) {
     float v, d, f;
     CHECK(arso_signals(&v, &d, &f) == ARSO_ERR_NOT_INITIALISED);
     CHECK(arso_footprint() > sizeof(float) * NX * NX);
+    CHECK(arso_nx() == NX);
 }
 
 static void test_init_errors(void) {
@@ -104,10 +105,10 @@ static void test_init_errors(void) {
     arso_rfob_params_t bad_rfob = rfob;
     arso_bounds_t bad_bounds = {0.1f, -0.1f, -1.0f, 1.0f};
 
-    CHECK(arso_init(NULL, gamma0, gamma1, c_row, d_row, k_closed, 1, &dob, &rfob, NULL) == ARSO_ERR_NULL);
-    CHECK(arso_init(phi, gamma0, gamma1, c_row, d_row, NULL, 1, &dob, &rfob, NULL) == ARSO_ERR_NULL);
-    CHECK(arso_init(phi, gamma0, gamma1, c_row, d_row, k_closed, 1, NULL, &rfob, NULL) == ARSO_ERR_NULL);
-    CHECK(arso_init(phi, gamma0, gamma1, c_row, d_row, k_closed, 2, &dob, &rfob, NULL) == ARSO_ERR_INVALID_ARGUMENT);
+    CHECK(arso_init(NULL, gamma0, gamma1, c_row, d_row, k_closed, 1, &dob, &rfob, NULL, 0) == ARSO_ERR_NULL);
+    CHECK(arso_init(phi, gamma0, gamma1, c_row, d_row, NULL, 1, &dob, &rfob, NULL, 0) == ARSO_ERR_NULL);
+    CHECK(arso_init(phi, gamma0, gamma1, c_row, d_row, k_closed, 1, NULL, &rfob, NULL, 0) == ARSO_ERR_NULL);
+    CHECK(arso_init(phi, gamma0, gamma1, c_row, d_row, k_closed, 2, &dob, &rfob, NULL, 0) == ARSO_ERR_INVALID_ARGUMENT);
 
     float saved = phi[5 * NX + 3];
     phi[5 * NX + 3] = NAN;
@@ -115,14 +116,32 @@ static void test_init_errors(void) {
     phi[5 * NX + 3] = saved;
 
     bad_dob.mass = -0.059f;
-    CHECK(arso_init(phi, gamma0, gamma1, c_row, d_row, k_closed, 1, &bad_dob, &rfob, NULL) == ARSO_ERR_NOT_POSITIVE);
+    CHECK(arso_init(phi, gamma0, gamma1, c_row, d_row, k_closed, 1, &bad_dob, &rfob, NULL, 0) == ARSO_ERR_NOT_POSITIVE);
     bad_dob = dob;
     bad_dob.order = 4;
-    CHECK(arso_init(phi, gamma0, gamma1, c_row, d_row, k_closed, 1, &bad_dob, &rfob, NULL) ==
+    CHECK(arso_init(phi, gamma0, gamma1, c_row, d_row, k_closed, 1, &bad_dob, &rfob, NULL, 0) ==
           ARSO_ERR_INVALID_ARGUMENT);
     bad_rfob.viscous = -1.0f;
-    CHECK(arso_init(phi, gamma0, gamma1, c_row, d_row, k_closed, 1, &dob, &bad_rfob, NULL) == ARSO_ERR_NEGATIVE);
+    CHECK(arso_init(phi, gamma0, gamma1, c_row, d_row, k_closed, 1, &dob, &bad_rfob, NULL, 0) == ARSO_ERR_NEGATIVE);
     CHECK(init_closed(&bad_bounds) == ARSO_ERR_INVALID_BOUNDS);
+    CHECK(arso_init(phi, gamma0, gamma1, c_row, d_row, k_closed, 1, &dob, &rfob, NULL, 2u) ==
+          ARSO_ERR_INVALID_ARGUMENT);
+
+    /* The DOB and the RFOB run at one sample time. */
+    bad_dob = dob;
+    bad_dob.sample_time = 10.0f * TS;
+    CHECK(arso_init(phi, gamma0, gamma1, c_row, d_row, k_closed, 1, &bad_dob, &rfob, NULL, 0) ==
+          ARSO_ERR_SAMPLE_TIME_MISMATCH);
+
+    /* An unstable error matrix: refused only when asked (phi scaled past the unit circle). */
+    float unstable_phi[NX * NX];
+    for (int i = 0; i < NX * NX; i++) unstable_phi[i] = 1.5f * phi[i];
+    CHECK(arso_init(unstable_phi, gamma0, gamma1, c_row, d_row, k_open, 1, &dob, &rfob, NULL,
+                    ARSO_INIT_REQUIRE_STABLE) == ARSO_ERR_UNSTABLE);
+    CHECK(arso_set_bounds(&bad_bounds) == ARSO_ERR_INVALID_BOUNDS);
+    CHECK(arso_set_bounds(NULL) == ARSO_ERR_NULL);
+    arso_bounds_t ok_bounds = {-1.0f, 1.0f, -1.0f, 1.0f};
+    CHECK(arso_set_bounds(&ok_bounds) == ARSO_ERR_NOT_INITIALISED);
 
     /* None of the failures configured anything. */
     float x[NX];
@@ -132,7 +151,7 @@ static void test_init_errors(void) {
 /* K = 0: the estimate is the model alone, x[k+1] = phi x + gamma0 u[k] + gamma1 u[k+1], which
  * this file computes itself (in double) from the same row-major arrays. */
 static void test_open_loop_layout(void) {
-    CHECK(arso_init(phi, gamma0, gamma1, c_row, d_row, k_open, ARSO_FORM_CURRENT, &dob, &rfob, NULL) == ARSO_OK);
+    CHECK(arso_init(phi, gamma0, gamma1, c_row, d_row, k_open, ARSO_FORM_CURRENT, &dob, &rfob, NULL, 0) == ARSO_OK);
     double xi[NX] = {0};
     double worst = 0.0, scale = 0.0;
     for (int k = 0; k < 500; k++) {
@@ -205,7 +224,7 @@ static void test_rejection(void) {
     CHECK(arso_rejected() == 2);
 
     /* A failed re-init keeps the running estimator. */
-    CHECK(arso_init(NULL, gamma0, gamma1, c_row, d_row, k_closed, 1, &dob, &rfob, NULL) == ARSO_ERR_NULL);
+    CHECK(arso_init(NULL, gamma0, gamma1, c_row, d_row, k_closed, 1, &dob, &rfob, NULL, 0) == ARSO_ERR_NULL);
     CHECK(arso_rejected() == 2);
     CHECK(arso_step(x_a_at(1500), i_a_at(1500), x) == ARSO_STATUS_ACCEPTED);
 
@@ -227,6 +246,25 @@ static void test_bounds(void) {
     CHECK(arso_clamped() == 2);
     CHECK(arso_rejected() == 0);
     CHECK(all_finite(x));
+
+    /* The stable design passes the optional check. */
+    CHECK(arso_init(phi, gamma0, gamma1, c_row, d_row, k_closed, 1, &dob, &rfob, NULL, ARSO_INIT_REQUIRE_STABLE) ==
+          ARSO_OK);
+    CHECK(arso_step(5e-3f, 0.0f, x) == ARSO_STATUS_ACCEPTED); /* no bounds yet */
+    /* Bounds set on the running estimator: state and counters kept, samples now clamped. */
+    float v0, d0, f0, v1, d1, f1;
+    CHECK(arso_signals(&v0, &d0, &f0) == ARSO_OK);
+    CHECK(arso_set_bounds(&bounds) == ARSO_OK);
+    CHECK(arso_signals(&v1, &d1, &f1) == ARSO_OK);
+    CHECK(v0 == v1 && d0 == d1 && f0 == f1);
+    CHECK(arso_step(5e-3f, 0.0f, x) == ARSO_STATUS_CLAMPED);
+    CHECK(arso_clamped() == 1);
+    /* A tighter position range now clamps what the first one let through. */
+    arso_bounds_t tighter = {-1e-3f, 1e-3f, -1.0f, 1.0f};
+    CHECK(arso_step(1.5e-3f, 0.0f, x) == ARSO_STATUS_ACCEPTED);
+    CHECK(arso_set_bounds(&tighter) == ARSO_OK);
+    CHECK(arso_step(1.5e-3f, 0.0f, x) == ARSO_STATUS_CLAMPED);
+    CHECK(arso_clamped() == 2);
 }
 
 int main(void) {

@@ -1,9 +1,11 @@
 /*
  * arso.h - C interface of the arso firmware example (libarso_firmware.a).
  *
- * One static action-reaction estimator: 8 states, single precision, estimating a flexible
- * plant from the actuator's encoder position and motor current only. Configure it once
- * with arso_init(), then call arso_step() once per sample (e.g. from the control ISR).
+ * One static action-reaction estimator: ARSO_NX states (8 unless the library was built
+ * with ARSO_NX=n), single precision, estimating a flexible plant from the actuator's
+ * encoder position and motor current only. Configure it once with arso_init() (or the
+ * arso_design_init() that arso.to_c generates for a design), then call arso_step() once
+ * per sample (e.g. from the control ISR).
  *
  * Return codes: negative values are errors; 0 is success for the configuring functions;
  * arso_step() returns the step status 1..4.
@@ -23,9 +25,13 @@
 extern "C" {
 #endif
 
-/* Number of estimated states (actuator + 3 masses: [x_a, v_a, x_1, v_1, x_2, v_2, x_3, v_3]
- * in the designs shipped with arso; the runtime does not care what the states mean). */
+/* Number of estimated states: 8 by default (actuator + 3 masses: [x_a, v_a, x_1, v_1, x_2,
+ * v_2, x_3, v_3]; the runtime does not care what the states mean). A library built with
+ * ARSO_NX=n in the environment has n states: define ARSO_NX to n before including this
+ * header (the arso_design.h that arso.to_c writes does), and check arso_nx() at start-up. */
+#ifndef ARSO_NX
 #define ARSO_NX 8
+#endif
 /* Number of observer inputs: u = [x_a, v_hat_a, i_a]. */
 #define ARSO_NU 3
 
@@ -42,9 +48,15 @@ extern "C" {
 #define ARSO_ERR_NOT_POSITIVE (-3)     /* mass, bandwidth or sample time not > 0 */
 #define ARSO_ERR_NEGATIVE (-4)         /* a friction parameter < 0 */
 #define ARSO_ERR_INVALID_BOUNDS (-5)   /* a bound with min > max */
-#define ARSO_ERR_INVALID_ARGUMENT (-6) /* form or DOB order out of range, or a misaligned pointer */
+#define ARSO_ERR_INVALID_ARGUMENT (-6) /* form, DOB order or flags out of range, or a misaligned pointer */
 #define ARSO_ERR_NOT_INITIALISED (-7)  /* arso_init has not succeeded yet */
 #define ARSO_ERR_BUSY (-8)             /* re-entrant call: the estimator is in use */
+#define ARSO_ERR_UNSTABLE (-9)         /* ARSO_INIT_REQUIRE_STABLE given and the error matrix is unstable */
+#define ARSO_ERR_SAMPLE_TIME_MISMATCH (-10) /* DOB and RFOB sample times differ */
+#define ARSO_ERR_SIZE_MISMATCH (-11)   /* generated design's state count != arso_nx() */
+
+/* Flags of arso_init. */
+#define ARSO_INIT_REQUIRE_STABLE 1u /* refuse a design whose error matrix has spectral radius >= 1 */
 
 /* Observer form (the `form` argument of arso_init). */
 #define ARSO_FORM_PREDICTOR 0 /* x_hat[k|k-1]; k is the predictor gain */
@@ -83,28 +95,42 @@ typedef struct {
  *     x_hat[k+1] = phi x_hat[k] + gamma0 u[k] + gamma1 u[k+1] + k (y[k] - c x_hat[k] - d u[k]),
  *     u = [x_a, v_hat_a, i_a],  y = f_hat_reac:
  * phi 8x8 (64 floats), gamma0 and gamma1 8x3 (24 each), c 1x8 (8), d 1x3 (3), k 8x1 (8).
+ * phi NX x NX, gamma0 and gamma1 NX x 3, c 1 x NX, d 1 x 3, k NX x 1 (NX = ARSO_NX).
  * form: ARSO_FORM_PREDICTOR or ARSO_FORM_CURRENT. bounds may be NULL (no clamping).
+ * dob->sample_time must equal rfob->sample_time (ARSO_ERR_SAMPLE_TIME_MISMATCH).
+ * flags: 0, or ARSO_INIT_REQUIRE_STABLE to refuse (ARSO_ERR_UNSTABLE) a design whose error
+ * matrix phi - k c (predictor) or phi (I - k c) (current) has spectral radius >= 1; the
+ * check squares an NX x NX matrix 48 times, once, at init.
  * Every input is validated; on error the previous configuration and state (if any) stay
  * as they were. Returns ARSO_OK or a negative ARSO_ERR_* code.
  */
 int32_t arso_init(const float *phi, const float *gamma0, const float *gamma1, const float *c, const float *d,
                   const float *k, int32_t form, const arso_dob_params_t *dob, const arso_rfob_params_t *rfob,
-                  const arso_bounds_t *bounds);
+                  const arso_bounds_t *bounds, uint32_t flags);
+
+/* Replaces the bounds of the running estimator; its state and counters are kept. bounds
+ * must not be NULL (re-initialise to remove bounds). Returns ARSO_OK, ARSO_ERR_NULL,
+ * ARSO_ERR_INVALID_BOUNDS, ARSO_ERR_NOT_INITIALISED or ARSO_ERR_BUSY (then nothing changes). */
+int32_t arso_set_bounds(const arso_bounds_t *bounds);
 
 /*
  * One sample. x_a: encoder position (m) read now; i_a: current (A) commanded now and held
  * until the next call (the estimator keeps it for the next sample's DOB/RFOB).
  * Writes the ARSO_NX estimated states to x_hat_out (the previous estimate if the sample is
  * rejected) and returns ARSO_STATUS_* (1..4), or ARSO_ERR_NULL / ARSO_ERR_NOT_INITIALISED /
- * ARSO_ERR_BUSY, in which case nothing is written and nothing changes.
- * Never allocates; constant time.
+ * ARSO_ERR_INVALID_ARGUMENT / ARSO_ERR_BUSY, in which case nothing is written and nothing
+ * changes. Never allocates, never panics; constant time.
  */
 int32_t arso_step(float x_a, float i_a, float *x_hat_out);
 
-/* Samples rejected since arso_init/arso_reset (0 before init). */
+/* Samples rejected since arso_init/arso_reset. Returns 0 before init, and also 0 while an
+ * arso_step (or any other call) is running, i.e. when called from an interrupt that
+ * preempted it: that 0 is not a count. Read the counters from the context that calls
+ * arso_step, or after it returns. */
 uint32_t arso_rejected(void);
 
-/* Samples clamped to the bounds since arso_init/arso_reset (0 before init). */
+/* Samples clamped to the bounds since arso_init/arso_reset; 0 before init and while a call
+ * is running, as for arso_rejected(). */
 uint32_t arso_clamped(void);
 
 /* Intermediate signals of the last accepted sample: v_hat_a (m/s), d_hat (N), f_hat_reac (N).
@@ -114,7 +140,10 @@ int32_t arso_signals(float *velocity, float *disturbance, float *reaction_force)
 /* Starts over from the zero state with the same gains; counters restart. */
 int32_t arso_reset(void);
 
-/* Bytes of static RAM the estimator occupies (gains, state and guard). */
+/* Number of states the library was built for (its ARSO_NX). */
+uint32_t arso_nx(void);
+
+/* Bytes of static RAM the estimator occupies (gains, state and guard; all in .bss). */
 uint32_t arso_footprint(void);
 
 #ifdef __cplusplus

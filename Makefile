@@ -1,6 +1,6 @@
 # arso: developer entry points.
 #
-# Rust side: rust-test, nostd, firmware, bench-build, bench, callgrind, sizes.
+# Rust side: rust-test, nostd, firmware, firmware-arm, bench-build, bench, callgrind, sizes.
 # Python side (venv, develop, pytest, paper) and the umbrella `test`: see the section below.
 
 VENV ?= .venv
@@ -24,7 +24,7 @@ FIRMWARE_TEST := $(FIRMWARE_DIR)/target/test_firmware
 CALLGRIND_N1 ?= 10000
 CALLGRIND_N2 ?= 110000
 
-.PHONY: rust-test nostd firmware bench-build bench callgrind sizes fuzz cargo-fuzz
+.PHONY: rust-test nostd firmware firmware-arm bench-build bench callgrind sizes fuzz cargo-fuzz
 
 # --- Python and umbrella targets ------------------------------------------------------------
 
@@ -35,7 +35,7 @@ STAMP := $(VENV)/.requirements-installed
 
 # Everything CI runs: Rust tests, the no_std and firmware builds, the benches built, the
 # Python package built into $(VENV) and its tests and type check, and the packaging checks.
-test: rust-test nostd firmware bench-build pytest typecheck package-check
+test: rust-test nostd firmware firmware-arm bench-build pytest typecheck package-check
 
 # $(VENV) with the pinned requirements (re-made when they change).
 venv: $(STAMP)
@@ -88,6 +88,12 @@ firmware:
 	$(CC) $(CFLAGS) -I$(FIRMWARE_DIR)/include $(FIRMWARE_DIR)/c/test_firmware.c $(FIRMWARE_LIB) $(LDLIBS) \
 		-o $(FIRMWARE_TEST)
 	./$(FIRMWARE_TEST)
+
+# The firmware on a Cortex-M4F in QEMU: bit-exact against the host, instructions per step
+# (two methods), flash/RAM/stack, no panic path (examples/firmware/arm/run.sh; installs
+# Debian's ARM toolchain and QEMU when missing). Needs the package for arso.to_c.
+firmware-arm: develop
+	bash $(FIRMWARE_DIR)/arm/run.sh $(PY)
 
 # Benches use the `profiling` profile (release + debug info, so perf/callgrind can annotate).
 bench-build:

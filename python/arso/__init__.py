@@ -136,6 +136,7 @@ from arso.robustness import (
 from arso.plot_robustness import plot_eigenvalue_cloud, plot_histogram as plot_robustness_histogram
 from arso.export import RuntimeConfig, from_json, to_json, to_rust
 from arso.frequency import estimator_system, frequency_response, plot_estimator_bode
+from arso.export_c import to_c
 from arso.plotting import (
     plot_estimates,
     plot_experiments,
@@ -245,6 +246,7 @@ __all__ = [
     "from_json",
     "to_json",
     "to_rust",
+    "to_c",
     "estimator_system",
     "frequency_response",
     "plot_estimator_bode",

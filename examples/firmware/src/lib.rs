@@ -39,7 +39,7 @@ use core::cell::UnsafeCell;
 use core::mem::MaybeUninit;
 use core::sync::atomic::{compiler_fence, AtomicBool, Ordering};
 
-use arso::nalgebra::{ArrayStorage, SMatrix};
+use arso::nalgebra::SMatrix;
 use arso::{
     ArsoObserver, Bounds, Dob, DobOrder, DobParams, Error, EstimatorGains, EstimatorState, Form, ObserverMatrices,
     Rfob, RfobParams,
@@ -270,12 +270,17 @@ fn error_code(error: Error) -> i32 {
 ///
 /// # Safety
 /// `ptr` is NULL or points to `R * C` readable `float`s.
+#[inline(always)]
 unsafe fn matrix<const R: usize, const C: usize>(ptr: *const f32) -> Result<SMatrix<f32, R, C>, i32> {
-    // SAFETY: forwarded from this function's contract (`[[f32; C]; R]` is `R * C` floats).
-    let rows: [[f32; C]; R] = unsafe { read(ptr.cast::<[[f32; C]; R]>())? };
-    // Row-major rows are the columns of the transpose (nalgebra stores columns); no index
-    // is computed, so there is no bounds check to panic.
-    Ok(SMatrix::<f32, C, R>::from_array_storage(ArrayStorage(rows)).transpose())
+    if ptr.is_null() {
+        return Err(ARSO_ERR_NULL);
+    }
+    if !ptr.is_aligned() {
+        return Err(ARSO_ERR_INVALID_ARGUMENT);
+    }
+    // SAFETY: non-null and aligned (checked), `R * C` floats readable (the caller's
+    // contract), and `i * C + j < R * C`. A raw read, not a slice index: no bounds check.
+    Ok(SMatrix::from_fn(|i, j| unsafe { ptr.add(i * C + j).read() }))
 }
 
 /// A `#[repr(C)]` struct from a C pointer.
@@ -295,6 +300,46 @@ unsafe fn read<T: Copy>(ptr: *const T) -> Result<T, i32> {
 
 fn bounds_from(b: &ArsoBounds) -> Result<Bounds<f32>, i32> {
     Bounds::new((b.position_min, b.position_max), (b.current_min, b.current_max)).map_err(error_code)
+}
+
+/// The observer from the C arrays. Not inlined, so that its temporaries are gone before
+/// the caller's are made (this keeps the stack of `arso_init` small).
+///
+/// # Safety
+/// As for [`arso_init`].
+#[inline(never)]
+unsafe fn observer(
+    phi: *const f32,
+    gamma0: *const f32,
+    gamma1: *const f32,
+    c: *const f32,
+    d: *const f32,
+    k: *const f32,
+    form: Form,
+) -> Result<ArsoObserver<f32, NX>, i32> {
+    // SAFETY: forwarded from the caller's contract.
+    let matrices = unsafe {
+        ObserverMatrices {
+            phi: matrix(phi)?,
+            gamma0: matrix(gamma0)?,
+            gamma1: matrix(gamma1)?,
+            c: matrix(c)?,
+            d: matrix(d)?,
+            k: matrix(k)?,
+        }
+    };
+    ArsoObserver::<f32, NX>::new(&matrices, form).map_err(error_code)
+}
+
+/// `ARSO_ERR_UNSTABLE` unless the error matrix has spectral radius below one (NaN fails).
+/// Not inlined: its matrix temporaries live only in its own frame.
+#[inline(never)]
+fn check_stable(observer: &ArsoObserver<f32, NX>) -> Result<(), i32> {
+    if observer.spectral_radius() < 1.0 {
+        Ok(())
+    } else {
+        Err(ARSO_ERR_UNSTABLE)
+    }
 }
 
 /// Validates everything and builds the gains.
@@ -354,19 +399,9 @@ unsafe fn build(
     })
     .map_err(error_code)?;
     // SAFETY: forwarded from the caller's contract.
-    let matrices = unsafe {
-        ObserverMatrices {
-            phi: matrix(phi)?,
-            gamma0: matrix(gamma0)?,
-            gamma1: matrix(gamma1)?,
-            c: matrix(c)?,
-            d: matrix(d)?,
-            k: matrix(k)?,
-        }
-    };
-    let mut observer = ArsoObserver::<f32, NX>::new(&matrices, form).map_err(error_code)?;
+    let observer = unsafe { observer(phi, gamma0, gamma1, c, d, k, form)? };
     if flags & ARSO_INIT_REQUIRE_STABLE != 0 {
-        observer = observer.require_stable().map_err(error_code)?;
+        check_stable(&observer)?;
     }
     // Refuses DOB and RFOB sample times that differ (both blocks run once per arso_step).
     let gains = EstimatorGains::new(dob_block, rfob_block, observer).map_err(error_code)?;

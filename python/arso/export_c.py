@@ -1,0 +1,231 @@
+"""Export of a design to C: a header and a source file for the firmware's C API.
+
+The firmware library (``examples/firmware``, ``include/arso.h``) keeps one static estimator
+whose state count is fixed when it is built (``ARSO_NX=n``). :func:`to_c` writes, for one
+design, ``NAME.h`` (the state count as ``ARSO_NX``, the declarations and the build line)
+and ``NAME.c`` (the matrices and parameters as ``const`` arrays, which a linker puts in
+flash, and ``NAME_init()``, which checks the library's size and calls ``arso_init``).
+Floats are rounded to ``f32`` and written with the shortest decimal that reads back as
+that same ``f32`` (C compilers parse literals correctly rounded), so the firmware's
+constants are bit-identical to the Python runtime's ``dtype="float32"``.
+"""
+
+from __future__ import annotations
+
+import math
+import os
+import re
+import unicodedata
+from collections.abc import Sequence
+from pathlib import Path
+
+import numpy as np
+from numpy.typing import ArrayLike
+
+from .export import RuntimeConfig
+
+__all__ = ["to_c"]
+
+_C_NAME = re.compile(r"[a-z][a-z0-9_]*")
+_FIRMWARE_BUILD = "ARSO_NX={n} cargo build --release --manifest-path examples/firmware/Cargo.toml"
+
+
+def _check_text(text: str, what: str) -> str:
+    """``text`` if it is safe inside a C block comment, else ValueError.
+
+    A control character (a newline above all) or ``*/`` would end the comment and turn the
+    rest into live C.
+    """
+    bad = [ch for ch in text if unicodedata.category(ch) == "Cc"]
+    if bad:
+        raise ValueError(f"{what} must not contain control characters, got {bad[0]!r} in {text!r}")
+    if "*/" in text:
+        raise ValueError(f"{what} must not contain '*/', got {text!r}")
+    return text
+
+
+def _float(value: float, what: str) -> str:
+    """Shortest C ``float`` literal that reads back as the ``f32`` nearest ``value``."""
+    with np.errstate(over="ignore"):
+        f = np.float32(float(value))
+    if not np.isfinite(f):
+        raise ValueError(f"{what} = {float(value)!r} is not finite in f32")
+    text = repr(float(f)) if f == 0 else str(f)
+    if np.float32(float(text)) != f:  # pragma: no cover - numpy's repr round-trips
+        raise ValueError(f"{what}: cannot write {float(value)!r} exactly")
+    if "." not in text and "e" not in text:
+        text += ".0"
+    return text + "f"
+
+
+def _array(name: str, values: ArrayLike, what: str, doc: str) -> str:
+    arr = np.atleast_2d(np.asarray(values, dtype=np.float64))
+    rows = [", ".join(_float(v, f"{what}[{r * arr.shape[1] + j}]") for j, v in enumerate(row)) for r, row in
+            enumerate(arr)]
+    body = ",\n".join("    " + row for row in rows)
+    return f"/* {doc} */\nconst float {name}[{arr.size}] = {{\n{body},\n}};\n"
+
+
+def _bounds(bounds: Sequence[Sequence[float]]) -> tuple[float, float, float, float]:
+    try:
+        (p_lo, p_hi), (i_lo, i_hi) = bounds
+        values = tuple(float(v) for v in (p_lo, p_hi, i_lo, i_hi))
+    except (TypeError, ValueError) as exc:
+        raise ValueError("bounds must be ((position_min, position_max), (current_min, current_max)) in m and A"
+                         ) from exc
+    if not all(math.isfinite(v) for v in values):
+        raise ValueError(f"bounds must be finite, got {bounds!r}")
+    if values[0] > values[1] or values[2] > values[3]:
+        raise ValueError(f"bounds: each lower end must be <= its upper end, got {bounds!r}")
+    return values[0], values[1], values[2], values[3]
+
+
+def to_c(design: object, directory: str | os.PathLike[str], *, name: str = "arso_design",
+         bounds: Sequence[Sequence[float]] | None = None, require_stable: bool = True) -> tuple[Path, Path]:
+    """Write the C header and source that configure the firmware's estimator for a design.
+
+    ``NAME.h`` defines ``ARSO_NX`` (the design's state count), includes ``arso.h`` and
+    declares the arrays and ``int32_t NAME_init(void)``. ``NAME.c`` holds the row-major
+    ``const float`` matrices ``NAME_phi, _gamma0, _gamma1, _c, _d, _k``, the DOB and RFOB
+    parameters, the bounds, and ``NAME_init``, which returns ``ARSO_ERR_SIZE_MISMATCH`` if
+    the library was built for another size and otherwise what ``arso_init`` returns. The
+    library must be built for the same size: the header says how
+    (``ARSO_NX=n cargo build --release --manifest-path examples/firmware/Cargo.toml``).
+
+    Parameters
+    ----------
+    design : ObserverDesign, RuntimeConfig, mapping or object
+        A reaction-force design (with a DOB and an RFOB) starting from a zero state; see
+        :meth:`arso.export.RuntimeConfig.from_design`.
+    directory : str or os.PathLike
+        Existing directory to write the two files into.
+    name : str, optional
+        Lower-case C identifier used for the file names and as the prefix of every
+        symbol (default ``"arso_design"``).
+    bounds : ((float, float), (float, float)), optional
+        ``((position_min, position_max), (current_min, current_max))`` in m and A;
+        samples outside are clamped and counted. Default: no bounds.
+    require_stable : bool, optional
+        Pass ``ARSO_INIT_REQUIRE_STABLE``, so that ``NAME_init`` refuses a design whose
+        error matrix has spectral radius >= 1 (default True).
+
+    Returns
+    -------
+    (pathlib.Path, pathlib.Path)
+        The header and the source written.
+
+    Raises
+    ------
+    ValueError
+        If the design is invalid, has no DOB/RFOB, has a non-zero ``x0``, has a value
+        that is not finite in f32 or a sample time that rounds to zero in f32, if a string
+        that reaches the files (``method``, ``state_names``, ``metadata``) holds a control
+        character or ``*/``, or if ``name``, ``bounds`` or ``directory`` is invalid.
+
+    Examples
+    --------
+    >>> import tempfile
+    >>> import arso
+    >>> chain = arso.paper_chain()
+    >>> design = arso.design_lag_compensated(chain, arso.modal_poles(chain), 1e-3, form="current")
+    >>> with tempfile.TemporaryDirectory() as out:
+    ...     header, source = arso.to_c(design, out, bounds=((-0.1, 0.1), (-3.0, 3.0)))
+    ...     print(header.name, source.name, "#define ARSO_NX 9" in header.read_text())
+    arso_design.h arso_design.c True
+    """
+    if not isinstance(name, str) or not _C_NAME.fullmatch(name):
+        raise ValueError(f"name must be a lower-case C identifier such as 'arso_design', got {name!r}")
+    out = Path(directory)
+    if not out.is_dir():
+        raise ValueError(f"directory must be an existing directory, got {str(directory)!r}")
+    cfg = RuntimeConfig.from_design(design)
+    if cfg.dob is None or cfg.rfob is None:
+        raise ValueError("design must be a reaction-force design (with dob and rfob): the C API runs the DOB and "
+                         "RFOB")
+    if cfg.x0 is not None and np.any(cfg.x0 != 0.0):
+        raise ValueError("design.x0 must be zero (or None): the C API starts every estimator from the zero state")
+    if not np.float32(cfg.sample_time) > 0:
+        raise ValueError(f"sample_time = {cfg.sample_time!r} s rounds to zero in f32")
+    method = _check_text(cfg.method, "method")
+    states = [_check_text(s, f"state_names[{j}]") for j, s in enumerate(cfg.state_names)]
+    meta = [(_check_text(k, "metadata key"), _check_text(str(v), f"metadata[{k!r}]")) for k, v in
+            cfg.metadata.items()]
+    limits = None if bounds is None else _bounds(bounds)
+    n, p, upper = cfg.nstates, name, name.upper()
+    dob, rfob, ts = cfg.dob, cfg.rfob, cfg.sample_time
+    form = "ARSO_FORM_PREDICTOR" if cfg.form == "predictor" else "ARSO_FORM_CURRENT"
+    comment = [
+        " * Generated by arso.to_c: do not edit; regenerate from the design instead.",
+        f" * method: {method}; form: {cfg.form}; output: {cfg.output}; sample time: {ts!r} s",
+        f" * states ({n}): {', '.join(states)}",
+        *(f" * {key}: {val}" for key, val in meta),
+        f" * The library must be built for {n} states: {_FIRMWARE_BUILD.format(n=n)}",
+    ]
+    header = "\n".join([
+        f"/*\n * {p}.h: one arso design for the firmware's C API (arso.h).",
+        *comment,
+        " */",
+        f"#ifndef {upper}_H",
+        f"#define {upper}_H",
+        "",
+        "#ifdef ARSO_NX",
+        f"#if ARSO_NX != {n}",
+        f"#error \"{p}.h is a {n}-state design, but ARSO_NX is defined to another value\"",
+        "#endif",
+        "#else",
+        f"#define ARSO_NX {n}",
+        "#endif",
+        "#include \"arso.h\"",
+        "",
+        f"#define {upper}_NX {n}",
+        f"extern const float {p}_phi[{n * n}], {p}_gamma0[{n * 3}], {p}_gamma1[{n * 3}];",
+        f"extern const float {p}_c[{n}], {p}_d[3], {p}_k[{n}];",
+        f"extern const arso_dob_params_t {p}_dob;",
+        f"extern const arso_rfob_params_t {p}_rfob;",
+        "",
+        "/* Configures the estimator for this design (state zero, counters zero). Returns",
+        " * ARSO_ERR_SIZE_MISMATCH if the library was built for another ARSO_NX, otherwise what",
+        " * arso_init returns. */",
+        f"int32_t {p}_init(void);",
+        "",
+        f"#endif /* {upper}_H */",
+        "",
+    ])
+    f = _float
+    parts = [
+        "\n".join([f"/*\n * {p}.c: matrices and parameters of one arso design (row-major, f32).", *comment,
+                   " */", f"#include \"{p}.h\"", ""]),
+        _array(f"{p}_phi", cfg.phi, "phi", f"phi, {n} x {n}"),
+        _array(f"{p}_gamma0", cfg.gamma0, "gamma0", f"gamma0, {n} x 3 (columns x_a, v_hat_a, i_a)"),
+        _array(f"{p}_gamma1", cfg.gamma1, "gamma1", f"gamma1, {n} x 3"),
+        _array(f"{p}_c", cfg.c, "c", f"c, 1 x {n}"),
+        _array(f"{p}_d", cfg.d, "d", "d, 1 x 3"),
+        _array(f"{p}_k", cfg.k, "k", f"k, {n} x 1"),
+        f"const arso_dob_params_t {p}_dob = {{{f(dob.mass, 'dob.mass')}, {f(dob.force_constant, 'dob.force_constant')}"
+        f", {f(dob.bandwidth, 'dob.bandwidth')}, {f(ts, 'sample_time')}, {dob.order}}};\n",
+        f"const arso_rfob_params_t {p}_rfob = {{"
+        + ", ".join(f(v, f"rfob.{k}") for k, v in (
+            ("bandwidth", rfob.bandwidth), ("sample_time", ts), ("mass_error", rfob.mass_error),
+            ("force_constant_error", rfob.force_constant_error), ("viscous", rfob.viscous),
+            ("coulomb", rfob.coulomb), ("coulomb_velocity", rfob.coulomb_velocity)))
+        + "};\n",
+    ]
+    if limits is not None:
+        parts.append(f"/* Position range (m), then current range (A). */\nstatic const arso_bounds_t {p}_bounds = {{"
+                     + ", ".join(f(v, "bounds") for v in limits) + "};\n")
+    bounds_arg = f"&{p}_bounds" if limits is not None else "NULL"
+    flags = "ARSO_INIT_REQUIRE_STABLE" if require_stable else "0u"
+    parts.append("\n".join([
+        f"int32_t {p}_init(void) {{",
+        f"    if (arso_nx() != {upper}_NX) return ARSO_ERR_SIZE_MISMATCH;",
+        f"    return arso_init({p}_phi, {p}_gamma0, {p}_gamma1, {p}_c, {p}_d, {p}_k, {form}, &{p}_dob, &{p}_rfob,",
+        f"                     {bounds_arg}, {flags});",
+        "}",
+        "",
+    ]))
+    if limits is None:
+        parts[0] += "#include <stddef.h>\n"
+    header_path, source_path = out / f"{p}.h", out / f"{p}.c"
+    header_path.write_text(header, encoding="utf-8")
+    source_path.write_text("\n".join(parts), encoding="utf-8")
+    return header_path, source_path

@@ -363,12 +363,15 @@ def _write(r: Replica, out: pathlib.Path, figures: bool) -> dict[str, pathlib.Pa
     if figures:
         import matplotlib.pyplot as plt
 
+        from arso.compare import DesignEstimator
         from arso.plotting import plot_estimates, plot_experiments, plot_reaction_force, plot_summary
 
+        best = estimators(r.chain, include=[BEST_ARSO])[0]
+        dob, rfob = (best.design.dob, best.design.rfob) if isinstance(best, DesignEstimator) else (None, None)
         for key, fig in (
             ("fig4", plot_estimates(r.replica, BEST_ARSO)),
             ("fig5", plot_experiments(r.experiments, BEST_ARSO)),
-            ("reaction_force", plot_reaction_force(r.replica, [BEST_ARSO, "ARSO discrete (foh)"])),
+            ("reaction_force", plot_reaction_force(r.replica, BEST_ARSO, dob, rfob)),
             ("summary_plot", plot_summary(r.comparison)),
         ):
             files[key] = out / f"{key}.png"

@@ -24,8 +24,11 @@ _LABELS = {
     "radius": ("spectral radius of the true loop (-)", "Spectral radius of the true loop"),
     "abscissa": ("spectral abscissa ln(radius)/Ts (rad/s)", "Spectral abscissa of the true loop"),
     "estimator_radius": ("spectral radius of the estimator block (-)", "Spectral radius of the estimator block"),
-    "error_gain": ("worst relative steady-state error of a state (%)", "Estimation error gain under mismatch"),
+    "error_gain": ("worst relative steady-state error of a state (fraction, -)", "Estimation error gain under mismatch"),
 }
+
+# Number formats of the nominal/worst markers: the ones `arso robustness` prints.
+_FORMATS = {"radius": ".6f", "abscissa": ".2f", "estimator_radius": ".6f", "error_gain": ".4f"}
 
 
 def _axes(ax: Axes | None) -> tuple[Figure, Axes]:
@@ -54,7 +57,8 @@ def plot_histogram(result: RobustnessResult, quantity: Quantity = "radius", *, b
     quantity : {"radius", "abscissa", "estimator_radius", "error_gain"}, optional
         What to histogram (default ``"radius"``). For a cascade (no estimate feedback) the
         estimator radius is the same in every case and the spread of ``"radius"`` is the
-        plant's own; ``"error_gain"`` (plotted in %) is then the informative one.
+        plant's own; ``"error_gain"`` (a fraction, as ``arso robustness`` prints it) is then
+        the informative one.
     bins : int, optional
         Number of bins (default 40).
     ax : matplotlib.axes.Axes, optional
@@ -74,11 +78,11 @@ def plot_histogram(result: RobustnessResult, quantity: Quantity = "radius", *, b
         raise ValueError(f"quantity must be one of {', '.join(_LABELS)}, got {quantity!r}")
     if int(bins) < 1:
         raise ValueError(f"bins must be positive, got {bins!r}")
-    scale = 100.0 if quantity == "error_gain" else 1.0
-    values = np.asarray(getattr(result, quantity), dtype=np.float64) * scale
+    values = np.asarray(getattr(result, quantity), dtype=np.float64)
     nominal = {"radius": result.nominal_radius, "abscissa": float(np.log(result.nominal_radius) / result.dt),
                "estimator_radius": float(np.median(result.estimator_radius)) if result.cascade else float("nan"),
-               "error_gain": result.nominal_error_gain}[quantity] * scale
+               "error_gain": result.nominal_error_gain}[quantity]
+    fmt = _FORMATS[quantity]
     fig, ax = _axes(ax)
     finite = np.isfinite(values)
     groups = [values[finite & ~result.is_vertex], values[finite & result.is_vertex]]
@@ -89,10 +93,10 @@ def plot_histogram(result: RobustnessResult, quantity: Quantity = "radius", *, b
     ax.hist(groups, bins=int(bins), range=(lo, hi), stacked=True,
             label=[f"Monte Carlo ({groups[0].size})", f"vertices ({groups[1].size})"], color=["0.6", "C0"])
     if np.isfinite(nominal):
-        ax.axvline(nominal, color="k", linestyle="--", label=f"nominal {nominal:.6g}")
+        ax.axvline(nominal, color="k", linestyle="--", label=f"nominal {nominal:{fmt}}")
     if finite.any():
         worst = float(np.max(values[finite]))
-        ax.axvline(worst, color="C3", linestyle=":", label=f"worst {worst:.6g}")
+        ax.axvline(worst, color="C3", linestyle=":", label=f"worst {worst:{fmt}}")
     if quantity in ("radius", "estimator_radius") and hi >= 1.0:
         ax.axvline(1.0, color="C3", linewidth=2.0, label="stability limit")
     label, title = _LABELS[quantity]
@@ -103,8 +107,8 @@ def plot_histogram(result: RobustnessResult, quantity: Quantity = "radius", *, b
     return fig
 
 
-def plot_eigenvalue_cloud(result: RobustnessResult, *, domain: Literal["z", "s"] = "z", ax: Axes | None = None,
-                          **scatter: Any) -> Figure:
+def plot_eigenvalue_cloud(result: RobustnessResult, *, domain: Literal["z", "s"] = "z", zoom: bool = True,
+                          ax: Axes | None = None, **scatter: Any) -> Figure:
     """Eigenvalues of the true loop over all cases, with the nominal ones marked.
 
     Parameters
@@ -115,6 +119,12 @@ def plot_eigenvalue_cloud(result: RobustnessResult, *, domain: Literal["z", "s"]
         ``"z"`` (default): discrete eigenvalues with the unit circle. ``"s"``: their
         continuous equivalents ``ln(z) / Ts`` in rad/s (eigenvalues at ``z = 0``, from
         pure delays, are left out there).
+    zoom : bool, optional
+        Limit the view to the slow eigenvalues, the ones that decide stability and
+        convergence (default True): in ``"z"`` the part of the plane with ``|z| >= 0.5``
+        that holds eigenvalues, with the unit-circle arc through it; in ``"s"`` real parts
+        down to ten times the slowest nominal one. Eigenvalues outside the view are counted
+        in the title.
     ax : matplotlib.axes.Axes, optional
         Axes to draw in (default: a new figure).
     **scatter : dict
@@ -150,16 +160,49 @@ def plot_eigenvalue_cloud(result: RobustnessResult, *, domain: Literal["z", "s"]
     if vx.size:
         ax.scatter(vx.real, vx.imag, color="C0", label="vertices", **opts)
     ax.scatter(nom.real, nom.imag, marker="x", color="k", s=30.0, label="nominal")
+    everything = np.concatenate([mc, vx, nom])
+    view = _zoomed(everything, nom, domain) if zoom else None
     if domain == "z":
-        t = np.linspace(0.0, 2.0 * np.pi, 721)
+        t = np.linspace(0.0, 2.0 * np.pi, 4001)
         ax.plot(np.cos(t), np.sin(t), color="C3", linewidth=0.8, label="unit circle")
         ax.set_xlabel("Re z (-)")
         ax.set_ylabel("Im z (-)")
-        ax.set_aspect("equal", adjustable="datalim")
+        if view is None:
+            ax.set_aspect("equal", adjustable="datalim")
     else:
         ax.axvline(0.0, color="C3", linewidth=0.8, label="stability limit")
         ax.set_xlabel("Re s (1/s)")
         ax.set_ylabel("Im s (rad/s)")
-    ax.set_title(f"Eigenvalues of the true loop over {result.radius.size} cases")
+    title = f"Eigenvalues of the true loop over {result.radius.size} cases"
+    if view is not None:
+        (x0, x1), (y0, y1) = view
+        ax.set_xlim(x0, x1)
+        ax.set_ylim(y0, y1)
+        hidden = int(np.sum((everything.real < x0) | (everything.real > x1) | (everything.imag < y0)
+                            | (everything.imag > y1)))
+        title += f"\n(zoomed to the slow ones; {hidden} of {everything.size} outside the view)"
+    ax.set_title(title)
     ax.legend(loc="best", fontsize="small")
     return fig
+
+
+def _zoomed(points: np.ndarray, nominal: np.ndarray, domain: str) -> tuple[tuple[float, float], tuple[float, float]] | None:
+    """Axis limits around the slow eigenvalues (see :func:`plot_eigenvalue_cloud`)."""
+    if domain == "z":
+        slow = points[np.abs(points) >= 0.5]
+    else:
+        reference = float(np.max(np.abs(nominal.real))) if nominal.size else 0.0
+        slowest = float(np.min(np.abs(nominal.real))) if nominal.size else 0.0
+        limit = 10.0 * slowest if slowest > 0.0 else reference
+        slow = points[points.real >= -limit]
+    if slow.size == 0:
+        return None
+    xr = (float(np.min(slow.real)), float(np.max(slow.real)))
+    if domain == "z":
+        xr = (xr[0], max(xr[1], 1.0))  # keep the stability limit z = 1 in view
+    else:
+        xr = (xr[0], max(xr[1], 0.0))
+    yr = (float(np.min(slow.imag)), float(np.max(slow.imag)))
+    pad_x = 0.08 * max(xr[1] - xr[0], 1e-6)
+    pad_y = 0.08 * max(yr[1] - yr[0], 1e-6)
+    return (xr[0] - pad_x, xr[1] + pad_x), (yr[0] - pad_y, yr[1] + pad_y)

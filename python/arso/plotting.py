@@ -13,13 +13,22 @@ from typing import TYPE_CHECKING, Any
 import numpy as np
 
 if TYPE_CHECKING:
+    from matplotlib.axes import Axes
     from matplotlib.figure import Figure
+
+    from arso.designs import DOBParams, RFOBParams
 
     from arso.compare import Comparison
     from arso.simulate import SimulationResult
 
 __all__ = ["plot_estimates", "plot_experiments", "plot_reaction_force", "plot_summary"]
 
+# Floor of the log-scale error panels, % of peak-to-peak (an exact zero has no logarithm).
+_ERROR_FLOOR_PCT = 1e-4
+
+# Mathtext: a combining hat (f̂) is lost in most fonts.
+_F = r"$f_\mathrm{reac}$"
+_F_HAT = r"$\hat{f}_\mathrm{reac}$"
 _TRUE = {"color": "black", "linewidth": 1.4, "label": "actual"}
 _EST = {"color": "tab:red", "linewidth": 1.1, "linestyle": "--", "label": "estimated"}
 
@@ -42,9 +51,53 @@ def _state_label(index: int) -> tuple[str, str, float]:
     return f"v{mass} (mass {mass} velocity)", "mm/s", 1e3
 
 
+def _position_errors_pct(result: SimulationResult, method: str) -> tuple[np.ndarray, np.ndarray]:
+    """|estimate - actual| of every mass position, % of its peak-to-peak after ``t_eval``
+    (the normalisation of :func:`arso.simulate.metrics`), shape (n_samples, n_masses), and
+    the masses' indices in the plant state."""
+    t = result.t
+    truth = result.record.plant_states
+    est = result.estimates[method].plant_states
+    window = t >= result.metrics[method].t_eval
+    positions = np.arange(0, truth.shape[1], 2)
+    p2p = np.ptp(truth[window][:, positions], axis=0)
+    p2p = np.where(p2p > 0, p2p, 1.0)
+    err = 100.0 * np.abs(est[:, positions] - truth[:, positions]) / p2p
+    return np.maximum(np.where(np.isfinite(err), err, np.inf), _ERROR_FLOOR_PCT), positions
+
+
+def _error_panel(ax: Axes, result: SimulationResult, method: str, legend: bool = True) -> None:
+    """Log-scale position errors with the convergence band, the convergence time and the
+    evaluation window of the metrics."""
+    t = result.t
+    m = result.metrics[method]
+    err, positions = _position_errors_pct(result, method)
+    for col, index in enumerate(positions):
+        ax.semilogy(t, err[:, col], linewidth=0.7, alpha=0.85, color=f"C{col}", label=f"x{index // 2 + 1} error")
+    ax.axhline(m.band, color="black", linestyle="--", linewidth=1.0, label=f"{m.band:g} % convergence band")
+    if math.isfinite(m.convergence_time):
+        ax.axvline(m.convergence_time, color="tab:purple", linestyle=":", linewidth=1.2,
+                   label=f"converged at {m.convergence_time:.3f} s")
+    ax.axvspan(m.t_eval, t[-1], color="0.85", alpha=0.5, linewidth=0,
+               label=f"t ≥ {m.t_eval:g} s: worst {m.worst_position_pct:.2g} %")
+    finite = err[np.isfinite(err)]
+    top = max(float(np.max(finite)) if finite.size else 1.0, 2.0 * m.band)
+    ax.set_ylim(_ERROR_FLOOR_PCT, 3.0 * top)
+    ax.set(xlabel="time (s)", ylabel="|estimate − actual| (% of p2p)")
+    ax.grid(alpha=0.3, which="both")
+    if legend:
+        ax.legend(fontsize=7, loc="upper right", ncol=2)
+
+
+def _convergence_text(m: Any) -> str:
+    if not math.isfinite(m.convergence_time):
+        return f"position errors never stay within {m.band:g} % of peak-to-peak"
+    return f"position errors within {m.band:g} % of peak-to-peak from {m.convergence_time:.3f} s on"
+
+
 def plot_estimates(result: SimulationResult, method: str, transient: float = 0.3, title: str | None = None) -> Figure:
     """The paper's Fig. 4: first two masses' position and velocity with estimates, a
-    magnified transient, and every position error.
+    magnified transient, and every position error on a log scale with the convergence band.
 
     Parameters
     ----------
@@ -55,23 +108,37 @@ def plot_estimates(result: SimulationResult, method: str, transient: float = 0.3
     transient : float, optional
         Length of the magnified start, s.
     title : str, optional
-        Figure title (default names the method and scenario).
+        Figure title (default names the method, the scenario and when the position errors
+        entered the convergence band for good, as :func:`arso.simulate.metrics` defines it).
 
     Returns
     -------
     matplotlib.figure.Figure
+        Six panels; the error panel (f) shows ``|estimate − actual|`` in % of each mass's
+        peak-to-peak after ``t_eval``, the band, the convergence time and the window in
+        which the worst error is measured.
 
     Raises
     ------
     KeyError
         If ``method`` was not run.
+
+    Examples
+    --------
+    >>> import arso
+    >>> chain = arso.paper_chain()
+    >>> result = arso.simulate(chain, arso.estimators(chain, include=["ARSO lag-compensated"]),
+    ...                        arso.Scenario(duration=0.6))
+    >>> fig = plot_estimates(result, "ARSO lag-compensated")
+    >>> fig.axes[5].get_yscale()
+    'log'
     """
     plt = _pyplot()
     t = result.t
     truth = result.record.plant_states
     est = result.estimates[method].plant_states
     m = result.metrics[method]
-    fig, axes = plt.subplots(3, 2, figsize=(12, 10), constrained_layout=True)
+    fig, axes = plt.subplots(3, 2, figsize=(12, 10.5), layout="constrained")
     panels = "abcdef"
     for n, index in enumerate((0, 1, 2, 3)):
         ax = axes.flat[n]
@@ -79,7 +146,6 @@ def plot_estimates(result: SimulationResult, method: str, transient: float = 0.3
         ax.plot(t, scale * truth[:, index], **_TRUE)
         ax.plot(t, scale * est[:, index], **_EST)
         ax.set(title=f"({panels[n]}) {label}", xlabel="time (s)", ylabel=f"{label.split()[0]} ({unit})")
-        ax.legend(loc="upper right", fontsize=8)
         ax.grid(alpha=0.3)
     ax = axes.flat[4]
     early = t <= transient
@@ -89,22 +155,21 @@ def plot_estimates(result: SimulationResult, method: str, transient: float = 0.3
             line = ax.plot(t[early], scale * truth[early, index], linewidth=1.4, label=f"x{index // 2 + 1} actual")[0]
             ax.plot(t[early], scale * est[early, index], linestyle="--", color=line.get_color(), label=f"x{index // 2 + 1} estimated")
     ax.set(title=f"(e) magnified start (first {transient:g} s)", xlabel="time (s)", ylabel="position (mm)")
-    ax.legend(fontsize=7, ncol=2)
+    ax.legend(fontsize=7, ncol=3, loc="upper center", bbox_to_anchor=(0.5, -0.16))
     ax.grid(alpha=0.3)
     ax = axes.flat[5]
-    for index in range(0, truth.shape[1], 2):
-        ax.plot(t, 1e6 * (est[:, index] - truth[:, index]), linewidth=0.9, label=f"x{index // 2 + 1}")
-    ax.set(title=f"(f) position error (worst after {m.t_eval:g} s: {m.worst_position_pct:.2f}% of p2p)", xlabel="time (s)", ylabel="estimate − actual (µm)")
-    ax.legend(fontsize=8)
-    ax.grid(alpha=0.3)
-    conv = "never" if not math.isfinite(m.convergence_time) else f"{m.convergence_time:.3f} s"
-    fig.suptitle(title or f"{method}: {result.record.scenario.name} (converged in {conv})", fontsize=13)
+    _error_panel(ax, result, method, legend=False)
+    ax.set_title("(f) position errors (log scale)")
+    ax.legend(fontsize=7, ncol=2, loc="upper center", bbox_to_anchor=(0.5, -0.16))
+    handles, labels = axes.flat[0].get_legend_handles_labels()
+    fig.legend(handles, labels, loc="outside lower center", ncol=2, fontsize=9)
+    fig.suptitle(title or f"{method}, {result.record.scenario.name}: {_convergence_text(m)}", fontsize=12)
     return fig
 
 
 def plot_experiments(results: Sequence[tuple[str, SimulationResult]], method: str) -> Figure:
     """The paper's Fig. 5: each experiment (another amplitude or frequency) as a row of
-    the three masses' positions with their estimates.
+    the masses' positions with their estimates, and the position errors (log scale).
 
     Parameters
     ----------
@@ -116,52 +181,148 @@ def plot_experiments(results: Sequence[tuple[str, SimulationResult]], method: st
     Returns
     -------
     matplotlib.figure.Figure
+        One row per experiment: a panel per mass position (mm) and a last panel with every
+        position error in % of peak-to-peak, the convergence band and the evaluation
+        window. The legends are outside the panels, at the bottom of the figure.
+
+    Examples
+    --------
+    >>> import arso
+    >>> chain = arso.paper_chain()
+    >>> run = arso.simulate(chain, arso.estimators(chain, include=["ARSO lag-compensated"]),
+    ...                     arso.Scenario(duration=0.6))
+    >>> fig = plot_experiments([("short", run)], "ARSO lag-compensated")
+    >>> len(fig.axes)
+    4
     """
     plt = _pyplot()
     rows = len(results)
-    ncols = max(r.record.true_chain.nmasses for _, r in results)
-    fig, axes = plt.subplots(rows, ncols, figsize=(4.2 * ncols, 2.8 * rows), squeeze=False, constrained_layout=True)
+    nmasses = max(r.record.true_chain.nmasses for _, r in results)
+    fig, axes = plt.subplots(rows, nmasses + 1, figsize=(4.0 * (nmasses + 1), 2.9 * rows + 0.8), squeeze=False,
+                             layout="constrained")
     for i, (label, res) in enumerate(results):
         truth = res.record.plant_states
         est = res.estimates[method].plant_states
         m = res.metrics[method]
-        for j in range(ncols):
+        for j in range(nmasses):
             ax = axes[i, j]
             ax.plot(res.t, 1e3 * truth[:, 2 * j], **_TRUE)
             ax.plot(res.t, 1e3 * est[:, 2 * j], **_EST)
             ax.set(xlabel="time (s)", ylabel=f"x{j + 1} (mm)")
-            ax.set_title(f"{label}: x{j + 1} (max error {m.max_error_pct[2 * j]:.2f}% p2p)", fontsize=9)
+            ax.set_title(f"{label}: x{j + 1} (worst after {m.t_eval:g} s: {m.max_error_pct[2 * j]:.2g} %)", fontsize=9)
             ax.grid(alpha=0.3)
-        axes[i, 0].legend(fontsize=8, loc="upper right")
+        ax = axes[i, nmasses]
+        _error_panel(ax, res, method, legend=False)
+        conv = "never" if not math.isfinite(m.convergence_time) else f"{m.convergence_time:.3f} s"
+        ax.set_title(f"{label}: position errors (converged at {conv})", fontsize=9)
+    handles, labels = axes[0, 0].get_legend_handles_labels()
+    err_handles, err_labels = axes[0, nmasses].get_legend_handles_labels()
+    # Per-row labels (convergence time, worst error) are in the titles; the legend keeps the kinds.
+    kinds = [(h, lab) for h, lab in zip(err_handles, err_labels) if not lab.startswith(("converged", "t ≥"))]
+    fig.legend(handles + [h for h, _ in kinds], labels + [lab for _, lab in kinds], loc="outside lower center",
+               ncol=len(handles) + len(kinds), fontsize=9)
     fig.suptitle(f"{method}: other amplitudes and frequencies", fontsize=13)
     return fig
 
 
-def plot_reaction_force(result: SimulationResult, methods: Sequence[str]) -> Figure:
-    """True reaction force and each method's estimate ``f̂_reac``.
+def _modelled_lag(result: SimulationResult, dob: DOBParams, rfob: RFOBParams | None) -> np.ndarray:
+    """The true reaction force passed through the nominal DOB and RFOB: what ``f̂`` would be
+    if the estimate lagged only by their dynamics (the lag lag compensation models).
+
+    The nominal actuator (mass ``dob.mass``, no current) is driven by ``-f_reac`` held over
+    each sample, and the runtime's own DOB and (uncorrected) RFOB estimate it back.
+    """
+    from arso._core import DisturbanceObserver, ReactionForceObserver
+
+    t, f = result.t, np.asarray(result.record.f_reac, dtype=np.float64)
+    dt = float(t[1] - t[0])
+    x = np.zeros_like(f)
+    pos = vel = 0.0
+    for k in range(1, f.size):
+        acc = -f[k - 1] / dob.mass
+        pos, vel = pos + dt * vel + 0.5 * dt * dt * acc, vel + dt * acc
+        x[k] = pos
+    zero = np.zeros_like(f)
+    v_hat, d_hat = DisturbanceObserver(dob.mass, dob.force_constant, dob.bandwidth, dt, 2 if dob.order == 2 else 3).run(x, zero)
+    bandwidth = 628.0 if rfob is None else rfob.bandwidth
+    return np.asarray(ReactionForceObserver(bandwidth, dt).run(d_hat, v_hat, zero), dtype=np.float64)
+
+
+def plot_reaction_force(result: SimulationResult, method: str, dob: DOBParams | None = None,
+                        rfob: RFOBParams | None = None) -> Figure:
+    """True reaction force against one method's estimate ``f̂_reac``, with the modelled lag.
 
     Parameters
     ----------
     result : SimulationResult
         A simulation.
-    methods : sequence of str
-        Methods with a reaction-force estimate.
+    method : str
+        Method with a reaction-force estimate.
+    dob : DOBParams, optional
+        Its disturbance observer. When given, the true force passed through this DOB and
+        the RFOB (nominal actuator, no corrections) is drawn too: the lag that lag
+        compensation puts into the model.
+    rfob : RFOBParams, optional
+        Its reaction force observer (only the bandwidth is used; default 628 rad/s).
 
     Returns
     -------
     matplotlib.figure.Figure
+        (a) the forces (N) over the run; (b) the estimation error ``f̂ − f`` (N) and the
+        part of it the modelled lag explains.
+
+    Raises
+    ------
+    ValueError
+        If ``method`` has no reaction-force estimate.
+
+    Examples
+    --------
+    >>> import arso
+    >>> chain = arso.paper_chain()
+    >>> result = arso.simulate(chain, arso.estimators(chain, include=["ARSO lag-compensated"]),
+    ...                        arso.Scenario(duration=0.6))
+    >>> fig = plot_reaction_force(result, "ARSO lag-compensated", arso.DOBParams(0.059, 6.43))
+    >>> len(fig.axes[0].lines), fig.axes[1].get_ylabel()
+    (3, 'force error (N)')
     """
+    f_hat = result.estimates[method].reaction_force
+    if f_hat is None:
+        raise ValueError(f"method {method!r} has no reaction-force estimate")
     plt = _pyplot()
-    fig, ax = plt.subplots(figsize=(10, 4), constrained_layout=True)
-    ax.plot(result.t, result.record.f_reac, color="black", linewidth=1.4, label="actual f_reac")
-    for name in methods:
-        f = result.estimates[name].reaction_force
-        if f is not None:
-            ax.plot(result.t, f, linewidth=1.0, linestyle="--", label=f"f̂_reac ({name})")
-    ax.set(xlabel="time (s)", ylabel="reaction force (N)", title=f"Reaction force of the plant on the actuator: {result.record.scenario.name}")
-    ax.legend(fontsize=8)
-    ax.grid(alpha=0.3)
+    t, f = result.t, result.record.f_reac
+    fig, (top, bottom) = plt.subplots(2, 1, figsize=(10, 6.5), sharex=True, layout="constrained",
+                                      gridspec_kw={"height_ratios": [3, 2]})
+    top.plot(t, f, color="black", linewidth=1.6, label=f"actual {_F}")
+    top.plot(t, f_hat, color="tab:red", linewidth=1.0, linestyle="--", label=f"estimate {_F_HAT} ({method})")
+    bottom.plot(t, f_hat - f, color="tab:red", linewidth=1.0, label=f"{_F_HAT} − {_F}")
+    if dob is not None:
+        lagged = _modelled_lag(result, dob, rfob)
+        top.plot(t, lagged, color="tab:blue", linewidth=1.0, linestyle=":",
+                 label=f"actual {_F} through the modelled DOB + RFOB lag")
+        bottom.plot(t, lagged - f, color="tab:blue", linewidth=1.0, linestyle=":", label=f"modelled lag − {_F}")
+        bottom.plot(t, f_hat - lagged, color="0.4", linewidth=0.8, label=f"{_F_HAT} − modelled lag (not explained)")
+    top.set(ylabel="reaction force (N)", title=f"(a) Reaction force of the plant on the actuator: {result.record.scenario.name}")
+    bottom.set(xlabel="time (s)", ylabel="force error (N)", title="(b) estimation error and the modelled lag")
+    for ax in (top, bottom):
+        ax.grid(alpha=0.3)
+        ax.legend(fontsize=8, loc="upper center", bbox_to_anchor=(0.5, -0.04 if ax is top else -0.22), ncol=3)
     return fig
+
+
+def _method_style(name: str, rank: dict[str, int]) -> dict[str, Any]:
+    """Colours by family (open loop grey, ARSO blues/greens, Kalman oranges), hatched when
+    the set-up was identified, so ten bars stay apart."""
+    from matplotlib import colormaps
+
+    if name.startswith("open-loop"):
+        color: Any = "0.55"
+    elif "Kalman on encoder" in name:
+        color = colormaps["Oranges"](0.45 + 0.5 * rank[name] / max(rank["#kalman"], 1))
+    else:
+        color = colormaps["viridis"](0.05 + 0.85 * rank[name] / max(rank["#arso"], 1))
+    return {"color": color, "hatch": "///" if name.startswith("identified") else None, "edgecolor": "white",
+            "linewidth": 0.4}
 
 
 def plot_summary(comparison: Comparison) -> Figure:
@@ -175,21 +336,53 @@ def plot_summary(comparison: Comparison) -> Figure:
     Returns
     -------
     matplotlib.figure.Figure
+        Grouped bars (one group per scenario), coloured by estimator family; the legend is
+        outside the axes. A value beyond the axis (diverged) is drawn at the top with its
+        number written on it.
+
+    Examples
+    --------
+    >>> import arso
+    >>> chain = arso.paper_chain()
+    >>> suite = arso.scenario_suite(arso.Scenario(duration=0.6), seeds=(0,), names=("nominal",))
+    >>> c = arso.compare(chain, suite, arso.estimators(chain, include=["ARSO lag-compensated"]))
+    >>> fig = plot_summary(c)
+    >>> fig.axes[0].get_yscale()
+    'log'
     """
     plt = _pyplot()
     summary = comparison.summary()
     methods, scenarios = comparison.methods, comparison.scenarios
-    fig, ax = plt.subplots(figsize=(max(10, 1.6 * len(scenarios) + 4), 5.5), constrained_layout=True)
+    t_evals = {m.t_eval for r in comparison.results for m in r.metrics.values()}
+    after = f"after {t_evals.pop():g} s" if len(t_evals) == 1 else "after t_eval"
+    fig, ax = plt.subplots(figsize=(max(10, 1.6 * len(scenarios) + 6), 5.5), layout="constrained")
     width = 0.8 / len(methods)
     x = np.arange(len(scenarios))
-    cap = 1e3
+    rank: dict[str, int] = {"#kalman": 0, "#arso": 0}
+    for m in methods:
+        family = "#kalman" if "Kalman on encoder" in m else "#arso"
+        if not m.startswith("open-loop"):
+            rank[m] = rank[family]
+            rank[family] += 1
+    rank["#kalman"] -= 1
+    rank["#arso"] -= 1
+    values = np.array([[summary[(m, s)][0] for s in scenarios] for m in methods], dtype=np.float64)
+    finite = values[np.isfinite(values)]
+    top = 3.0 * float(np.max(finite[finite < 1e3])) if np.any(finite < 1e3) else 1e3
     for i, m in enumerate(methods):
-        values = np.array([min(summary[(m, s)][0], cap) for s in scenarios])
-        ax.bar(x + (i - (len(methods) - 1) / 2) * width, values, width, label=m)
-    ax.axhline(1.2, color="black", linestyle=":", linewidth=1.2, label="paper's claim: 1.2%")
+        shown = np.where(np.isfinite(values[i]) & (values[i] <= top), values[i], top)
+        xs = x + (i - (len(methods) - 1) / 2) * width
+        ax.bar(xs, shown, width, label=m, **_method_style(m, rank))
+        for xi, v in zip(xs, values[i]):
+            if not (np.isfinite(v) and v <= top):
+                ax.text(xi, top, "diverged" if not np.isfinite(v) else f"{v:.3g} %", rotation=90, ha="center",
+                        va="top", fontsize=7, color="white")
+    ax.axhline(1.2, color="black", linestyle=":", linewidth=1.2, label="paper's claim: 1.2 %")
     ax.set_yscale("log")
+    ax.set_ylim(top=top)
     ax.set_xticks(x, scenarios)
-    ax.set(ylabel="worst position error after convergence (% of peak-to-peak)", title=f"Every estimator on every scenario (worst over seeds; bars capped at {cap:g}%)")
-    ax.legend(fontsize=8, ncol=2)
+    ax.set(ylabel=f"worst position error {after} (% of peak-to-peak)",
+           title=f"Every estimator on every scenario (worst over seeds, {after})")
+    fig.legend(loc="outside right upper", fontsize=8)
     ax.grid(alpha=0.3, axis="y", which="both")
     return fig

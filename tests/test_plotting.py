@@ -1,0 +1,152 @@
+"""Figures (arso.plotting, arso.plot_robustness) checked through matplotlib's artist tree.
+
+Each figure must have labelled axes with units, the legend entries a reader needs, and, on
+the error panels, the convergence band at the metrics' band and a log scale; the title of
+Fig. 4 must state the convergence time the metrics computed. Short runs keep this fast.
+"""
+
+from __future__ import annotations
+
+import math
+import re
+
+import matplotlib
+import numpy as np
+import pytest
+
+matplotlib.use("Agg")
+
+import matplotlib.pyplot as plt  # noqa: E402
+
+from arso.compare import compare, estimators, scenario_suite  # noqa: E402
+from arso.designs import DOBParams  # noqa: E402
+from arso.paper import BEST_ARSO, paper_chain  # noqa: E402
+from arso.plot_robustness import plot_eigenvalue_cloud, plot_histogram  # noqa: E402
+from arso.plotting import plot_estimates, plot_experiments, plot_reaction_force, plot_summary  # noqa: E402
+from arso.robustness import relative_intervals, robustness  # noqa: E402
+from arso.simulate import Scenario, simulate  # noqa: E402
+
+CHAIN = paper_chain()
+UNIT = re.compile(r"\((mm|mm/s|s|N|% of p2p|-|rad/s|1/s|fraction, -|% of peak-to-peak)\)$")
+
+
+@pytest.fixture(scope="module")
+def run():
+    return simulate(CHAIN, estimators(CHAIN, include=[BEST_ARSO]), Scenario(duration=0.8))
+
+
+@pytest.fixture(autouse=True)
+def close_figures():
+    yield
+    plt.close("all")
+
+
+def assert_units(ax, x: bool = True, y: bool = True) -> None:
+    """Quantities are labelled with a unit in parentheses (a count needs none)."""
+    for label in [ax.get_xlabel()] * x + [ax.get_ylabel()] * y:
+        assert UNIT.search(label) or label == "number of cases", f"axis label without a unit: {label!r}"
+
+
+def legend_texts(owner) -> list[str]:
+    legends = owner.legends if hasattr(owner, "legends") and not hasattr(owner, "get_legend") else [owner.get_legend()]
+    return [t.get_text() for leg in legends if leg is not None for t in leg.get_texts()]
+
+
+def band_lines(ax, band: float) -> list:
+    return [ln for ln in ax.get_lines() if np.allclose(ln.get_ydata(), band) and len(set(ln.get_xdata())) == 2]
+
+
+def test_fig4_error_panel_log_scale_band_and_title(run) -> None:
+    m = run.metrics[BEST_ARSO]
+    fig = plot_estimates(run, BEST_ARSO)
+    axes = fig.axes
+    assert len(axes) == 6
+    for ax in axes:
+        assert_units(ax)
+    err = axes[5]
+    assert err.get_yscale() == "log"
+    assert len(band_lines(err, m.band)) == 1
+    labels = legend_texts(err)
+    assert f"{m.band:g} % convergence band" in labels
+    assert {"x1 error", "x2 error", "x3 error"} <= set(labels)
+    assert f"converged at {m.convergence_time:.3f} s" in labels
+    # The title states the same convergence time and band as the metrics.
+    assert math.isfinite(m.convergence_time)
+    assert f"within {m.band:g} % of peak-to-peak from {m.convergence_time:.3f} s" in fig._suptitle.get_text()
+    # The plotted errors are the metrics' normalisation: their maximum after t_eval is the worst error.
+    t = run.t
+    worst = max(float(np.max(ln.get_ydata()[t >= m.t_eval])) for ln in err.get_lines() if "error" in ln.get_label())
+    assert worst == pytest.approx(m.worst_position_pct, rel=1e-9)
+    assert {"actual", "estimated"} <= set(legend_texts(fig))
+
+
+def test_fig5_has_error_panels_and_legends_outside_the_axes(run) -> None:
+    fig = plot_experiments([("first", run), ("second", run)], BEST_ARSO)
+    axes = np.array(fig.axes).reshape(2, 4)
+    for ax in axes.flat:
+        assert_units(ax)
+        assert ax.get_legend() is None, "legends inside the panels cover the data"
+    band = run.metrics[BEST_ARSO].band
+    for ax in axes[:, 3]:
+        assert ax.get_yscale() == "log"
+        assert len(band_lines(ax, band)) == 1
+    labels = legend_texts(fig)
+    assert {"actual", "estimated", "x1 error", "x3 error", f"{band:g} % convergence band"} <= set(labels)
+
+
+def test_reaction_force_shows_truth_estimate_and_modelled_lag(run) -> None:
+    design = estimators(CHAIN, include=[BEST_ARSO])[0].design
+    fig = plot_reaction_force(run, BEST_ARSO, design.dob, design.rfob)
+    top, bottom = fig.axes
+    assert_units(top, x=False)  # shares the time axis of the panel below
+    assert_units(bottom)
+    lines = {ln.get_label(): ln for ln in top.get_lines()}
+    truth = lines[r"actual $f_\mathrm{reac}$"].get_ydata()
+    estimate = lines[rf"estimate $\hat{{f}}_\mathrm{{reac}}$ ({BEST_ARSO})"].get_ydata()
+    lagged = lines[r"actual $f_\mathrm{reac}$ through the modelled DOB + RFOB lag"].get_ydata()
+    np.testing.assert_array_equal(truth, run.record.f_reac)
+    np.testing.assert_array_equal(estimate, run.estimates[BEST_ARSO].reaction_force)
+    # The modelled lag explains most of the estimation error (the rest: friction, noise).
+    late = run.t >= 0.2
+    assert np.std((estimate - lagged)[late]) < 0.5 * np.std((estimate - truth)[late])
+    assert len(legend_texts(bottom)) == 3
+
+
+def test_reaction_force_needs_a_reaction_force_estimate(run) -> None:
+    encoder = simulate(CHAIN, estimators(CHAIN, include=["Kalman on encoder"]), Scenario(duration=0.6))
+    with pytest.raises(ValueError, match="has no reaction-force estimate"):
+        plot_reaction_force(encoder, "Kalman on encoder", DOBParams(0.059, 6.43))
+
+
+def test_summary_legend_outside_no_cap_text_and_time_in_labels() -> None:
+    methods = estimators(CHAIN, include=["open-loop model", BEST_ARSO, "Kalman on encoder"])
+    c = compare(CHAIN, scenario_suite(Scenario(duration=0.6), seeds=(0,), names=("nominal", "mismatch")), methods)
+    fig = plot_summary(c)
+    ax = fig.axes[0]
+    assert ax.get_legend() is None
+    labels = legend_texts(fig)
+    assert {m.name for m in methods} <= set(labels)
+    assert "after 0.5 s" in ax.get_ylabel() and "capped" not in ax.get_title()
+    assert_units(ax, x=False)  # the x axis holds the scenario names
+    colours = {tuple(np.round(p.get_facecolor(), 3)) for p in ax.patches}
+    assert len(colours) == 3
+
+
+def test_histogram_formats_like_the_cli() -> None:
+    design = estimators(CHAIN, include=[BEST_ARSO])[0].design
+    two = dict(list(relative_intervals(CHAIN, 0.05).items())[:2])  # 4 vertices: fast
+    res = robustness(design, two, nominal=CHAIN, samples=8, seed=1)
+    fig = plot_histogram(res, "error_gain")
+    ax = fig.axes[0]
+    assert_units(ax)
+    labels = legend_texts(ax)
+    assert f"nominal {res.nominal_error_gain:.4f}" in labels
+    assert f"worst {res.worst_error_gain:.4f}" in labels
+    assert "%" not in ax.get_xlabel()
+    cloud = plot_eigenvalue_cloud(res)
+    ax = cloud.axes[0]
+    assert_units(ax)
+    x0, x1 = ax.get_xlim()
+    assert 0.0 < x0 < 1.0 < x1 < 1.1, "zoomed to the slow eigenvalues around z = 1, not the whole circle"
+    assert "outside the view" in ax.get_title()
+    assert {"nominal", "unit circle"} <= set(legend_texts(ax))

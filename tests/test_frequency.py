@@ -125,3 +125,16 @@ def test_bode_plot_axes_units_and_legend() -> None:
             assert unit in ax.get_title()
     finally:
         plt.close(fig)
+
+
+def test_bode_plot_defaults_to_the_plant_estimates() -> None:
+    import matplotlib.pyplot as plt
+
+    design = design_lag_compensated(CHAIN, POLES, DT)
+    assert len(design.state_names) > 6  # lag states besides the plant's
+    fig = plot_estimator_bode(design)
+    try:
+        labels = [t.get_text().split()[0] for t in fig.axes[0].get_legend().get_texts()]
+        assert labels == ["x1_hat", "v1_hat", "x2_hat", "v2_hat", "x3_hat", "v3_hat"]
+    finally:
+        plt.close(fig)

@@ -9,6 +9,7 @@ current noise reach each estimate, and lets designs be compared in the frequency
 
 from __future__ import annotations
 
+import re
 from collections.abc import Sequence
 from typing import Any
 
@@ -167,8 +168,14 @@ def _encoder_system(cfg: RuntimeConfig, outputs: tuple[str, ...]) -> LinearModel
 
 
 def _estimate_unit(name: str) -> str:
-    """Unit of an estimate from its state name (positions ``x...``, velocities ``v...``)."""
-    return {"x": "m", "v": "(m/s)", "f": "N", "d": "N"}.get(name[:1], "unit")
+    """Unit of an estimate from its state name: positions ``x...``/``e_x``, velocities
+    ``v...``/``e_v``, forces ``f...``."""
+    base = name.removesuffix("_hat").removeprefix("e_")
+    return {"x": "m", "v": "(m/s)", "f": "N"}.get(base[:1], "unit")
+
+
+def _is_plant_estimate(name: str) -> bool:
+    return re.fullmatch(r"[xv]\d+_hat", name) is not None
 
 
 def frequency_response(system: LinearModel, frequencies: ArrayLike) -> ComplexArray:
@@ -223,7 +230,8 @@ def plot_estimator_bode(design: Any, outputs: Sequence[str] | None = None, *,
     design : ObserverDesign, RuntimeConfig or LinearModel
         A design (passed to :func:`estimator_system`) or an already built system.
     outputs : sequence of str, optional
-        Output names to draw (default: all).
+        Output names to draw (default: the plant's positions and velocities, ``x1_hat``,
+        ``v1_hat``, ...; all outputs when there are none of those).
     frequencies : array_like, optional
         Frequencies in Hz (default 300 log-spaced points from 0.1 Hz to Nyquist).
     ax : sequence of two matplotlib Axes, optional
@@ -251,7 +259,10 @@ def plot_estimator_bode(design: Any, outputs: Sequence[str] | None = None, *,
     if system.dt is None:
         raise ValueError("design must give a discrete system (dt set)")
     names = tuple(system.output_names or (f"y{j}" for j in range(system.C.shape[0])))
-    chosen = list(names) if outputs is None else list(outputs)
+    if outputs is None:
+        chosen = [name for name in names if _is_plant_estimate(name)] or list(names)
+    else:
+        chosen = list(outputs)
     unknown = [name for name in chosen if name not in names]
     if unknown:
         raise ValueError(f"outputs must be among {list(names)}, got {unknown}")
@@ -275,7 +286,7 @@ def plot_estimator_bode(design: Any, outputs: Sequence[str] | None = None, *,
         panel.set_xlabel("frequency (Hz)")
         panel.set_ylabel("gain (dB)")
         panel.set_title(f"from {name_in} ({unit_in})")
-        panel.axvline(nyquist, color="0.6", lw=0.8, ls=":")
         panel.grid(True, which="both", alpha=0.3)
-        panel.legend(fontsize="small", loc="best")
+        # Outside the axes: the curves fill the panel.
+        panel.legend(fontsize="small", loc="upper center", bbox_to_anchor=(0.5, -0.16), ncol=3)
     return fig

@@ -42,6 +42,27 @@ pub struct DobParams<T> {
     pub order: DobOrder,
 }
 
+impl<T: RealField + Copy> DobParams<T> {
+    /// The smallest `g·Ts` at which an `f32` DOB keeps its velocity within `1e-3` of the
+    /// peak of the `f64` one (measured by `examples/dob_precision.rs`; see `docs/runtime.md`).
+    pub const F32_MIN_BANDWIDTH_SAMPLE_TIME: f64 = 3e-3;
+
+    /// Whether `g·Ts` is in the range where `f32` arithmetic keeps the documented accuracy
+    /// (`g·Ts ≥ 3e-3`). A flag, not a refusal: [`Dob::new`] accepts designs outside it,
+    /// which are exact in `f64`. The disturbance estimate needs more (it scales with `g²`):
+    /// `docs/runtime.md` gives the measured figures.
+    ///
+    /// ```
+    /// use arso::{DobOrder, DobParams};
+    /// assert!(DobParams::new(0.059_f32, 6.43, 628.0, 1e-3, DobOrder::Second).f32_in_range());
+    /// assert!(!DobParams::new(0.059_f32, 6.43, 628.0, 1e-6, DobOrder::Second).f32_in_range());
+    /// ```
+    pub fn f32_in_range(&self) -> bool {
+        let limit: T = nalgebra::convert(Self::F32_MIN_BANDWIDTH_SAMPLE_TIME);
+        self.bandwidth * self.sample_time >= limit
+    }
+}
+
 impl<T> DobParams<T> {
     /// Collects the parameters (validated by [`Dob::new`]).
     ///
@@ -212,12 +233,16 @@ impl<T: RealField + Copy> Dob<T> {
     ///
     /// # Errors
     /// [`Error::NonFinite`] or [`Error::NotPositive`] naming the offending parameter (mass,
-    /// force constant, bandwidth and sample time must all be finite and positive).
+    /// force constant, bandwidth and sample time must all be finite and positive);
+    /// [`Error::NonFinite`] or [`Error::Underflow`] if a derived gain overflows or
+    /// underflows to zero in `T` (`g·Ts` or `Ts` far outside any real design).
     ///
     /// ```
     /// use arso::{Dob, DobOrder, DobParams};
     /// assert!(Dob::<f32>::new(&DobParams::new(0.059, 6.43, 628.0, 1e-3, DobOrder::Third)).is_ok());
     /// assert!(Dob::<f32>::new(&DobParams::new(0.059, 6.43, 628.0, 0.0, DobOrder::Third)).is_err());
+    /// let tiny = DobParams::new(0.059, 6.43, 1e-300, 1e-3, DobOrder::Second);
+    /// assert_eq!(Dob::<f64>::new(&tiny).unwrap_err(), arso::Error::Underflow("derived DOB gain"));
     /// ```
     pub fn new(params: &DobParams<T>) -> Result<Self, Error> {
         let m = positive(params.mass, "mass")?;
@@ -227,15 +252,15 @@ impl<T: RealField + Copy> Dob<T> {
         let two: T = nalgebra::convert(2.0);
         let three: T = nalgebra::convert(3.0);
         let half: T = nalgebra::convert(0.5);
-        // q = 1 − exp(−g Ts) without cancellation when g Ts is small.
+        // q = 1 − p = 1 − exp(−g Ts), and every gain below written in q, without the
+        // cancellation of forms such as 1 − p² when p is near 1 (small g Ts).
         let q = -(-g * ts).exp_m1();
-        let p = T::one() - q;
         let (gain, beta, gamma) = match params.order {
             DobOrder::Second => {
-                // Predictor gain L = [2q, q²/Ts]; filter gain Lc = Φ⁻¹L.
+                // Predictor gain L = [2q, q²/Ts]; filter gain Lc = Φ⁻¹L = [1 − p², q²/Ts].
                 let l1 = two * q;
                 let l2 = q * q / ts;
-                let gain = [T::one() - p * p, l2, T::zero()];
+                let gain = [q * (two - q), l2, T::zero()];
                 (gain, -m * l2 / ts, l1 / ts - three * l2 / two)
             }
             DobOrder::Third => {
@@ -266,11 +291,19 @@ impl<T: RealField + Copy> Dob<T> {
             beta,
             gamma,
         ];
-        if all.iter().chain(gain.iter()).all(|v| v.is_finite()) {
-            Ok(dob)
-        } else {
-            Err(Error::NonFinite("derived DOB gain"))
+        if !all.iter().chain(gain.iter()).all(|v| v.is_finite()) {
+            return Err(Error::NonFinite("derived DOB gain"));
         }
+        // Tiny but positive inputs (a bandwidth or sample time of 1e-300) can underflow the
+        // gains to zero: an observer that never corrects is refused.
+        let used = match params.order {
+            DobOrder::Second => [gain[0], gain[1], beta],
+            DobOrder::Third => gain,
+        };
+        if used.iter().any(|v| *v == T::zero()) {
+            return Err(Error::Underflow("derived DOB gain"));
+        }
+        Ok(dob)
     }
 
     /// The structure this observer was built with.
@@ -302,6 +335,10 @@ impl<T: RealField + Copy> Dob<T> {
     /// let dob = Dob::<f64>::new(&DobParams::new(0.059, 6.43, 628.0, 1e-3, DobOrder::Second)).unwrap();
     /// let p = (-0.628_f64).exp();
     /// assert!((dob.gain()[0] - (1.0 - p * p)).abs() < 1e-15);
+    /// // Written as q(2 − q) with q = −expm1(−g Ts), it keeps its precision when p ≈ 1.
+    /// let slow = Dob::<f32>::new(&DobParams::new(0.059, 6.43, 628.0, 1e-9, DobOrder::Second)).unwrap();
+    /// let exact = -(-628e-9_f64).exp_m1() * (2.0 + (-628e-9_f64).exp_m1());
+    /// assert!((slow.gain()[0] as f64 / exact - 1.0).abs() < 1e-6);
     /// ```
     pub fn gain(&self) -> [T; 3] {
         self.gain

@@ -20,6 +20,8 @@ pub enum Error {
     NotPositive(&'static str),
     /// The named parameter must not be negative.
     Negative(&'static str),
+    /// A gain derived from the named parameters underflows to zero in the float type.
+    Underflow(&'static str),
     /// The named bound has its lower end above its upper end.
     InvalidBounds(&'static str),
     /// The DOB and the RFOB were designed for different sample times (values in s attached).
@@ -42,6 +44,10 @@ impl fmt::Display for Error {
             Error::NonFinite(what) => write!(f, "{what} must be finite (got NaN or infinity)"),
             Error::NotPositive(what) => write!(f, "{what} must be > 0"),
             Error::Negative(what) => write!(f, "{what} must be >= 0"),
+            Error::Underflow(what) => write!(
+                f,
+                "{what} underflows to zero: bandwidth x sample time is too small for this float type"
+            ),
             Error::InvalidBounds(what) => write!(f, "{what}: lower bound must be <= upper bound"),
             Error::SampleTimeMismatch { dob, rfob } => write!(
                 f,

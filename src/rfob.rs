@@ -62,6 +62,8 @@ impl<T: RealField + Copy> RfobParams<T> {
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct Rfob<T> {
     pole: T,
+    /// `1 − a`, kept as computed by `expm1`: `1 − pole` would cancel when `a ≈ 1`.
+    one_minus_pole: T,
     sample_time: T,
     /// `G Δm` of the pseudo-derivative, with `G = (1 − a)/(a Ts)`.
     pseudo_derivative: T,
@@ -101,7 +103,8 @@ impl<T: RealField + Copy> Rfob<T> {
     ///
     /// # Errors
     /// [`Error::NotPositive`] for the bandwidth or sample time, [`Error::Negative`] for
-    /// friction terms, [`Error::NonFinite`] for any non-finite value.
+    /// friction terms, [`Error::NonFinite`] for any non-finite value, [`Error::Underflow`] if
+    /// `1 − exp(−g Ts)` underflows to zero in `T`.
     ///
     /// ```
     /// use arso::{Error, Rfob, RfobParams};
@@ -122,8 +125,12 @@ impl<T: RealField + Copy> Rfob<T> {
         if !pseudo_derivative.is_finite() {
             return Err(Error::NonFinite("derived RFOB gain"));
         }
+        if one_minus_pole == T::zero() {
+            return Err(Error::Underflow("derived RFOB gain"));
+        }
         Ok(Self {
             pole,
+            one_minus_pole,
             sample_time: ts,
             pseudo_derivative,
             force_constant_error,
@@ -190,7 +197,7 @@ impl<T: RealField + Copy> Rfob<T> {
     pub fn step(&self, state: &mut RfobState<T>, disturbance: T, velocity: T, i_prev: T) -> T {
         let momentum_term = self.pseudo_derivative * velocity;
         let input = disturbance + self.force_constant_error * i_prev - self.friction(velocity) + momentum_term;
-        state.filtered = self.pole * state.filtered + (T::one() - self.pole) * input;
+        state.filtered = self.pole * state.filtered + self.one_minus_pole * input;
         state.filtered - momentum_term
     }
 }

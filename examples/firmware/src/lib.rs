@@ -263,6 +263,7 @@ fn error_code(error: Error) -> i32 {
         Error::InvalidBounds(_) => ARSO_ERR_INVALID_BOUNDS,
         Error::Unstable { .. } => ARSO_ERR_UNSTABLE,
         Error::SampleTimeMismatch { .. } => ARSO_ERR_SAMPLE_TIME_MISMATCH,
+        Error::Underflow(_) => ARSO_ERR_INVALID_ARGUMENT,
     }
 }
 

@@ -20,6 +20,8 @@ import numpy as np
 import pytest
 import scipy.linalg
 
+import rigsim
+
 from arso.identify import (chain_parameters, identify, predicted_reaction_force, reaction_force,
                            validate_identification, with_parameters)
 from arso.models import MassSpringChain
@@ -252,38 +254,13 @@ def test_argument_errors(clean):
         identify(x, i, DT, (0.059, 6.43))  # type: ignore[arg-type]
 
 
-def rig_log(chain: MassSpringChain, duration: float, encoder: float) -> tuple[np.ndarray, np.ndarray]:
-    """A 0.5-60 Hz, 2 mm position chirp played by the rig's own PD loop, integrated by solve_ivp.
-
-    Independent of arso's discretisation (adaptive Runge-Kutta on the continuous plant, the
-    current held over each sample); the encoder is quantised to ``encoder`` m.
-    """
-    from scipy.integrate import solve_ivp
-
-    fm = chain.full_model(outputs=("x_a",))
-    a, b = fm.A, fm.B[:, 0]
-    n = int(round(duration / DT))
-    t = np.arange(n) * DT
-    taper = 0.5 - 0.5 * np.cos(np.pi * np.clip(np.minimum(t, duration - t) / (0.05 * duration), 0.0, 1.0))
-    ref = 2e-3 * np.sin(2 * np.pi * (0.5 * t + (60.0 - 0.5) * t**2 / (2 * duration))) * taper
-    ref_rate = np.gradient(ref, DT)
-    total = chain.actuator_mass + sum(chain.masses)
-    w = 2 * np.pi * 15.0
-    kp, kd = total * w * w / chain.force_constant, 2 * 0.7 * w * total / chain.force_constant
-    s = np.zeros(a.shape[0])
-    x, i = np.zeros(n), np.zeros(n)
-    for k in range(n):
-        x[k] = encoder * np.round(s[0] / encoder)
-        rate = (x[k] - x[k - 1]) / DT if k else 0.0
-        i[k] = kp * (ref[k] - x[k]) + kd * (ref_rate[k] - rate)
-        s = solve_ivp(lambda _t, y, u=i[k]: a @ y + b * u, (0.0, DT), s, method="DOP853", rtol=1e-10,
-                      atol=1e-14).y[:, -1]
-    return x, i
-
-
 def test_four_mass_rig_from_a_3_s_chirp_every_parameter_20_percent_off():
-    rig = MassSpringChain(0.059, 6.43, [0.019] * 4, [300.0, 250.0, 350.0, 280.0], [0.10, 0.08, 0.15, 0.12])
-    x, i = rig_log(rig, 3.0, 1e-6)
+    # The log comes from tests/rigsim.py (solve_ivp on the continuous plant, the drive's own PD
+    # loop, 1 um encoder), which shares nothing with arso's discretisation.
+    masses, stiffness, damping = (0.019,) * 4, (300.0, 250.0, 350.0, 280.0), (0.10, 0.08, 0.15, 0.12)
+    run = rigsim.run(rigsim.Rig(0.059, 6.43, masses, stiffness, damping), rigsim.chirp(2e-3, 0.5, 60.0, 3.0, DT))
+    rig = MassSpringChain(0.059, 6.43, masses, stiffness, damping)
+    x, i = run.x_enc, run.i_cmd
     p = chain_parameters(rig)
     names = ["m_a"] + [f"m{j + 1}" for j in range(4)] + [f"k{j}" for j in range(4)] + [f"c{j}" for j in range(4)]
     sheet = with_parameters(rig, {n: p[n] * (1.0 + 0.2 * (-1) ** j) for j, n in enumerate(names)})

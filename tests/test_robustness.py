@@ -23,12 +23,13 @@ import pytest
 import scipy.linalg
 
 from arso.designs import DOBParams, RFOBParams, design_arso
-from arso.identify import with_parameters
+from arso.identify import chain_parameters, with_parameters
 from arso.kalman_design import kalman_encoder
 from arso.lag import design_lag_compensated
 from arso.models import MassSpringChain
 from arso.plot_robustness import plot_eigenvalue_cloud, plot_histogram
-from arso.robustness import (MAX_FULL_VERTICES, VERTEX_SUBSET, _vertices, augmented_system, pd_loop,
+from arso.robustness import (CHUNK, MAX_FULL_VERTICES, VERTEX_SUBSET, _full_models, _vertices, augmented_system,
+                             pd_loop,
                              relative_intervals, robustness)
 
 DT = 1e-3
@@ -260,3 +261,36 @@ def test_eigenvalue_cloud_plot():
     assert plot_eigenvalue_cloud(res, ax=ax) is own
     with pytest.raises(ValueError, match="domain must be 'z' or 's'"):
         plot_eigenvalue_cloud(res, domain="w")  # type: ignore[arg-type]
+
+
+def test_results_are_bit_identical_for_any_number_of_jobs():
+    # More cases than one task holds, so two workers really split them.
+    design = DESIGNS["lag-compensated"]
+    one = robustness(design, SMALL, samples=CHUNK + 40, seed=3, jobs=1)
+    two = robustness(design, SMALL, samples=CHUNK + 40, seed=3, jobs=2)
+    assert one.samples.shape[0] > CHUNK
+    for field in ("samples", "radius", "estimator_radius", "error_gain", "eigenvalues"):
+        np.testing.assert_array_equal(getattr(one, field), getattr(two, field), err_msg=field)
+    with pytest.raises(ValueError, match="jobs must be a positive whole number"):
+        robustness(design, SMALL, samples=2, jobs=0)
+
+
+def test_batched_models_equal_the_chain_models():
+    chains = [NOMINAL, with_parameters(NOMINAL, {"k2": 420.0, "m3": 0.015, "m_a": 0.05, "k_g": 12.0, "c_g": 0.3})]
+    values = np.array([list(chain_parameters(c).values()) for c in chains])
+    A, B = _full_models(values, NOMINAL.nmasses)
+    for c, chain in enumerate(chains):
+        fm = chain.full_model(outputs=("x_a",))
+        np.testing.assert_array_equal(A[c], fm.A)
+        np.testing.assert_array_equal(B[c], fm.B[:, 0])
+
+
+def test_error_gain_matches_the_direct_frequency_response():
+    # The sweep's modal evaluation against AugmentedSystem.frequency_response, case by case.
+    design = DESIGNS["lag-compensated"]
+    res = robustness(design, SMALL, samples=6, seed=11, vertices=False)
+    for row in range(6):
+        system = augmented_system(design, with_parameters(NOMINAL, dict(zip(res.names, res.samples[row]))))
+        G_err, G_true = system.frequency_response(res.frequencies)
+        want = np.max(np.max(np.abs(G_err), axis=0) / np.max(np.abs(G_true), axis=0))
+        assert res.error_gain[row] == pytest.approx(want, rel=1e-8)

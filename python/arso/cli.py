@@ -63,6 +63,7 @@ def _parser() -> argparse.ArgumentParser:
     paper.add_argument("--duration", type=_positive_float, default=2.0, help="length of each run in s (default 2)")
     paper.add_argument("--no-identify", action="store_true", help="leave out the identified-then-ARSO method (faster)")
     paper.add_argument("--quiet", action="store_true", help="no progress bar")
+    paper.add_argument("--jobs", type=_positive_int, default=None, help="worker processes (default: the number of cores); results do not depend on it")
 
     comp = sub.add_parser("compare", help="every estimator on a scenario suite; prints the table")
     comp.add_argument("--seeds", type=_positive_int, default=3, help="seeds per scenario (default 3)")
@@ -72,19 +73,22 @@ def _parser() -> argparse.ArgumentParser:
     comp.add_argument("--out", type=pathlib.Path, help="also write table.md and table.csv here")
     comp.add_argument("--no-identify", action="store_true", help="leave out the identified-then-ARSO method (faster)")
     comp.add_argument("--quiet", action="store_true", help="no progress bar")
+    comp.add_argument("--jobs", type=_positive_int, default=None, help="worker processes (default: the number of cores); results do not depend on it")
 
     rob = sub.add_parser("robustness", help="the best ARSO design under parameter intervals: loop radius and error gain")
     rob.add_argument("--samples", type=_positive_int, default=1000, help="Monte Carlo samples besides the interval vertices (default 1000)")
     rob.add_argument("--spread", type=_fraction, default=0.1, help="relative half-width of every parameter interval (default 0.1)")
     rob.add_argument("--seed", type=int, default=0, help="Monte Carlo seed (default 0)")
     rob.add_argument("--out", type=pathlib.Path, default=pathlib.Path("out/robustness"), help="where the plots go (default out/robustness)")
+    rob.add_argument("--jobs", type=_positive_int, default=None, help="worker processes (default: the number of cores); results do not depend on it")
     return parser
 
 
 def _paper(args: argparse.Namespace) -> int:
     from arso.paper import BEST_ARSO, TARGET_CONVERGENCE_S, TARGET_MAX_ERROR_PCT, replicate
 
-    r = replicate(args.out, seeds=tuple(range(args.seeds)), duration=args.duration, identify=not args.no_identify, progress=not args.quiet)
+    r = replicate(args.out, seeds=tuple(range(args.seeds)), duration=args.duration, identify=not args.no_identify, progress=not args.quiet,
+                  jobs=args.jobs)
     b = r.best
     print(f"{BEST_ARSO}: worst position error {b['worst_position_pct']:.3f}% of p2p (paper: <= {TARGET_MAX_ERROR_PCT}%), "
           f"converged in {b['convergence_time']:.3f} s (paper: <= {TARGET_CONVERGENCE_S} s)")
@@ -100,7 +104,8 @@ def _compare(args: argparse.Namespace) -> int:
 
     chain = paper_chain()
     c = compare(chain, scenario_suite(Scenario(duration=args.duration), range(args.seeds), args.scenarios),
-                estimators(chain, identify=None if args.no_identify else identified_chain), progress=not args.quiet)
+                estimators(chain, identify=None if args.no_identify else identified_chain), progress=not args.quiet,
+                jobs=args.jobs)
     print(c.to_markdown())
     if args.out is not None:
         args.out.mkdir(parents=True, exist_ok=True)
@@ -123,7 +128,7 @@ def _robustness(args: argparse.Namespace) -> int:
     assert isinstance(best, DesignEstimator)
     intervals = relative_intervals(chain, args.spread)
     print(f"{BEST_ARSO}: {len(intervals)} parameters ±{100 * args.spread:g}%, {args.samples} random cases plus the interval vertices ...", flush=True)
-    r = robustness(best.design, intervals, nominal=chain, samples=args.samples, seed=args.seed)
+    r = robustness(best.design, intervals, nominal=chain, samples=args.samples, seed=args.seed, jobs=args.jobs)
     print(f"cases: {len(r.radius)}, loop stable in {100 * r.fraction_stable:.1f}%")
     print(f"estimator error matrix spectral radius: {r.estimator_radius.max():.6f} (mismatch cannot move it: the estimator does not act on the plant)")
     print(f"loop spectral radius: nominal {r.nominal_radius:.6f}, worst {r.worst_radius:.6f}")

@@ -24,6 +24,7 @@ from arso.designs import DOBParams, ObserverDesign, RFOBParams, design_arso, des
 from arso.kalman_design import NoiseModel, kalman_encoder, kalman_reaction
 from arso.lag import design_lag_compensated
 from arso.models import MassSpringChain
+from arso.parallel import check_jobs, parallel_map
 from arso.simulate import EstimateTrace, Estimator, PositionLoop, Record, Scenario, SimulationResult, simulate
 
 FloatArray = NDArray[np.float64]
@@ -470,6 +471,21 @@ def _cell(pos: float, conv: float) -> str:
     return f"{pos:.2f}% / {c}"
 
 
+_RUNS: dict[str, Any] = {}
+
+
+def _share_runs(chain: MassSpringChain, methods: Sequence[Estimator], scenarios: Sequence[Scenario],
+                loop: PositionLoop | None, t_eval: float, band: float) -> None:
+    _RUNS.update(chain=chain, methods=methods, scenarios=scenarios, loop=loop, t_eval=t_eval, band=band)
+
+
+def _run_scenario(index: int) -> SimulationResult:
+    """One scenario run; its record's scenario is left out (its reference functions do not pickle)."""
+    r = _RUNS
+    res = simulate(r["chain"], r["methods"], r["scenarios"][index], r["loop"], r["t_eval"], r["band"])
+    return dataclasses.replace(res, record=dataclasses.replace(res.record, scenario=None))  # type: ignore[arg-type]
+
+
 def compare(
     chain: MassSpringChain,
     scenarios: Sequence[Scenario],
@@ -480,6 +496,7 @@ def compare(
     band: float = 5.0,
     progress: bool = False,
     on_run: Callable[[], None] | None = None,
+    jobs: int | None = None,
 ) -> Comparison:
     """Runs every method on every scenario.
 
@@ -501,24 +518,32 @@ def compare(
         Show a progress bar (tqdm) on standard error.
     on_run : callable, optional
         Called after each scenario run (for a caller's own progress display).
+    jobs : int, optional
+        Worker processes over the scenario runs (default: the number of cores,
+        :func:`arso.parallel.default_jobs`). Every run carries its own seed, so the
+        result is the same, bit for bit, for any ``jobs``.
 
     Returns
     -------
     Comparison
     """
-    iterator: Iterable[Scenario] = scenarios
+    check_jobs(jobs)
+    runs = parallel_map(_run_scenario, range(len(scenarios)), jobs, initializer=_share_runs,
+                        initargs=(chain, methods, scenarios, loop, t_eval, band))
     if progress:
         from tqdm import tqdm
 
-        iterator = tqdm(scenarios, desc="scenarios", unit="run")
+        runs = iter(tqdm(runs, total=len(scenarios), desc="scenarios", unit="run"))
     rows: list[ComparisonRow] = []
     results: list[SimulationResult] = []
-    for sc in iterator:
-        res = simulate(chain, methods, sc, loop, t_eval, band)
+    for sc, run in zip(scenarios, runs):
+        # The scenario went out as an index: put the caller's own object back.
+        res = dataclasses.replace(run, record=dataclasses.replace(run.record, scenario=sc))
         results.append(res)
         if on_run is not None:
             on_run()
         for name, m in res.metrics.items():
             rows.append(ComparisonRow(name, sc.name, sc.seed, m.worst_position_pct, float(np.max(m.max_error_pct[1::2])),
                                       float(np.max(m.rms_error_pct[0::2])), m.convergence_time))
+    _RUNS.clear()
     return Comparison(tuple(rows), tuple(results))

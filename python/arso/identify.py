@@ -337,7 +337,7 @@ def predicted_reaction_force(chain: MassSpringChain, x_a: ArrayLike, i_a: ArrayL
     The plant side of ``chain`` is driven by the measured motion (the cubic through the
     encoder samples and its derivative), its force integrated twice through the actuator
     of ``chain`` together with the recorded current, and the resulting encoder trace is
-    filtered exactly as the data are (see the module notes).
+    filtered exactly as the data are (``docs/identification.md``, "Comparing like with like").
 
     Parameters
     ----------

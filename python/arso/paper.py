@@ -23,6 +23,7 @@ import numpy as np
 from arso.compare import SCENARIOS, Comparison, compare, estimators, scenario_suite
 from arso.designs import PAPER_M, paper_error_matrix
 from arso.models import MassSpringChain
+from arso.parallel import check_jobs, parallel_map
 from arso.simulate import Record, Scenario, SimulationResult, chirp, multisine, simulate, steps
 
 __all__ = [
@@ -222,6 +223,7 @@ def replicate(
     identify: bool = True,
     progress: bool = False,
     figures: bool = True,
+    jobs: int | None = None,
 ) -> Replica:
     """Runs the replica, the other experiments, the sensitivity study and the comparison.
 
@@ -242,11 +244,16 @@ def replicate(
         Progress bars on standard error.
     figures : bool, optional
         Draw the figures (needs matplotlib) when ``out`` is given.
+    jobs : int, optional
+        Worker processes for the sensitivity study and the comparison (default: the
+        number of cores, :func:`arso.parallel.default_jobs`); the result does not depend
+        on it.
 
     Returns
     -------
     Replica
     """
+    check_jobs(jobs)
     start = time.perf_counter()
     chain = paper_chain()
     methods = estimators(chain, TABLE_I["sample_time"], identify=identified_chain if identify else None)
@@ -257,9 +264,10 @@ def replicate(
     best_only = [m for m in methods if m.name == BEST_ARSO]
     experiments = tuple((label, simulate(chain, best_only, sc)) for label, sc in _experiments(duration))
     bar(1)
-    sensitivity = tuple(_sensitivity(duration))
+    sensitivity = tuple(parallel_map(_sensitivity_row, [(ks, cs, duration) for ks, cs in SENSITIVITY_SCALES], jobs))
     bar(1)
-    comparison = compare(chain, scenario_suite(Scenario(duration=duration), seeds, scenarios), methods, progress=False, on_run=lambda: bar(1))
+    comparison = compare(chain, scenario_suite(Scenario(duration=duration), seeds, scenarios), methods, progress=False,
+                         on_run=lambda: bar(1), jobs=jobs)
     bar(0, close=True)
     result = Replica(chain, replica, experiments, sensitivity, tuple(paper_m_eigenvalues(chain)), comparison)
     if out is not None:
@@ -282,19 +290,22 @@ def _progress(enabled: bool, total: int) -> Callable[..., None]:
     return update
 
 
-def _sensitivity(duration: float) -> list[dict[str, Any]]:
-    rows = []
-    for ks, cs in ((0.5, 1.0), (1.0, 1.0), (2.0, 1.0), (1.0, 0.5), (1.0, 2.0)):
-        chain = paper_chain(ks, cs)
-        methods = estimators(chain, TABLE_I["sample_time"], include=[BEST_ARSO, "Kalman on encoder"])
-        res = simulate(chain, methods, replica_scenario(duration=duration))
-        modes = chain.natural_frequencies("plant") / (2 * math.pi)
-        rows.append({
-            "stiffness_scale": ks, "damping_scale": cs, "plant_modes_hz": [round(float(f), 1) for f in modes],
-            **{f"{name}: worst_position_pct": res.metrics[name].worst_position_pct for name in res.metrics},
-            **{f"{name}: convergence_time": res.metrics[name].convergence_time for name in res.metrics},
-        })
-    return rows
+#: (stiffness scale, damping scale) of the sensitivity study's set-ups.
+SENSITIVITY_SCALES = ((0.5, 1.0), (1.0, 1.0), (2.0, 1.0), (1.0, 0.5), (1.0, 2.0))
+
+
+def _sensitivity_row(task: tuple[float, float, float]) -> dict[str, Any]:
+    """The best ARSO and the encoder Kalman filter on the replica of one rescaled set-up."""
+    ks, cs, duration = task
+    chain = paper_chain(ks, cs)
+    methods = estimators(chain, TABLE_I["sample_time"], include=[BEST_ARSO, "Kalman on encoder"])
+    res = simulate(chain, methods, replica_scenario(duration=duration))
+    modes = chain.natural_frequencies("plant") / (2 * math.pi)
+    return {
+        "stiffness_scale": ks, "damping_scale": cs, "plant_modes_hz": [round(float(f), 1) for f in modes],
+        **{f"{name}: worst_position_pct": res.metrics[name].worst_position_pct for name in res.metrics},
+        **{f"{name}: convergence_time": res.metrics[name].convergence_time for name in res.metrics},
+    }
 
 
 def _fmt_time(t: float) -> str:

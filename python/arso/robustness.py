@@ -1,70 +1,11 @@
 """Robustness of an observer design to parameter mismatch: the true loop, sampled over intervals.
 
-A design fixes the observer ``(Phi, Gamma0, Gamma1, C, D, K, form)`` and the DOB/RFOB on a
-*nominal* chain. The set-up it runs on has other parameters. This module builds the exact
-linear discrete-time loop of what then happens, sample by sample, and evaluates it over
-parameter intervals (Monte Carlo and interval vertices).
-
-The true loop
--------------
-State ``Z[k]``, everything known before sample ``k`` is processed:
-
-* the true physics ``s = [x_a, v_a, x_1, v_1, ...]`` (the perturbed chain, full system,
-  zero-order hold of the current: exact);
-* the actuator's PD position loop on the encoder, ``i = r - k_p x_a - k_d (x_a[k] -
-  x_a[k-1])/Ts`` (register ``x_a[k-1]``), the reference current ``r`` being the exogenous
-  input;
-* the runtime's DOB (posterior state, register ``i_a[k-1]``) and RFOB (filter state) with
-  the design's *nominal* parameters, exactly as in ``docs/runtime.md`` (Coulomb friction is
-  not linear and is left out; viscous compensation is kept);
-* the observer's pending state ``xi`` with ``u = [x_a, v_hat_a, i_a]``, ``y = f_hat``;
-* optionally an estimate-feedback law ``i = ... - F x_hat`` (observer-based control).
-
-``Z[k+1] = A Z[k] + B r[k]`` and the estimation error of the states the observer shares
-with the physics (matched by name: ``x_a, v_a, x1, v1, ...``), ``eps[k] = x[k] -
-x_hat[k]``, is ``C_e Z[k] + D_e r[k]``.
-
-What "error dynamics under mismatch" means
-------------------------------------------
-With exact parameters the error is autonomous: ``e[k+1] = (Phi - K_p C) e[k]``. With
-mismatch it is not. Write the true plant in the observer's coordinates as
-``Phi_t, C_t, ...``; with ``e = x - x_hat``,
-
-    e[k+1] = (Phi - K_p C) e[k] + [(Phi_t - Phi) - K_p (C_t - C)] x[k] + (input terms),
-
-so the error is *driven* by the true state. Together with ``x[k+1] = Phi_t x[k] + ...``
-the pair ``(x, e)`` has the block-triangular matrix
-
-    [[Phi_t,                       0        ],
-     [(Phi_t - Phi) - K_p (C_t - C), Phi - K_p C]],
-
-whose eigenvalues are ``eig(Phi_t) U eig(Phi - K_p C)``. The same holds for the complete
-loop above: as long as the estimate does not act on the plant, the estimator (DOB, RFOB,
-observer) is a cascade *downstream* of the physics, ``A`` is block lower-triangular, and
-**mismatch cannot move the estimator's eigenvalues**: they stay those of the nominal
-design, whatever the parameters (``estimator_radius`` is constant). The true-vs-nominal
-coupling sits only in the off-diagonal block; its effect is a forced error, the estimate
-following a wrong model of the plant's motion. That is measured here by
-``error_gain``: the largest steady-state error of any shared state for a sinusoidal
-reference current, relative to that state's largest response, over a frequency band
-(``max_j max_w |G_eps,j(w)| / max_w |G_x,j(w)|``). The spectral radius of the whole loop,
-``radius``, is then just ``max(radius of the physics under its PD loop, estimator
-radius)``.
-
-Eigenvalues do move when the loop is closed *through the estimate* (``feedback``): ``A``
-is then no longer triangular, the separation principle holds only at the nominal
-parameters, and the radius, the abscissa and the fraction of stable cases are the
-quantities to watch.
-
-``radius`` is the discrete spectral radius, ``abscissa = ln(radius) / Ts`` its
-continuous-time equivalent in rad/s (negative: stable).
-
-Sampling
---------
-Monte Carlo draws each parameter uniformly in its interval (``numpy.random.Generator``,
-seeded). Vertices: all ``2^p`` corners when ``p <= 12``; otherwise a documented subset of
-4096 corners: the two all-low/all-high corners, the ``2p`` corners with one parameter at
-one end and all others at the other, and seeded random corners for the rest.
+:func:`augmented_system` builds the exact linear discrete-time loop of a design running on a
+set-up whose parameters differ from the nominal ones (physics, the actuator's PD loop, DOB,
+RFOB and observer, sample by sample); :func:`robustness` evaluates it over parameter
+intervals (Monte Carlo and vertices), batched and spread over processes. What the loop
+is, why mismatch cannot move the estimator's eigenvalues in a cascade, what the error
+gain measures and how the cases are drawn: ``docs/robustness.md``.
 """
 
 from __future__ import annotations
@@ -79,8 +20,9 @@ import numpy as np
 import scipy.linalg
 from numpy.typing import ArrayLike, NDArray
 
-from .identify import chain_parameters, with_parameters
+from .identify import chain_parameters
 from .models import MassSpringChain
+from .parallel import check_jobs, parallel_map
 
 __all__ = [
     "AugmentedSystem",
@@ -165,7 +107,7 @@ class AugmentedSystem:
         """Eigenvalues of the estimator block of ``A`` (DOB, RFOB, observer).
 
         In a cascade these are the eigenvalues that govern the error's homogeneous part,
-        and they do not depend on the true parameters (module notes).
+        and they do not depend on the true parameters (``docs/robustness.md``).
 
         Returns
         -------
@@ -312,6 +254,17 @@ def augmented_system(design: Any, chain: MassSpringChain, *,
         encoder-output design uses the velocity input column, or the loop through the
         estimate is algebraic and singular.
     """
+    return _augmented(design, chain, loop, feedback)[0]
+
+
+def _augmented(design: Any, chain: MassSpringChain, loop: tuple[float, float] | None | Literal["auto"],
+               feedback: ArrayLike | None) -> tuple[AugmentedSystem, FloatArray]:
+    """:func:`augmented_system`, and the current's linear form over ``[Z, r]``.
+
+    Only the physics rows of the loop depend on the true chain: ``A[physics] = [Phi_t 0 ..] +
+    outer(Gamma_t, i_form[:nz])``, ``B[physics] = Gamma_t i_form[nz]`` with ``(Phi_t,
+    Gamma_t)`` the zero-order hold of the chain; :func:`robustness` reuses the rest.
+    """
     if not isinstance(chain, MassSpringChain):
         raise TypeError(f"chain must be a MassSpringChain, got {type(chain).__name__}")
     dt = float(_attr(design, "sample_time"))
@@ -436,11 +389,12 @@ def augmented_system(design: Any, chain: MassSpringChain, *,
     err = subst(s[true_idx] - ret[obs_idx])
     truth = subst(s[true_idx])
     physical = slice(0, blocks["observer"].start if dob is None else blocks["dob"].start)
-    return AugmentedSystem(
+    system = AugmentedSystem(
         A=new[:, :nz], B=new[:, nz:nz + 1], C_err=err[:, :nz], D_err=err[:, nz:nz + 1], C_true=truth[:, :nz],
         D_true=truth[:, nz:nz + 1], names=tuple(names[j] for j in obs_idx), blocks=blocks, physical=physical,
         cascade=cascade, dt=dt,
     )
+    return system, np.asarray(i_form[:nz + 1], dtype=np.float64)
 
 
 def relative_intervals(chain: MassSpringChain, fraction: float = 0.1,
@@ -500,9 +454,9 @@ class RobustnessResult:
     abscissa : ndarray, shape (ns,)
         ``ln(radius) / Ts``: continuous-equivalent spectral abscissa in rad/s.
     estimator_radius : ndarray, shape (ns,)
-        Spectral radius of the estimator block (constant for a cascade, module notes).
+        Spectral radius of the estimator block (constant for a cascade, ``docs/robustness.md``).
     error_gain : ndarray, shape (ns,)
-        Worst steady-state relative error of a shared state (module notes), dimensionless.
+        Worst steady-state relative error of a shared state (``docs/robustness.md``), dimensionless.
     eigenvalues : ndarray of complex, shape (ns, nz)
         Eigenvalues of the complete loop, for the eigenvalue cloud.
     nominal_radius : float
@@ -578,7 +532,7 @@ class RobustnessResult:
 
 
 def _vertices(p: int, rng: np.random.Generator) -> NDArray[np.bool_]:
-    """Corners as booleans (True = high end); see the module notes for p > MAX_FULL_VERTICES."""
+    """Corners as booleans (True = high end); see ``docs/robustness.md``, "Sampling", for p > MAX_FULL_VERTICES."""
     if p <= MAX_FULL_VERTICES:
         return np.array(list(itertools.product([False, True], repeat=p)), dtype=bool).reshape(-1, p)
     rows = [np.zeros(p, dtype=bool), np.ones(p, dtype=bool)]
@@ -595,25 +549,181 @@ def _vertices(p: int, rng: np.random.Generator) -> NDArray[np.bool_]:
     return np.array(rows, dtype=bool)
 
 
-def _metrics(system: AugmentedSystem, frequencies: FloatArray) -> tuple[float, float, float, ComplexArray]:
-    eig = system.eigenvalues()
-    radius = float(np.max(np.abs(eig)))
-    est = system.estimator_eigenvalues()
-    est_radius = float(np.max(np.abs(est))) if est.size else 0.0
-    if radius < 1.0:
-        G_err, G_true = system.frequency_response(frequencies)
-        peak_true = np.max(np.abs(G_true), axis=0)
-        peak_err = np.max(np.abs(G_err), axis=0)
-        gain = float(np.max(peak_err / np.maximum(peak_true, np.finfo(float).tiny)))
-    else:
-        gain = math.inf
-    return radius, est_radius, gain, eig
+#: Cases per task of :func:`robustness` (fixed, so the results do not depend on ``jobs``).
+CHUNK = 256
+#: Eigenvector conditioning above which a case's frequency response is solved directly.
+_MAX_EIGENVECTOR_CONDITION = 1e8
+
+
+@dataclass(frozen=True, eq=False)
+class _Template:
+    """What every case of a sweep shares: the loop with the nominal chain, and its frequency grid.
+
+    Only the physics rows of ``A``/``B`` change from case to case (:func:`_augmented`). In a
+    cascade the estimator block is downstream of the physical side, so with
+    ``P = physical.stop`` the error response is ``H(z) x_p(z) + g0(z)``, where ``x_p`` is the
+    physical side's response and ``H = C_p + C_e (zI - A_ee)^-1 A_ep``,
+    ``g0 = C_e (zI - A_ee)^-1 B_e + D`` do not depend on the case.
+    """
+
+    A: FloatArray
+    B: FloatArray
+    C_err: FloatArray
+    D_err: FloatArray
+    C_true: FloatArray
+    D_true: FloatArray
+    i_form: FloatArray
+    nphysics: int
+    nphysical: int
+    cascade: bool
+    dt: float
+    z: ComplexArray
+    estimator_eigenvalues: ComplexArray
+    H: NDArray[Any] | None
+    g0: NDArray[Any] | None
+    nominal: FloatArray
+    columns: tuple[int, ...]
+    nmasses: int
+
+
+def _template(system: AugmentedSystem, i_form: FloatArray, frequencies: FloatArray, nominal: FloatArray,
+              columns: Sequence[int], nmasses: int) -> _Template:
+    P = system.physical.stop
+    est = slice(P, system.nstates)
+    z = np.exp(2j * np.pi * frequencies * system.dt)
+    eig_e = np.asarray(scipy.linalg.eigvals(system.A[est, est]), dtype=np.complex128)
+    H = g0 = None
+    if system.cascade:
+        ne = system.nstates - P
+        M = np.linalg.inv(z[:, None, None] * np.eye(ne)[None] - system.A[None, est, est])
+        W = system.C_err[None, :, est] @ M
+        H = system.C_err[None, :, :P] + W @ system.A[None, est, :P]
+        g0 = (W @ system.B[None, est])[..., 0] + system.D_err[:, 0][None, :]
+    return _Template(A=system.A, B=system.B[:, 0], C_err=system.C_err, D_err=system.D_err[:, 0],
+                     C_true=system.C_true, D_true=system.D_true[:, 0], i_form=i_form,
+                     nphysics=system.blocks["physics"].stop, nphysical=P, cascade=system.cascade, dt=system.dt,
+                     z=z, estimator_eigenvalues=eig_e, H=H, g0=g0, nominal=nominal, columns=tuple(columns),
+                     nmasses=nmasses)
+
+
+def _full_models(values: FloatArray, nmasses: int) -> tuple[FloatArray, FloatArray]:
+    """``A, B`` of :meth:`MassSpringChain.full_model` (states ``[x_a, v_a, x_1, v_1, ...]``) for rows of parameters.
+
+    ``values[c]`` holds every parameter in :func:`arso.identify.chain_parameters` order;
+    written for stacks of cases (one ``MassSpringChain`` per case costs more than its loop).
+    """
+    nc = values.shape[0]
+    n = nmasses + 1
+    masses = values[:, [0, *range(2, 2 + nmasses)]]
+    k = values[:, 2 + nmasses:2 + 2 * nmasses]
+    c = values[:, 2 + 2 * nmasses:2 + 3 * nmasses]
+    K = np.zeros((nc, n, n))
+    Cd = np.zeros((nc, n, n))
+    for j in range(nmasses):
+        for mat, val in ((K, k[:, j]), (Cd, c[:, j])):
+            mat[:, j, j] += val
+            mat[:, j + 1, j + 1] += val
+            mat[:, j, j + 1] -= val
+            mat[:, j + 1, j] -= val
+    K[:, -1, -1] += values[:, 2 + 3 * nmasses]
+    Cd[:, -1, -1] += values[:, 3 + 3 * nmasses]
+    A = np.zeros((nc, 2 * n, 2 * n))
+    minv = 1.0 / masses
+    for i in range(n):
+        A[:, 2 * i, 2 * i + 1] = 1.0
+        A[:, 2 * i + 1, 0::2] = -minv[:, i, None] * K[:, i]
+        A[:, 2 * i + 1, 1::2] = -minv[:, i, None] * Cd[:, i]
+    B = np.zeros((nc, 2 * n))
+    B[:, 1] = values[:, 1] / values[:, 0]
+    return A, B
+
+
+def _loop_matrices(t: _Template, samples: FloatArray, size: int) -> tuple[FloatArray, FloatArray]:
+    """The first ``size`` rows and columns of ``A`` and ``B`` of the true loop for each case."""
+    values = np.repeat(t.nominal[None], samples.shape[0], axis=0)
+    values[:, list(t.columns)] = samples
+    Ac, Bc = _full_models(values, t.nmasses)
+    ns = t.nphysics
+    big = np.zeros((samples.shape[0], ns + 1, ns + 1))
+    big[:, :ns, :ns] = Ac * t.dt
+    big[:, :ns, ns] = Bc * t.dt
+    ex = scipy.linalg.expm(big)
+    phi, gam = ex[:, :ns, :ns], ex[:, :ns, ns]
+    A = np.repeat(t.A[None, :size, :size], samples.shape[0], axis=0)
+    B = np.repeat(t.B[None, :size], samples.shape[0], axis=0)
+    A[:, :ns, :] = 0.0
+    A[:, :ns, :ns] = phi
+    A[:, :ns, :] += gam[:, :, None] * t.i_form[None, None, :size]
+    B[:, :ns] = gam * t.i_form[-1]
+    return A, B
+
+
+def _gain(G_err: NDArray[Any], G_true: NDArray[Any]) -> FloatArray:
+    """Worst relative error over states: ``max_j max_w |G_err| / max_w |G_true|`` per case."""
+    peak_true = np.max(np.abs(G_true), axis=-2)
+    peak_err = np.max(np.abs(G_err), axis=-2)
+    return np.asarray(np.max(peak_err / np.maximum(peak_true, np.finfo(float).tiny), axis=-1), dtype=np.float64)
+
+
+_SHARED: dict[str, _Template] = {}
+
+
+def _share(template: _Template) -> None:
+    _SHARED["template"] = template
+
+
+def _evaluate(samples: FloatArray) -> tuple[FloatArray, FloatArray, FloatArray, ComplexArray]:
+    """Radius, estimator radius, error gain and eigenvalues of a stack of cases (one task)."""
+    t = _SHARED["template"]
+    nc = samples.shape[0]
+    rho_e = float(np.max(np.abs(t.estimator_eigenvalues))) if t.estimator_eigenvalues.size else 0.0
+    gain = np.full(nc, math.inf)
+    if t.cascade:
+        assert t.H is not None and t.g0 is not None
+        P = t.nphysical
+        A, B = _loop_matrices(t, samples, P)
+        lam, V = np.linalg.eig(A)
+        radius = np.maximum(np.max(np.abs(lam), axis=1), rho_e)
+        eigs = np.concatenate([lam, np.repeat(t.estimator_eigenvalues[None], nc, axis=0)], axis=1)
+        stable = radius < 1.0
+        # x_p(z) = V diag(1 / (z - lam)) V^-1 B, mode by mode; cases whose eigenvectors are
+        # nearly parallel are solved directly instead.
+        modal = stable & (np.linalg.cond(V) < _MAX_EIGENVECTOR_CONDITION)
+        if np.any(modal):
+            Vm = V[modal]
+            w = np.linalg.solve(Vm, B[modal].astype(np.complex128)[..., None])[..., 0]
+            U = Vm * w[:, None, :]
+            R = 1.0 / (t.z[None, :, None] - lam[modal][:, None, :])
+            xp = R @ np.swapaxes(U, 1, 2)  # (case, frequency, state)
+            # Frequency-major products: one (cases x P) @ (P x ne) matmul per frequency.
+            G_err = np.swapaxes(np.swapaxes(xp, 0, 1) @ np.swapaxes(t.H, 1, 2) + t.g0[:, None, :], 0, 1)
+            G_true = xp @ t.C_true[:, :P].T + t.D_true[None, None, :]
+            gain[modal] = _gain(G_err, G_true)
+        for c in np.flatnonzero(stable & ~modal):
+            M = t.z[:, None, None] * np.eye(P)[None] - A[c][None]
+            xp = np.linalg.solve(M, np.broadcast_to(B[c].astype(np.complex128), (t.z.size, P))[..., None])[..., 0]
+            G_err = (t.H @ xp[..., None])[..., 0] + t.g0
+            gain[c] = _gain(G_err, xp @ t.C_true[:, :P].T + t.D_true[None, :])
+        return radius, np.full(nc, rho_e), gain, eigs
+    nz = t.A.shape[0]
+    A, B = _loop_matrices(t, samples, nz)
+    eigs = np.linalg.eigvals(A)
+    radius = np.max(np.abs(eigs), axis=1)
+    est = slice(t.nphysical, nz)
+    eig_e = np.linalg.eigvals(A[:, est, est])
+    est_radius = np.max(np.abs(eig_e), axis=1) if eig_e.shape[1] else np.zeros(nc)
+    for c in np.flatnonzero(radius < 1.0):
+        M = t.z[:, None, None] * np.eye(nz)[None] - A[c][None]
+        X = np.linalg.solve(M, np.broadcast_to(B[c].astype(np.complex128), (t.z.size, nz))[..., None])[..., 0]
+        gain[c] = _gain(X @ t.C_err.T + t.D_err[None, :], X @ t.C_true.T + t.D_true[None, :])
+    return (np.asarray(radius, dtype=np.float64), np.asarray(est_radius, dtype=np.float64), gain,
+            np.asarray(eigs, dtype=np.complex128))
 
 
 def robustness(design: Any, intervals: Mapping[str, tuple[float, float]] | float, *,
                nominal: MassSpringChain | None = None, samples: int = 1000, seed: int = 0, vertices: bool = True,
                loop: tuple[float, float] | None | Literal["auto"] = "auto", feedback: ArrayLike | None = None,
-               frequencies: ArrayLike | None = None) -> RobustnessResult:
+               frequencies: ArrayLike | None = None, jobs: int | None = None) -> RobustnessResult:
     """Evaluate a design on set-ups whose parameters range over intervals.
 
     Parameters
@@ -631,7 +741,7 @@ def robustness(design: Any, intervals: Mapping[str, tuple[float, float]] | float
     seed : int, optional
         Seed of the ``numpy.random.Generator``. Default 0.
     vertices : bool, optional
-        Also evaluate the interval vertices (module notes). Default True.
+        Also evaluate the interval vertices (``docs/robustness.md``). Default True.
     loop : (float, float), None or "auto", optional
         PD position loop of the set-up (see :func:`augmented_system`).
     feedback : array_like, shape (nx,), optional
@@ -639,6 +749,10 @@ def robustness(design: Any, intervals: Mapping[str, tuple[float, float]] | float
     frequencies : array_like, optional
         Frequency grid in Hz for the error gain (default 200 points from 0.5 Hz to a
         quarter of the sampling rate, log-spaced).
+    jobs : int, optional
+        Worker processes (default: the number of cores, :func:`arso.parallel.default_jobs`).
+        The cases are split into fixed tasks of :data:`CHUNK`, so the result is the same,
+        bit for bit, for any ``jobs``.
 
     Returns
     -------
@@ -674,6 +788,7 @@ def robustness(design: Any, intervals: Mapping[str, tuple[float, float]] | float
         raise ValueError(f"samples must be non-negative, got {samples}")
     if samples == 0 and not vertices:
         raise ValueError("nothing to evaluate: samples is 0 and vertices is False")
+    jobs = check_jobs(jobs)
     dt = float(_attr(design, "sample_time"))
     freqs = (np.geomspace(0.5, 0.25 / dt, 200) if frequencies is None
              else np.atleast_1d(np.asarray(frequencies, dtype=np.float64)).ravel())
@@ -692,24 +807,25 @@ def robustness(design: Any, intervals: Mapping[str, tuple[float, float]] | float
     if loop == "auto":
         loop = pd_loop(chain)
 
-    cascade = feedback is None or not np.any(np.asarray(feedback, dtype=np.float64))
-
-    def evaluate(values: Mapping[str, float]) -> tuple[float, float, float, ComplexArray]:
-        system = augmented_system(design, with_parameters(chain, values), loop=loop, feedback=feedback)
-        return _metrics(system, freqs)
-
-    nom = evaluate({})
-    radius = np.empty(table.shape[0])
-    est = np.empty(table.shape[0])
-    gain = np.empty(table.shape[0])
-    eigs = np.empty((table.shape[0], nom[3].size), dtype=np.complex128)
-    for row, values in enumerate(table):
-        radius[row], est[row], gain[row], eigs[row] = evaluate(dict(zip(names, values)))
+    system, i_form = _augmented(design, chain, loop, feedback)
+    order = list(known)
+    template = _template(system, i_form, freqs, np.array([known[n] for n in order]), [order.index(n) for n in names],
+                         chain.nmasses)
+    nominal_values = template.nominal[list(template.columns)][None]
+    chunks = [table[a:a + CHUNK] for a in range(0, table.shape[0], CHUNK)]
+    _share(template)
+    nom = _evaluate(nominal_values)
+    parts = list(parallel_map(_evaluate, chunks, jobs, initializer=_share, initargs=(template,)))
+    radius = np.concatenate([q[0] for q in parts])
+    est = np.concatenate([q[1] for q in parts])
+    gain = np.concatenate([q[2] for q in parts])
+    eigs = np.concatenate([q[3] for q in parts])
     with np.errstate(divide="ignore"):
         abscissa = np.log(radius) / dt
     return RobustnessResult(
         names=names, nominal=np.array([known[n] for n in names]), samples=table, is_vertex=is_vertex,
         radius=radius, abscissa=abscissa, estimator_radius=est, error_gain=gain, eigenvalues=eigs,
-        nominal_radius=nom[0], nominal_error_gain=nom[2], nominal_eigenvalues=nom[3], cascade=cascade,
+        nominal_radius=float(nom[0][0]), nominal_error_gain=float(nom[2][0]), nominal_eigenvalues=nom[3][0],
+        cascade=system.cascade,
         dt=dt, frequencies=freqs,
     )

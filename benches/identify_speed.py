@@ -1,0 +1,50 @@
+"""Wall time of `arso.identify` on the 4-mass, 3 s, 1 kHz chirp log, every parameter 20 % off.
+
+The log comes from ``tests/rigsim.py`` (solve_ivp plant, the drive's PD loop, 1 µm encoder).
+Runs the fit ``--repeat`` times and prints every time, the median, the evaluations and the
+largest error on masses and springs, so a speed change that costs accuracy shows.
+
+    .venv/bin/python benches/identify_speed.py [--repeat 5]
+"""
+
+from __future__ import annotations
+
+import argparse
+import pathlib
+import statistics
+import sys
+import time
+
+sys.path.insert(0, str(pathlib.Path(__file__).resolve().parents[1] / "tests"))
+
+import rigsim  # noqa: E402
+
+from arso.identify import chain_parameters, identify, with_parameters  # noqa: E402
+from arso.models import MassSpringChain  # noqa: E402
+
+DT = 1e-3
+MASSES, STIFFNESS, DAMPING = (0.019,) * 4, (300.0, 250.0, 350.0, 280.0), (0.10, 0.08, 0.15, 0.12)
+
+
+def main() -> None:
+    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    parser.add_argument("--repeat", type=int, default=5)
+    args = parser.parse_args()
+    run = rigsim.run(rigsim.Rig(0.059, 6.43, MASSES, STIFFNESS, DAMPING), rigsim.chirp(2e-3, 0.5, 60.0, 3.0, DT))
+    true = MassSpringChain(0.059, 6.43, MASSES, STIFFNESS, DAMPING)
+    p = chain_parameters(true)
+    names = ["m_a"] + [f"m{j + 1}" for j in range(4)] + [f"k{j}" for j in range(4)] + [f"c{j}" for j in range(4)]
+    sheet = with_parameters(true, {n: p[n] * (1.0 + 0.2 * (-1) ** j) for j, n in enumerate(names)})
+    times = []
+    for _ in range(args.repeat):
+        t0 = time.perf_counter()
+        res = identify(run.x_enc, run.i_cmd, DT, sheet)
+        times.append(time.perf_counter() - t0)
+    err = max(abs(v / p[n] - 1.0) for n, v in res.as_dict().items() if n[0] in "mk")
+    print("times s:", " ".join(f"{t:.3f}" for t in times))
+    print(f"median {statistics.median(times):.3f} s over {args.repeat} runs; output-error evaluations {res.nfev}; "
+          f"largest mass/spring error {100 * err:.4f} %")
+
+
+if __name__ == "__main__":
+    main()

@@ -1,0 +1,130 @@
+"""Spreading independent cases over processes, with results that do not depend on how.
+
+The sweeps (:func:`arso.robustness.robustness`, :func:`arso.compare.compare`,
+:func:`arso.paper.replicate`) split their cases into tasks fixed by the inputs alone, never
+by the number of workers, and every case carries its own seed, so ``jobs=1`` and
+``jobs=8`` give bit-identical results. Each worker limits BLAS to one thread: the matrices
+are small, and one BLAS thread pool per process on top of the processes would oversubscribe
+the cores.
+"""
+
+from __future__ import annotations
+
+import multiprocessing
+import os
+from collections.abc import Callable, Iterable, Iterator, Sequence
+from concurrent.futures import ProcessPoolExecutor
+from typing import Any, TypeVar
+
+__all__ = ["default_jobs", "check_jobs", "parallel_map"]
+
+T = TypeVar("T")
+R = TypeVar("R")
+
+
+def default_jobs() -> int:
+    """Number of cores this process may run on (the default ``jobs`` of the sweeps).
+
+    Returns
+    -------
+    int
+        At least 1.
+
+    Examples
+    --------
+    >>> default_jobs() >= 1
+    True
+    """
+    if hasattr(os, "sched_getaffinity"):
+        return max(1, len(os.sched_getaffinity(0)))
+    return max(1, os.cpu_count() or 1)
+
+
+def check_jobs(jobs: int | None) -> int:
+    """The number of worker processes for a ``jobs`` argument.
+
+    Parameters
+    ----------
+    jobs : int or None
+        Processes to use; ``None`` for :func:`default_jobs`.
+
+    Returns
+    -------
+    int
+        ``jobs``, or the default.
+
+    Raises
+    ------
+    ValueError
+        If ``jobs`` is not a positive whole number.
+    """
+    if jobs is None:
+        return default_jobs()
+    if isinstance(jobs, bool) or not isinstance(jobs, int) or jobs < 1:
+        raise ValueError(f"jobs must be a positive whole number of processes, got {jobs!r}")
+    return jobs
+
+
+def _limit_blas(initializer: Callable[..., None] | None, initargs: tuple[Any, ...]) -> None:
+    from threadpoolctl import threadpool_limits
+
+    threadpool_limits(limits=1, user_api="blas")
+    if initializer is not None:
+        initializer(*initargs)
+
+
+def parallel_map(function: Callable[[T], R], tasks: Iterable[T], jobs: int | None = None, *,
+                 initializer: Callable[..., None] | None = None, initargs: tuple[Any, ...] = ()) -> Iterator[R]:
+    """``map(function, tasks)`` over ``jobs`` processes, results in task order.
+
+    The workers are forked, so they inherit the parent's imports and whatever
+    ``initializer``'s arguments refer to (designs with closures included); only the tasks
+    and the results are pickled, and ``function`` must be a module-level function. With
+    one job, a single task, or on a platform that cannot fork, everything runs in this
+    process (``initializer`` is called here first), with BLAS limited to one thread as in
+    the workers.
+
+    Parameters
+    ----------
+    function : callable
+        Applied to each task.
+    tasks : iterable
+        The tasks, each a complete description of its work (seed included).
+    jobs : int, optional
+        Worker processes (default :func:`default_jobs`).
+    initializer : callable, optional
+        Run once in each worker before its first task (e.g. to receive shared data).
+    initargs : tuple, optional
+        Arguments of ``initializer``.
+
+    Returns
+    -------
+    iterator
+        ``function(task)`` for each task, in order.
+
+    Raises
+    ------
+    ValueError
+        If ``jobs`` is not a positive whole number.
+
+    Examples
+    --------
+    >>> list(parallel_map(abs, [-1, 2, -3], jobs=1))
+    [1, 2, 3]
+    """
+    from threadpoolctl import threadpool_limits
+
+    workers = check_jobs(jobs)
+    items: Sequence[T] = list(tasks)
+    if workers == 1 or len(items) <= 1 or "fork" not in multiprocessing.get_all_start_methods():
+        # One BLAS thread here too, so that the results match the workers' bit for bit.
+        with threadpool_limits(limits=1, user_api="blas"):
+            if initializer is not None:
+                initializer(*initargs)
+            for item in items:
+                yield function(item)
+        return
+    context = multiprocessing.get_context("fork")
+    with ProcessPoolExecutor(max_workers=min(workers, len(items)), mp_context=context, initializer=_limit_blas,
+                             initargs=(initializer, initargs)) as pool:
+        yield from pool.map(function, items)

@@ -28,6 +28,7 @@ DLQE = peer_cases("riccati_cases", "DLQE")
 LQE = peer_cases("riccati_cases", "LQE")
 CARE = peer_cases("riccati_cases", "CARE")
 
+FIXED_HINT = " (known bug; once fixed, delete its known_bug key in tests/data/peers/riccati_cases.py)"
 
 def known_bug(case: dict[str, Any]) -> Any:
     """A strict xfail for a case arso fails today (no refusal, or a misleading ValueError):
@@ -35,7 +36,7 @@ def known_bug(case: dict[str, Any]) -> Any:
     if "known_bug" not in case:
         return case
     return pytest.param(case, marks=pytest.mark.xfail(strict=True, raises=(pytest.fail.Exception, ValueError),
-                                                      reason=case["known_bug"]))
+                                                      reason=case["known_bug"] + FIXED_HINT))
 
 
 @pytest.mark.parametrize("case", [known_bug(c) for c in DARE], ids=case_ids(DARE))

@@ -33,13 +33,15 @@ def assert_poles_close(achieved: np.ndarray, requested: np.ndarray, rtol: float,
         err = float(np.max(np.abs(got - lam)))
         assert err <= atol + rtol * abs(lam), f"pole {lam}: off by {err:.3g} (achieved {matched[same]})"
 
+FIXED_HINT = " (known bug; once fixed, delete its known_bug key in tests/data/peers/placement_cases.py)"
 
 def known_bug(case: dict[str, Any]) -> Any:
     """The case as a parameter; a strict xfail when it carries a ``known_bug``: once the
     defect is fixed the xfail fails, and the marker (or the ``known_bug`` key) goes."""
     if "known_bug" not in case:
         return case
-    return pytest.param(case, marks=pytest.mark.xfail(strict=True, raises=AssertionError, reason=case["known_bug"]))
+    return pytest.param(case, marks=pytest.mark.xfail(strict=True, raises=AssertionError,
+                                                      reason=case["known_bug"] + FIXED_HINT))
 
 
 @pytest.mark.parametrize("case", [known_bug(c) for c in CASES], ids=case_ids(CASES))
@@ -73,7 +75,8 @@ def test_clustered_poles_on_an_integrator_chain(n: int, spread: float) -> None:
 
 
 @pytest.mark.xfail(strict=True, raises=AssertionError,
-                   reason="a real pole with the real part of a complex pair is placed wrong")
+                   reason="a real pole with the real part of a complex pair is placed wrong (known bug; "
+                          "once fixed, delete this marker)")
 def test_real_pole_sharing_the_real_part_of_a_complex_pair() -> None:
     # (s + 2)(s^2 + 4 s + 5) = s^3 + 6 s^2 + 13 s + 10.
     gain = arso.place_observer(np.eye(3, k=1), np.eye(1, 3), [-2 + 1j, -2 - 1j, -2]).gain.ravel()

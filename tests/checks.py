@@ -5,7 +5,8 @@ its cluster (see ``arso.placement``). A *simple* pole is only as accurate as the
 problem of ``A - L C`` allows -- any correct gain gives the same closed loop, and rounding
 alone moves eigenvalue ``i`` by about ``eps * kappa_i * ||A - L C||`` (``kappa_i`` its
 condition number) -- so a simple pole is checked to
-``max(REL, eps * kappa_i * ||A - L C|| / |p_i|)``.
+``max(REL, eps * kappa_i * ||A - L C|| / |p_i|)``, with ``kappa_i`` and the norm taken on the
+balanced matrix (see :func:`simple_pole_tolerances`).
 """
 
 from __future__ import annotations
@@ -51,21 +52,30 @@ def eigenvalue_conditions(closed: np.ndarray, values: np.ndarray) -> np.ndarray:
     return out
 
 
+def simple_pole_tolerances(closed: np.ndarray, achieved: np.ndarray) -> np.ndarray:
+    """Relative tolerance of each simple eigenvalue ``achieved`` of ``closed = A - L C``:
+    ``max(REL, eps kappa_i ||M|| / |p_i|)`` on the balanced ``M = D^-1 (A - L C) D``.
+
+    The condition number is not invariant under a diagonal similarity; the balanced one is
+    what rounding sees (arso places on balanced data, LAPACK balances before its eigenvalue
+    iteration), and it can be orders of magnitude below the unbalanced one."""
+    balanced, _ = scipy.linalg.matrix_balance(closed, permute=False)
+    kappa = eigenvalue_conditions(balanced, achieved)
+    norm = float(np.linalg.norm(balanced, 2))
+    return np.maximum(REL, EPS * kappa * norm / np.maximum(np.abs(achieved), 1e-300))
+
+
 def assert_placed(placement: arso.ObserverPlacement, closed: np.ndarray) -> None:
     """Eigenvalues of ``closed = A - L C``, computed here, near the requested poles (module
     notes): the centroid of a repeated pole to ``REL``; a simple pole to
-    ``max(REL, eps kappa_i ||A - L C|| / |p_i|)``. Also the placement's own report agrees."""
+    :func:`simple_pole_tolerances`. Also the placement's own report is sane."""
     requested = placement.requested
     achieved = match_poles(scipy.linalg.eigvals(closed), requested)
-    kappa = eigenvalue_conditions(closed, achieved)
-    norm = float(np.linalg.norm(closed, 2))
+    tolerances = simple_pole_tolerances(closed, achieved)
     for lam in np.unique(requested):
         same = requested == lam
         err = abs(complex(np.mean(achieved[same])) - lam) / abs(lam)
-        if np.count_nonzero(same) > 1:
-            tol = REL
-        else:
-            tol = max(REL, EPS * float(kappa[same][0]) * norm / abs(lam))
-        assert err <= tol, f"pole {lam:.6g}: relative error {err:.3g} > {tol:.3g} (kappa {kappa[same].max():.3g})"
+        tol = REL if np.count_nonzero(same) > 1 else float(tolerances[same][0])
+        assert err <= tol, f"pole {lam:.6g}: relative error {err:.3g} > {tol:.3g}"
     assert np.all(np.isfinite(placement.gain)) and np.isfinite(placement.gain_norm)
     assert placement.cond_eigvec >= 1.0 and placement.spread >= 0.0 and placement.pole_error >= 0.0

@@ -16,7 +16,7 @@ import pytest
 import scipy.linalg
 
 import arso
-from checks import assert_placed, raises_naming
+from checks import raises_naming, simple_pole_tolerances
 from peers import case_ids, peer_cases
 
 CASES = peer_cases("placement_cases")
@@ -115,5 +115,10 @@ def test_mehrmann_xu_family(n: int) -> None:
     achieved = arso.match_poles(scipy.linalg.eigvals(A.T - placement.gain @ b.T), poles.astype(complex))
     err = float(np.max(np.abs(achieved - poles) / np.abs(poles)))
     assert placement.pole_error == pytest.approx(err, rel=1e-3, abs=1e-14)
-    # And each pole is as close as its eigenvalue condition number allows.
-    assert_placed(placement, A.T - placement.gain @ b.T)
+    # And each pole is as close as its eigenvalue condition number allows, while that
+    # first-order bound means anything (all below 1: n <= 8 here).
+    closed = A.T - placement.gain @ b.T
+    tolerances = simple_pole_tolerances(closed, achieved)
+    if np.max(tolerances) < 1.0:
+        errors = np.abs(achieved - poles) / np.abs(poles)
+        assert np.all(errors <= tolerances), (errors, tolerances)

@@ -95,7 +95,8 @@ def main() -> None:
                           cwd=ROOT, capture_output=True, text=True)
     if proc.returncode == 0:
         ok("cargo publish --dry-run --no-verify accepts the crate")
-    elif re.search(r"(?i)failed to (download|query|fetch)|could not resolve|network|http|timed out", proc.stderr):
+    elif re.search(r"(?i)failed to (download|query|fetch)|unable to update registry|could not resolve|network|http|timed out",
+                   proc.stderr):
         print("package-check: skipped: cargo publish --dry-run (registry unreachable): "
               + proc.stderr.strip().splitlines()[-1], flush=True)
     else:

@@ -1,8 +1,10 @@
 """Wall time of `arso.identify` on the 4-mass, 3 s, 1 kHz chirp log, every parameter 20 % off.
 
 The log comes from ``tests/rigsim.py`` (solve_ivp plant, the drive's PD loop, 1 µm encoder).
-Runs the fit ``--repeat`` times and prints every time, the median, the evaluations and the
-largest error on masses and springs, so a speed change that costs accuracy shows.
+Runs the fit ``--repeat`` times and prints every wall time, the medians of the wall and of
+the process CPU time (the fit is single-threaded, so on a shared machine the CPU time is
+what it costs on an idle core), the evaluations and the largest error on masses and
+springs, so a speed change that costs accuracy shows.
 
     .venv/bin/python benches/identify_speed.py [--repeat 5]
 """
@@ -35,14 +37,16 @@ def main() -> None:
     p = chain_parameters(true)
     names = ["m_a"] + [f"m{j + 1}" for j in range(4)] + [f"k{j}" for j in range(4)] + [f"c{j}" for j in range(4)]
     sheet = with_parameters(true, {n: p[n] * (1.0 + 0.2 * (-1) ** j) for j, n in enumerate(names)})
-    times = []
+    times, cpu = [], []
     for _ in range(args.repeat):
-        t0 = time.perf_counter()
+        t0, c0 = time.perf_counter(), time.process_time()
         res = identify(run.x_enc, run.i_cmd, DT, sheet)
         times.append(time.perf_counter() - t0)
+        cpu.append(time.process_time() - c0)
     err = max(abs(v / p[n] - 1.0) for n, v in res.as_dict().items() if n[0] in "mk")
     print("times s:", " ".join(f"{t:.3f}" for t in times))
-    print(f"median {statistics.median(times):.3f} s over {args.repeat} runs; output-error evaluations {res.nfev}; "
+    print(f"median {statistics.median(times):.3f} s wall, {statistics.median(cpu):.3f} s CPU over {args.repeat} runs; "
+          f"output-error evaluations {res.nfev}; "
           f"largest mass/spring error {100 * err:.4f} %")
 
 

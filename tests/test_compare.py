@@ -5,7 +5,8 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
-from arso.compare import compare, estimators, scenario_suite
+from arso.compare import SCENARIOS, compare, estimators, scenario_levels, scenario_suite
+from arso.models import MassSpringChain
 from arso.paper import paper_chain
 from arso.simulate import Scenario
 
@@ -32,3 +33,36 @@ def test_jobs_must_be_a_positive_whole_number() -> None:
     with pytest.raises(ValueError, match="jobs must be a positive whole number of processes, got 0"):
         compare(chain, scenario_suite(Scenario(duration=0.1), seeds=(0,), names=["nominal"]),
                 estimators(chain, include=["Kalman on encoder"]), jobs=0)
+
+
+def test_scenario_levels_follow_the_set_up() -> None:
+    reference = scenario_levels()
+    assert scenario_levels(paper_chain()) == reference  # the paper's set-up is the reference
+    assert list(reference) == list(SCENARIOS)
+    assert reference["friction"] == {"viscous_friction": 0.5, "coulomb_friction": 0.05}
+    assert reference["noise"] == {"current_noise": 0.01}
+    # Twice the moving mass: twice the friction force and the current noise; twice the
+    # force constant as well: the noise current is back to 10 mA (same force per kg).
+    heavy = MassSpringChain(0.118, 12.86, [0.038] * 3, [600.0] * 3, [0.2] * 3)
+    levels = scenario_levels(heavy)
+    assert levels["friction"] == pytest.approx({"viscous_friction": 1.0, "coulomb_friction": 0.1}, rel=1e-12)
+    assert levels["noise"]["current_noise"] == pytest.approx(0.01, rel=1e-12)
+    assert levels["combined"]["coulomb_friction"] == levels["friction"]["coulomb_friction"]
+    assert levels["mismatch"] == reference["mismatch"] and levels["offset"] == reference["offset"]
+    runs = scenario_suite(Scenario(sample_time=5e-4), seeds=(4,), names=["noise"], chain=heavy)
+    assert runs[0].current_noise == levels["noise"]["current_noise"] and runs[0].sample_time == 5e-4
+    with pytest.raises(TypeError, match="chain must be a MassSpringChain"):
+        scenario_levels((0.059, 6.43))  # type: ignore[arg-type]
+
+
+def test_any_chain_and_sample_time() -> None:
+    # A 2-mass set-up at 2 kHz: designs, scenarios and runs all at the set-up's own values.
+    chain = MassSpringChain(0.08, 5.0, [0.03, 0.02], [400.0, 300.0], [0.1, 0.1])
+    dt = 5e-4
+    methods = estimators(chain, dt, include=["ARSO lag-compensated", "Kalman on encoder"])
+    runs = scenario_suite(Scenario(duration=0.7, sample_time=dt), seeds=(0,), names=["nominal", "friction"], chain=chain)
+    c = compare(chain, runs, methods, jobs=1)
+    assert c.results[0].record.t[1] == pytest.approx(dt)
+    assert c.results[0].record.x_true.shape[1] == 2 * chain.nmasses + 2
+    nominal = {r.method: r.worst_position_pct for r in c.rows if r.scenario == "nominal"}
+    assert nominal["ARSO lag-compensated"] < 1.0  # % of peak-to-peak: it works on this set-up too

@@ -36,7 +36,10 @@ __all__ = [
     "DesignEstimator",
     "IdentifiedEstimator",
     "SCENARIOS",
+    "REFERENCE_MOVING_MASS",
+    "REFERENCE_FORCE_CONSTANT",
     "estimators",
+    "scenario_levels",
     "scenario_suite",
     "ComparisonRow",
     "Comparison",
@@ -210,15 +213,19 @@ _IDENTIFIED: dict[tuple[Any, ...], MassSpringChain] = {}
 def _identified(
     identify: Callable[[Record, MassSpringChain], MassSpringChain], nominal: MassSpringChain, true: MassSpringChain, scenario: Scenario
 ) -> MassSpringChain:
-    """The identification experiment: a 2 s chirp (0.5-60 Hz) on the true set-up under the
-    scenario's friction and noise, with its own fixed seed. Cached per set-up and conditions,
-    since repeating the same experiment would give the same fit."""
+    """The identification experiment: a 2 s chirp on the true set-up under the scenario's
+    friction and noise, with its own fixed seed, from 0.5 Hz to 60 Hz or 1.5 times the
+    nominal chain's highest mode if that is higher (at most a quarter of the sampling rate).
+    Cached per set-up and conditions, since repeating the same experiment would give the
+    same fit."""
     from arso.simulate import chirp, simulate_plant
 
     key = (identify, nominal, true, scenario.viscous_friction, scenario.coulomb_friction, scenario.current_noise,
            scenario.encoder_resolution, scenario.sample_time)
     if key not in _IDENTIFIED:
-        experiment = Scenario(name="identification", reference=chirp(0.003, 0.5, 60.0, 2.0), duration=2.0,
+        top = min(max(60.0, 1.5 * float(np.max(nominal.natural_frequencies("full"))) / (2 * math.pi)),
+                  0.25 / scenario.sample_time)
+        experiment = Scenario(name="identification", reference=chirp(0.003, 0.5, top, 2.0), duration=2.0,
                               sample_time=scenario.sample_time, viscous_friction=scenario.viscous_friction,
                               coulomb_friction=scenario.coulomb_friction, current_noise=scenario.current_noise,
                               encoder_resolution=scenario.encoder_resolution, seed=1000)
@@ -318,24 +325,90 @@ def estimators(
 SCENARIOS = ("nominal", "mismatch", "friction", "noise", "offset", "combined")
 
 
-def scenario_suite(base: Scenario | None = None, seeds: Sequence[int] = (0, 1, 2), names: Iterable[str] | None = None) -> list[Scenario]:
+#: The set-up the scenario levels were first set on (the paper's Table I): its total moving
+#: mass (actuator and three 0.019 kg masses), kg, and force constant, N/A.
+REFERENCE_MOVING_MASS = 0.059 + 3 * 0.019
+REFERENCE_FORCE_CONSTANT = 6.43
+
+
+def scenario_levels(chain: MassSpringChain | None = None) -> dict[str, dict[str, Any]]:
+    """Scenario changes of :func:`scenario_suite`, set relative to a set-up.
+
+    On the reference set-up (the paper's, and whenever ``chain`` is None) the levels are:
+    mismatch ±10 % on every parameter; viscous friction 0.5 N s/m and Coulomb friction
+    0.05 N on the actuator; 10 mA rms current noise; a 2 mm initial offset of the masses.
+    For another ``chain`` they keep their effect on the motion: the mismatch and the
+    offset stay as they are (already relative, and in the motion's own units), the
+    friction forces scale with the total moving mass ``M`` (the same deceleration for the
+    same motion), and the current noise keeps the same force per unit mass
+    (``0.01 A * (M / M_ref) * (k_f,ref / k_f)``), with ``M_ref =``
+    :data:`REFERENCE_MOVING_MASS` and ``k_f,ref =`` :data:`REFERENCE_FORCE_CONSTANT`.
+
+    Parameters
+    ----------
+    chain : MassSpringChain, optional
+        The set-up (default: the reference levels).
+
+    Returns
+    -------
+    dict of str to dict
+        ``{scenario name: {Scenario field: value}}`` in :data:`SCENARIOS` order.
+
+    Raises
+    ------
+    TypeError
+        If ``chain`` is not a :class:`~arso.models.MassSpringChain`.
+
+    Examples
+    --------
+    >>> from arso.models import MassSpringChain
+    >>> heavy = MassSpringChain(0.118, 6.43, [0.038] * 3, [600.0] * 3, [0.2] * 3)
+    >>> scenario_levels(heavy)["friction"]
+    {'viscous_friction': 1.0, 'coulomb_friction': 0.1}
+    """
+    mass_ratio, force_ratio = 1.0, 1.0
+    if chain is not None:
+        if not isinstance(chain, MassSpringChain):
+            raise TypeError(f"chain must be a MassSpringChain, got {type(chain).__name__}")
+        mass_ratio = (chain.actuator_mass + sum(chain.masses)) / REFERENCE_MOVING_MASS
+        force_ratio = REFERENCE_FORCE_CONSTANT / chain.force_constant
+    viscous, coulomb = 0.5 * mass_ratio, 0.05 * mass_ratio
+    noise = 0.01 * mass_ratio * force_ratio
+    # Rounded to 12 decimals, so that the reference set-up gets exactly its own levels.
+    friction = {"viscous_friction": round(viscous, 12), "coulomb_friction": round(coulomb, 12)}
+    return {
+        "nominal": {},
+        "mismatch": {"mismatch": 0.1},
+        "friction": friction,
+        "noise": {"current_noise": round(noise, 12)},
+        "offset": {"initial_offset": 0.002},
+        "combined": {"mismatch": 0.1, **friction, "current_noise": round(noise, 12), "initial_offset": 0.002},
+    }
+
+
+def scenario_suite(base: Scenario | None = None, seeds: Sequence[int] = (0, 1, 2), names: Iterable[str] | None = None,
+                   chain: MassSpringChain | None = None) -> list[Scenario]:
     """The comparison scenarios, each with several seeds.
 
     ``nominal``: the base scenario. ``mismatch``: every physical parameter off by up to
-    ±10% (uniform, seeded). ``friction``: unmodelled viscous (0.5 N s/m) and Coulomb (0.05
-    N) friction on the actuator. ``noise``: 10 mA rms on the applied current (the
-    level the Kalman designs assume by default).
-    ``offset``: the masses start displaced (up to 2 mm) while the estimators start
-    at rest. ``combined``: all of these at once.
+    ±10% (uniform, seeded). ``friction``: unmodelled viscous and Coulomb friction on the
+    actuator. ``noise``: white noise on the applied current (on the reference set-up, the
+    10 mA the Kalman designs assume by default). ``offset``: the masses start displaced (up
+    to 2 mm) while the estimators start at rest. ``combined``: all of these at once. The
+    levels are set relative to ``chain`` (:func:`scenario_levels`); run them at the
+    set-up's own sample time with ``base=Scenario(sample_time=...)``.
 
     Parameters
     ----------
     base : Scenario, optional
-        Motion, duration and sensors shared by all (default :class:`Scenario`).
+        Motion, duration, sample time and sensors shared by all (default :class:`Scenario`).
     seeds : sequence of int, optional
         One run per seed per scenario.
     names : iterable of str, optional
         Only these scenarios (see ``SCENARIOS``).
+    chain : MassSpringChain, optional
+        The set-up the friction and noise levels are relative to (default: the reference
+        set-up's levels).
 
     Returns
     -------
@@ -347,14 +420,7 @@ def scenario_suite(base: Scenario | None = None, seeds: Sequence[int] = (0, 1, 2
         If a name is unknown.
     """
     base = base if base is not None else Scenario()
-    changes: dict[str, dict[str, Any]] = {
-        "nominal": {},
-        "mismatch": {"mismatch": 0.1},
-        "friction": {"viscous_friction": 0.5, "coulomb_friction": 0.05},
-        "noise": {"current_noise": 0.01},
-        "offset": {"initial_offset": 0.002},
-        "combined": {"mismatch": 0.1, "viscous_friction": 0.5, "coulomb_friction": 0.05, "current_noise": 0.01, "initial_offset": 0.002},
-    }
+    changes = scenario_levels(chain)
     selected = list(SCENARIOS) if names is None else list(names)
     unknown = [n for n in selected if n not in changes]
     if unknown:

@@ -194,7 +194,7 @@ def kalman_gain(phi: FloatArray, c: FloatArray, Q: FloatArray, R: FloatArray, *,
         raise ValueError(f"R must be positive definite, got smallest eigenvalue {reig[0]:.6g}")
     Qs, cross = g @ Qs @ g.T, g @ cross
     try:
-        P = scipy.linalg.solve_discrete_are(phi.T, c.T, Qs, R, s=cross)
+        P = scipy.linalg.solve_discrete_are(phi.T, c.T, Qs, R, s=None if N is None else cross)
     except (np.linalg.LinAlgError, ValueError) as exc:
         raise ValueError(_undetectable(phi, c, state_names)
                          or f"Q, R: the Riccati equation has no stabilising solution ({exc})") from exc

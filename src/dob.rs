@@ -344,6 +344,31 @@ impl<T: RealField + Copy> Dob<T> {
         self.gain
     }
 
+    /// Second order only: the gain `β` from the innovation to the disturbance estimate,
+    /// `d̂[k] = β e[k]` (N/m; zero for the third order).
+    ///
+    /// ```
+    /// use arso::{Dob, DobOrder, DobParams};
+    /// let dob = Dob::<f64>::new(&DobParams::new(0.059, 6.43, 628.0, 1e-3, DobOrder::Second)).unwrap();
+    /// let q = 1.0 - (-0.628_f64).exp();
+    /// assert!((dob.beta() + 0.059 * q * q / 1e-6).abs() < 1e-9);
+    /// ```
+    pub fn beta(&self) -> T {
+        self.beta
+    }
+
+    /// Second order only: the velocity correction `γ`, `v̂[k] = v[k|k] + γ e[k]` (1/s; zero
+    /// for the third order).
+    ///
+    /// ```
+    /// use arso::{Dob, DobOrder, DobParams};
+    /// let dob = Dob::<f64>::new(&DobParams::new(0.059, 6.43, 628.0, 1e-3, DobOrder::Third)).unwrap();
+    /// assert_eq!(dob.gamma(), 0.0);
+    /// ```
+    pub fn gamma(&self) -> T {
+        self.gamma
+    }
+
     /// One sample: encoder position `x_a[k]` and the current applied over the last interval
     /// `i_prev = i_a[k−1]`. The first call only initialises the position estimate and
     /// returns zero velocity and disturbance.

@@ -161,6 +161,19 @@ impl<T: RealField + Copy> Rfob<T> {
         self.sample_time
     }
 
+    /// The pseudo-derivative gain `G Δm` with `G = (1 − a)/(a Ts)` (kg/s): the momentum term
+    /// `G Δm v̂` is added before the low-pass filter and subtracted after it.
+    ///
+    /// ```
+    /// use arso::{Rfob, RfobParams};
+    /// let rfob = Rfob::<f64>::new(&RfobParams { mass_error: 0.004, ..RfobParams::new(628.0, 1e-3) }).unwrap();
+    /// let a = (-0.628_f64).exp();
+    /// assert!((rfob.pseudo_derivative() - (1.0 - a) / (a * 1e-3) * 0.004).abs() < 1e-12);
+    /// ```
+    pub fn pseudo_derivative(&self) -> T {
+        self.pseudo_derivative
+    }
+
     /// The identified friction force at velocity `v` (viscous plus smoothed Coulomb).
     ///
     /// ```

@@ -31,11 +31,12 @@ CALLGRIND_N2 ?= 110000
 PYTHON ?= python3
 STAMP := $(VENV)/.requirements-installed
 
-.PHONY: test venv develop pytest typecheck paper package-check
+.PHONY: test venv develop pytest typecheck stubtest paper package-check
 
 # Everything CI runs: Rust tests, the no_std and firmware builds, the benches built, the
-# Python package built into $(VENV) and its tests and type check, and the packaging checks.
-test: rust-test nostd firmware firmware-arm bench-build pytest typecheck package-check
+# Python package built into $(VENV) and its tests, type check and stub check, and the
+# packaging checks.
+test: rust-test nostd firmware firmware-arm bench-build pytest typecheck stubtest package-check
 
 # $(VENV) with the pinned requirements (re-made when they change).
 venv: $(STAMP)
@@ -60,6 +61,10 @@ typecheck: develop
 # Reuses the release build of `develop`.
 package-check: develop
 	$(PY) .ci/package_check.py
+
+# The stub python/arso/_core.pyi against the compiled module (no allowlist: nothing to excuse).
+stubtest: develop
+	$(PY) -m mypy.stubtest arso._core
 
 # The paper's experiment in simulation: figures, tables and report in out/paper.
 paper: develop

@@ -4,6 +4,9 @@ from __future__ import annotations
 
 import json
 import pathlib
+import subprocess
+import sys
+import textwrap
 import threading
 import time
 
@@ -269,3 +272,154 @@ def test_wrong_argument_types_name_the_argument() -> None:
         arso.ActionReactionEstimator(1, arso.ReactionForceObserver(628.0, 1e-3), None)
     with pytest.raises(TypeError, match="i_a must be a real number, got NoneType"):
         arso.DisturbanceObserver(0.059, 6.43, 628.0, 1e-3).step(0.0, None)
+
+
+@pytest.mark.parametrize(("dtype", "rtol"), [("float64", 1e-12), ("float32", 1e-6)])
+@pytest.mark.parametrize("order", [2, 3])
+def test_dob_and_rfob_coefficients_equal_the_independent_reference(order: int, dtype: str, rtol: float) -> None:
+    """The coefficients the runtime holds (after the cast to its dtype) against the
+    reference's numerical solve (Ackermann, steady-state error equations)."""
+    dob = arso.DisturbanceObserver(0.059, 6.43, 628.0, 1e-3, order=order, dtype=dtype)
+    want = reference.dob_gains(0.059, 6.43, 628.0, 1e-3, order)
+    np.testing.assert_allclose(dob.gain[:order], want.filter_gain, rtol=rtol)
+    if order == 2:
+        np.testing.assert_allclose([dob.beta, dob.gamma], [want.beta, want.gamma], rtol=rtol)
+    else:
+        assert (dob.beta, dob.gamma) == (0.0, 0.0)
+    rfob = arso.ReactionForceObserver(628.0, 1e-3, mass_error=0.004, dtype=dtype)
+    pole, g = reference.rfob_coefficients(628.0, 1e-3)
+    np.testing.assert_allclose([rfob.pole, rfob.pseudo_derivative], [pole, g * 0.004], rtol=rtol)
+
+
+def test_signals_is_a_named_tuple_of_the_last_step() -> None:
+    params = case(ESTIMATOR_CASES[0])["params"]
+    x, i = random_motion(50, 4)
+    est = make_estimator(params)
+    out = est.run(x, i)
+    s = est.signals()
+    assert isinstance(s, arso._core.Signals) and s._fields == (
+        "velocity", "disturbance", "reaction_force", "rejected", "clamped", "status")
+    assert (s.velocity, s.disturbance, s.reaction_force) == (out["v_a"][-1], out["d"][-1], out["f_reac"][-1])
+    assert s.status == arso.status_codes()["Accepted"]
+
+
+def test_float32_buffers_read_in_place_equal_the_same_values_as_float64() -> None:
+    """An f32 runtime reads f32 buffers in place and f64 buffers with one rounding: the same
+    numbers give the same result either way."""
+    params = case(ESTIMATOR_CASES[0])["params"]
+    x, i = (s.astype(np.float32) for s in random_motion(500, 6))
+    from_f32 = make_estimator(params, "float32").run(x, i)
+    from_f64 = make_estimator(params, "float32").run(x.astype(np.float64), i.astype(np.float64))
+    for key in from_f32:
+        np.testing.assert_array_equal(from_f32[key], from_f64[key])
+    fortran = np.asfortranarray(np.column_stack([x, x]))[:, 0]  # strided view
+    np.testing.assert_array_equal(make_estimator(params, "float32").run(fortran, i)["x_hat"], from_f32["x_hat"])
+
+
+def test_reset_restores_the_fresh_state_and_keeps_the_gains() -> None:
+    x, i = random_motion(300, 8)
+    for order in (2, 3):
+        dob = arso.DisturbanceObserver(0.059, 6.43, 628.0, 1e-3, order=order)
+        first = dob.run(x, i)
+        gain = dob.gain
+        dob.reset()
+        again = dob.run(x, i)
+        np.testing.assert_array_equal(first[0], again[0])
+        np.testing.assert_array_equal(first[1], again[1])
+        assert dob.gain == gain
+    rfob = arso.ReactionForceObserver(628.0, 1e-3, viscous=0.1)
+    f = rfob.run(x, i, i)
+    rfob.reset()
+    np.testing.assert_array_equal(rfob.run(x, i, i), f)
+
+
+def test_x0_is_checked_after_the_cast_to_float32() -> None:
+    eye, z = np.eye(2), np.zeros((2, 3))
+    args = (eye, z, z, np.ones((1, 2)), np.zeros((1, 3)), np.ones((2, 1)))
+    arso.LinearObserver(*args, x0=[1e300, 0.0])  # fine in float64
+    with pytest.raises(ValueError, match="x0 must fit in float32"):
+        arso.LinearObserver(*args, x0=[1e300, 0.0], dtype="float32")
+    with pytest.raises(ValueError, match="k must fit in float32"):
+        arso.LinearObserver(eye, z, z, np.ones((1, 2)), np.zeros((1, 3)), np.full((2, 1), 1e39), dtype="float32")
+
+
+@pytest.mark.parametrize(("order", "exception"), [(258, ValueError), (-1, ValueError), (2**70, ValueError), ("2", TypeError), (2.0, TypeError)])
+def test_dob_order_out_of_range_names_the_argument(order: object, exception: type) -> None:
+    with pytest.raises(exception, match="order must be"):
+        arso.DisturbanceObserver(0.059, 6.43, 628.0, 1e-3, order=order)  # type: ignore[arg-type]
+
+
+def test_masked_arrays_are_refused_rather_than_their_mask_dropped() -> None:
+    est = make_estimator(case(ESTIMATOR_CASES[0])["params"])
+    masked = np.ma.masked_array(np.zeros(4), mask=[0, 1, 0, 0])
+    with pytest.raises(TypeError, match=r"x_a is a masked array.*filled\(np.nan\)"):
+        est.run(masked, np.zeros(4))
+    with pytest.raises(TypeError, match="u is a masked array"):
+        arso.LinearObserver(np.eye(1), np.zeros((1, 1)), np.zeros((1, 1)), np.ones((1, 1)), np.zeros((1, 1)), np.ones((1, 1))).run(
+            np.ma.masked_array(np.zeros((3, 1))), np.zeros(3))
+    # The suggested remedy works: masked samples become rejected ones.
+    out = est.run(masked.filled(np.nan), np.zeros(4))
+    assert out["status"][1] == arso.status_codes()["RejectedInput"]
+
+
+def _run_subprocess(code: str) -> subprocess.CompletedProcess[str]:
+    return subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, timeout=120,
+                          cwd=pathlib.Path(__file__).parent)
+
+
+def test_running_out_of_memory_raises_memoryerror_not_abort() -> None:
+    """Under an address-space limit, outputs that do not fit raise MemoryError in Python."""
+    code = textwrap.dedent("""
+        import resource, numpy as np, arso
+        from test_bindings import case, make_estimator, ESTIMATOR_CASES
+        est = make_estimator(case(ESTIMATOR_CASES[0])["params"])
+        n = 30_000_000
+        x = np.zeros(n)                      # 240 MB, fits
+        soft, hard = resource.getrlimit(resource.RLIMIT_AS)
+        used = int(open("/proc/self/statm").read().split()[0]) * resource.getpagesize()
+        resource.setrlimit(resource.RLIMIT_AS, (used + 400_000_000, hard))
+        try:
+            est.run(x, x)                    # x_hat alone needs n * nx * 8 bytes
+        except MemoryError as e:
+            print("MemoryError", type(e).__name__)
+    """)
+    done = _run_subprocess(code)
+    assert done.returncode == 0, done.stderr
+    assert done.stdout.startswith("MemoryError"), done.stdout + done.stderr
+
+
+def test_ctrl_c_stops_run_and_leaves_the_state_after_the_last_processed_sample() -> None:
+    """A SIGINT (interrupt_main from a timer thread) during repeated long runs raises
+    KeyboardInterrupt inside a run; its note says how many samples that run processed, and
+    the state equals that of a fresh estimator run over exactly the samples processed."""
+    code = textwrap.dedent("""
+        import _thread, json, re, threading, numpy as np
+        from test_bindings import case, make_estimator, random_motion, ESTIMATOR_CASES
+        params = case(ESTIMATOR_CASES[0])["params"]
+        n = 1_000_000
+        x, i = random_motion(n, 12)
+        est = make_estimator(params)
+        threading.Timer(0.05, _thread.interrupt_main).start()
+        completed = 0
+        try:
+            for _ in range(50):  # seconds of work even on a fast machine
+                est.run(x, i)
+                completed += 1
+            print(json.dumps({"interrupted": False}))
+        except KeyboardInterrupt as e:
+            note = " ".join(getattr(e, "__notes__", []))
+            found = re.search(r"stopped after (\\d+) of", note)
+            done = int(found.group(1)) if found else -1
+            fresh = make_estimator(params)
+            for _ in range(completed):
+                fresh.run(x, i)
+            fresh.run(x[:max(done, 0)], i[:max(done, 0)])
+            same = bool(np.array_equal(est.estimate, fresh.estimate)) and est.signals() == fresh.signals()
+            print(json.dumps({"interrupted": True, "done": done, "same": same}))
+    """)
+    done = _run_subprocess(code)
+    assert done.returncode == 0, done.stderr
+    result = json.loads(done.stdout)
+    assert result["interrupted"], "the runs finished before the interrupt was delivered"
+    assert 0 < result["done"] < 1_000_000, "KeyboardInterrupt did not come from inside run()"
+    assert result["same"], "the state after the interrupt is not the state after the processed samples"

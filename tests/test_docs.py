@@ -12,7 +12,7 @@ Two families of checks:
   ``Parameters``.
 * The compiled ``arso._core`` extension, whose documentation is the stub
   ``python/arso/_core.pyi``: the stub declares every class and function the extension
-  exports, and every ``__init__`` (and method) parameter list in the stub equals the one the
+  exports, and every ``__new__`` (and method) parameter list in the stub equals the one the
   extension reports through ``__text_signature__`` -- names, order, kinds and defaults.
 
 Each object is its own test case (ids like ``arso.models.MassSpringChain.full_model``), so a
@@ -273,7 +273,8 @@ def test_stub_declares_every_export() -> None:
     assert not phantom, f"{PYI.name} declares {phantom}, which arso._core does not export"
 
 
-_CORE_CLASSES = [n for n in _core_exports() if inspect.isclass(getattr(core, n))]
+# Named tuples (``Signals``) have no constructor signature of their own; stubtest checks them.
+_CORE_CLASSES = [n for n in _core_exports() if inspect.isclass(getattr(core, n)) and not issubclass(getattr(core, n), tuple)]
 _CORE_FUNCS = [n for n in _core_exports() if not inspect.isclass(getattr(core, n)) and callable(getattr(core, n))]
 
 
@@ -283,10 +284,10 @@ def test_stub_init_matches_text_signature(name: str) -> None:
     cls = getattr(core, name)
     assert cls.__text_signature__, f"arso._core.{name} has no __text_signature__"
     node = classes[name]
-    init = next((f for f in node.body if isinstance(f, ast.FunctionDef) and f.name == "__init__"), None)
-    assert init is not None, f"{PYI.name}: class {name} has no __init__"
+    init = next((f for f in node.body if isinstance(f, ast.FunctionDef) and f.name == "__new__"), None)
+    assert init is not None, f"{PYI.name}: class {name} has no __new__ (PyO3 classes are built by __new__)"
     assert _normalise(_stub_params(init)) == _normalise(_runtime_params(cls)), (
-        f"{PYI.name}: {name}.__init__{ast.unparse(init.args)} differs from the runtime {inspect.signature(cls)}")
+        f"{PYI.name}: {name}.__new__{ast.unparse(init.args)} differs from the runtime {inspect.signature(cls)}")
 
 
 @pytest.mark.parametrize("name", _CORE_CLASSES)
@@ -320,7 +321,7 @@ def test_stub_functions_match_runtime(name: str) -> None:
 
 def test_stub_check_catches_a_mismatch() -> None:
     """The stub comparison sees a renamed parameter and a changed default."""
-    fn = ast.parse("def __init__(self, mass: float, bandwidth: float, order: int = 3) -> None: ...").body[0]
+    fn = ast.parse("def __new__(cls, mass: float, bandwidth: float, order: int = 3) -> None: ...").body[0]
     assert isinstance(fn, ast.FunctionDef)
     runtime = _normalise(_runtime_params(core.DisturbanceObserver))
     assert _normalise(_stub_params(fn)) != runtime

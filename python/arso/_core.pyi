@@ -1,52 +1,81 @@
 """Type stubs of the compiled runtime (Rust, via PyO3). See docs/runtime.md for the equations."""
 
-from typing import Literal, TypedDict
+from typing import Literal, NamedTuple, Self, TypedDict, final
 
 import numpy as np
 import numpy.typing as npt
 
-Dtype = Literal["float64", "float32", "f64", "f32", "double", "single"]
-ArrayLike = npt.ArrayLike
-FloatArray = npt.NDArray[np.floating]
+__all__ = [
+    "MAX_STATES",
+    "ActionReactionEstimator",
+    "DisturbanceObserver",
+    "LinearObserver",
+    "ReactionForceObserver",
+    "Signals",
+    "status_codes",
+]
+
+# Stub-only helpers (private, so stubtest does not look for them at run time).
+_Dtype = Literal["float64", "float32", "f64", "f32", "double", "single"]
+_ArrayLike = npt.ArrayLike
+_FloatArray = npt.NDArray[np.floating]
 
 MAX_STATES: int
 
-class RunResult(TypedDict):
-    x_hat: FloatArray
-    v_a: FloatArray
-    d: FloatArray
-    f_reac: FloatArray
+class _RunResult(TypedDict):
+    x_hat: _FloatArray
+    v_a: _FloatArray
+    d: _FloatArray
+    f_reac: _FloatArray
     status: npt.NDArray[np.uint8]
 
+class Signals(NamedTuple):
+    """What the last step produced: velocity (m/s), disturbance (N), reaction_force (N), the
+    rejected and clamped sample counters, and the status code (see status_codes())."""
+
+    velocity: float
+    disturbance: float
+    reaction_force: float
+    rejected: int
+    clamped: int
+    status: int
+
+@final
 class DisturbanceObserver:
     """Discrete disturbance observer; poles at exp(-bandwidth * sample_time)."""
 
-    def __init__(
-        self,
+    def __new__(
+        cls,
         mass: float,
         force_constant: float,
         bandwidth: float,
         sample_time: float,
         order: Literal[2, 3] = 2,
-        dtype: Dtype = "float64",
-    ) -> None: ...
+        dtype: _Dtype = "float64",
+    ) -> Self: ...
     def step(self, x_a: float, i_a: float) -> tuple[float, float]:
         """One sample; returns (velocity, disturbance). Keeps i_a for the next sample."""
-    def run(self, x_a: ArrayLike, i_a: ArrayLike) -> tuple[FloatArray, FloatArray]:
-        """Runs over arrays (GIL released); returns (velocity, disturbance)."""
+    def run(self, x_a: _ArrayLike, i_a: _ArrayLike) -> tuple[_FloatArray, _FloatArray]:
+        """Runs over arrays (GIL released); returns (velocity, disturbance). Ctrl-C raises
+        KeyboardInterrupt and leaves the state after the last processed sample."""
     def reset(self) -> None: ...
     @property
     def gain(self) -> list[float]: ...
+    @property
+    def beta(self) -> float: ...
+    @property
+    def gamma(self) -> float: ...
     @property
     def dtype(self) -> str: ...
     @property
     def order(self) -> int: ...
 
+@final
 class ReactionForceObserver:
     """Reaction force observer (paper eq. 10) with an exact discrete pole."""
 
-    def __init__(
-        self,
+    def __new__(
+        cls,
         bandwidth: float,
         sample_time: float,
         mass_error: float = 0.0,
@@ -54,42 +83,47 @@ class ReactionForceObserver:
         viscous: float = 0.0,
         coulomb: float = 0.0,
         coulomb_velocity: float = 0.0,
-        dtype: Dtype = "float64",
-    ) -> None: ...
+        dtype: _Dtype = "float64",
+    ) -> Self: ...
     def step(self, disturbance: float, velocity: float, i_prev: float) -> float: ...
-    def run(self, disturbance: ArrayLike, velocity: ArrayLike, i_prev: ArrayLike) -> FloatArray: ...
+    def run(self, disturbance: _ArrayLike, velocity: _ArrayLike, i_prev: _ArrayLike) -> _FloatArray: ...
     def reset(self) -> None: ...
     @property
     def dtype(self) -> str: ...
     @property
     def pole(self) -> float: ...
+    @property
+    def pseudo_derivative(self) -> float: ...
 
+@final
 class LinearObserver:
     """x̂[k+1] = Φx̂[k] + Γ₀u[k] + Γ₁u[k+1] + K(y[k] − Cx̂[k] − Du[k]); 1..16 states, 1..3 inputs, 1..2 outputs."""
 
-    def __init__(
-        self,
-        phi: ArrayLike,
-        gamma0: ArrayLike,
-        gamma1: ArrayLike,
-        c: ArrayLike,
-        d: ArrayLike,
-        k: ArrayLike,
+    def __new__(
+        cls,
+        phi: _ArrayLike,
+        gamma0: _ArrayLike,
+        gamma1: _ArrayLike,
+        c: _ArrayLike,
+        d: _ArrayLike,
+        k: _ArrayLike,
         form: Literal["predictor", "current", "filter"] = "predictor",
-        x0: ArrayLike | None = None,
-        dtype: Dtype = "float64",
+        x0: _ArrayLike | None = None,
+        dtype: _Dtype = "float64",
         require_stable: bool = False,
-    ) -> None:
-        """Raises ValueError naming the argument on a bad shape or value, and on a design whose
-        error matrix has spectral radius >= 1 when ``require_stable`` is true."""
+    ) -> Self:
+        """Raises ValueError naming the argument on a bad shape or value (x0 and the matrices
+        are checked after the cast to ``dtype``), and on a design whose error matrix has
+        spectral radius >= 1 when ``require_stable`` is true."""
     def spectral_radius(self) -> float:
         """Spectral radius of :meth:`error_matrix` (Gelfand's formula, computed by the runtime)."""
-    def step(self, u: ArrayLike, y: ArrayLike) -> FloatArray:
+    def step(self, u: _ArrayLike, y: _ArrayLike) -> _FloatArray:
         """One sample; returns the estimate of x[k] (predictor: from y up to k-1; current: up to k)."""
-    def run(self, u: ArrayLike, y: ArrayLike) -> FloatArray:
-        """Runs over u (n, nu) and y (n, ny) with the GIL released; returns (n, nx)."""
+    def run(self, u: _ArrayLike, y: _ArrayLike) -> _FloatArray:
+        """Runs over u (n, nu) and y (n, ny) with the GIL released; returns (n, nx). Ctrl-C raises
+        KeyboardInterrupt and leaves the state after the last processed sample."""
     def reset(self) -> None: ...
-    def error_matrix(self) -> FloatArray: ...
+    def error_matrix(self) -> _FloatArray: ...
     @property
     def nx(self) -> int: ...
     @property
@@ -101,26 +135,28 @@ class LinearObserver:
     @property
     def dtype(self) -> str: ...
 
+@final
 class ActionReactionEstimator:
     """DOB → RFOB → LinearObserver with u = [x_a, v̂_a, i_a] and y = f̂_reac."""
 
-    def __init__(
-        self,
+    def __new__(
+        cls,
         dob: DisturbanceObserver,
         rfob: ReactionForceObserver,
         observer: LinearObserver,
         position_bounds: tuple[float, float] | None = None,
         current_bounds: tuple[float, float] | None = None,
-    ) -> None: ...
-    def step(self, x_a: float, i_a: float) -> FloatArray:
+    ) -> Self: ...
+    def step(self, x_a: float, i_a: float) -> _FloatArray:
         """One sample: x_a[k] read at t_k, i_a[k] commanded at t_k and held; returns the estimate."""
-    def run(self, x_a: ArrayLike, i_a: ArrayLike) -> RunResult:
-        """Runs over arrays with the GIL released."""
+    def run(self, x_a: _ArrayLike, i_a: _ArrayLike) -> _RunResult:
+        """Runs over arrays with the GIL released. Ctrl-C raises KeyboardInterrupt and leaves the
+        state (estimate, signals, counters) after the last processed sample."""
     def reset(self) -> None: ...
-    def signals(self) -> tuple[float, float, float, int, int, int]:
-        """(velocity, disturbance, reaction_force, rejected, clamped, status) of the last step."""
+    def signals(self) -> Signals:
+        """Signals(velocity, disturbance, reaction_force, rejected, clamped, status) of the last step."""
     @property
-    def estimate(self) -> FloatArray: ...
+    def estimate(self) -> _FloatArray: ...
     @property
     def nx(self) -> int: ...
     @property

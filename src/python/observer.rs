@@ -1,0 +1,363 @@
+//! `LinearObserver`: the generic discrete observer, 1 to 16 states, 1 to 3 inputs, 1 or 2 outputs.
+
+use super::convert::{
+    batch, cast, empty, filled, inputs, matrix, padded, real_array, run_chunked, shape_str, signal, to_py_err,
+    with_inputs, Array, Precision, Scalar,
+};
+use super::{by_size, MAX_STATES};
+use crate::{Form, LinearObserver, ObserverState};
+use nalgebra::SVector;
+use numpy::PyArrayMethods;
+use pyo3::exceptions::PyValueError;
+use pyo3::prelude::*;
+
+/// Inputs and outputs are zero-padded to these sizes (exact: padded entries multiply zeros
+/// and add zeros), so one instantiation per state count and scalar type suffices.
+const PAD_INPUTS: usize = 3;
+const PAD_OUTPUTS: usize = 2;
+
+/// An observer's matrices as given from Python (row-major float64), with its sizes.
+#[derive(Clone)]
+pub(crate) struct Matrices {
+    pub(crate) nx: usize,
+    pub(crate) nu: usize,
+    pub(crate) ny: usize,
+    phi: Vec<f64>,
+    gamma0: Vec<f64>,
+    gamma1: Vec<f64>,
+    c: Vec<f64>,
+    d: Vec<f64>,
+    k: Vec<f64>,
+    pub(crate) form: Form,
+    pub(crate) initial: Vec<f64>,
+    require_stable: bool,
+}
+
+/// The runtime observer of `m`, zero-padded to `NU` inputs and `NY` outputs.
+pub(crate) fn linear_observer<T: Scalar, const NX: usize, const NU: usize, const NY: usize>(
+    m: &Matrices,
+) -> Result<LinearObserver<T, NX, NU, NY>, crate::Error> {
+    let matrices = crate::ObserverMatrices {
+        phi: padded(&m.phi, m.nx, m.nx),
+        gamma0: padded(&m.gamma0, m.nx, m.nu),
+        gamma1: padded(&m.gamma1, m.nx, m.nu),
+        c: padded(&m.c, m.ny, m.nx),
+        d: padded(&m.d, m.ny, m.nu),
+        k: padded(&m.k, m.nx, m.ny),
+    };
+    let observer = LinearObserver::new(&matrices, m.form)?;
+    if m.require_stable {
+        observer.require_stable()
+    } else {
+        Ok(observer)
+    }
+}
+
+/// Object-safe face of `LinearObserver<T, NX, PAD_INPUTS, PAD_OUTPUTS>` for any T and NX.
+trait ObserverRuntime: Send + Sync {
+    fn step<'py>(&mut self, py: Python<'py>, u: &[f64], y: &[f64]) -> Bound<'py, PyAny>;
+    fn run<'py>(&mut self, py: Python<'py>, n: usize, u: &Array<'py>, y: &Array<'py>) -> PyResult<Bound<'py, PyAny>>;
+    fn reset(&mut self);
+    fn error_matrix<'py>(&self, py: Python<'py>) -> Bound<'py, PyAny>;
+    fn spectral_radius(&self) -> f64;
+}
+
+struct SizedObserver<T: Scalar, const NX: usize> {
+    observer: LinearObserver<T, NX, PAD_INPUTS, PAD_OUTPUTS>,
+    state: ObserverState<T, NX>,
+    nu: usize,
+    ny: usize,
+}
+
+/// The first `width` entries of `row` in the runtime's type, zero-padded to `N`.
+#[inline(always)]
+fn padded_row<T: Scalar, E: Scalar, const N: usize>(row: &[E], width: usize) -> SVector<T, N> {
+    SVector::from_fn(|r, _| if r < width { cast(row[r]) } else { T::zero() })
+}
+
+impl<T: Scalar, const NX: usize> ObserverRuntime for SizedObserver<T, NX> {
+    fn step<'py>(&mut self, py: Python<'py>, u: &[f64], y: &[f64]) -> Bound<'py, PyAny> {
+        let (u, y) = (padded_row(u, self.nu), padded_row(y, self.ny));
+        let x = self.observer.step(&mut self.state, &u, &y);
+        filled(py, &[NX], x.iter().copied())
+    }
+
+    fn run<'py>(&mut self, py: Python<'py>, n: usize, u: &Array<'py>, y: &Array<'py>) -> PyResult<Bound<'py, PyAny>> {
+        let estimates = empty::<T>(py, &[n, NX], T::DTYPE)?;
+        {
+            let mut out = estimates.readwrite();
+            let out = out.as_slice_mut()?;
+            let Self {
+                observer,
+                state,
+                nu,
+                ny,
+            } = self;
+            let (nu, ny) = (*nu, *ny);
+            with_inputs!(inputs::<T>(&[u, y])?, |cols| run_chunked(py, n, |range| {
+                for k in range {
+                    let uk = padded_row(&cols[0][k * nu..], nu);
+                    let yk = padded_row(&cols[1][k * ny..], ny);
+                    let x = observer.step(state, &uk, &yk);
+                    out[k * NX..(k + 1) * NX].copy_from_slice(x.as_slice());
+                }
+            }))?;
+        }
+        Ok(estimates.into_any())
+    }
+
+    fn reset(&mut self) {
+        self.state.reset();
+    }
+
+    fn error_matrix<'py>(&self, py: Python<'py>) -> Bound<'py, PyAny> {
+        let row_major = self.observer.error_matrix().transpose();
+        filled(py, &[NX, NX], row_major.iter().map(|v| v.to_f64()))
+    }
+
+    fn spectral_radius(&self) -> f64 {
+        self.observer.spectral_radius().to_f64()
+    }
+}
+
+fn sized_observer<T: Scalar, const NX: usize>(m: &Matrices) -> Result<Box<dyn ObserverRuntime>, crate::Error> {
+    Ok(Box::new(SizedObserver::<T, NX> {
+        observer: linear_observer(m)?,
+        state: ObserverState::new(padded(&m.initial, m.nx, 1)),
+        nu: m.nu,
+        ny: m.ny,
+    }))
+}
+
+fn parse_form(form: &str) -> PyResult<Form> {
+    match form {
+        "predictor" => Ok(Form::Predictor),
+        "current" | "filter" => Ok(Form::Current),
+        other => Err(PyValueError::new_err(format!(
+            "form must be 'predictor' or 'current', got {other:?}"
+        ))),
+    }
+}
+
+fn form_name(form: Form) -> &'static str {
+    match form {
+        Form::Predictor => "predictor",
+        Form::Current => "current",
+    }
+}
+
+/// Every entry of `values` finite once cast to the runtime's type.
+fn finite_in(values: &[f64], name: &str, precision: Precision) -> PyResult<()> {
+    if let Some(v) = values.iter().find(|v| !v.is_finite()) {
+        return Err(PyValueError::new_err(format!("{name} must be finite, got {v}")));
+    }
+    if precision == Precision::F32 {
+        if let Some(v) = values.iter().find(|v| !(**v as f32).is_finite()) {
+            return Err(PyValueError::new_err(format!(
+                "{name} must fit in float32 (|value| <= {:e}), got {v:e}",
+                f32::MAX
+            )));
+        }
+    }
+    Ok(())
+}
+
+/// The width of `name` given that its other dimension must be `along` (a 1-D array is one column or row).
+fn width(obj: &Bound<'_, PyAny>, name: &'static str, along: usize, rows_first: bool, max: usize) -> PyResult<usize> {
+    let arr = real_array(obj, name)?;
+    let w = match (arr.shape(), rows_first) {
+        ([r, w], true) if *r == along => *w,
+        ([w, c], false) if *c == along => *w,
+        ([r], _) if *r == along => 1,
+        (shape, _) => {
+            let want = if rows_first {
+                format!("({along}, nu)")
+            } else {
+                format!("(ny, {along})")
+            };
+            return Err(PyValueError::new_err(format!(
+                "{name} must have shape {want} to match phi, got {}",
+                shape_str(shape)
+            )));
+        }
+    };
+    if w == 0 || w > max {
+        let what = if rows_first { "inputs" } else { "outputs" };
+        return Err(PyValueError::new_err(format!(
+            "{name}: 1 to {max} {what} are supported, got {w}"
+        )));
+    }
+    Ok(w)
+}
+
+/// Generic discrete linear observer x̂[k+1] = Φx̂ + Γ₀u[k] + Γ₁u[k+1] + K(y − Cx̂ − Du).
+#[pyclass(name = "LinearObserver", module = "arso._core")]
+pub struct PyLinearObserver {
+    pub(crate) matrices: Matrices,
+    pub(crate) precision: Precision,
+    runtime: Box<dyn ObserverRuntime>,
+}
+
+#[pymethods]
+impl PyLinearObserver {
+    #[new]
+    #[pyo3(signature = (phi, gamma0, gamma1, c, d, k, form = "predictor", x0 = None, dtype = "float64", require_stable = false))]
+    #[allow(clippy::too_many_arguments)]
+    fn new(
+        phi: &Bound<'_, PyAny>,
+        gamma0: &Bound<'_, PyAny>,
+        gamma1: &Bound<'_, PyAny>,
+        c: &Bound<'_, PyAny>,
+        d: &Bound<'_, PyAny>,
+        k: &Bound<'_, PyAny>,
+        form: &str,
+        x0: Option<&Bound<'_, PyAny>>,
+        dtype: &str,
+        require_stable: bool,
+    ) -> PyResult<Self> {
+        let precision = Precision::parse(dtype)?;
+        let nx = match real_array(phi, "phi")?.shape() {
+            [r, c] if r == c && *r > 0 => *r,
+            shape => {
+                return Err(PyValueError::new_err(format!(
+                    "phi must be a square 2-D array (n, n), got {}",
+                    shape_str(shape)
+                )))
+            }
+        };
+        if nx > MAX_STATES {
+            return Err(PyValueError::new_err(format!(
+                "phi: at most {MAX_STATES} states are supported, got {nx}"
+            )));
+        }
+        let nu = width(gamma0, "gamma0", nx, true, PAD_INPUTS)?;
+        let ny = width(c, "c", nx, false, PAD_OUTPUTS)?;
+        let initial = match x0 {
+            Some(x0) => {
+                let x0 = signal(x0, "x0", None)?;
+                if x0.shape()[0] != nx {
+                    return Err(PyValueError::new_err(format!(
+                        "x0 must have shape ({nx},) to match phi, got ({},)",
+                        x0.shape()[0]
+                    )));
+                }
+                x0.to_f64_vec()?
+            }
+            None => vec![0.0; nx],
+        };
+        let matrices = Matrices {
+            nx,
+            nu,
+            ny,
+            phi: matrix(phi, "phi", nx, nx)?,
+            gamma0: matrix(gamma0, "gamma0", nx, nu)?,
+            gamma1: matrix(gamma1, "gamma1", nx, nu)?,
+            c: matrix(c, "c", ny, nx)?,
+            d: matrix(d, "d", ny, nu)?,
+            k: matrix(k, "k", nx, ny)?,
+            form: parse_form(form)?,
+            initial,
+            require_stable,
+        };
+        for (values, name) in [
+            (&matrices.phi, "phi"),
+            (&matrices.gamma0, "gamma0"),
+            (&matrices.gamma1, "gamma1"),
+            (&matrices.c, "c"),
+            (&matrices.d, "d"),
+            (&matrices.k, "k"),
+            (&matrices.initial, "x0"),
+        ] {
+            finite_in(values, name, precision)?;
+        }
+        let runtime = match precision {
+            Precision::F64 => by_size!(nx, sized_observer::<f64>, &matrices),
+            Precision::F32 => by_size!(nx, sized_observer::<f32>, &matrices),
+        }
+        .map_err(to_py_err)?;
+        Ok(Self {
+            matrices,
+            precision,
+            runtime,
+        })
+    }
+
+    /// One sample: u[k] (nu,) and y[k] (ny,); returns the estimate of x[k] (nx,).
+    fn step<'py>(
+        &mut self,
+        py: Python<'py>,
+        u: &Bound<'py, PyAny>,
+        y: &Bound<'py, PyAny>,
+    ) -> PyResult<Bound<'py, PyAny>> {
+        let u = matrix(u, "u", self.matrices.nu, 1)?;
+        let y = matrix(y, "y", self.matrices.ny, 1)?;
+        Ok(self.runtime.step(py, &u, &y))
+    }
+
+    /// Runs over u (n, nu) and y (n, ny) with the GIL released; returns the estimates (n, nx)
+    /// in the observer's dtype. Ctrl-C stops it with KeyboardInterrupt, leaving the state
+    /// after the last processed sample.
+    fn run<'py>(
+        &mut self,
+        py: Python<'py>,
+        u: &Bound<'py, PyAny>,
+        y: &Bound<'py, PyAny>,
+    ) -> PyResult<Bound<'py, PyAny>> {
+        let (u, n) = batch(u, "u", self.matrices.nu)?;
+        let (y, ny_rows) = batch(y, "y", self.matrices.ny)?;
+        if ny_rows != n {
+            return Err(PyValueError::new_err(format!(
+                "y must have {n} rows like u, got {ny_rows}"
+            )));
+        }
+        self.runtime.run(py, n, &u, &y)
+    }
+
+    /// Forgets the history: the next step starts again from x0.
+    fn reset(&mut self) {
+        self.runtime.reset();
+    }
+
+    /// Φ − KC (predictor) or Φ(I − KC) (current), computed by the runtime in its dtype.
+    fn error_matrix<'py>(&self, py: Python<'py>) -> Bound<'py, PyAny> {
+        self.runtime.error_matrix(py)
+    }
+
+    /// Spectral radius of the error matrix (Gelfand's formula, computed by the runtime).
+    fn spectral_radius(&self) -> f64 {
+        self.runtime.spectral_radius()
+    }
+
+    #[getter]
+    fn nx(&self) -> usize {
+        self.matrices.nx
+    }
+    #[getter]
+    fn nu(&self) -> usize {
+        self.matrices.nu
+    }
+    #[getter]
+    fn ny(&self) -> usize {
+        self.matrices.ny
+    }
+    #[getter]
+    fn form(&self) -> &'static str {
+        form_name(self.matrices.form)
+    }
+    #[getter]
+    fn dtype(&self) -> &'static str {
+        self.precision.name()
+    }
+
+    fn __repr__(&self) -> String {
+        let m = &self.matrices;
+        format!(
+            "LinearObserver(nx={}, nu={}, ny={}, form='{}', dtype='{}')",
+            m.nx,
+            m.nu,
+            m.ny,
+            form_name(m.form),
+            self.precision.name()
+        )
+    }
+}

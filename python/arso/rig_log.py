@@ -1,0 +1,370 @@
+"""Recorded logs of a rig: reading, unit conversion and the checks a log must pass.
+
+A log holds, per sample ``k``, the time ``t_k``, the encoder position ``x_a[k]`` read at
+``t_k`` and the current ``i_a[k]`` commanded at ``t_k`` and held until ``t_{k+1}`` (the
+runtime's timing contract, docs/runtime.md). The set-up's ``[log]`` section says which
+columns hold them and how to scale them to s, m and A.
+"""
+
+from __future__ import annotations
+
+import csv
+import math
+import os
+import pathlib
+import warnings
+from dataclasses import dataclass, field
+
+import numpy as np
+from numpy.typing import NDArray
+
+from arso.setup_file import LogColumn, Setup
+
+__all__ = ["Log", "LogWarning", "read_log", "SAMPLE_TIME_TOLERANCE", "MIN_SAMPLES"]
+
+FloatArray = NDArray[np.float64]
+
+#: Relative tolerance of the log's median sample interval against the set-up's sample time.
+SAMPLE_TIME_TOLERANCE = 0.01
+#: Fewest samples a log may have.
+MIN_SAMPLES = 10
+# An interval above this many median intervals is a gap (missing samples).
+_GAP_FACTOR = 1.5
+# Encoder unchanged this long (s) while the current moves: a stuck encoder.
+_STUCK_SECONDS = 0.1
+# Current at its extreme for this many consecutive samples: a saturation plateau.
+_PLATEAU_SAMPLES = 5
+
+
+class LogWarning(UserWarning):
+    """A log passed its checks but looks suspicious (stuck encoder, current saturation, jitter)."""
+
+
+@dataclass(frozen=True, eq=False)
+class Log:
+    """A rig log in SI units.
+
+    Parameters
+    ----------
+    path : str
+        The file it was read from.
+    t : ndarray, shape (n,)
+        Sample instants, s.
+    x_a : ndarray, shape (n,)
+        Encoder position, m (NaN on rejected samples).
+    i_a : ndarray, shape (n,)
+        Commanded current, A (NaN on rejected samples).
+    columns : dict of str to ndarray
+        The file's other columns, unscaled.
+    sample_time : float
+        Median sample interval, s.
+    jitter : float
+        Largest deviation of an interval from the median (gaps excluded), s.
+    rejected : ndarray of bool, shape (n,)
+        Samples that were missing, NaN or empty in the file (only with ``allow_gaps``);
+        the runtime rejects them.
+    warnings : tuple of str
+        The :class:`LogWarning` messages issued while reading.
+    """
+
+    path: str
+    t: FloatArray
+    x_a: FloatArray
+    i_a: FloatArray
+    columns: dict[str, FloatArray]
+    sample_time: float
+    jitter: float
+    rejected: NDArray[np.bool_]
+    warnings: tuple[str, ...] = field(default=())
+
+    @property
+    def nsamples(self) -> int:
+        """Number of samples."""
+        return int(self.t.shape[0])
+
+    @property
+    def duration(self) -> float:
+        """``nsamples * sample_time``, s."""
+        return self.nsamples * self.sample_time
+
+    def head(self, fraction: float) -> Log:
+        """The first ``fraction`` of the samples (e.g. 0.75 for a fit that keeps the rest for validation).
+
+        Parameters
+        ----------
+        fraction : float
+            Share of the samples, 0 to 1.
+
+        Returns
+        -------
+        Log
+        """
+        return self._part(slice(0, int(round(fraction * self.nsamples))))
+
+    def tail(self, fraction: float) -> Log:
+        """The last ``fraction`` of the samples.
+
+        Parameters
+        ----------
+        fraction : float
+            Share of the samples, 0 to 1.
+
+        Returns
+        -------
+        Log
+        """
+        return self._part(slice(self.nsamples - int(round(fraction * self.nsamples)), None))
+
+    def _part(self, s: slice) -> Log:
+        return Log(self.path, self.t[s], self.x_a[s], self.i_a[s], {k: v[s] for k, v in self.columns.items()},
+                   self.sample_time, self.jitter, self.rejected[s], self.warnings)
+
+
+def read_log(path: str | os.PathLike[str], setup: Setup, *, allow_gaps: bool = False,
+             min_duration: float | None = None, purpose: str = "this command") -> Log:
+    """Read and check a CSV (with a header row) or ``.npz`` log of the rig.
+
+    Parameters
+    ----------
+    path : str or path-like
+        The log.
+    setup : Setup
+        The set-up: its ``[log]`` section maps and scales the columns, its sample time is
+        what the log's timing is checked against.
+    allow_gaps : bool, optional
+        Pass missing samples (a time gap), NaN and empty cells on to the runtime as
+        rejected samples instead of refusing the log. Default False.
+    min_duration : float, optional
+        Refuse a log shorter than this, in s.
+    purpose : str, optional
+        What the log is for, named in the too-short message.
+
+    Returns
+    -------
+    Log
+
+    Raises
+    ------
+    ValueError
+        If a column is missing; a cell is empty, NaN or not a number (naming row and
+        column) without ``allow_gaps``; ``t`` does not increase strictly; the median
+        interval differs from ``setup.sample_time`` by more than 1 %; there is a gap
+        without ``allow_gaps``; or the log is too short.
+    OSError
+        If the file cannot be read.
+
+    Warns
+    -----
+    LogWarning
+        On a stuck encoder, on current plateaus that look like saturation, and on jitter
+        above 10 % of the sample time.
+
+    Examples
+    --------
+    >>> import tempfile, pathlib
+    >>> from arso.models import MassSpringChain
+    >>> setup = Setup(0.001, MassSpringChain(0.059, 6.43, [0.019], [300.0], [0.1]), 1e-6)
+    >>> p = pathlib.Path(tempfile.mkdtemp()) / "log.csv"
+    >>> _ = p.write_text("t,x_a,i_a\\n" + "".join(f"{k * 1e-3},{k * 1e-6},{(k % 5) * 0.01}\\n" for k in range(20)))
+    >>> log = read_log(p, setup)
+    >>> log.nsamples, log.sample_time
+    (20, 0.001)
+    """
+    path = pathlib.Path(path)
+    fmt = setup.log
+    specs = {"t": fmt.t, "x_a": fmt.x_a, "i_a": fmt.i_a}
+    raw, rows = _read_table(path)
+    missing = [f"'{s.column}' ({name})" for name, s in specs.items() if s.column not in raw]
+    if missing:
+        raise ValueError(f"{path}: no column {', '.join(missing)}; the file has {', '.join(repr(c) for c in raw)} "
+                         f"(map them in the set-up's [log] section)")
+    n = len(raw[fmt.t.column])
+    if n == 0:
+        raise ValueError(f"{path}: the log has no samples")
+    sig: dict[str, FloatArray] = {}
+    bad = np.zeros(n, dtype=bool)
+    for name, spec in specs.items():
+        values, holes = _column(raw[spec.column], spec, rows)
+        if holes.any() and (name == "t" or not allow_gaps):
+            k = int(np.flatnonzero(holes)[0])
+            hint = "" if name == "t" else " (use --allow-gaps / allow_gaps=True to pass it to the runtime as a rejected sample)"
+            raise ValueError(f"{path}: row {rows[k]}, column '{spec.column}': {_describe(raw[spec.column][k])}{hint}")
+        sig[name] = values
+        bad |= holes
+    t = sig["t"]
+    shift = fmt.current_shift
+    if shift:
+        if shift >= n:
+            raise ValueError(f"{path}: current_shift = {shift} samples is not shorter than the log ({n} samples)")
+        # The logger wrote i_a late: i_a[k] is on row k + shift; the last rows lose their encoder partner.
+        sig["i_a"] = sig["i_a"][shift:]
+        bad = bad[:-shift] | np.isnan(sig["i_a"])
+        t, sig["x_a"] = t[:-shift], sig["x_a"][:-shift]
+        rows = rows[:-shift]
+    if len(t) < MIN_SAMPLES:
+        raise ValueError(f"{path}: the log has {len(t)} samples; at least {MIN_SAMPLES} are needed")
+    dt = np.diff(t)
+    nonincreasing = np.flatnonzero(dt <= 0.0)
+    if nonincreasing.size:
+        k = int(nonincreasing[0]) + 1
+        raise ValueError(f"{path}: row {rows[k]}, column '{fmt.t.column}': time must increase strictly, "
+                         f"got {t[k]:.9g} s after {t[k - 1]:.9g} s")
+    median = float(np.median(dt))
+    ts = setup.sample_time
+    if abs(median - ts) > SAMPLE_TIME_TOLERANCE * ts:
+        raise ValueError(f"{path}: the median sample interval is {median:.6g} s, the set-up's sample_time is {ts:g} s "
+                         f"(must agree within {100 * SAMPLE_TIME_TOLERANCE:g} %; is the time column in the unit its "
+                         f"scale says, log.t.scale = {fmt.t.scale:g}?)")
+    gaps = np.flatnonzero(dt > _GAP_FACTOR * median)
+    other = {c: np.asarray(_column(v, LogColumn(c), rows)[0][: len(t)]) for c, v in raw.items()
+             if c not in {s.column for s in specs.values()}}
+    x, i = sig["x_a"], sig["i_a"]
+    if gaps.size:
+        k = int(gaps[0])
+        lost = int(round(dt[k] / median)) - 1
+        if not allow_gaps:
+            raise ValueError(f"{path}: row {rows[k + 1]}, column '{fmt.t.column}': a gap of {dt[k]:.6g} s "
+                             f"({lost} missing samples) after t = {t[k]:.9g} s (use --allow-gaps / allow_gaps=True "
+                             f"to pass them to the runtime as rejected samples)")
+        t, x, i, bad, other = _fill_gaps(t, x, i, bad, other, gaps, median)
+        rows = []  # sample indices no longer match file rows: name samples instead
+    regular = np.delete(dt, gaps)
+    jitter = float(np.max(np.abs(regular - median))) if regular.size else 0.0
+    x = np.where(bad, np.nan, x)
+    i = np.where(bad, np.nan, i)
+    notes = _suspicions(t, x, i, bad, median, jitter, setup, rows, fmt.x_a.column, fmt.i_a.column)
+    for note in notes:
+        warnings.warn(f"{path}: {note}", LogWarning, stacklevel=2)
+    log = Log(str(path), t, x, i, other, median, jitter, bad, tuple(notes))
+    if min_duration is not None and log.duration < min_duration:
+        raise ValueError(f"{path}: the log is {log.duration:.3g} s long; {purpose} needs at least {min_duration:.3g} s")
+    return log
+
+
+def _read_table(path: pathlib.Path) -> tuple[dict[str, list[str] | FloatArray], list[int]]:
+    """Columns of the file (CSV cells as text, ``.npz`` arrays as floats) and the file row of each sample."""
+    if path.suffix.lower() == ".npz":
+        with np.load(path, allow_pickle=False) as z:
+            data: dict[str, list[str] | FloatArray] = {}
+            for key in z.files:
+                arr = np.asarray(z[key])
+                if arr.ndim != 1:
+                    raise ValueError(f"{path}: array '{key}' must be 1-D, got shape {arr.shape}")
+                data[key] = arr.astype(np.float64)
+        lengths = {len(v) for v in data.values()}
+        if len(lengths) > 1:
+            raise ValueError(f"{path}: the arrays have different lengths {sorted(lengths)}")
+        return data, list(range(1, (lengths.pop() if lengths else 0) + 1))
+    with path.open(newline="", encoding="utf-8") as fh:
+        reader = csv.reader(row for row in fh if not row.lstrip().startswith("#"))
+        try:
+            header = [h.strip() for h in next(reader)]
+        except StopIteration:
+            raise ValueError(f"{path}: empty file (expected a header row)") from None
+        if any(_is_number(h) for h in header):
+            raise ValueError(f"{path}: the first row must be a header with column names, got {','.join(header)}")
+        cols: list[list[str]] = [[] for _ in header]
+        rows: list[int] = []
+        for line, row in enumerate(reader, start=2):
+            if not row:
+                continue
+            if len(row) != len(header):
+                raise ValueError(f"{path}: row {line} has {len(row)} cells, the header has {len(header)}")
+            for col, cell in zip(cols, row):
+                col.append(cell.strip())
+            rows.append(line)
+    return dict(zip(header, cols)), rows
+
+
+def _is_number(text: str) -> bool:
+    try:
+        float(text)
+    except ValueError:
+        return False
+    return True
+
+
+def _column(values: list[str] | FloatArray, spec: LogColumn, rows: list[int]) -> tuple[FloatArray, NDArray[np.bool_]]:
+    """Scaled column and the mask of empty / NaN / non-numeric cells."""
+    if isinstance(values, np.ndarray):
+        out = values.astype(np.float64)
+    else:
+        out = np.array([float(v) if _is_number(v) else math.nan for v in values], dtype=np.float64)
+    holes = ~np.isfinite(out)
+    return out * spec.scale, holes
+
+
+def _describe(cell: str | float) -> str:
+    if isinstance(cell, str):
+        if not cell:
+            return "empty cell"
+        return "NaN" if cell.lower() in ("nan", "+nan", "-nan") else f"not a number: {cell!r}"
+    return "NaN" if math.isnan(cell) else f"not finite: {cell!r}"
+
+
+def _fill_gaps(t: FloatArray, x: FloatArray, i: FloatArray, bad: NDArray[np.bool_], other: dict[str, FloatArray],
+               gaps: NDArray[np.intp], median: float) -> tuple[FloatArray, FloatArray, FloatArray, NDArray[np.bool_],
+                                                            dict[str, FloatArray]]:
+    """Insert the missing samples of each gap as NaN rows, so the runtime keeps its clock and rejects them."""
+    pieces_t, pieces_x, pieces_i, pieces_b = [], [], [], []
+    pieces_o: dict[str, list[FloatArray]] = {k: [] for k in other}
+    start = 0
+    for g in gaps:
+        stop = int(g) + 1
+        lost = int(round((t[stop] - t[stop - 1]) / median)) - 1
+        pieces_t += [t[start:stop], t[stop - 1] + median * np.arange(1, lost + 1)]
+        pieces_x += [x[start:stop], np.full(lost, np.nan)]
+        pieces_i += [i[start:stop], np.full(lost, np.nan)]
+        pieces_b += [bad[start:stop], np.ones(lost, dtype=bool)]
+        for k, v in other.items():
+            pieces_o[k] += [v[start:stop], np.full(lost, np.nan)]
+        start = stop
+    pieces_t.append(t[start:])
+    pieces_x.append(x[start:])
+    pieces_i.append(i[start:])
+    pieces_b.append(bad[start:])
+    for k, v in other.items():
+        pieces_o[k].append(v[start:])
+    return (np.concatenate(pieces_t), np.concatenate(pieces_x), np.concatenate(pieces_i), np.concatenate(pieces_b),
+            {k: np.concatenate(v) for k, v in pieces_o.items()})
+
+
+def _runs(mask: NDArray[np.bool_]) -> list[tuple[int, int]]:
+    """``(start, length)`` of each run of True in ``mask``."""
+    edges = np.diff(np.concatenate(([0], mask.astype(np.int8), [0])))
+    starts, stops = np.flatnonzero(edges == 1), np.flatnonzero(edges == -1)
+    return [(int(a), int(b - a)) for a, b in zip(starts, stops)]
+
+
+def _where(rows: list[int], k: int) -> str:
+    return f"row {rows[k]}" if k < len(rows) else f"sample {k}"
+
+
+def _suspicions(t: FloatArray, x: FloatArray, i: FloatArray, bad: NDArray[np.bool_], ts: float, jitter: float,
+                setup: Setup, rows: list[int], x_col: str, i_col: str) -> list[str]:
+    notes = []
+    if jitter > 0.1 * ts:
+        notes.append(f"timing jitter up to {jitter:.3g} s ({100 * jitter / ts:.0f} % of the sample interval)")
+    good = ~bad
+    i_span = float(np.ptp(i[good])) if good.any() else 0.0
+    # Stuck encoder: the reading does not change for a while although the current does.
+    same = np.zeros(len(x), dtype=bool)
+    same[1:] = (x[1:] == x[:-1]) & good[1:] & good[:-1]
+    for start, length in _runs(same):
+        a = start - 1
+        if length * ts >= _STUCK_SECONDS and i_span > 0.0 and np.ptp(i[a:start + length]) > 0.05 * i_span:
+            notes.append(f"column '{x_col}' is stuck at {x[a]:.9g} m for {length} samples from {_where(rows, a)} "
+                         f"(t = {t[a]:.6g} s) while the current changes: encoder fault or lost counts?")
+            break
+    # Saturation: the current sits at its extreme value for several samples.
+    peak = float(np.max(np.abs(i[good]))) if good.any() else 0.0
+    if peak > 0.0:
+        limit = setup.max_current
+        at_peak = good & (np.abs(np.abs(i) - peak) <= 1e-9 * peak)
+        for start, length in _runs(at_peak):
+            if length >= _PLATEAU_SAMPLES:
+                known = f" (max_current = {limit:g} A)" if limit is not None else ""
+                notes.append(f"column '{i_col}' stays at {i[start]:+.6g} A for {length} samples from {_where(rows, start)} "
+                             f"(t = {t[start]:.6g} s): looks like current saturation{known}")
+                break
+    return notes

@@ -1,0 +1,179 @@
+"""arso.read_log on logs written by the independent rig simulator: units, mapping and every check."""
+
+from __future__ import annotations
+
+import dataclasses
+import pathlib
+import warnings
+
+import numpy as np
+import pytest
+
+import rigsim
+from arso.models import MassSpringChain
+from arso.rig_log import LogWarning, read_log
+from arso.setup_file import LogColumn, LogFormat, Setup
+
+COLUMNS = {"t": "time", "x_a": "enc", "i_a": "iq_ref"}
+
+
+def _rig(n: int, ts: float) -> rigsim.Rig:
+    return rigsim.Rig(0.059, 6.43, [0.019] * n, [300.0] * n, [0.1] * n, current_noise=5e-4, sample_time=ts)
+
+
+def _setup(rig: rigsim.Rig, log: LogFormat | None = None) -> Setup:
+    chain = MassSpringChain(rig.actuator_mass, rig.force_constant, rig.masses, rig.stiffness, rig.damping)
+    return Setup(rig.sample_time, chain, rig.encoder_resolution, log=log or LogFormat())
+
+
+def _format(section: dict[str, dict[str, float]], shift: int = 0) -> LogFormat:
+    return LogFormat(*(LogColumn(str(section[k]["column"]), float(section[k]["scale"])) for k in ("t", "x_a", "i_a")), shift)
+
+
+@pytest.fixture(scope="module")
+def runs() -> dict[tuple[int, float], rigsim.RigRun]:
+    out = {}
+    for n, ts in ((2, 1e-3), (4, 5e-4)):
+        rig = _rig(n, ts)
+        out[(n, ts)] = rigsim.run(rig, rigsim.chirp(1e-3, 1.0, 30.0, 0.3, ts), seed=2)
+    return out
+
+
+def _csv(tmp_path: pathlib.Path, text: str) -> pathlib.Path:
+    p = tmp_path / "log.csv"
+    p.write_text(text)
+    return p
+
+
+def _table(rows: list[tuple[float, float, float]], header: str = "t,x_a,i_a") -> str:
+    return header + "\n" + "".join(",".join(repr(float(v)) for v in r) + "\n" for r in rows)
+
+
+def _rows(n: int = 50, ts: float = 1e-3) -> list[tuple[float, float, float]]:
+    return [(k * ts, 1e-6 * round(1000 * np.sin(0.2 * k)), 0.1 * np.cos(0.3 * k)) for k in range(n)]
+
+
+SETUP_1K = Setup(1e-3, MassSpringChain(0.059, 6.43, [0.019], [300.0], [0.1]), 1e-6)
+
+
+@pytest.mark.parametrize(("key", "units"), [
+    ((2, 1e-3), dict(position_unit="um", current_unit="mA", time_unit="ms")),
+    ((2, 1e-3), dict(counts=True, current_unit="A")),
+    ((4, 5e-4), dict(position_unit="um", current_unit="mA")),
+    ((4, 5e-4), dict(counts=True, current_unit="mA", time_unit="ms")),
+])
+@pytest.mark.parametrize("suffix", [".csv", ".npz"])
+def test_mapping_and_scales_give_si(tmp_path: pathlib.Path, runs: dict, key: tuple[int, float], units: dict,
+                                    suffix: str) -> None:
+    rr = runs[key]
+    path = rigsim.write_log(rr, tmp_path / f"log{suffix}", columns=COLUMNS, laser=[1], **units)
+    fmt = _format(rigsim.log_section(rr.rig, columns=COLUMNS, **units))
+    log = read_log(path, _setup(rr.rig, fmt))
+    np.testing.assert_allclose(log.t, rr.t, rtol=1e-12, atol=1e-15)
+    np.testing.assert_allclose(log.x_a, rr.x_enc, rtol=1e-12, atol=1e-15)
+    np.testing.assert_allclose(log.i_a, rr.i_cmd, rtol=1e-12, atol=1e-15)
+    assert log.sample_time == pytest.approx(rr.rig.sample_time, rel=1e-9)
+    assert list(log.columns) == ["laser1"] and not log.rejected.any()
+    assert log.jitter < 1e-9 * rr.rig.sample_time * 1e3
+
+
+def test_default_columns_are_si(tmp_path: pathlib.Path) -> None:
+    log = read_log(_csv(tmp_path, _table(_rows())), SETUP_1K)
+    assert log.nsamples == 50 and log.duration == pytest.approx(0.05)
+
+
+def test_missing_column_lists_the_file_columns(tmp_path: pathlib.Path) -> None:
+    with pytest.raises(ValueError, match=r"no column 'i_a' \(i_a\); the file has 't', 'x_a', 'current'"):
+        read_log(_csv(tmp_path, _table(_rows(), "t,x_a,current")), SETUP_1K)
+
+
+def test_time_must_increase_strictly(tmp_path: pathlib.Path) -> None:
+    rows = _rows()
+    rows[20] = (rows[19][0], *rows[20][1:])
+    with pytest.raises(ValueError, match=r"row 22, column 't': time must increase strictly"):
+        read_log(_csv(tmp_path, _table(rows)), SETUP_1K)
+
+
+def test_median_interval_must_match_the_sample_time(tmp_path: pathlib.Path) -> None:
+    path = _csv(tmp_path, _table(_rows(ts=1.02e-3)))
+    with pytest.raises(ValueError, match=r"median sample interval is 0.00102 s, the set-up's sample_time is 0.001 s"):
+        read_log(path, SETUP_1K)
+    read_log(_csv(tmp_path, _table(_rows(ts=1.005e-3))), SETUP_1K)  # within 1 %
+
+
+def test_jitter_is_the_largest_deviation(tmp_path: pathlib.Path) -> None:
+    rows = _rows()
+    rows[10] = (rows[10][0] + 3e-5, *rows[10][1:])
+    log = read_log(_csv(tmp_path, _table(rows)), SETUP_1K)
+    assert log.jitter == pytest.approx(3e-5, rel=1e-6)
+    rows[30] = (rows[30][0] + 2e-4, *rows[30][1:])
+    with pytest.warns(LogWarning, match="timing jitter up to 0.0002 s"):
+        read_log(_csv(tmp_path, _table(rows)), SETUP_1K)
+
+
+@pytest.mark.parametrize(("cell", "what"), [("", "empty cell"), ("nan", "NaN"), ("1.2.3", "not a number: '1.2.3'")])
+def test_bad_cells_name_row_and_column(tmp_path: pathlib.Path, cell: str, what: str) -> None:
+    lines = _table(_rows()).splitlines()
+    t, x, i = lines[15].split(",")
+    lines[15] = ",".join((t, cell, i))
+    path = _csv(tmp_path, "\n".join(lines) + "\n")
+    with pytest.raises(ValueError, match=rf"row 16, column 'x_a': {what}"):
+        read_log(path, SETUP_1K)
+    log = read_log(path, SETUP_1K, allow_gaps=True)
+    assert np.flatnonzero(log.rejected).tolist() == [14]
+    assert np.isnan(log.x_a[14]) and np.isnan(log.i_a[14]) and np.isfinite(np.delete(log.x_a, 14)).all()
+
+
+def test_a_time_gap_is_refused_or_filled_with_rejected_samples(tmp_path: pathlib.Path) -> None:
+    rows = _rows()
+    del rows[20:23]
+    path = _csv(tmp_path, _table(rows))
+    with pytest.raises(ValueError, match=r"row 22, column 't': a gap of 0.004 s \(3 missing samples\)"):
+        read_log(path, SETUP_1K)
+    log = read_log(path, SETUP_1K, allow_gaps=True)
+    assert log.nsamples == 50 and np.flatnonzero(log.rejected).tolist() == [20, 21, 22]
+    np.testing.assert_allclose(log.t, np.arange(50) * 1e-3, atol=1e-12)
+
+
+def test_stuck_encoder_warns(tmp_path: pathlib.Path) -> None:
+    rows = [(k * 1e-3, 1e-6 * round(1000 * np.sin(0.05 * k)), 0.1 * np.cos(0.3 * k)) for k in range(400)]
+    for k in range(100, 250):
+        rows[k] = (rows[k][0], rows[99][1], rows[k][2])
+    with pytest.warns(LogWarning, match=r"column 'x_a' is stuck at .* for 150 samples from row 101"):
+        log = read_log(_csv(tmp_path, _table(rows)), SETUP_1K)
+    assert any("stuck" in w for w in log.warnings)
+
+
+def test_at_rest_is_not_a_stuck_encoder(tmp_path: pathlib.Path) -> None:
+    rows = [(k * 1e-3, 0.0, 0.0) for k in range(300)] + [(k * 1e-3, 1e-6 * (k - 299), 0.01 * np.sin(k)) for k in range(300, 400)]
+    with warnings.catch_warnings():
+        warnings.simplefilter("error", LogWarning)
+        read_log(_csv(tmp_path, _table(rows)), SETUP_1K)
+
+
+def test_current_plateau_warns_as_saturation(tmp_path: pathlib.Path) -> None:
+    rows = [(k * 1e-3, 1e-6 * k, float(np.clip(8 * np.sin(0.05 * k), -5, 5))) for k in range(200)]
+    with pytest.warns(LogWarning, match=r"column 'i_a' stays at \+5 A for \d+ samples .* looks like current saturation"):
+        read_log(_csv(tmp_path, _table(rows)), SETUP_1K)
+
+
+def test_too_short_logs_are_refused(tmp_path: pathlib.Path) -> None:
+    with pytest.raises(ValueError, match="the log has 5 samples; at least 10 are needed"):
+        read_log(_csv(tmp_path, _table(_rows(5))), SETUP_1K)
+    with pytest.raises(ValueError, match=r"the log is 0.05 s long; identification needs at least 1 s"):
+        read_log(_csv(tmp_path, _table(_rows())), SETUP_1K, min_duration=1.0, purpose="identification")
+
+
+def test_current_shift_pairs_each_encoder_sample_with_its_current(tmp_path: pathlib.Path) -> None:
+    rows = _rows()
+    late = [(t, x, rows[k - 2][2] if k >= 2 else 0.0) for k, (t, x, _) in enumerate(rows)]  # logger writes i_a 2 late
+    setup = dataclasses.replace(SETUP_1K, log=LogFormat(current_shift=2))
+    log = read_log(_csv(tmp_path, _table(late)), setup)
+    assert log.nsamples == 48
+    np.testing.assert_allclose(log.i_a, [r[2] for r in rows[:48]])
+    np.testing.assert_allclose(log.x_a, [r[1] for r in rows[:48]])
+
+
+def test_header_is_required(tmp_path: pathlib.Path) -> None:
+    with pytest.raises(ValueError, match="the first row must be a header"):
+        read_log(_csv(tmp_path, "0,0,0\n0.001,0,0\n"), SETUP_1K)

@@ -420,6 +420,29 @@ class ObserverDesign:
         """Number of observer states."""
         return int(self.phi.shape[0])
 
+    def plant_columns(self) -> list[int]:
+        """Indices of the chain's states ``[x1, v1, ..., xN, vN]`` in the observer state (and ``x_hat``).
+
+        Returns
+        -------
+        list of int
+            Column of ``x1``, ``v1``, ``x2``, ... in :attr:`state_names`, so that
+            ``x_hat[:, design.plant_columns()]`` is the chain's state whatever else the
+            design estimates (lag states, the actuator of an encoder design).
+
+        Raises
+        ------
+        ValueError
+            If a chain state is not among the observer states.
+        """
+        names = list(self.state_names)
+        n = self.chain.nmasses if self.chain is not None else sum(1 for s in names if s[:1] == "x" and s[1:].isdigit())
+        wanted = [f"{s}{j}" for j in range(1, n + 1) for s in ("x", "v")]
+        missing = [w for w in wanted if w not in names]
+        if missing:
+            raise ValueError(f"design states {names} lack the chain states {missing}")
+        return [names.index(w) for w in wanted]
+
     @property
     def predictor_gain(self) -> FloatArray:
         """Predictor gain ``K_pred`` (``k`` itself in predictor form, ``phi k`` in current form)."""

@@ -1,0 +1,270 @@
+"""Identification of a rig from its log: fit, refusal of uninformative data, held-out validation, report.
+
+The function behind ``arso identify``. The fit itself is :func:`arso.identify.identify`
+on the first 75 % of the log, which also refuses a log that leaves a parameter
+undetermined; the last 25 % is kept for validation: the identified model's reaction force
+(:func:`arso.identify.predicted_reaction_force`) against the one the DOB and RFOB extract
+from the data (:func:`arso.identify.reaction_force`), in N and in % of its rms. ``k_f`` stays at the data sheet's value: scaling ``m_a``, ``k_f`` and every
+plant parameter by one factor leaves ``x_a(i_a)`` unchanged (docs/design.md,
+"Identifiability").
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import datetime
+import math
+import os
+import pathlib
+from collections.abc import Sequence
+from dataclasses import dataclass
+from typing import Literal
+
+import numpy as np
+from numpy.typing import NDArray
+
+from arso.identify import (IdentificationResult, IdentificationValidation, chain_parameters, identify,
+                           predicted_reaction_force, reaction_force)
+from arso.rig_log import Log
+from arso.setup_file import Setup
+
+__all__ = ["RigIdentification", "identify_setup", "HOLDOUT"]
+
+FloatArray = NDArray[np.float64]
+
+#: Fraction of the log kept for validation (its end).
+HOLDOUT = 0.25
+
+
+@dataclass(frozen=True, eq=False)
+class RigIdentification:
+    """An identified set-up and how well it predicts held-out data.
+
+    Parameters
+    ----------
+    setup : Setup
+        The set-up with the identified chain (its ``comment`` says what was fitted from which file).
+    result : IdentificationResult
+        The fit on the first 75 % of the log, with its held-out validation.
+    log : Log
+        The whole log.
+    """
+
+    setup: Setup
+    result: IdentificationResult
+    log: Log
+
+    @property
+    def validation(self) -> IdentificationValidation:
+        """Reaction force measured and predicted on the held-out end of the log."""
+        assert self.result.validation is not None  # identify_setup always holds data out
+        return self.result.validation
+
+    @property
+    def split(self) -> int:
+        """First sample of the held-out part."""
+        return self.validation.start
+
+    @property
+    def measured(self) -> FloatArray:
+        """Held-out reaction force from the data (DOB + RFOB), N."""
+        return self.validation.measured
+
+    @property
+    def predicted(self) -> FloatArray:
+        """Held-out reaction force of the identified model through the same filter, N."""
+        return self.validation.predicted
+
+    @property
+    def validation_error(self) -> float:
+        """Rms of the held-out reaction-force error, N."""
+        return self.validation.error_rms
+
+    @property
+    def validation_error_pct(self) -> float:
+        """The same in % of the held-out reaction force's rms."""
+        return self.validation.error_percent
+
+    def table(self) -> list[tuple[str, float, float, float, float]]:
+        """The parameter table.
+
+        Returns
+        -------
+        list of tuple
+            ``(name, initial, identified, std, relative std in %)`` per fitted parameter, SI units.
+        """
+        r = self.result
+        return [(n, float(a), float(b), float(s), 100.0 * float(rs))
+                for n, a, b, s, rs in zip(r.names, r.initial, r.params, r.std, r.relative_std)]
+
+    def lines(self) -> list[str]:
+        """The parameter table and the validation, as printed by ``arso identify``.
+
+        Returns
+        -------
+        list of str
+        """
+        unit = {"m": "kg", "k": "N/m", "c": "N s/m"}
+        out = [f"{'parameter':<10}{'initial':>12}{'identified':>14}{'std':>12}{'std %':>8}"]
+        for n, a, b, s, rs in self.table():
+            u = "N/A" if n == "k_f" else unit.get(n[0], "")
+            out.append(f"{n + ' (' + u + ')':<10}{a:>12.6g}{b:>14.6g}{s:>12.3g}{rs:>8.3f}")
+        out.append(f"held-out validation (last {100 * len(self.measured) / self.log.nsamples:.3g} %, {len(self.measured)} samples): reaction-force error "
+                   f"{self.validation_error:.4g} N rms = {self.validation_error_pct:.3f} % of its rms")
+        return out
+
+    def write_report(self, directory: str | os.PathLike[str]) -> list[pathlib.Path]:
+        """Write ``parameters.md`` (table with uncertainties), ``residual.png`` and ``frequency_response.png``.
+
+        The frequency response from current to reaction force is estimated with
+        :func:`scipy.signal.csd` / :func:`scipy.signal.welch` on the whole log, from the
+        data's reaction force and from the identified model's, plus the model's exact
+        continuous response.
+
+        Parameters
+        ----------
+        directory : str or path-like
+            Created if needed.
+
+        Returns
+        -------
+        list of pathlib.Path
+            The files written.
+        """
+        import matplotlib
+
+        matplotlib.use("Agg")
+        import matplotlib.pyplot as plt
+        import scipy.signal
+
+        out = pathlib.Path(directory)
+        out.mkdir(parents=True, exist_ok=True)
+        md = out / "parameters.md"
+        rows = ["| parameter | initial | identified | std | std % |", "|---|---:|---:|---:|---:|"]
+        rows += [f"| {n} | {a:.6g} | {b:.6g} | {s:.3g} | {rs:.3f} |" for n, a, b, s, rs in self.table()]
+        md.write_text(f"# Identification of {self.log.path}\n\n" + "\n".join(rows) + "\n\n"
+                      + "\n".join(self.lines()[-1:]) + "\n\n" + f"Optimiser: {self.result.message}\n", encoding="utf-8")
+
+        ts = self.log.sample_time
+        t = self.log.t[self.split:]
+        fig, ax = plt.subplots(2, 1, figsize=(8, 5.5), sharex=True)
+        ax[0].plot(t, self.measured, label="from the data (DOB + RFOB)")
+        ax[0].plot(t, self.predicted, "--", label="identified model")
+        ax[0].set_ylabel("reaction force (N)")
+        ax[0].legend(loc="upper right", fontsize=8)
+        ax[0].set_title(f"held-out validation: error {self.validation_error:.3g} N rms ({self.validation_error_pct:.2f} %)")
+        ax[1].plot(t, self.measured - self.predicted, color="C3")
+        ax[1].set_ylabel("residual (N)")
+        ax[1].set_xlabel("time (s)")
+        fig.tight_layout()
+        res_png = out / "residual.png"
+        fig.savefig(res_png, dpi=110)
+        plt.close(fig)
+
+        s = self.setup
+        x, i = self.log.x_a, self.log.i_a
+        meas = reaction_force(x, i, ts, s.chain.actuator_mass, s.chain.force_constant, bandwidth=s.dob_bandwidth,
+                              rfob_bandwidth=s.rfob_bandwidth, order=_order(s))
+        pred = predicted_reaction_force(s.chain, x, i, ts, mass=s.chain.actuator_mass, force_constant=s.chain.force_constant,
+                                        bandwidth=s.dob_bandwidth, rfob_bandwidth=s.rfob_bandwidth, order=_order(s))
+        nper = min(len(i), max(256, int(2 ** round(math.log2(len(i) / 4)))))
+        f, pii = scipy.signal.welch(i, fs=1 / ts, nperseg=nper)
+        _, pim = scipy.signal.csd(i, meas, fs=1 / ts, nperseg=nper)
+        _, pip = scipy.signal.csd(i, pred, fs=1 / ts, nperseg=nper)
+        full = s.chain.full_model()
+        row = list(full.output_names or ()).index("f_reac") if full.output_names and "f_reac" in full.output_names else None
+        # Show the band the current excites (power within 40 dB of its peak), and a little beyond.
+        excited = np.flatnonzero(pii > 1e-4 * pii.max())
+        f_top = 1.5 * f[excited[-1]] if excited.size else f[-1]
+        keep = (f > 0) & (f <= f_top)
+        fig, ax = plt.subplots(2, 1, figsize=(8, 5.5), sharex=True)
+        ax[0].loglog(f[keep], np.abs(pim[keep] / pii[keep]), label="measured (scipy.signal.csd / welch)")
+        ax[0].loglog(f[keep], np.abs(pip[keep] / pii[keep]), "--", label="identified model, same estimator")
+        if row is not None:
+            w = 2 * np.pi * f[keep]
+            # C (jwI - A)^-1 B + D directly: scipy.signal.freqresp goes through a badly conditioned polynomial.
+            eye = np.eye(full.nstates)
+            h = np.array([(full.C[row] @ np.linalg.solve(1j * wk * eye - full.A, full.B[:, 0])) + full.D[row, 0]
+                          for wk in w])
+            ax[0].loglog(f[keep], np.abs(h), ":", color="k", label="identified model, exact (continuous, open loop)")
+        ax[0].set_ylabel("|f_reac / i_a| (N/A)")
+        ax[0].legend(loc="lower left", fontsize=8)
+        ax[0].set_title("frequency response from current to reaction force")
+        ax[1].semilogx(f[keep], np.degrees(np.angle(pim[keep] / pii[keep])), label="measured")
+        ax[1].semilogx(f[keep], np.degrees(np.angle(pip[keep] / pii[keep])), "--", label="identified model")
+        ax[1].set_ylabel("phase (deg)")
+        ax[1].set_xlabel("frequency (Hz)")
+        fig.tight_layout()
+        fr_png = out / "frequency_response.png"
+        fig.savefig(fr_png, dpi=110)
+        plt.close(fig)
+        return [md, res_png, fr_png]
+
+
+def _order(setup: Setup) -> Literal[2, 3]:
+    return 3 if setup.dob_order == 3 else 2
+
+
+def identify_setup(setup: Setup, log: Log, free: Sequence[str] | None = None, *, holdout: float = HOLDOUT,
+                   max_relative_std: float | None = None) -> RigIdentification:
+    """Identify a set-up's chain from a log, validate on the held-out end of the log.
+
+    Parameters
+    ----------
+    setup : Setup
+        Starting point (data sheet); its DOB/RFOB settings are the filter of the fit.
+    log : Log
+        An excitation experiment (for example the reference of :func:`arso.excitation`
+        played through the rig's position loop).
+    free : sequence of str, optional
+        Parameters to fit (names of :func:`arso.identify.chain_parameters`). Default:
+        :func:`arso.identify.identify`'s, ``m_a`` and every non-zero mass, spring and
+        damper of the chain (``k_f`` stays at the data sheet's value).
+    holdout : float, optional
+        Fraction at the end of the log kept for validation. Default 0.25.
+    max_relative_std : float, optional
+        Refuse the fit when a parameter's relative standard deviation exceeds this
+        (default :data:`arso.identify.MAX_RELATIVE_STD`).
+
+    Returns
+    -------
+    RigIdentification
+        The set-up with the identified chain (its ``comment`` says what was fitted from
+        which file and how well it predicts the held-out data), the fit and the log.
+
+    Raises
+    ------
+    ValueError
+        If the log has rejected samples, is too short, or does not excite the modes; the
+        message starts with the log's path.
+
+    Examples
+    --------
+    See ``arso identify`` in the README, section "Using arso on your own rig".
+    """
+    from arso.identify import MAX_RELATIVE_STD
+
+    if log.rejected.any():
+        k = int(np.flatnonzero(log.rejected)[0])
+        raise ValueError(f"{log.path}: identification needs a log without gaps or NaN (first rejected sample {k}, "
+                         f"t = {log.t[k]:.6g} s)")
+    if not 0.0 < holdout < 0.9:
+        raise ValueError(f"holdout must be a fraction between 0 and 0.9, got {holdout!r}")
+    ts = setup.sample_time
+    try:
+        result = identify(log.x_a, log.i_a, ts, setup.chain, free=free, holdout=holdout, bandwidth=setup.dob_bandwidth,
+                          rfob_bandwidth=setup.rfob_bandwidth, order=_order(setup),
+                          max_relative_std=MAX_RELATIVE_STD if max_relative_std is None else max_relative_std)
+    except ValueError as exc:
+        raise ValueError(f"{log.path}: {exc}") from None
+    chain = result.chain
+    assert result.validation is not None
+    values = chain_parameters(chain)
+    kept = ", ".join(n for n in values if n not in result.names and values[n] > 0)
+    split = result.validation.start
+    comment = (f"Identified by arso identify on {datetime.date.today().isoformat()} from {log.path} "
+               f"(first {100 * (1 - holdout):g} %, {split} samples at {ts:g} s).\n"
+               f"Fitted: {', '.join(result.names)}. Kept from the data sheet: {kept}.\n"
+               f"Held-out validation (last {100 * holdout:g} %): reaction-force error "
+               f"{result.validation.error_rms:.4g} N rms = {result.validation.error_percent:.3f} % of its rms.")
+    return RigIdentification(dataclasses.replace(setup, chain=chain, comment=comment), result, log)

@@ -1,0 +1,95 @@
+"""Plots of a rig's estimates: what ``arso estimate --plot`` and ``arso validate --plot`` draw (no truth needed for the first)."""
+
+from __future__ import annotations
+
+from typing import Any
+
+import numpy as np
+
+from arso.commission import CONVERGENCE_BAND_PCT, Estimate, Validation
+
+__all__ = ["plot_estimate", "plot_validation"]
+
+
+def _mark_rejected(ax: Any, est: Estimate) -> None:
+    bad = est.rejected
+    if bad.any():
+        ts = float(est.t[1] - est.t[0]) if len(est.t) > 1 else 0.0
+        for j, k in enumerate(np.flatnonzero(bad)):
+            ax.axvspan(est.t[k], est.t[k] + ts, color="0.7", alpha=0.6, lw=0, label="rejected sample" if j == 0 else None)
+
+
+def plot_estimate(est: Estimate) -> Any:
+    """Estimated positions, velocities and reaction force over time; rejected samples shaded.
+
+    Parameters
+    ----------
+    est : Estimate
+        From :func:`arso.commission.estimate`.
+
+    Returns
+    -------
+    matplotlib.figure.Figure
+    """
+    import matplotlib.pyplot as plt
+
+    fig, ax = plt.subplots(3, 1, figsize=(8, 7), sharex=True)
+    n = est.states.shape[1] // 2
+    for j in range(n):
+        ax[0].plot(est.t, 1e3 * est.states[:, 2 * j], label=f"x{j + 1}")
+        ax[1].plot(est.t, est.states[:, 2 * j + 1], label=f"v{j + 1}")
+    ax[2].plot(est.t, est.f_reac, color="C3", label="f̂_reac")
+    ax[0].set_ylabel("position (mm)")
+    ax[1].set_ylabel("velocity (m/s)")
+    ax[2].set_ylabel("reaction force (N)")
+    ax[2].set_xlabel("time (s)")
+    for a in ax:
+        _mark_rejected(a, est)
+        a.legend(loc="upper right", fontsize=8, ncol=min(n, 4))
+        a.grid(alpha=0.3)
+    ax[0].set_title(f"estimates ({int(est.rejected.sum())} rejected samples)")
+    fig.tight_layout()
+    return fig
+
+
+def plot_validation(v: Validation) -> Any:
+    """Reference against estimate, and the error in % of peak-to-peak with the convergence band.
+
+    Parameters
+    ----------
+    v : Validation
+        From :func:`arso.commission.validate`.
+
+    Returns
+    -------
+    matplotlib.figure.Figure
+    """
+    import matplotlib.pyplot as plt
+
+    est = v.estimate
+    fig, ax = plt.subplots(2, 1, figsize=(8, 6), sharex=True)
+    for j, (col, (state, ref)) in enumerate(v.references.items()):
+        ax[0].plot(est.t, 1e3 * ref, color=f"C{j}", label=f"{col} (reference)")
+        ax[0].plot(est.t, 1e3 * est.state(state), "--", color=f"C{j}", label=f"{state} estimate")
+        span = float(np.nanmax(ref) - np.nanmin(ref))
+        ax[1].plot(est.t, 100.0 * v.errors[col] / span, color=f"C{j}",
+                   label=f"{state}: {v.error_pct[col]:.3f} %, converged at {v.convergence_time[col]:.3f} s")
+    ax[1].axhspan(-CONVERGENCE_BAND_PCT, CONVERGENCE_BAND_PCT, color="C2", alpha=0.12,
+                  label=f"±{CONVERGENCE_BAND_PCT:g} % convergence band")
+    if v.after is not None:
+        ax[1].axvline(est.t[0] + v.after, color="k", lw=0.8, ls=":", label=f"errors judged after {v.after:g} s")
+    ax[0].set_ylabel("position (mm)")
+    ax[1].set_ylabel("error (% of peak-to-peak)")
+    ax[1].set_xlabel("time (s)")
+    # Zoom on the errors: the whole run's largest, capped a little above the band (a large transient is cut).
+    largest = max(float(np.nanmax(np.abs(100.0 * e / float(np.nanmax(r) - np.nanmin(r)))))
+                  for e, (_, r) in zip(v.errors.values(), v.references.values()))
+    limit = min(1.3 * max(largest, 1e-3), 1.3 * CONVERGENCE_BAND_PCT)
+    ax[1].set_ylim(-limit, limit)
+    ax[0].legend(loc="upper right", fontsize=8, ncol=2)
+    ax[1].legend(loc="upper right", fontsize=8)
+    ax[0].set_title(f"validation against reference sensors: worst error {v.worst_error_pct:.3f} % of peak-to-peak")
+    for a in ax:
+        a.grid(alpha=0.3)
+    fig.tight_layout()
+    return fig

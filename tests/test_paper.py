@@ -103,9 +103,7 @@ def test_cli_paper_end_to_end_on_a_short_horizon(tmp_path: pathlib.Path, capsys:
     ],
 )
 def test_cli_misuse_is_one_line_and_exit_2(argv: list[str], message: str, capsys: pytest.CaptureFixture[str]) -> None:
-    with pytest.raises(SystemExit) as exit_info:
-        main(argv)
-    assert exit_info.value.code == 2
+    assert main(argv) == 2
     err = capsys.readouterr().err
     assert message in err
     assert err.count("\n") == 1, err
@@ -131,5 +129,4 @@ def test_cli_robustness_reports_and_plots(tmp_path: pathlib.Path, capsys: pytest
     assert "loop stable in 100.0%" in printed and "error gain" in printed
     for name in ("error_gain_histogram.png", "eigenvalue_cloud.png"):
         assert (tmp_path / name).read_bytes()[:4] == b"\x89PNG"
-    with pytest.raises(SystemExit):
-        main(["robustness", "--spread", "1.5"])
+    assert main(["robustness", "--spread", "1.5"]) == 2

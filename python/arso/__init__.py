@@ -143,6 +143,11 @@ from arso.plotting import (
     plot_reaction_force,
     plot_summary,
 )
+from arso.setup_file import LogColumn, LogFormat, Setup
+from arso.rig_log import Log, read_log
+from arso.excitation import Excitation, excitation
+from arso.commission import DesignSummary, Estimate, Validation, design_setup, design_summary, estimate, validate
+from arso.identify_rig import RigIdentification, identify_setup
 
 __all__ = [
     "MAX_STATES",
@@ -254,6 +259,22 @@ __all__ = [
     "plot_experiments",
     "plot_reaction_force",
     "plot_summary",
+    "LogColumn",
+    "LogFormat",
+    "Setup",
+    "Log",
+    "read_log",
+    "Excitation",
+    "excitation",
+    "DesignSummary",
+    "Estimate",
+    "Validation",
+    "design_setup",
+    "design_summary",
+    "estimate",
+    "validate",
+    "RigIdentification",
+    "identify_setup",
 ]
 
 

@@ -12,7 +12,7 @@ from __future__ import annotations
 
 import itertools
 import math
-from collections.abc import Mapping, Sequence
+from collections.abc import Callable, Mapping, Sequence
 from dataclasses import dataclass
 from typing import Any, Literal
 
@@ -723,7 +723,8 @@ def _evaluate(samples: FloatArray) -> tuple[FloatArray, FloatArray, FloatArray, 
 def robustness(design: Any, intervals: Mapping[str, tuple[float, float]] | float, *,
                nominal: MassSpringChain | None = None, samples: int = 1000, seed: int = 0, vertices: bool = True,
                loop: tuple[float, float] | None | Literal["auto"] = "auto", feedback: ArrayLike | None = None,
-               frequencies: ArrayLike | None = None, jobs: int | None = None) -> RobustnessResult:
+               frequencies: ArrayLike | None = None, jobs: int | None = None,
+               on_case: Callable[[int, int], None] | None = None) -> RobustnessResult:
     """Evaluate a design on set-ups whose parameters range over intervals.
 
     Parameters
@@ -753,6 +754,9 @@ def robustness(design: Any, intervals: Mapping[str, tuple[float, float]] | float
         Worker processes (default: the number of cores, :func:`arso.parallel.default_jobs`).
         The cases are split into fixed tasks of :data:`CHUNK`, so the result is the same,
         bit for bit, for any ``jobs``.
+    on_case : callable, optional
+        ``on_case(done, total)`` each time a chunk of cases is evaluated (for a progress
+        display).
 
     Returns
     -------
@@ -815,7 +819,11 @@ def robustness(design: Any, intervals: Mapping[str, tuple[float, float]] | float
     chunks = [table[a:a + CHUNK] for a in range(0, table.shape[0], CHUNK)]
     _share(template)
     nom = _evaluate(nominal_values)
-    parts = list(parallel_map(_evaluate, chunks, jobs, initializer=_share, initargs=(template,)))
+    parts = []
+    for part in parallel_map(_evaluate, chunks, jobs, initializer=_share, initargs=(template,)):
+        parts.append(part)
+        if on_case is not None:
+            on_case(sum(len(q[0]) for q in parts), table.shape[0])
     radius = np.concatenate([q[0] for q in parts])
     est = np.concatenate([q[1] for q in parts])
     gain = np.concatenate([q[2] for q in parts])

@@ -1,0 +1,195 @@
+"""What every ``arso`` command shares: one-line misuse errors, argument types, progress and output checks."""
+
+from __future__ import annotations
+
+import argparse
+import math
+import os
+import pathlib
+import sys
+from collections.abc import Iterator
+from contextlib import contextmanager
+from typing import Any, NoReturn
+
+__all__ = ["Misuse", "Parser", "add_output_options", "check_out_dir", "check_out_file", "existing_file",
+           "fraction", "non_negative_int", "positive_float", "positive_int", "progress_bar", "progress_output", "show_progress", "say"]
+
+
+class Misuse(Exception):
+    """A command was called wrongly (reported in one line, exit status 2)."""
+
+
+class Parser(argparse.ArgumentParser):
+    """argparse with one-line errors (no usage block), exit status 2."""
+
+    def error(self, message: str) -> NoReturn:
+        self.exit(2, f"{self.prog}: error: {message} (see '{self.prog} --help')\n")
+
+
+def positive_int(text: str) -> int:
+    """A whole number >= 1."""
+    try:
+        value = int(text)
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"expected a positive whole number, got {text!r}") from None
+    if value < 1:
+        raise argparse.ArgumentTypeError(f"expected a positive whole number, got {text!r}")
+    return value
+
+
+def non_negative_int(text: str) -> int:
+    """A whole number >= 0."""
+    try:
+        value = int(text)
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"expected a whole number >= 0, got {text!r}") from None
+    if value < 0:
+        raise argparse.ArgumentTypeError(f"expected a whole number >= 0, got {text!r}")
+    return value
+
+
+def positive_float(text: str) -> float:
+    """A finite number > 0."""
+    try:
+        value = float(text)
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"expected a positive number, got {text!r}") from None
+    if not (math.isfinite(value) and value > 0):
+        raise argparse.ArgumentTypeError(f"expected a positive number, got {text!r}")
+    return value
+
+
+def fraction(text: str) -> float:
+    """A number strictly between 0 and 1."""
+    value = positive_float(text)
+    if value >= 1:
+        raise argparse.ArgumentTypeError(f"expected a fraction between 0 and 1, got {text!r}")
+    return value
+
+
+def existing_file(text: str) -> pathlib.Path:
+    """A path to a file that exists."""
+    path = pathlib.Path(text)
+    if not path.is_file():
+        raise argparse.ArgumentTypeError(f"no such file: {text!r}" if not path.exists() else f"not a file: {text!r}")
+    return path
+
+
+def _writable_parent(path: pathlib.Path, option: str) -> None:
+    parent = path.parent if str(path.parent) else pathlib.Path(".")
+    probe = parent
+    while not probe.exists():
+        probe = probe.parent
+    if not probe.is_dir():
+        raise Misuse(f"{option} {path}: {probe} is a file, not a directory")
+    if not os.access(probe, os.W_OK | os.X_OK):
+        raise Misuse(f"{option} {path}: cannot write in {probe}")
+
+
+def check_out_file(path: pathlib.Path | None, option: str = "--out", suffixes: tuple[str, ...] = ()) -> None:
+    """Refuse, before any work, an output file that cannot be written (or has the wrong suffix)."""
+    if path is None:
+        return
+    if path.is_dir():
+        raise Misuse(f"{option} {path}: is a directory, expected a file name")
+    if suffixes and path.suffix.lower() not in suffixes:
+        raise Misuse(f"{option} {path}: expected a file ending in {' or '.join(suffixes)}")
+    _writable_parent(path, option)
+
+
+def check_out_dir(path: pathlib.Path | None, option: str = "--out") -> None:
+    """Refuse, before any work, an output directory that cannot be created or written."""
+    if path is None:
+        return
+    if path.exists() and not path.is_dir():
+        raise Misuse(f"{option} {path}: is a file, expected a directory")
+    if path.is_dir():
+        if not os.access(path, os.W_OK | os.X_OK):
+            raise Misuse(f"{option} {path}: cannot write in this directory")
+        return
+    _writable_parent(path, option)
+
+
+def add_output_options(parser: argparse.ArgumentParser) -> None:
+    """``--quiet`` and ``--progress``, on every command."""
+    parser.add_argument("--quiet", action="store_true", help="no progress bar and no notes; only results and errors")
+    parser.add_argument("--progress", action="store_true",
+                        help="draw a progress bar even when standard error is not a terminal")
+
+
+def show_progress(args: argparse.Namespace) -> bool:
+    """A progress bar is drawn on a terminal, or when asked with ``--progress``; never with ``--quiet``."""
+    if getattr(args, "quiet", False):
+        return False
+    return bool(getattr(args, "progress", False) or sys.stderr.isatty())
+
+
+def say(args: argparse.Namespace, text: str) -> None:
+    """A note on standard output, left out with ``--quiet``."""
+    if not getattr(args, "quiet", False):
+        print(text, flush=True)
+
+
+class _LineFrames:
+    """A stderr stand-in for redirected output: tqdm's ``\\r`` frames become whole lines, at most one every few seconds."""
+
+    def __init__(self, stream: Any, interval: float = 2.0) -> None:
+        self.stream = stream
+        self.interval = interval
+        self.pending = ""
+        self.last = -math.inf
+
+    def write(self, text: str) -> int:
+        import time
+
+        if "\r" not in text:
+            self.flush_frame()
+            return int(self.stream.write(text))
+        frame = text.replace("\r", "").strip()
+        if frame:
+            self.pending = frame
+            now = time.monotonic()
+            if now - self.last >= self.interval:
+                self.flush_frame()
+                self.last = now
+        return len(text)
+
+    def flush_frame(self) -> None:
+        if self.pending:
+            self.stream.write(self.pending + "\n")
+            self.pending = ""
+
+    def flush(self) -> None:
+        self.stream.flush()
+
+    def isatty(self) -> bool:
+        return False
+
+
+@contextmanager
+def progress_output(args: argparse.Namespace) -> Iterator[bool]:
+    """Whether to draw progress bars; with ``--progress`` on a redirected stderr, bars are written as lines."""
+    enabled = show_progress(args)
+    if not enabled or sys.stderr.isatty():
+        yield enabled
+        return
+    frames = _LineFrames(sys.stderr)
+    saved, sys.stderr = sys.stderr, frames
+    try:
+        yield True
+    finally:
+        frames.flush_frame()
+        sys.stderr = saved
+
+
+@contextmanager
+def progress_bar(args: argparse.Namespace, total: int, desc: str) -> Iterator[Any]:
+    """A tqdm bar on standard error (see :func:`show_progress`); ``bar.update(n)`` is a no-op when hidden."""
+    from tqdm import tqdm
+
+    with progress_output(args) as enabled:
+        bar = tqdm(total=total, desc=desc, disable=not enabled, file=sys.stderr, leave=False, dynamic_ncols=True)
+        try:
+            yield bar
+        finally:
+            bar.close()

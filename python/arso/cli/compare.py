@@ -1,0 +1,73 @@
+"""``arso compare``: every estimator on a scenario suite; prints the table."""
+
+from __future__ import annotations
+
+import argparse
+import pathlib
+
+from arso.cli._common import (Misuse, add_output_options, check_out_dir, existing_file, positive_float, positive_int,
+                              progress_bar, say)
+from arso.cli.paper import T_EVAL
+
+__all__ = ["register", "run"]
+
+
+def register(sub: argparse._SubParsersAction) -> None:
+    """Add the command to the ``arso`` parser."""
+    from arso.compare import SCENARIOS
+
+    p = sub.add_parser("compare", help="every estimator on a scenario suite; prints the table")
+    p.add_argument("--setup", type=existing_file, metavar="SETUP",
+                   help="set-up file (TOML) to compare on, instead of the paper's chain at 1 kHz")
+    p.add_argument("--seeds", type=positive_int, default=3, help="seeds per scenario (default 3)")
+    p.add_argument("--scenarios", nargs="+", choices=SCENARIOS, default=list(SCENARIOS), metavar="NAME",
+                   help=f"scenarios to run (default all: {', '.join(repr(s) for s in SCENARIOS)})")
+    p.add_argument("--duration", type=positive_float, default=2.0,
+                   help=f"length of each run in s, more than {T_EVAL:g} (default 2)")
+    p.add_argument("--out", type=pathlib.Path, help="also write table.md and table.csv here")
+    p.add_argument("--no-identify", action="store_true", help="leave out the identified-then-ARSO method (faster)")
+    p.add_argument("--jobs", type=positive_int, default=None,
+                   help="worker processes (default: the number of cores); results do not depend on it")
+    add_output_options(p)
+
+
+def check(args: argparse.Namespace) -> None:
+    """Refuse bad options before any work."""
+    check_out_dir(args.out)
+    if args.duration <= T_EVAL:
+        raise Misuse(f"--duration {args.duration:g}: must exceed {T_EVAL:g} s (errors are measured after {T_EVAL:g} s)")
+
+
+def run(args: argparse.Namespace) -> int:
+    """Run the command."""
+    import inspect
+
+    from arso.compare import compare, estimators, scenario_suite
+    from arso.paper import identified_chain, paper_chain
+    from arso.simulate import Scenario
+
+    if args.setup is not None:
+        from arso.setup_file import Setup
+
+        setup = Setup.load(args.setup)
+        if "setup" not in inspect.signature(scenario_suite).parameters:
+            raise Misuse("--setup: this version's scenario suite is fixed to the paper's chain at 1 kHz "
+                         "(it has no set-up-relative scenarios yet)")
+        chain, dt = setup.chain, setup.sample_time
+        suite = scenario_suite(Scenario(duration=args.duration, sample_time=dt), range(args.seeds), args.scenarios,
+                               setup=setup)  # type: ignore[call-arg]
+        methods = estimators(chain, dt, noise=setup.noise, dob=setup.dob, rfob=setup.rfob,
+                             identify=None if args.no_identify else identified_chain)
+    else:
+        chain = paper_chain()
+        suite = scenario_suite(Scenario(duration=args.duration), range(args.seeds), args.scenarios)
+        methods = estimators(chain, identify=None if args.no_identify else identified_chain)
+    with progress_bar(args, len(suite), "arso compare") as bar:
+        c = compare(chain, suite, methods, on_run=lambda: bar.update(1), jobs=args.jobs)
+    print(c.to_markdown())
+    if args.out is not None:
+        args.out.mkdir(parents=True, exist_ok=True)
+        (args.out / "table.md").write_text(c.to_markdown())
+        (args.out / "table.csv").write_text(c.to_csv())
+        say(args, f"wrote {args.out / 'table.md'} and {args.out / 'table.csv'}")
+    return 0

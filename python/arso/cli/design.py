@@ -1,0 +1,73 @@
+"""``arso design``: an estimator for a set-up, saved as JSON (and Rust / C for the firmware)."""
+
+from __future__ import annotations
+
+import argparse
+import pathlib
+from typing import Any
+
+from arso.cli._common import Misuse, add_output_options, check_out_dir, check_out_file, existing_file, say
+
+__all__ = ["register", "run"]
+
+
+def register(sub: argparse._SubParsersAction) -> None:
+    """Add the command to the ``arso`` parser."""
+    from arso.commission import METHODS
+
+    p = sub.add_parser("design", help="design an estimator for a set-up; print its poles, conditioning and noise gain")
+    p.add_argument("setup", type=existing_file, metavar="SETUP", help="set-up file (TOML)")
+    p.add_argument("--out", type=pathlib.Path, required=True, help="design file to write (.json)")
+    p.add_argument("--method", choices=METHODS, default="lag-compensated", help="estimator design (default lag-compensated)")
+    p.add_argument("--poles", default="modal", metavar="modal|paper|FILE",
+                   help="error poles for the pole-placed methods: modal (default), paper, or a file of poles in rad/s")
+    p.add_argument("--form", choices=("current", "predictor"), default="current", help="gain form (default current)")
+    p.add_argument("--rust", type=pathlib.Path, metavar="FILE.rs", help="also write the firmware's Rust constants")
+    p.add_argument("--c", type=pathlib.Path, metavar="DIR", dest="c_dir",
+                   help="also write the firmware's C configuration (arso_design.h, arso_design.c) into DIR, with the "
+                        "set-up's bounds")
+    add_output_options(p)
+
+
+def check(args: argparse.Namespace) -> None:
+    """Refuse bad options before any work."""
+    check_out_file(args.out, suffixes=(".json",))
+    check_out_file(args.rust, "--rust", suffixes=(".rs",))
+    check_out_dir(args.c_dir, "--c")
+    if args.poles not in ("modal", "paper") and not pathlib.Path(args.poles).is_file():
+        raise Misuse(f"--poles {args.poles}: expected modal, paper or a file of poles (no such file)")
+    if args.method.startswith("kalman") and args.poles != "modal":
+        raise Misuse(f"--poles: the {args.method} design computes its gain from the noise model; give no poles")
+
+
+def _bounds(setup: Any) -> tuple[tuple[float, float], tuple[float, float]] | None:
+    """The set-up's encoder range and current limit as the firmware's bounds (an unset one stays open)."""
+    if setup.position_bounds is None and setup.current_bounds is None:
+        return None
+    wide = (-1e30, 1e30)  # representable in the firmware's f32
+    return (setup.position_bounds or wide, setup.current_bounds or wide)
+
+
+def run(args: argparse.Namespace) -> int:
+    """Run the command."""
+    from arso.commission import design_setup, design_summary
+    from arso.setup_file import Setup
+
+    setup = Setup.load(args.setup)
+    design = design_setup(setup, args.method, args.poles, args.form)
+    for line in design_summary(design).lines():
+        print(line)
+    args.out.write_text(design.to_json(), encoding="utf-8")
+    written = [args.out]
+    if args.rust is not None:
+        written.append(design.to_rust(args.rust))
+    if args.c_dir is not None:
+        from arso.export_c import to_c
+
+        if design.dob is None:
+            raise Misuse(f"--c: the firmware runs reaction-force designs; {args.method} has no DOB/RFOB (use --rust)")
+        args.c_dir.mkdir(parents=True, exist_ok=True)
+        written.extend(to_c(design, args.c_dir, bounds=_bounds(setup)))
+    say(args, f"{design.method} ({design.form} form, {design.nstates} states) for {args.setup}: wrote "
+              + ", ".join(str(p) for p in written))
+    return 0

@@ -1,0 +1,80 @@
+"""``arso robustness``: the best ARSO design under parameter intervals (loop radius and error gain)."""
+
+from __future__ import annotations
+
+import argparse
+import pathlib
+
+import numpy as np
+
+from arso.cli._common import (add_output_options, check_out_dir, existing_file, fraction, non_negative_int, positive_int,
+                              progress_bar, say)
+
+__all__ = ["register", "run"]
+
+
+def register(sub: argparse._SubParsersAction) -> None:
+    """Add the command to the ``arso`` parser."""
+    p = sub.add_parser("robustness", help="the best ARSO design under parameter intervals: loop radius and error gain")
+    p.add_argument("--setup", type=existing_file, metavar="SETUP",
+                   help="set-up file (TOML): its chain and sample time instead of the paper's")
+    p.add_argument("--samples", type=non_negative_int, default=1000,
+                   help="Monte Carlo samples besides the interval vertices, 0 for the vertices only (default 1000)")
+    p.add_argument("--spread", type=fraction, default=0.1, help="relative half-width of every parameter interval (default 0.1)")
+    p.add_argument("--seed", type=int, default=0, help="Monte Carlo seed (default 0)")
+    p.add_argument("--out", type=pathlib.Path, default=pathlib.Path("out/robustness"), help="where the plots go (default out/robustness)")
+    p.add_argument("--jobs", type=positive_int, default=None,
+                   help="worker processes (default: the number of cores); results do not depend on it")
+    add_output_options(p)
+
+
+def check(args: argparse.Namespace) -> None:
+    """Refuse bad options before any work."""
+    check_out_dir(args.out)
+
+
+def run(args: argparse.Namespace) -> int:
+    """Run the command."""
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    from arso.compare import DesignEstimator, estimators
+    from arso.paper import BEST_ARSO, paper_chain
+    from arso.plot_robustness import plot_eigenvalue_cloud, plot_histogram
+    from arso.robustness import relative_intervals, robustness
+
+    if args.setup is not None:
+        from arso.setup_file import Setup
+
+        setup = Setup.load(args.setup)
+        chain = setup.chain
+        best = estimators(chain, setup.sample_time, noise=setup.noise, dob=setup.dob, rfob=setup.rfob, include=[BEST_ARSO])[0]
+    else:
+        chain = paper_chain()
+        best = estimators(chain, include=[BEST_ARSO])[0]
+    assert isinstance(best, DesignEstimator)
+    intervals = relative_intervals(chain, args.spread)
+    say(args, f"{BEST_ARSO}: {len(intervals)} parameters ±{100 * args.spread:g}%, {args.samples} random cases plus the "
+              f"interval vertices ...")
+    with progress_bar(args, args.samples, "arso robustness") as bar:
+
+        def on_case(done: int, total: int) -> None:
+            bar.total = total
+            bar.update(done - bar.n)
+
+        r = robustness(best.design, intervals, nominal=chain, samples=args.samples, seed=args.seed, on_case=on_case,
+                       jobs=args.jobs)
+    print(f"cases: {len(r.radius)}, loop stable in {100 * r.fraction_stable:.1f}%")
+    print(f"estimator error matrix spectral radius: {r.estimator_radius.max():.6f} (mismatch cannot move it: the estimator does not act on the plant)")
+    print(f"loop spectral radius: nominal {r.nominal_radius:.6f}, worst {r.worst_radius:.6f}")
+    print(f"error gain (worst steady-state estimation error / response): nominal {r.nominal_error_gain:.4f}, "
+          f"median {float(np.median(r.error_gain)):.4f}, worst {r.worst_error_gain:.4f}")
+    print("worst error-gain case: " + ", ".join(f"{k}={v:.4g}" for k, v in r.worst_error_parameters.items()))
+    args.out.mkdir(parents=True, exist_ok=True)
+    for name, fig in (("error_gain_histogram.png", plot_histogram(r, "error_gain")), ("eigenvalue_cloud.png", plot_eigenvalue_cloud(r))):
+        fig.savefig(args.out / name, dpi=110)
+        plt.close(fig)
+    say(args, f"wrote {args.out / 'error_gain_histogram.png'} and {args.out / 'eigenvalue_cloud.png'}")
+    return 0

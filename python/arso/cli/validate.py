@@ -1,0 +1,80 @@
+"""``arso validate``: an estimator against a reference sensor carried during commissioning (e.g. a laser on a mass)."""
+
+from __future__ import annotations
+
+import argparse
+import pathlib
+
+from arso.cli._common import Misuse, add_output_options, check_out_file, existing_file, positive_float, say
+from arso.cli.estimate import load_inputs
+
+__all__ = ["register", "run", "FAILED"]
+
+#: Exit status when the error is above ``--max-error``.
+FAILED = 3
+
+
+def _pair(text: str) -> tuple[str, str]:
+    column, sep, state = text.partition("=")
+    if not sep or not column or not state:
+        raise argparse.ArgumentTypeError(f"expected COLUMN=STATE such as laser3=x3, got {text!r}")
+    return column, state
+
+
+def register(sub: argparse._SubParsersAction) -> None:
+    """Add the command to the ``arso`` parser."""
+    p = sub.add_parser("validate", help="compare the estimates with reference-sensor columns of a log",
+                       description="Runs the estimator on the log and compares each estimated state with a reference "
+                                   "column of the same log (in the encoder column's unit, or --reference-scale). "
+                                   f"Exit status {FAILED} when the worst error is above --max-error.")
+    p.add_argument("design", type=existing_file, metavar="DESIGN", help="design file (.json, from arso design)")
+    p.add_argument("log", type=existing_file, metavar="LOG", help="log with reference columns (.csv or .npz)")
+    p.add_argument("--reference", type=_pair, nargs="+", required=True, metavar="COLUMN=STATE",
+                   help="a log column and the state it measures, e.g. laser3=x3")
+    p.add_argument("--max-error", type=positive_float, metavar="PCT",
+                   help="fail (exit status 3) when the worst error exceeds this, in %% of peak-to-peak")
+    p.add_argument("--after", type=float, metavar="S",
+                   help="judge errors from this time on, s after the first sample (default: after convergence)")
+    p.add_argument("--reference-scale", type=positive_float, metavar="FACTOR",
+                   help="factor from the reference columns' unit to SI (default: the encoder column's scale)")
+    p.add_argument("--setup", type=existing_file, metavar="SETUP",
+                   help="set-up file whose [log] section reads the log (default: columns t, x_a, i_a in s, m, A)")
+    p.add_argument("--plot", type=pathlib.Path, metavar="FILE.png", help="also draw reference, estimate and error")
+    add_output_options(p)
+
+
+def check(args: argparse.Namespace) -> None:
+    """Refuse bad options before any work."""
+    check_out_file(args.plot, "--plot", suffixes=(".png", ".pdf", ".svg"))
+    if args.after is not None and not args.after >= 0:
+        raise Misuse(f"--after {args.after:g}: expected a time >= 0 in s")
+    columns = [c for c, _ in args.reference]
+    if len(set(columns)) != len(columns):
+        raise Misuse("--reference: a column is given twice")
+
+
+def run(args: argparse.Namespace) -> int:
+    """Run the command."""
+    from arso.commission import validate
+
+    design, setup, log = load_inputs(args)
+    v = validate(design, log, dict(args.reference), after=args.after, scale=args.reference_scale,
+                 setup=setup if args.setup is not None else None)
+    for line in v.lines():
+        print(line)
+    if args.plot is not None:
+        import matplotlib
+
+        matplotlib.use("Agg")
+        import matplotlib.pyplot as plt
+
+        from arso.rig_plots import plot_validation
+
+        fig = plot_validation(v)
+        fig.savefig(args.plot, dpi=110)
+        plt.close(fig)
+        say(args, f"wrote {args.plot}")
+    if args.max_error is not None and v.worst_error_pct > args.max_error:
+        print(f"arso validate: worst error {v.worst_error_pct:.3f} % is above --max-error {args.max_error:g} %")
+        return FAILED
+    return 0

@@ -1,0 +1,144 @@
+"""The ``arso`` command: misuse in one line (status 2) before any work, --version, progress, and the
+commissioning path from ``excite`` to ``design --rust`` on a log of the independent rig simulator."""
+
+from __future__ import annotations
+
+import csv
+import pathlib
+import time
+
+import numpy as np
+import pytest
+
+import rigsim
+from arso.cli import main
+
+RIG_TOML = """\
+sample_time = 0.0005
+[actuator]
+mass = 0.0708
+force_constant = 6.43
+[chain]
+masses = [0.0228, 0.0228]
+stiffness = [360.0, 360.0]
+damping = [0.12, 0.12]
+[sensors]
+encoder_resolution = 1e-6
+current_noise = 0.0005
+max_current = 5.0
+[log]
+t = { column = "time", scale = 1.0 }
+x_a = { column = "enc", scale = 1e-6 }
+i_a = { column = "iq_ref", scale = 1e-3 }
+"""
+# The true rig: every parameter 20 % below the data sheet above.
+TRUE_RIG = rigsim.Rig(0.059, 6.43, (0.019, 0.019), (300.0, 300.0), (0.1, 0.1), current_noise=5e-4, sample_time=5e-4)
+LOG_UNITS = dict(position_unit="um", current_unit="mA", columns={"t": "time", "x_a": "enc", "i_a": "iq_ref"})
+
+
+def _one_line_misuse(capsys: pytest.CaptureFixture[str], argv: list[str], expected: str) -> None:
+    start = time.monotonic()
+    assert main(argv) == 2
+    err = capsys.readouterr().err
+    assert err.count("\n") == 1 and expected in err, err
+    assert time.monotonic() - start < 5.0  # refused before any work
+
+
+def test_version(capsys: pytest.CaptureFixture[str]) -> None:
+    import importlib.metadata
+
+    import arso
+
+    assert main(["--version"]) == 0
+    expected = getattr(arso, "__version__", None) or importlib.metadata.version("arso")
+    assert capsys.readouterr().out.strip() == f"arso {expected}"
+
+
+def test_misuse_is_one_line_with_status_2(capsys: pytest.CaptureFixture[str], tmp_path: pathlib.Path) -> None:
+    setup = tmp_path / "rig.toml"
+    setup.write_text(RIG_TOML)
+    blocker = tmp_path / "file"
+    blocker.write_text("")
+    for argv, expected in [
+        (["excite", str(tmp_path / "missing.toml"), "--out", "r.csv"], "no such file"),
+        (["excite", str(setup), "--out", str(blocker / "r.csv")], "is a file, not a directory"),
+        (["excite", str(setup), "--out", str(tmp_path / "r.txt")], "expected a file ending in .csv"),
+        (["excite", str(setup), "--out", str(tmp_path / "r.csv"), "--band", "60", "1"], "start frequency must be below"),
+        (["excite", str(setup), "--out", str(tmp_path / "r.csv"), "--duration", "0.001"], "at least 20 samples"),
+        (["compare", "--duration", "0.4"], "must exceed 0.5 s"),
+        (["paper", "--out", str(blocker)], "is a file, expected a directory"),
+        (["robustness", "--samples", "-1"], "expected a whole number >= 0"),
+        (["design", str(setup), "--out", str(tmp_path / "d.json"), "--poles", "nofile"], "expected modal, paper or a file"),
+        (["design", str(setup), "--out", str(tmp_path / "d.json"), "--method", "kalman-lag", "--poles", "paper"], "give no poles"),
+        (["validate", str(setup), str(setup), "--reference", "laser3"], "expected COLUMN=STATE"),
+        (["identify", str(setup), str(setup), "--out", str(tmp_path / "x.json")], "expected a file ending in .toml"),
+        (["nonsense"], "invalid choice"),
+    ]:
+        _one_line_misuse(capsys, argv, expected)
+
+
+def test_samples_zero_means_vertices_only(capsys: pytest.CaptureFixture[str], tmp_path: pathlib.Path) -> None:
+    blocker = tmp_path / "file"
+    blocker.write_text("")
+    # Parsed (the help says "besides the vertices"): the refusal is about --out, checked before any work.
+    _one_line_misuse(capsys, ["robustness", "--samples", "0", "--out", str(blocker)], "--out")
+
+
+def test_bad_setup_file_is_one_line_status_1(capsys: pytest.CaptureFixture[str], tmp_path: pathlib.Path) -> None:
+    setup = tmp_path / "rig.toml"
+    setup.write_text(RIG_TOML.replace("sample_time = 0.0005", "sample_time = 0.5"))
+    assert main(["excite", str(setup), "--out", str(tmp_path / "r.csv")]) == 1
+    err = capsys.readouterr().err
+    assert err.count("\n") == 1 and "milliseconds typed as seconds" in err and str(setup) in err
+
+
+def test_commissioning_from_excite_to_rust(capsys: pytest.CaptureFixture[str], tmp_path: pathlib.Path) -> None:
+    setup = tmp_path / "rig.toml"
+    setup.write_text(RIG_TOML)
+    ref = tmp_path / "ref.csv"
+    assert main(["excite", str(setup), "--out", str(ref), "--duration", "2"]) == 0
+    out = capsys.readouterr().out
+    assert "peak current if the loop tracks the reference exactly:" in out and " A (" in out
+    with ref.open() as fh:
+        rows = list(csv.DictReader(line for line in fh if not line.startswith("#")))
+    reference = np.array([float(r["r"]) for r in rows])
+    assert len(reference) == 4000
+
+    # The user plays the reference through their own loop (here: the independent simulator) and logs it.
+    log = rigsim.write_log(rigsim.run(TRUE_RIG, reference, seed=1), tmp_path / "ident.csv", **LOG_UNITS)
+    identified, report = tmp_path / "identified.toml", tmp_path / "report"
+    assert main(["identify", str(setup), str(log), "--out", str(identified), "--report", str(report), "--progress"]) == 0
+    captured = capsys.readouterr()
+    assert "\r" not in captured.err  # --progress into a redirected stream: lines, not \r frames
+    assert "held-out validation (last 25 %" in captured.out and "m_a (kg)" in captured.out
+    text = identified.read_text()
+    assert text.startswith(f"# Identified by arso identify on ") and str(log) in text.splitlines()[0]
+    assert sorted(p.name for p in report.iterdir()) == ["frequency_response.png", "parameters.md", "residual.png"]
+
+    design, rust = tmp_path / "design.json", tmp_path / "estimator.rs"
+    assert main(["design", str(identified), "--out", str(design), "--rust", str(rust)]) == 0
+    out = capsys.readouterr().out
+    assert "achieved poles (rad/s):" in out and "condition number" in out and "noise-to-estimate gain" in out
+    assert "pub const" in rust.read_text()
+
+    run = rigsim.run(TRUE_RIG, rigsim.multisine([3e-3, 1e-3], [1.3, 4.0], 1.5, 5e-4), seed=9)
+    log2 = rigsim.write_log(run, tmp_path / "run.csv", laser=[2], **LOG_UNITS)
+    est, plot = tmp_path / "est.csv", tmp_path / "est.png"
+    assert main(["estimate", str(design), str(log2), "--setup", str(identified), "--out", str(est), "--plot", str(plot),
+                 "--quiet"]) == 0
+    assert capsys.readouterr().out == ""
+    with est.open() as fh:
+        header = next(csv.reader(fh))
+    assert header == ["t", "x1", "v1", "x2", "v2", "f_reac", "status"] and plot.stat().st_size > 0
+
+    args = ["validate", str(design), str(log2), "--setup", str(identified), "--reference", "laser2=x2", "--after", "1"]
+    assert main(args + ["--max-error", "0.3"]) == 0
+    assert "laser2 vs x2: worst error" in capsys.readouterr().out
+    assert main(args + ["--max-error", "0.001"]) == 3
+    assert "above --max-error 0.001 %" in capsys.readouterr().out
+
+    # A log at another rate than the design's is refused.
+    fast = rigsim.write_log(rigsim.run(rigsim.Rig(0.059, 6.43, (0.019,) * 2, (300.0,) * 2, (0.1,) * 2, sample_time=1e-3),
+                                       np.zeros(100)), tmp_path / "fast.csv")
+    assert main(["estimate", str(design), str(fast), "--out", str(est)]) == 1
+    assert "the set-up's sample_time is 0.0005 s" in capsys.readouterr().err

@@ -16,10 +16,12 @@ estimation are never checked against the simulator they were built with.
 It can also be run as a script, to play a reference trajectory (for example the one
 ``arso excite`` writes) through the simulated rig::
 
-    python tests/rigsim.py rig.toml ref.csv --out log.csv [--seed 0] [--laser 3]
+    python tests/rigsim.py rig.toml ref.csv --out log.csv [--seed 0] [--scale 0.9] [--laser 3]
+                           [--position-unit um] [--current-unit mA] [--counts] [--names time enc iq_ref]
 
 where ``rig.toml`` uses the keys of an arso set-up file (``sample_time``, ``[actuator]``,
-``[chain]``, ``[sensors]``; the ``[log]`` section chooses column names and units).
+``[chain]``, ``[sensors]``); the log has the columns ``t``, ``x_a``, ``i_a`` (or the
+``--names`` given, and ``laser<j>``) in the chosen units.
 """
 
 from __future__ import annotations
@@ -371,7 +373,7 @@ def _rig_from_toml(path: pathlib.Path, overrides: Mapping[str, Any]) -> Rig:
 
 def _read_reference(path: pathlib.Path) -> FloatArray:
     with path.open(newline="") as fh:
-        rows = list(csv.DictReader(fh))
+        rows = list(csv.DictReader(line for line in fh if not line.startswith("#")))
     key = next(k for k in rows[0] if k.strip() in ("r", "x_ref", "position", "reference"))
     return np.array([float(row[key]) for row in rows])
 
@@ -385,10 +387,16 @@ def main(argv: Sequence[str] | None = None) -> int:
     p.add_argument("--seed", type=int, default=0)
     p.add_argument("--scale", type=float, default=1.0, help="true masses/springs/dampers = scale x the file's")
     p.add_argument("--laser", type=int, nargs="*", default=[], help="also log the true position of these masses")
+    p.add_argument("--position-unit", choices=sorted(POSITION_UNITS), default="m")
+    p.add_argument("--current-unit", choices=sorted(CURRENT_UNITS), default="A")
+    p.add_argument("--counts", action="store_true", help="log the encoder in counts")
+    p.add_argument("--names", nargs=3, default=["t", "x_a", "i_a"], metavar=("T", "X_A", "I_A"),
+                   help="column names of time, encoder and current (default t x_a i_a)")
     args = p.parse_args(argv)
     rig = _rig_from_toml(args.rig, {}).scaled(args.scale)
     rr = run(rig, _read_reference(args.reference), seed=args.seed)
-    write_log(rr, args.out, laser=args.laser)
+    write_log(rr, args.out, position_unit=args.position_unit, current_unit=args.current_unit, laser=args.laser,
+              counts=args.counts, columns=dict(zip(("t", "x_a", "i_a"), args.names)))
     print(f"wrote {len(rr.t)} samples to {args.out}")
     return 0
 

@@ -142,3 +142,19 @@ def test_commissioning_from_excite_to_rust(capsys: pytest.CaptureFixture[str], t
                                        np.zeros(100)), tmp_path / "fast.csv")
     assert main(["estimate", str(design), str(fast), "--out", str(est)]) == 1
     assert "the set-up's sample_time is 0.0005 s" in capsys.readouterr().err
+
+
+def test_compare_and_robustness_on_a_setup(capsys: pytest.CaptureFixture[str], tmp_path: pathlib.Path) -> None:
+    """Any chain and sample time (here 2 masses at 2 kHz), friction relative to the set-up; progress as lines."""
+    setup = tmp_path / "rig.toml"
+    setup.write_text(RIG_TOML)
+    assert main(["compare", "--setup", str(setup), "--seeds", "1", "--scenarios", "nominal", "friction", "--duration",
+                 "0.8", "--no-identify", "--jobs", "1", "--quiet"]) == 0
+    table = capsys.readouterr().out
+    assert "| method | nominal | friction |" in table and table.strip().count("\n") == 1 + 8
+    out = tmp_path / "rob"
+    assert main(["robustness", "--setup", str(setup), "--samples", "0", "--out", str(out), "--jobs", "1",
+                 "--progress"]) == 0
+    captured = capsys.readouterr()
+    assert "loop stable in" in captured.out and "\r" not in captured.err and "arso robustness" in captured.err
+    assert sorted(p.name for p in out.iterdir()) == ["eigenvalue_cloud.png", "error_gain_histogram.png"]

@@ -18,7 +18,8 @@ def register(sub: argparse._SubParsersAction) -> None:
 
     p = sub.add_parser("compare", help="every estimator on a scenario suite; prints the table")
     p.add_argument("--setup", type=existing_file, metavar="SETUP",
-                   help="set-up file (TOML) to compare on, instead of the paper's chain at 1 kHz")
+                   help="set-up file (TOML) to compare on, instead of the paper's chain at 1 kHz; friction and "
+                        "noise are set relative to it")
     p.add_argument("--seeds", type=positive_int, default=3, help="seeds per scenario (default 3)")
     p.add_argument("--scenarios", nargs="+", choices=SCENARIOS, default=list(SCENARIOS), metavar="NAME",
                    help=f"scenarios to run (default all: {', '.join(repr(s) for s in SCENARIOS)})")
@@ -40,28 +41,24 @@ def check(args: argparse.Namespace) -> None:
 
 def run(args: argparse.Namespace) -> int:
     """Run the command."""
-    import inspect
-
     from arso.compare import compare, estimators, scenario_suite
     from arso.paper import identified_chain, paper_chain
     from arso.simulate import Scenario
 
+    identify = None if args.no_identify else identified_chain
     if args.setup is not None:
         from arso.setup_file import Setup
 
         setup = Setup.load(args.setup)
-        if "setup" not in inspect.signature(scenario_suite).parameters:
-            raise Misuse("--setup: this version's scenario suite is fixed to the paper's chain at 1 kHz "
-                         "(it has no set-up-relative scenarios yet)")
-        chain, dt = setup.chain, setup.sample_time
-        suite = scenario_suite(Scenario(duration=args.duration, sample_time=dt), range(args.seeds), args.scenarios,
-                               setup=setup)  # type: ignore[call-arg]
-        methods = estimators(chain, dt, noise=setup.noise, dob=setup.dob, rfob=setup.rfob,
-                             identify=None if args.no_identify else identified_chain)
+        chain = setup.chain
+        # Friction and noise levels relative to the set-up (arso.compare.scenario_levels), at its own rate and encoder.
+        base = Scenario(duration=args.duration, sample_time=setup.sample_time, encoder_resolution=setup.encoder_resolution)
+        suite = scenario_suite(base, range(args.seeds), args.scenarios, chain=chain)
+        methods = estimators(chain, setup.sample_time, noise=setup.noise, dob=setup.dob, rfob=setup.rfob, identify=identify)
     else:
         chain = paper_chain()
         suite = scenario_suite(Scenario(duration=args.duration), range(args.seeds), args.scenarios)
-        methods = estimators(chain, identify=None if args.no_identify else identified_chain)
+        methods = estimators(chain, identify=identify)
     with progress_bar(args, len(suite), "arso compare") as bar:
         c = compare(chain, suite, methods, on_run=lambda: bar.update(1), jobs=args.jobs)
     print(c.to_markdown())

@@ -158,3 +158,26 @@ def test_compare_and_robustness_on_a_setup(capsys: pytest.CaptureFixture[str], t
     captured = capsys.readouterr()
     assert "loop stable in" in captured.out and "\r" not in captured.err and "arso robustness" in captured.err
     assert sorted(p.name for p in out.iterdir()) == ["eigenvalue_cloud.png", "error_gain_histogram.png"]
+
+
+def test_estimate_gaps_dtype_and_all_states(capsys: pytest.CaptureFixture[str], tmp_path: pathlib.Path) -> None:
+    setup = tmp_path / "rig.toml"
+    setup.write_text(RIG_TOML)
+    design = tmp_path / "design.json"
+    assert main(["design", str(setup), "--out", str(design), "--quiet"]) == 0
+    capsys.readouterr()
+    run = rigsim.run(TRUE_RIG, rigsim.multisine([1e-3], [3.0], 0.3, 5e-4), seed=2)
+    log = rigsim.write_log(run, tmp_path / "run.csv", **LOG_UNITS)
+    lines = log.read_text().splitlines()
+    log.write_text("\n".join(lines[:101] + lines[104:]) + "\n")  # the logger lost samples 100-102
+    est = tmp_path / "est.csv"
+    assert main(["estimate", str(design), str(log), "--setup", str(setup), "--out", str(est)]) == 1
+    err = capsys.readouterr().err
+    assert err.count("\n") == 1 and "row 102, column 'time': a gap of" in err and "--allow-gaps" in err
+    assert main(["estimate", str(design), str(log), "--setup", str(setup), "--out", str(est), "--allow-gaps",
+                 "--dtype", "float32", "--all-states"]) == 0
+    assert "(3 rejected)" in capsys.readouterr().out
+    with est.open() as fh:
+        rows = list(csv.reader(fh))
+    assert rows[0][:7] == ["t", "x1", "v1", "x2", "v2", "f_reac", "status"] and len(rows[0]) > 7  # + lag states
+    assert [int(r[6]) for r in rows[1:]].count(3) == 3 and len(rows) == 1 + len(run.t)

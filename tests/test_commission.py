@@ -190,3 +190,15 @@ def test_uninformative_data_are_refused_naming_the_log() -> None:
         identify_setup(_setup(rig, 1.2), log)
     with pytest.raises(ValueError, match="still.csv: identification needs a log without gaps"):
         identify_setup(_setup(rig, 1.2), dataclasses.replace(log, rejected=np.arange(1500) == 7))
+
+
+@pytest.mark.parametrize("dtype", ["float64", "float32"])
+def test_setup_bounds_clamp_in_the_runtime(dtype: str) -> None:
+    rig = _rig(2, 1e-3)
+    setup = dataclasses.replace(_setup(rig), max_current=0.05)
+    rr = _separate_run(rig, 0.3, seed=6)
+    log = Log("mem", rr.t, rr.x_enc, rr.i_cmd, {}, 1e-3, 0.0, np.zeros(len(rr.t), bool))
+    est = estimate(design_setup(setup), log, dtype, setup=setup)  # type: ignore[arg-type]
+    over = np.abs(rr.i_cmd) > 0.05
+    assert over.any() and (est.status[over] == 2).all() and (est.status[~over] == 1).all()
+    assert (estimate(design_setup(setup), log, dtype).status == 1).all()  # no set-up: no bounds

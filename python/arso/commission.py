@@ -391,7 +391,7 @@ def _with_bounds(cfg: Any, dtype: Literal["float64", "float32"], setup: Setup | 
                                       coulomb=r.coulomb, coulomb_velocity=r.coulomb_velocity, dtype=dtype)
     obs = core.LinearObserver(cfg.phi, cfg.gamma0, cfg.gamma1, cfg.c, cfg.d, cfg.k, form=cfg.form, x0=cfg.x0,
                               dtype=dtype)
-    big = 1e300  # an unset range stays open
+    big = 1e30  # an unset range stays open (and representable in float32)
     pos = setup.position_bounds or (-big, big)
     cur = setup.current_bounds or (-big, big)
     return core.ActionReactionEstimator(dob, rfob, obs, position_bounds=pos, current_bounds=cur)

@@ -44,18 +44,21 @@ def random_motion(n: int, seed: int) -> tuple[np.ndarray, np.ndarray]:
     return x, i
 
 
-def make_estimator(params: dict, dtype: str = "float64") -> arso.ActionReactionEstimator:
+def blocks(params: dict, dtype: str = "float64") -> tuple[arso.DisturbanceObserver, arso.ReactionForceObserver, arso.LinearObserver]:
     dob = params["dob"]
     rf = params["rfob"]
-    ob = params["observer"]
-    return arso.ActionReactionEstimator(
+    return (
         arso.DisturbanceObserver(dob["mass"], dob["force_constant"], dob["bandwidth"], dob["sample_time"], order=dob["order"], dtype=dtype),
         arso.ReactionForceObserver(
             rf["bandwidth"], rf["sample_time"], mass_error=rf["delta_mass"], force_constant_error=rf["delta_force_constant"],
             viscous=rf["viscous"], coulomb=rf["coulomb"], coulomb_velocity=rf["smoothing_velocity"], dtype=dtype,
         ),
-        make_observer(ob, dtype),
+        make_observer(params["observer"], dtype),
     )
+
+
+def make_estimator(params: dict, dtype: str = "float64") -> arso.ActionReactionEstimator:
+    return arso.ActionReactionEstimator(*blocks(params, dtype))
 
 
 def make_observer(ob: dict, dtype: str = "float64") -> arso.LinearObserver:
@@ -423,3 +426,38 @@ def test_ctrl_c_stops_run_and_leaves_the_state_after_the_last_processed_sample()
     assert result["interrupted"], "the runs finished before the interrupt was delivered"
     assert 0 < result["done"] < 1_000_000, "KeyboardInterrupt did not come from inside run()"
     assert result["same"], "the state after the interrupt is not the state after the processed samples"
+
+
+def test_bare_dob_and_observer_reject_and_hold_bad_samples_with_status_and_counter() -> None:
+    codes = arso.status_codes()
+    dob = arso.DisturbanceObserver(0.059, 6.43, 628.0, 1e-3)
+    assert (dob.status, dob.rejected) == (codes["Idle"], 0)
+    dob.step(0.0, 0.1)
+    held = dob.step(1e-6, 0.1)
+    assert dob.step(np.nan, 0.1) == held and (dob.status, dob.rejected) == (codes["RejectedInput"], 1)
+    v, d = dob.run([1e-6, np.inf, 2e-6], [0.1, 0.1, 0.1])
+    assert np.all(np.isfinite(v)) and np.all(np.isfinite(d)) and dob.rejected == 2
+    dob.reset()
+    assert dob.rejected == 0
+    obs = arso.LinearObserver(np.eye(1) * 0.5, np.zeros((1, 1)), np.zeros((1, 1)), np.ones((1, 1)), np.zeros((1, 1)), np.ones((1, 1)) * 0.1)
+    x = obs.run(np.array([[0.0], [np.nan], [0.0]]), np.array([1.0, 1.0, np.nan]))
+    assert np.all(np.isfinite(x)) and obs.rejected == 2 and obs.status == codes["RejectedInput"]
+
+
+def test_recovery_policy_reprimes_after_consecutive_state_rejections() -> None:
+    """Finite but absurd encoder samples overflow the state; the default policy re-primes
+    after 10 in a row, None never does, and a count below 1 is refused by name."""
+    params = case(ESTIMATOR_CASES[0])["params"]
+    absurd = np.full(25, 1e308)
+    default = make_estimator(params)
+    default.run(np.zeros(5), np.zeros(5))
+    out = default.run(absurd, np.zeros(25))
+    assert np.all(out["status"] == arso.status_codes()["RejectedState"])
+    assert default.recoveries == 2
+    never = arso.ActionReactionEstimator(*blocks(params), reprime_after=None)
+    never.run(np.zeros(5), np.zeros(5))
+    never.run(absurd, np.zeros(25))
+    assert never.recoveries == 0
+    for bad in (0, -1, 2**40, 1.5):
+        with pytest.raises(ValueError, match="reprime_after must be a positive integer"):
+            arso.ActionReactionEstimator(*blocks(params), reprime_after=bad)  # type: ignore[arg-type]

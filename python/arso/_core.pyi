@@ -69,6 +69,12 @@ class DisturbanceObserver:
     def dtype(self) -> str: ...
     @property
     def order(self) -> int: ...
+    @property
+    def status(self) -> int:
+        """Status code of the last step (status_codes()); rejected samples hold the output."""
+    @property
+    def rejected(self) -> int:
+        """Samples rejected since construction or the last reset."""
 
 @final
 class ReactionForceObserver:
@@ -125,6 +131,12 @@ class LinearObserver:
     def reset(self) -> None: ...
     def error_matrix(self) -> _FloatArray: ...
     @property
+    def status(self) -> int:
+        """Status code of the last step (status_codes()); rejected samples hold the estimate."""
+    @property
+    def rejected(self) -> int:
+        """Samples rejected since construction or the last reset."""
+    @property
     def nx(self) -> int: ...
     @property
     def nu(self) -> int: ...
@@ -146,7 +158,10 @@ class ActionReactionEstimator:
         observer: LinearObserver,
         position_bounds: tuple[float, float] | None = None,
         current_bounds: tuple[float, float] | None = None,
-    ) -> Self: ...
+        reprime_after: int | None = 10,
+    ) -> Self:
+        """``reprime_after``: re-prime after this many consecutive samples that would make the
+        state non-finite (None: never)."""
     def step(self, x_a: float, i_a: float) -> _FloatArray:
         """One sample: x_a[k] read at t_k, i_a[k] commanded at t_k and held; returns the estimate."""
     def run(self, x_a: _ArrayLike, i_a: _ArrayLike) -> _RunResult:
@@ -157,6 +172,9 @@ class ActionReactionEstimator:
         """Signals(velocity, disturbance, reaction_force, rejected, clamped, status) of the last step."""
     @property
     def estimate(self) -> _FloatArray: ...
+    @property
+    def recoveries(self) -> int:
+        """How many times the estimator re-primed itself (see ``reprime_after``)."""
     @property
     def nx(self) -> int: ...
     @property

@@ -343,6 +343,21 @@ pub(crate) fn arg_order(obj: &Bound<'_, PyAny>) -> PyResult<u8> {
     }
 }
 
+/// The recovery policy: a positive count of consecutive state rejections after which the
+/// estimator re-primes, or None for never (returned as 0).
+pub(crate) fn arg_reprime_after(obj: &Bound<'_, PyAny>) -> PyResult<u32> {
+    if obj.is_none() {
+        return Ok(0);
+    }
+    match obj.extract::<i128>() {
+        Ok(n) if n >= 1 && n <= u32::MAX as i128 => Ok(n as u32),
+        _ => Err(PyValueError::new_err(format!(
+            "reprime_after must be a positive integer (consecutive rejected samples) or None, got {}",
+            obj.repr().map(|r| r.to_string()).unwrap_or_default()
+        ))),
+    }
+}
+
 /// A runtime object argument of the expected class, with a message naming the argument.
 pub(crate) fn runtime_arg<'py, T: PyClass>(
     obj: &Bound<'py, PyAny>,

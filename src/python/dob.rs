@@ -26,6 +26,8 @@ trait DobRuntime: Send + Sync {
     ) -> PyResult<(Bound<'py, PyAny>, Bound<'py, PyAny>)>;
     fn reset(&mut self);
     fn coefficients(&self) -> DobCoefficients;
+    /// (status code, rejected count) of the state.
+    fn health(&self) -> (u8, u32);
 }
 
 /// The DOB with its state and the current it holds for the next sample.
@@ -94,6 +96,10 @@ impl<T: Scalar> DobRuntime for DobRunner<T> {
     fn reset(&mut self) {
         self.state = DobState::default();
         self.previous_current = T::zero();
+    }
+
+    fn health(&self) -> (u8, u32) {
+        (self.state.status() as u8, self.state.rejected())
     }
 
     fn coefficients(&self) -> DobCoefficients {
@@ -195,6 +201,19 @@ impl DisturbanceObserver {
     #[getter]
     fn order(&self) -> u8 {
         self.params.order as u8
+    }
+
+    /// Status code of the last step (see status_codes()): a NaN or infinite sample, or one
+    /// that would make the state non-finite, is rejected and the previous output held.
+    #[getter]
+    fn status(&self) -> u8 {
+        self.runtime.health().0
+    }
+
+    /// How many samples were rejected since construction or the last reset.
+    #[getter]
+    fn rejected(&self) -> u32 {
+        self.runtime.health().1
     }
 
     fn __repr__(&self) -> String {

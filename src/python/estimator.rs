@@ -2,13 +2,13 @@
 
 use super::by_size;
 use super::convert::{
-    arg_i_a, arg_x_a, cast, empty, filled, inputs, run_chunked, runtime_arg, signal, to_py_err, with_inputs, Array,
+    arg_i_a, arg_reprime_after, arg_x_a, cast, empty, filled, inputs, run_chunked, runtime_arg, signal, to_py_err, with_inputs, Array,
     Precision, Scalar,
 };
 use super::dob::{dob_in, DisturbanceObserver};
 use super::observer::{linear_observer, Matrices, PyLinearObserver};
 use super::rfob::{rfob_in, ReactionForceObserver};
-use crate::{ActionReactionEstimator, Bounds, DobParams, EstimatorGains, RfobParams};
+use crate::{ActionReactionEstimator, Bounds, DobParams, EstimatorGains, RecoveryPolicy, RfobParams};
 use numpy::PyArrayMethods;
 use pyo3::exceptions::PyValueError;
 use pyo3::prelude::*;
@@ -58,6 +58,7 @@ trait EstimatorRuntime: Send + Sync {
     fn run<'py>(&mut self, py: Python<'py>, x_a: &Array<'py>, i_a: &Array<'py>) -> PyResult<Bound<'py, PyDict>>;
     fn estimate<'py>(&self, py: Python<'py>) -> Bound<'py, PyAny>;
     fn signals(&self) -> Signals;
+    fn recoveries(&self) -> u32;
     fn reset(&mut self);
 }
 
@@ -117,6 +118,10 @@ impl<T: Scalar, const NX: usize> EstimatorRuntime for ActionReactionEstimator<T,
         }
     }
 
+    fn recoveries(&self) -> u32 {
+        self.state().recoveries()
+    }
+
     fn reset(&mut self) {
         ActionReactionEstimator::reset(self);
     }
@@ -128,6 +133,7 @@ struct EstimatorParts {
     rfob: RfobParams<f64>,
     observer: Matrices,
     bounds: Option<((f64, f64), (f64, f64))>,
+    recovery: RecoveryPolicy,
 }
 
 fn sized_estimator<T: Scalar, const NX: usize>(p: &EstimatorParts) -> Result<Box<dyn EstimatorRuntime>, crate::Error> {
@@ -136,6 +142,7 @@ fn sized_estimator<T: Scalar, const NX: usize>(p: &EstimatorParts) -> Result<Box
         rfob_in::<T>(&p.rfob)?,
         linear_observer(&p.observer)?,
     )?;
+    gains = gains.with_recovery(p.recovery);
     if let Some((x, i)) = p.bounds {
         let bounds = Bounds::new((T::of_f64(x.0), T::of_f64(x.1)), (T::of_f64(i.0), T::of_f64(i.1)))?;
         gains = gains.with_bounds(bounds);
@@ -159,13 +166,14 @@ static SIGNALS_TYPE: PyOnceLock<Py<PyType>> = PyOnceLock::new();
 #[pymethods]
 impl PyActionReactionEstimator {
     #[new]
-    #[pyo3(signature = (dob, rfob, observer, position_bounds = None, current_bounds = None))]
+    #[pyo3(signature = (dob, rfob, observer, position_bounds = None, current_bounds = None, reprime_after = 10))]
     fn new(
         dob: &Bound<'_, PyAny>,
         rfob: &Bound<'_, PyAny>,
         observer: &Bound<'_, PyAny>,
         position_bounds: Option<(f64, f64)>,
         current_bounds: Option<(f64, f64)>,
+        #[pyo3(from_py_with = arg_reprime_after)] reprime_after: u32,
     ) -> PyResult<Self> {
         let dob = runtime_arg::<DisturbanceObserver>(dob, "dob", "DisturbanceObserver")?;
         let rfob = runtime_arg::<ReactionForceObserver>(rfob, "rfob", "ReactionForceObserver")?;
@@ -200,6 +208,11 @@ impl PyActionReactionEstimator {
             rfob: rfob.params,
             observer: m.clone(),
             bounds,
+            recovery: if reprime_after == 0 {
+                RecoveryPolicy::never()
+            } else {
+                RecoveryPolicy::reprime_after(reprime_after).map_err(to_py_err)?
+            },
         };
         let nx = m.nx;
         let runtime = match precision {
@@ -258,6 +271,13 @@ impl PyActionReactionEstimator {
             s.clamped,
             s.status,
         ))
+    }
+
+    /// How many times the estimator re-primed itself after `reprime_after` consecutive
+    /// samples that would have made its state non-finite.
+    #[getter]
+    fn recoveries(&self) -> u32 {
+        self.runtime.recoveries()
     }
 
     #[getter]

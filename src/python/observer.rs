@@ -60,6 +60,8 @@ trait ObserverRuntime: Send + Sync {
     fn reset(&mut self);
     fn error_matrix<'py>(&self, py: Python<'py>) -> Bound<'py, PyAny>;
     fn spectral_radius(&self) -> f64;
+    /// (status code, rejected count) of the state.
+    fn health(&self) -> (u8, u32);
 }
 
 struct SizedObserver<T: Scalar, const NX: usize> {
@@ -113,6 +115,10 @@ impl<T: Scalar, const NX: usize> ObserverRuntime for SizedObserver<T, NX> {
     fn error_matrix<'py>(&self, py: Python<'py>) -> Bound<'py, PyAny> {
         let row_major = self.observer.error_matrix().transpose();
         filled(py, &[NX, NX], row_major.iter().map(|v| v.to_f64()))
+    }
+
+    fn health(&self) -> (u8, u32) {
+        (self.state.status() as u8, self.state.rejected())
     }
 
     fn spectral_radius(&self) -> f64 {
@@ -326,6 +332,19 @@ impl PyLinearObserver {
     /// Spectral radius of the error matrix (Gelfand's formula, computed by the runtime).
     fn spectral_radius(&self) -> f64 {
         self.runtime.spectral_radius()
+    }
+
+    /// Status code of the last step (see status_codes()): a NaN or infinite sample, or one
+    /// that would make the state non-finite, is rejected and the previous estimate held.
+    #[getter]
+    fn status(&self) -> u8 {
+        self.runtime.health().0
+    }
+
+    /// How many samples were rejected since construction or the last reset.
+    #[getter]
+    fn rejected(&self) -> u32 {
+        self.runtime.health().1
     }
 
     #[getter]

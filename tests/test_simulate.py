@@ -122,3 +122,75 @@ def test_position_loop_for_chain_scales_with_mass() -> None:
     loop = PositionLoop.for_chain(CHAIN, bandwidth_hz=10.0)
     total = 0.059 + 3 * 0.019
     assert math.isclose(loop.kp, total * (2 * math.pi * 10) ** 2 / 6.43)
+
+
+# ---------------------------------------------------------------- open loop and controllers of one's own
+
+
+def test_open_loop_current_matches_scipy_dlsim_of_the_zoh_plant() -> None:
+    """A current sequence drives the plant open loop; scipy's ZOH discretisation + dlsim agree."""
+    import scipy.signal
+
+    n = 300
+    current = 0.2 * np.sin(2 * np.pi * 7.0 * np.arange(n) * 1e-3)
+    rec = simulate_plant(CHAIN, Scenario(duration=0.3, encoder_resolution=0.0), current=current)
+    full = CHAIN.full_model()
+    a, b = full.A, full.B
+    ad, bd, _, _, _ = scipy.signal.cont2discrete((a, b, np.eye(8), np.zeros((8, 1))), 1e-3, method="zoh")
+    _, _, x = scipy.signal.dlsim((ad, bd, np.eye(8), np.zeros((8, 1)), 1e-3), current, x0=np.zeros(8))
+    np.testing.assert_allclose(rec.x_true, x, rtol=0, atol=1e-10 * np.abs(x).max())
+    np.testing.assert_array_equal(rec.i_command, current)
+
+
+class _PD:
+    """The position loop's PD law written out again as a user controller."""
+
+    def __init__(self, loop: PositionLoop, ts: float) -> None:
+        self.loop, self.ts = loop, ts
+        self.alpha = math.exp(-loop.velocity_bandwidth * ts)
+        self.seen: list[tuple[int, float, float]] = []
+
+    def reset(self) -> None:
+        self.v, self.last = 0.0, None
+        self.seen.clear()
+
+    def step(self, sample) -> float:  # type: ignore[no-untyped-def]
+        self.seen.append((sample.k, sample.encoder, sample.previous_current))
+        raw = 0.0 if self.last is None else (sample.encoder - self.last) / self.ts
+        self.v = self.alpha * self.v + (1 - self.alpha) * raw
+        self.last = sample.encoder
+        u = self.loop.kp * (sample.reference - sample.encoder) + self.loop.kd * (sample.reference_velocity - self.v)
+        return float(np.clip(u, -self.loop.current_limit, self.loop.current_limit))
+
+
+def test_a_user_controller_sees_the_firmware_signals_and_drives_the_plant() -> None:
+    scenario = Scenario(duration=0.4, current_noise=0.01, seed=2)
+    pd = _PD(PositionLoop.for_chain(CHAIN), scenario.sample_time)
+    builtin = simulate_plant(CHAIN, scenario)
+    own = simulate_plant(CHAIN, scenario, controller=pd)
+    np.testing.assert_array_equal(own.i_command, builtin.i_command)
+    np.testing.assert_array_equal(own.x_true, builtin.x_true)
+    ks, encoders, previous = zip(*pd.seen)
+    assert list(ks) == list(range(len(own.t)))
+    np.testing.assert_array_equal(encoders, own.x_encoder)
+    np.testing.assert_array_equal(previous, np.concatenate([[0.0], own.i_command[:-1]]))
+
+
+def test_drive_arguments_are_checked() -> None:
+    scenario = Scenario(duration=0.01)
+    with pytest.raises(ValueError, match="at most one of loop, current and controller"):
+        simulate_plant(CHAIN, scenario, PositionLoop(), current=np.zeros(10))
+    with pytest.raises(ValueError, match="current must be a 1-D sequence of 10 currents in A"):
+        simulate_plant(CHAIN, scenario, current=np.zeros(9))
+    with pytest.raises(ValueError, match="current must be finite"):
+        simulate_plant(CHAIN, scenario, current=np.full(10, np.nan))
+
+    class Broken:
+        def reset(self) -> None:
+            pass
+
+        def step(self, sample) -> float:  # type: ignore[no-untyped-def]
+            return math.nan
+
+    with pytest.raises(ValueError, match="non-finite current"):
+        simulate_plant(CHAIN, scenario, controller=Broken())

@@ -4,9 +4,11 @@ sensors it is seen through, and estimators run on what the sensors recorded.
 The true plant (actuator + chain, possibly with parameters off the nominal ones and with
 unmodelled friction) is integrated exactly between samples with the held current (matrix
 exponential), or with a fine fixed-step RK4 when friction makes it nonlinear. The digital
-side runs at ``Ts``: a PD position loop on the quantised encoder imposes the reference
-motion, and its current command is what the estimators receive (the current loop adds
-noise to what is actually applied). Estimators run open loop on the recorded encoder and
+side runs at ``Ts``: by default a PD position loop on the quantised encoder imposes the
+reference motion; a current sequence of one's own (open loop, like python-control's
+``forced_response``) or a controller object (:class:`Controller`) can replace it. The
+current command is what the estimators receive (the current loop adds noise to what is
+actually applied). Estimators run open loop on the recorded encoder and
 current, so every estimator sees exactly the same data.
 """
 
@@ -20,7 +22,7 @@ from typing import Any, Protocol
 
 import numpy as np
 import scipy.linalg
-from numpy.typing import NDArray
+from numpy.typing import ArrayLike, NDArray
 
 from arso.models import MassSpringChain
 
@@ -35,6 +37,8 @@ __all__ = [
     "Scenario",
     "Record",
     "perturb",
+    "Sample",
+    "Controller",
     "simulate_plant",
     "Metrics",
     "metrics",
@@ -399,8 +403,82 @@ def _zoh(a: FloatArray, b: FloatArray, ts: float) -> tuple[FloatArray, FloatArra
     return e[:n, :n], e[:n, n:]
 
 
-def simulate_plant(chain: MassSpringChain, scenario: Scenario, loop: PositionLoop | None = None, substeps: int = 20) -> Record:
+@dataclass(frozen=True)
+class Sample:
+    """What a digital controller sees at sample ``k``: what firmware would see, plus the
+    true state for bounds that only a simulation can give.
+
+    Parameters
+    ----------
+    k : int
+        Sample index.
+    t : float
+        Sample instant, s.
+    encoder : float
+        Quantised encoder position read at ``t``, m.
+    reference : float
+        Reference position at ``t``, m (faded in as the scenario says).
+    reference_velocity : float
+        Reference velocity at ``t``, m/s.
+    previous_current : float
+        Current commanded at the last sample (held until ``t``), A; 0 at the first sample.
+    true_state : ndarray, shape (2N+2,)
+        True full state ``[x_a, v_a, x_1, v_1, ...]`` at ``t``: simulation only (for the
+        true-state bound); a controller meant for firmware must not read it.
+    """
+
+    k: int
+    t: float
+    encoder: float
+    reference: float
+    reference_velocity: float
+    previous_current: float
+    true_state: FloatArray
+
+
+class Controller(Protocol):
+    """A digital controller: once per sample, a :class:`Sample` in, a current command out.
+
+    ``step`` is called at every sample in order, starting at ``k = 0``; whatever it needs
+    between samples (an estimator's state, a pending command for a computation delay) it
+    keeps itself. The returned current, in A, is held until the next sample; the
+    simulator refuses a non-finite one. ``reset`` is called once before the first sample.
+    """
+
+    def reset(self) -> None:
+        """Forgets every state kept between samples."""
+        ...
+
+    def step(self, sample: Sample) -> float:
+        """The current command for this sample, A.
+
+        Parameters
+        ----------
+        sample : Sample
+            What the controller sees at this sample.
+
+        Returns
+        -------
+        float
+        """
+        ...
+
+
+def _open_loop_current(current: Any, n: int) -> FloatArray:
+    sequence = np.asarray(current, dtype=np.float64)
+    if sequence.shape != (n,):
+        raise ValueError(f"current must be a 1-D sequence of {n} currents in A (one per sample), got shape {sequence.shape}")
+    if not np.all(np.isfinite(sequence)):
+        raise ValueError("current must be finite (A)")
+    return sequence
+
+
+def simulate_plant(chain: MassSpringChain, scenario: Scenario, loop: PositionLoop | None = None, substeps: int = 20, *,
+                   current: ArrayLike | None = None, controller: Controller | None = None) -> Record:
     """Runs the sampled-data loop on the true plant and records what the sensors saw.
+
+    The plant is driven by exactly one of: the actuator's PD position loop (the default),
+    an open-loop current sequence (``current``) or a controller object (``controller``).
 
     Parameters
     ----------
@@ -412,16 +490,38 @@ def simulate_plant(chain: MassSpringChain, scenario: Scenario, loop: PositionLoo
         The actuator's position controller (default: ``PositionLoop.for_chain(chain)``).
     substeps : int, optional
         RK4 steps per sample when friction makes the plant nonlinear.
+    current : array_like, shape (n,), optional
+        Open loop: the current commanded at each of the ``n = round(duration / Ts)``
+        samples, A (held over each interval; the scenario's current noise is added).
+    controller : Controller, optional
+        Closed loop with a controller of one's own (see :class:`Controller`).
 
     Returns
     -------
     Record
+
+    Raises
+    ------
+    ValueError
+        If more than one of ``loop``, ``current`` and ``controller`` is given, ``current``
+        has the wrong length or is not finite, or ``controller`` returns a non-finite current.
+
+    Examples
+    --------
+    >>> chain = MassSpringChain(0.059, 6.43, [0.019] * 3, [300.0] * 3, [0.1] * 3)
+    >>> rec = simulate_plant(chain, Scenario(duration=0.01), current=np.full(10, 0.1))
+    >>> rec.i_command.tolist() == [0.1] * 10
+    True
     """
+    drivers = [name for name, value in (("loop", loop), ("current", current), ("controller", controller)) if value is not None]
+    if len(drivers) > 1:
+        raise ValueError(f"give at most one of loop, current and controller, got {', '.join(drivers)}")
     rng = np.random.default_rng(scenario.seed)
     true = perturb(chain, scenario.mismatch, rng)
     loop = PositionLoop.for_chain(chain) if loop is None else loop
     ts = scenario.sample_time
     n = int(round(scenario.duration / ts))
+    open_loop = None if current is None else _open_loop_current(current, n)
     t: FloatArray = np.arange(n, dtype=np.float64) * ts
     model = true.full_model(outputs=("f_reac",))
     a, b = model.A, model.B
@@ -455,15 +555,25 @@ def simulate_plant(chain: MassSpringChain, scenario: Scenario, loop: PositionLoo
     q = scenario.encoder_resolution
     alpha = math.exp(-loop.velocity_bandwidth * ts)
     v_filt, x_prev = 0.0, None
+    if controller is not None:
+        controller.reset()
     for k in range(n):
         x_true[k] = x
         enc = float(np.round(x[0] / q) * q) if q > 0 else float(x[0])
         x_enc[k] = enc
-        raw_v = 0.0 if x_prev is None else (enc - x_prev) / ts
-        v_filt = alpha * v_filt + (1 - alpha) * raw_v
-        x_prev = enc
-        command = loop.kp * (r[k] - enc) + loop.kd * (dr[k] - v_filt)
-        command = float(np.clip(command, -loop.current_limit, loop.current_limit))
+        if open_loop is not None:
+            command = float(open_loop[k])
+        elif controller is not None:
+            previous = float(i_cmd[k - 1]) if k > 0 else 0.0
+            command = float(controller.step(Sample(k, float(t[k]), enc, float(r[k]), float(dr[k]), previous, x.copy())))
+            if not math.isfinite(command):
+                raise ValueError(f"controller returned a non-finite current ({command}) at sample {k}")
+        else:
+            raw_v = 0.0 if x_prev is None else (enc - x_prev) / ts
+            v_filt = alpha * v_filt + (1 - alpha) * raw_v
+            x_prev = enc
+            command = loop.kp * (r[k] - enc) + loop.kd * (dr[k] - v_filt)
+            command = float(np.clip(command, -loop.current_limit, loop.current_limit))
         i_cmd[k] = command
         applied = command + noise[k]
         i_app[k] = applied
@@ -650,6 +760,9 @@ def simulate(
     loop: PositionLoop | None = None,
     t_eval: float = 0.5,
     band: float = 5.0,
+    *,
+    current: ArrayLike | None = None,
+    controller: Controller | None = None,
 ) -> SimulationResult:
     """Simulates a scenario and runs every estimator on the record.
 
@@ -667,6 +780,10 @@ def simulate(
         Start of the error window, s.
     band : float, optional
         Convergence band, % of peak-to-peak.
+    current : array_like, shape (n,), optional
+        Open-loop current sequence instead of the position loop (see :func:`simulate_plant`).
+    controller : Controller, optional
+        A controller of one's own instead of the position loop (see :func:`simulate_plant`).
 
     Returns
     -------
@@ -675,12 +792,13 @@ def simulate(
     Raises
     ------
     ValueError
-        If two estimators share a name.
+        If two estimators share a name, or the plant's drive is ambiguous (see
+        :func:`simulate_plant`).
     """
     names = [e.name for e in estimators]
     if len(set(names)) != len(names):
         raise ValueError(f"estimator names must be unique, got {names}")
-    record = simulate_plant(chain, scenario, loop)
+    record = simulate_plant(chain, scenario, loop, current=current, controller=controller)
     traces = {e.name: e.estimate(record) for e in estimators}
     scores = {name: metrics(record.t, record.plant_states, tr.plant_states, t_eval, band) for name, tr in traces.items()}
     return SimulationResult(record, traces, scores)

@@ -1,0 +1,447 @@
+"""State feedback on the estimated full state, and its closed loop with the real estimator.
+
+The controller is ``i[k] = −K x̂[k] + N r[k]`` on the full state ``[x_a, v_a, x_1, v_1, ...]``
+(``x_a`` from the encoder, ``v_a`` from the disturbance observer, the chain from the
+observer), where ``r`` is the wanted position of the last mass. The gain is a discrete LQR
+on the plant sampled the way the runtime drives it (current commanded at ``t_k`` and held
+until ``t_{k+1}``, a zero-order hold), optionally with the one-sample computation delay
+(the command computed at ``t_k`` is applied at ``t_{k+1}``) as a state of the design model.
+``N`` puts the last mass at ``r`` in steady state.
+
+Separation does not hold exactly for this estimator (the reaction force reaches the
+observer through the DOB and RFOB filters, and the plant may differ from the model), so
+:func:`closed_loop` assembles plant, DOB, RFOB, observer (and lag filter states) and
+controller as one matrix and reports its poles and the loop's stability margins.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+from typing import Any
+
+import numpy as np
+import scipy.linalg
+from numpy.typing import ArrayLike, NDArray
+
+from arso.export import RuntimeConfig
+from arso.frequency import _dob_matrices, estimator_system
+from arso.models import MassSpringChain
+from arso.simulate import Sample
+
+__all__ = ["StateFeedbackDesign", "lqr_design", "ClosedLoop", "closed_loop", "EstimateFeedback"]
+
+FloatArray = NDArray[np.float64]
+ComplexArray = NDArray[np.complex128]
+
+
+def _zoh(chain: MassSpringChain, dt: float) -> tuple[FloatArray, FloatArray]:
+    model = chain.full_model(outputs=("x_a",))
+    n = model.A.shape[0]
+    block = np.zeros((n + 1, n + 1))
+    block[:n, :n], block[:n, n:] = model.A, model.B
+    e = scipy.linalg.expm(block * dt)
+    return e[:n, :n], e[:n, n:]
+
+
+@dataclass(frozen=True)
+class StateFeedbackDesign:
+    """A discrete state-feedback law ``i[k] = −K x̂[k] − k_delay p[k] + N r[k]``.
+
+    Parameters
+    ----------
+    K : ndarray, shape (2N+2,)
+        Gain on the full state ``[x_a, v_a, x_1, v_1, ...]``, A per state unit.
+    k_delay : float
+        Gain on the command ``p[k]`` being applied during this interval (computed at the
+        last sample); 0 without the computation delay.
+    N : float
+        Reference gain, A/m: the last mass settles at ``r`` on the design model.
+    sample_time : float
+        Sample time, s.
+    delay : bool
+        Whether the command computed at ``t_k`` is applied at ``t_{k+1}``.
+    current_limit : float or None
+        Saturation of the command, A (``None``: none).
+    poles : ndarray of complex
+        Closed-loop poles of the design model with the true state fed back (z-plane).
+    state_names : tuple of str
+        Names of the state ``K`` multiplies.
+    """
+
+    K: FloatArray
+    k_delay: float
+    N: float
+    sample_time: float
+    delay: bool
+    current_limit: float | None
+    poles: ComplexArray
+    state_names: tuple[str, ...]
+
+    def command(self, x_hat: ArrayLike, reference: float, pending: float = 0.0) -> float:
+        """The (saturated) command ``−K x̂ − k_delay p + N r``, A.
+
+        Parameters
+        ----------
+        x_hat : array_like, shape (2N+2,)
+            Full-state estimate.
+        reference : float
+            Last-mass position wanted, m.
+        pending : float, optional
+            The command being applied this interval (delay only), A.
+
+        Returns
+        -------
+        float
+        """
+        u = float(-self.K @ np.asarray(x_hat, dtype=np.float64) - self.k_delay * pending + self.N * reference)
+        if self.current_limit is not None:
+            u = min(max(u, -self.current_limit), self.current_limit)
+        return u
+
+
+def _weights(chain: MassSpringChain, Q: ArrayLike | None, R: float | None) -> tuple[FloatArray, float]:
+    nx = 2 * chain.nmasses + 2
+    if Q is None:
+        # Positions relative to 1 mm, velocities to 0.1 m/s, the last mass weighted most.
+        diag = np.tile([1e6, 1e2], chain.nmasses + 1)
+        diag[-2] *= 10.0
+        q = np.diag(diag)
+    else:
+        q = np.asarray(Q, dtype=np.float64)
+        if q.shape != (nx, nx) or not np.all(np.isfinite(q)):
+            raise ValueError(f"Q must be a finite ({nx}, {nx}) matrix on the full state, got shape {q.shape}")
+        if not np.allclose(q, q.T) or np.min(np.linalg.eigvalsh(0.5 * (q + q.T))) < -1e-12 * max(1.0, np.abs(q).max()):
+            raise ValueError("Q must be symmetric positive semidefinite")
+    r = 1e3 if R is None else float(R)
+    if not (math.isfinite(r) and r > 0):
+        raise ValueError(f"R must be a positive weight on the current in 1/A², got {R}")
+    return q, r
+
+
+def lqr_design(chain: MassSpringChain, dt: float, Q: ArrayLike | None = None, R: float | None = None, *,
+               delay: bool = False, current_limit: float | None = None) -> StateFeedbackDesign:
+    """Discrete LQR state feedback on the full state, with the reference gain for the last mass.
+
+    Parameters
+    ----------
+    chain : MassSpringChain
+        The nominal set-up.
+    dt : float
+        Sample time, s.
+    Q : array_like, shape (2N+2, 2N+2), optional
+        State weight on ``[x_a, v_a, x_1, v_1, ...]`` (default: positions in 1/mm², velocities
+        in 1/(0.1 m/s)², the last mass's position ten times more).
+    R : float, optional
+        Current weight, 1/A² (default 1000: on the paper's chain, closed-loop poles at
+        60-90 rad/s with a modulus margin of about 0.7 through its ARSO).
+    delay : bool, optional
+        Include the one-sample computation delay in the design model.
+    current_limit : float, optional
+        Saturation of the command, A.
+
+    Returns
+    -------
+    StateFeedbackDesign
+
+    Raises
+    ------
+    ValueError
+        If a weight or the sample time is invalid, or the Riccati equation has no
+        stabilising solution.
+
+    Examples
+    --------
+    >>> import numpy as np, arso
+    >>> chain = arso.MassSpringChain(0.059, 6.43, [0.019] * 3, [300.0] * 3, [0.1] * 3)
+    >>> fb = lqr_design(chain, 1e-3)
+    >>> bool(np.max(np.abs(fb.poles)) < 1.0), fb.K.shape
+    (True, (8,))
+    """
+    if not (math.isfinite(dt) and dt > 0):
+        raise ValueError(f"dt must be a positive sample time in s, got {dt}")
+    if current_limit is not None and not (math.isfinite(current_limit) and current_limit > 0):
+        raise ValueError(f"current_limit must be a positive current in A, got {current_limit}")
+    q, r = _weights(chain, Q, R)
+    phi, gam = _zoh(chain, dt)
+    nx = phi.shape[0]
+    if delay:
+        a = np.block([[phi, gam], [np.zeros((1, nx + 1))]])
+        b = np.zeros((nx + 1, 1))
+        b[nx, 0] = 1.0
+        q = scipy.linalg.block_diag(q, 0.0)
+    else:
+        a, b = phi, gam
+    try:
+        p = scipy.linalg.solve_discrete_are(a, b, q, np.array([[r]]))
+    except (np.linalg.LinAlgError, ValueError) as exc:
+        raise ValueError(f"the LQR Riccati equation has no stabilising solution for these Q and R ({exc})") from None
+    gain = np.linalg.solve(r + b.T @ p @ b, b.T @ p @ a)[0]
+    a_cl = a - np.outer(b[:, 0], gain)
+    c_last = np.zeros(a.shape[0])
+    c_last[nx - 2] = 1.0
+    dc = float(c_last @ np.linalg.solve(np.eye(a.shape[0]) - a_cl, b[:, 0]))
+    if not (math.isfinite(dc) and abs(dc) > 0):
+        raise ValueError("the closed loop has no DC gain to the last mass; no reference gain exists")
+    names = chain.full_state_names()
+    return StateFeedbackDesign(gain[:nx].copy(), float(gain[nx]) if delay else 0.0, 1.0 / dc, float(dt), bool(delay),
+                               current_limit, np.linalg.eigvals(a_cl).astype(np.complex128), tuple(names))
+
+
+# ---------------------------------------------------------------- the estimator as full-state rows
+
+
+@dataclass(frozen=True)
+class _FullEstimate:
+    """The estimator as ``z⁺ = A z + B [x_a, i]``, ``x̂ = C z + D [x_a, i]`` with ``x̂`` the full state."""
+
+    A: FloatArray
+    B: FloatArray
+    C: FloatArray
+    D: FloatArray
+
+
+def _full_estimate(design: Any, chain: MassSpringChain) -> _FullEstimate:
+    system = estimator_system(design)
+    cfg = RuntimeConfig.from_design(design)
+    nz = system.A.shape[0]
+    rows = {name.removesuffix("_hat"): np.concatenate([system.C[j], system.D[j]]) for j, name in enumerate(system.output_names or ())}
+    encoder = np.zeros(nz + 2)
+    encoder[nz] = 1.0
+    rows.setdefault("x_a", encoder)
+    if "v_a" not in rows and cfg.dob is not None:
+        phi_d, gam_d, lc, _, gamma = _dob_matrices(cfg)
+        order = phi_d.shape[0]
+        # DOB velocity output over [z, x_a, i] (state s at z[:order], i_prev at z[order]).
+        s_prior = np.zeros((order, nz + 2))
+        s_prior[:, :order] = phi_d
+        s_prior[:, order] += gam_d
+        e = encoder - s_prior[0]
+        rows["v_a"] = s_prior[1] + (lc[1] + (gamma if order == 2 else 0.0)) * e
+    names = chain.full_state_names()
+    missing = [n for n in names if n not in rows]
+    if missing:
+        raise ValueError(f"design must estimate the full state {names}; it gives no estimate of {missing}")
+    full = np.vstack([rows[n] for n in names])
+    return _FullEstimate(system.A, system.B, full[:, :nz], full[:, nz:])
+
+
+# ---------------------------------------------------------------- the true closed loop
+
+
+@dataclass(frozen=True)
+class ClosedLoop:
+    """Plant, estimator and controller as one discrete system driven by the reference.
+
+    Parameters
+    ----------
+    A : ndarray
+        Closed-loop matrix over ``[x (plant), z (estimator), p (pending command, delay only)]``.
+    B : ndarray, shape (n,)
+        Input column of the reference ``r``, m.
+    poles : ndarray of complex
+        Eigenvalues of ``A`` (z-plane): the true closed-loop poles.
+    design_poles : ndarray of complex
+        What separation would predict: the state-feedback poles and the estimator's.
+    spectral_radius : float
+        Largest pole magnitude; the loop is stable when below 1.
+    modulus_margin : float
+        Smallest distance of the loop gain (broken at the plant's current input) from
+        −1 over frequency; ``1/modulus_margin`` is the peak sensitivity.
+    gain_margin_db : float
+        Gain margin at the plant input, dB: the −180° crossing nearest 0 dB (negative when
+        the loop goes unstable as its gain falls by that much; ``inf`` if none).
+    phase_margin_deg : float
+        Phase margin at the plant input, degrees (``inf`` if the gain never crosses 1).
+    """
+
+    A: FloatArray
+    B: FloatArray
+    poles: ComplexArray
+    design_poles: ComplexArray
+    spectral_radius: float
+    modulus_margin: float
+    gain_margin_db: float
+    phase_margin_deg: float
+
+    @property
+    def stable(self) -> bool:
+        """Whether every true closed-loop pole is inside the unit circle."""
+        return self.spectral_radius < 1.0
+
+
+def _controller(feedback: StateFeedbackDesign, est: _FullEstimate) -> tuple[FloatArray, FloatArray, FloatArray, FloatArray]:
+    """The controller from ``[x_a, r]`` to the applied current: ``Ac, Bc, Cc, Dc``."""
+    k = feedback.K
+    nz = est.A.shape[0]
+    if not feedback.delay:
+        if np.any(np.abs(k @ est.D[:, 1]) > 1e-12 * (1.0 + np.abs(k).max())):
+            raise ValueError("without the computation delay the estimate at sample k must not depend on the current of "
+                             "sample k (it does here, through a first-order hold); use delay=True")
+        cc = -k @ est.C
+        dc = np.array([-k @ est.D[:, 0], feedback.N])
+        ac = est.A + np.outer(est.B[:, 1], cc)
+        bc = np.column_stack([est.B[:, 0] + est.B[:, 1] * dc[0], est.B[:, 1] * dc[1]])
+        return ac, bc, cc.reshape(1, -1), dc.reshape(1, -1)
+    ac = np.zeros((nz + 1, nz + 1))
+    ac[:nz, :nz] = est.A
+    ac[:nz, nz] = est.B[:, 1]
+    ac[nz, :nz] = -k @ est.C
+    ac[nz, nz] = -k @ est.D[:, 1] - feedback.k_delay
+    bc = np.zeros((nz + 1, 2))
+    bc[:nz, 0] = est.B[:, 0]
+    bc[nz, 0], bc[nz, 1] = -float(k @ est.D[:, 0]), feedback.N
+    cc = np.zeros((1, nz + 1))
+    cc[0, nz] = 1.0
+    return ac, bc, cc, np.zeros((1, 2))
+
+
+def _margins(phi: FloatArray, gam: FloatArray, ac: FloatArray, bc: FloatArray, cc: FloatArray, dc: FloatArray,
+             dt: float) -> tuple[float, float, float]:
+    """Modulus, gain and phase margins of ``L = −C(z) P(z)`` broken at the plant input."""
+    w = np.pi / dt * np.logspace(-5, 0, 4000)
+    z = np.exp(1j * w * dt)
+    nx, nc = phi.shape[0], ac.shape[0]
+    loop = np.empty(z.size, dtype=np.complex128)
+    for j, zj in enumerate(z):
+        plant = np.linalg.solve(zj * np.eye(nx) - phi, gam[:, 0])[0]
+        ctrl = (cc @ np.linalg.solve(zj * np.eye(nc) - ac, bc[:, 0]))[0] + dc[0, 0]
+        loop[j] = -ctrl * plant
+    modulus = float(np.min(np.abs(1.0 + loop)))
+    mag, phase = np.abs(loop), np.unwrap(np.angle(loop))
+    gm = math.inf
+    for j in np.flatnonzero(np.diff(np.floor((phase + np.pi) / (2 * np.pi))) != 0).tolist():
+        crossing = -20 * math.log10(max(mag[j], 1e-300))
+        gm = crossing if abs(crossing) < abs(gm) else gm
+    pm = math.inf
+    for j in np.flatnonzero(np.diff(np.sign(mag - 1.0)) != 0).tolist():
+        pm = min(pm, abs(math.degrees(((phase[j] + np.pi) + np.pi) % (2 * np.pi) - np.pi)))
+    return modulus, gm, pm
+
+
+def closed_loop(feedback: StateFeedbackDesign, design: Any, chain: MassSpringChain,
+                plant: MassSpringChain | None = None) -> ClosedLoop:
+    """The true closed loop of a plant, an estimator design and a state feedback.
+
+    Parameters
+    ----------
+    feedback : StateFeedbackDesign
+        From :func:`lqr_design`.
+    design : ObserverDesign, RuntimeConfig or mapping
+        The estimator (see :func:`arso.frequency.estimator_system`): its DOB, RFOB,
+        observer and, for lag-compensated designs, the lag filter states are all states of
+        the closed loop. Its Coulomb friction term must be zero (the loop must be linear).
+    chain : MassSpringChain
+        The nominal set-up the designs were made for.
+    plant : MassSpringChain, optional
+        The true plant (default ``chain``): mismatch enters here.
+
+    Returns
+    -------
+    ClosedLoop
+
+    Raises
+    ------
+    ValueError
+        If the design does not estimate the full state, the sample times differ, or the
+        estimate depends on the current of its own sample without the computation delay.
+
+    Examples
+    --------
+    >>> import arso
+    >>> chain = arso.MassSpringChain(0.059, 6.43, [0.019] * 3, [300.0] * 3, [0.1] * 3)
+    >>> est = arso.design_arso(chain, [-60 + 40j, -60 - 40j, -80 + 90j, -80 - 90j,
+    ...                                -100 + 150j, -100 - 150j], 1e-3)
+    >>> loop = closed_loop(lqr_design(chain, 1e-3, delay=True), est, chain)
+    >>> loop.stable
+    True
+    """
+    cfg = RuntimeConfig.from_design(design)
+    if not math.isclose(cfg.sample_time, feedback.sample_time, rel_tol=1e-12):
+        raise ValueError(f"design and feedback sample times differ: {cfg.sample_time} s and {feedback.sample_time} s")
+    est = _full_estimate(design, chain)
+    phi, gam = _zoh(chain if plant is None else plant, feedback.sample_time)
+    ac, bc, cc, dc = _controller(feedback, est)
+    nx, nc = phi.shape[0], ac.shape[0]
+    a = np.zeros((nx + nc, nx + nc))
+    a[:nx, :nx] = phi + dc[0, 0] * np.outer(gam[:, 0], np.eye(nx)[0])
+    a[:nx, nx:] = np.outer(gam[:, 0], cc[0])
+    a[nx:, :nx] = np.outer(bc[:, 0], np.eye(nx)[0])
+    a[nx:, nx:] = ac
+    b = np.concatenate([gam[:, 0] * dc[0, 1], bc[:, 1]])
+    poles = np.linalg.eigvals(a).astype(np.complex128)
+    nominal_phi, nominal_gam = _zoh(chain, feedback.sample_time)
+    if feedback.delay:
+        nominal_phi = np.block([[nominal_phi, nominal_gam], [np.zeros((1, nx + 1))]])
+        nominal_gam = np.eye(nx + 1)[:, [nx]]
+    gain = np.concatenate([feedback.K, [feedback.k_delay]]) if feedback.delay else feedback.K
+    separated = np.concatenate([np.linalg.eigvals(nominal_phi - np.outer(nominal_gam[:, 0], gain)), np.linalg.eigvals(est.A)])
+    modulus, gm, pm = _margins(phi, gam, ac, bc, cc, dc, feedback.sample_time)
+    return ClosedLoop(a, b, poles, separated.astype(np.complex128), float(np.max(np.abs(poles))), modulus, gm, pm)
+
+
+# ---------------------------------------------------------------- a controller for the simulator
+
+
+class EstimateFeedback:
+    """State feedback on an estimate, as a :class:`arso.simulate.Controller`.
+
+    Each sample it does what the firmware step does: runs the estimator (the design's exact
+    linear realisation, :func:`arso.frequency.estimator_system`) on the encoder and the
+    command, and computes the command from it and the sample's reference (the wanted
+    last-mass position, m). With ``source="true"`` it feeds back the simulated
+    true state instead (the bound no estimator can beat).
+
+    Parameters
+    ----------
+    feedback : StateFeedbackDesign
+        The control law.
+    design : ObserverDesign, RuntimeConfig or mapping, optional
+        The estimator; required unless ``source="true"``.
+    chain : MassSpringChain, optional
+        The nominal set-up (required with ``design``).
+    source : {"estimate", "true"}, optional
+        What is fed back.
+    """
+
+    def __init__(self, feedback: StateFeedbackDesign, design: Any = None, chain: MassSpringChain | None = None, *,
+                 source: str = "estimate") -> None:
+        if source not in ("estimate", "true"):
+            raise ValueError(f"source must be 'estimate' or 'true', got {source!r}")
+        if source == "estimate" and (design is None or chain is None):
+            raise ValueError("design and chain are required to feed back an estimate")
+        self.feedback, self.source = feedback, source
+        self._est = _full_estimate(design, chain) if chain is not None and source == "estimate" else None
+        if self._est is not None and not feedback.delay and np.any(np.abs(feedback.K @ self._est.D[:, 1]) > 0):
+            raise ValueError("without the computation delay the estimate at sample k must not depend on the current of "
+                             "sample k (it does here, through a first-order hold); use delay=True")
+        self.reset()
+
+    def reset(self) -> None:
+        """Zero estimator state and no pending command."""
+        self._z = None if self._est is None else np.zeros(self._est.A.shape[0])
+        self._pending = 0.0
+
+    def _estimate(self, sample: Sample, current: float) -> FloatArray:
+        if self._est is None:
+            return sample.true_state
+        assert self._z is not None
+        w = np.array([sample.encoder, current])
+        x_hat = self._est.C @ self._z + self._est.D @ w
+        self._z = self._est.A @ self._z + self._est.B @ w
+        return x_hat
+
+    def step(self, sample: Sample) -> float:
+        """The command for this sample, A (see :class:`arso.simulate.Controller`)."""
+        fb = self.feedback
+        if fb.delay:
+            applied = self._pending
+            self._pending = fb.command(self._estimate(sample, applied), sample.reference, applied)
+            return applied
+        if self._est is None:
+            return fb.command(sample.true_state, sample.reference)
+        assert self._z is not None
+        x_hat = self._est.C @ self._z + self._est.D[:, 0] * sample.encoder
+        command = fb.command(x_hat, sample.reference)
+        self._z = self._est.A @ self._z + self._est.B @ np.array([sample.encoder, command])
+        return command

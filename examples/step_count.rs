@@ -1,8 +1,10 @@
-//! Runs `N` steps of the 8-state `f32` estimator (3-mass chain, full system), for counting
-//! instructions with `valgrind --tool=callgrind` (see `benches/callgrind.sh`).
+//! Runs `N` steps of an estimator of the 3-mass chain, for counting instructions with
+//! `valgrind --tool=callgrind` (see `benches/callgrind.sh`): by default the 8-state `f32`
+//! full-system one; the optional second argument picks another of the benchmarked four
+//! (`full-f32`, `full-f64`, `plant-f32`, `plant-f64`; plant side has 6 states).
 //!
 //! ```text
-//! cargo run --release --example step_count -- 100000
+//! cargo run --release --example step_count -- 100000 plant-f32
 //! ```
 //!
 //! Everything but the steps (building the design, the input table) is the same for every
@@ -14,17 +16,12 @@ use std::hint::black_box;
 #[path = "../benches/common/mod.rs"]
 mod common;
 
-fn main() {
-    let steps: usize = match std::env::args().nth(1) {
-        Some(arg) => arg.parse().unwrap_or_else(|_| {
-            eprintln!("usage: step_count [STEPS]   (STEPS a non-negative integer, default 100000)");
-            std::process::exit(2)
-        }),
-        None => 100_000,
-    };
-    let design = common::full_system(3);
-    let mut est = common::estimator::<f32, 8>(&design);
-    let inputs = common::drive_sequence::<f32>();
+fn run<T: arso::nalgebra::RealField + Copy + core::fmt::LowerExp, const NX: usize>(
+    steps: usize,
+    design: &common::Design,
+) {
+    let mut est = common::estimator::<T, NX>(design);
+    let inputs = common::drive_sequence::<T>();
     let mask = common::SEQUENCE_LEN - 1;
     for k in 0..steps {
         let (x_a, i_a) = inputs[k & mask];
@@ -38,4 +35,24 @@ fn main() {
         state.estimate()[2],
         state.reaction_force()
     );
+}
+
+fn main() {
+    let steps: usize = match std::env::args().nth(1) {
+        Some(arg) => arg.parse().unwrap_or_else(|_| {
+            eprintln!("usage: step_count [STEPS]   (STEPS a non-negative integer, default 100000)");
+            std::process::exit(2)
+        }),
+        None => 100_000,
+    };
+    match std::env::args().nth(2).as_deref().unwrap_or("full-f32") {
+        "full-f32" => run::<f32, 8>(steps, &common::full_system(3)),
+        "full-f64" => run::<f64, 8>(steps, &common::full_system(3)),
+        "plant-f32" => run::<f32, 6>(steps, &common::plant_side(3)),
+        "plant-f64" => run::<f64, 6>(steps, &common::plant_side(3)),
+        other => {
+            eprintln!("unknown estimator {other:?}: expected full-f32, full-f64, plant-f32 or plant-f64");
+            std::process::exit(2)
+        }
+    }
 }

@@ -16,6 +16,17 @@ use std::hint::black_box;
 #[path = "../benches/common/mod.rs"]
 mod common;
 
+/// One step as a caller outside the crate makes it (firmware through the C API, a benchmark
+/// harness): not inlined into the loop, so the state lives in memory between steps.
+#[inline(never)]
+fn step<T: arso::nalgebra::RealField + Copy, const NX: usize>(
+    est: &mut arso::ActionReactionEstimator<T, NX>,
+    x_a: T,
+    i_a: T,
+) -> arso::nalgebra::SVector<T, NX> {
+    est.step(x_a, i_a)
+}
+
 fn run<T: arso::nalgebra::RealField + Copy + core::fmt::LowerExp, const NX: usize>(
     steps: usize,
     design: &common::Design,
@@ -25,7 +36,7 @@ fn run<T: arso::nalgebra::RealField + Copy + core::fmt::LowerExp, const NX: usiz
     let mask = common::SEQUENCE_LEN - 1;
     for k in 0..steps {
         let (x_a, i_a) = inputs[k & mask];
-        black_box(est.step(black_box(x_a), black_box(i_a)));
+        black_box(step(&mut est, black_box(x_a), black_box(i_a)));
     }
     let state = est.state();
     println!(

@@ -24,7 +24,7 @@ FIRMWARE_TEST := $(FIRMWARE_DIR)/target/test_firmware
 CALLGRIND_N1 ?= 10000
 CALLGRIND_N2 ?= 110000
 
-.PHONY: rust-test nostd firmware firmware-arm bench-build bench callgrind sizes fuzz cargo-fuzz
+.PHONY: rust-test nostd firmware firmware-arm firmware-arm-table bench-build bench callgrind sizes fuzz cargo-fuzz
 
 # --- Python and umbrella targets ------------------------------------------------------------
 
@@ -99,6 +99,10 @@ firmware:
 # Debian's ARM toolchain and QEMU when missing). Needs the package for arso.to_c.
 firmware-arm: develop
 	bash $(FIRMWARE_DIR)/arm/run.sh $(PY)
+
+# The README's opt-level table for the Cortex-M4F (about 8 minutes; not part of `test`).
+firmware-arm-table: develop
+	bash $(FIRMWARE_DIR)/arm/opt_table.sh $(PY)
 
 # Benches use the `profiling` profile (release + debug info, so perf/callgrind can annotate).
 bench-build:

@@ -457,7 +457,10 @@ impl<T: RealField + Copy, const NX: usize, const NU: usize, const NY: usize> Lin
 /// Whether every entry is finite.
 #[inline]
 pub(crate) fn all_finite<T: RealField + Copy, const R: usize>(v: &SVector<T, R>) -> bool {
-    v.iter().all(|x| x.is_finite())
+    // `x · 0` is 0 for a finite `x` and NaN for ±∞ or NaN, and NaN survives the sum: one
+    // compare for the whole vector, two FP instructions an entry (a per-entry `is_finite`
+    // costs seven on a Cortex-M4F; measured by `make firmware-arm`).
+    v.iter().fold(T::zero(), |sum, &x| sum + x * T::zero()) == T::zero()
 }
 
 /// `m · v` as a sum of scaled columns, in the same order of additions as nalgebra's own

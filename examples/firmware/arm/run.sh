@@ -107,8 +107,9 @@ for nx in $SIZES; do
         elf=$OUT/test-nx$nx-$profile.elf
         link_arm "$elf" "$design" "$lib"
         echo "--- profile $profile"
-        # No path from arso_step to a panic, in the image as linked.
-        "$PYTHON" "$HERE/check_panic.py" "$elf" arso_step
+        # No path from arso_step to a panic, in the image as linked (opt_table.sh reports
+        # other opt-levels' panic paths instead of failing on them).
+        "$PYTHON" "$HERE/check_panic.py" "$elf" arso_step || [ -n "${ARSO_ARM_REPORT_PANICS:-}" ]
         run_qemu "$elf" > "$OUT/arm-nx$nx-$profile.txt"
         sed '/^--- measurements/,$d' "$OUT/arm-nx$nx-$profile.txt" > "$OUT/arm-nx$nx-$profile.compare.txt"
         if ! diff -u "$OUT/host-nx$nx.txt" "$OUT/arm-nx$nx-$profile.compare.txt"; then

@@ -3,7 +3,7 @@
 The observer is the 8-state encoder-output steady-state Kalman filter of the paper's set-up
 (predictor form, so every peer computes exactly the same recursion). Each peer runs it over
 the same samples in this one process; the script checks that they agree, then prints the
-median ns/sample over repeats and the ratios to arso.
+median ns/sample over repeats (wall and CPU time) and the ratios to arso.
 
     .venv/bin/python benches/compare_peers.py [--samples 1000000] [--repeats 3]
 """
@@ -96,21 +96,24 @@ def main() -> None:
         err = np.max(np.abs(got - reference)) / np.max(np.abs(reference))
         assert err < 1e-9, f"{name} disagrees with arso: relative error {err:.2e}"
 
-    medians: dict[str, float] = {}
+    # Wall time is what a user waits for; CPU time (this process, every thread) is what the
+    # work costs and stays meaningful on a shared, loaded machine.
+    medians: dict[str, tuple[float, float]] = {}
     for name, (fn, m) in peers.items():
-        times = []
+        wall, cpu = [], []
         for _ in range(args.repeats):
-            t0 = time.perf_counter()
+            t0, c0 = time.perf_counter(), time.process_time()
             fn(m)
-            times.append((time.perf_counter() - t0) / m * 1e9)
-        medians[name] = statistics.median(times)
+            wall.append((time.perf_counter() - t0) / m * 1e9)
+            cpu.append((time.process_time() - c0) / m * 1e9)
+        medians[name] = (statistics.median(wall), statistics.median(cpu))
 
     print(f"{platform.processor() or platform.machine()}, Python {platform.python_version()}, numpy {np.__version__}, scipy {scipy.__version__}")
     print(f"8-state observer, {n} samples (per-step Python peers: {args.slow_samples}), median of {args.repeats} repeats")
-    base = medians["arso LinearObserver.run (Rust)"]
-    print(f"{'peer':40s} {'ns/sample':>12s} {'x arso':>10s}")
-    for name, ns in medians.items():
-        print(f"{name:40s} {ns:12.1f} {ns / base:10.1f}")
+    base_wall, base_cpu = medians["arso LinearObserver.run (Rust)"]
+    print(f"{'peer':40s} {'wall ns/sample':>15s} {'x arso':>8s} {'CPU ns/sample':>15s} {'x arso':>8s}")
+    for name, (wall_ns, cpu_ns) in medians.items():
+        print(f"{name:40s} {wall_ns:15.1f} {wall_ns / base_wall:8.1f} {cpu_ns:15.1f} {cpu_ns / base_cpu:8.1f}")
 
 
 if __name__ == "__main__":

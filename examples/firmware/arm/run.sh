@@ -101,6 +101,15 @@ for nx in $SIZES; do
         "$FW/c/host_golden.c" "$design/arso_design.c" "$OUT/cargo-host/release/libarso_firmware.a" \
         -o "$OUT/host-nx$nx"
     "$OUT/host-nx$nx" > "$OUT/host-nx$nx.txt"
+    # Generated code for another size is refused at run time by this library.
+    for other in $SIZES; do
+        [ "$other" != "$nx" ] || continue
+        $HOST_CC -std=c11 -O2 -Wall -Wextra -Werror -I"$FW/include" -I"$OUT/designs/nx$other" \
+            -DDESIGN_HEADER='"arso_design.h"' "$FW/c/host_size_check.c" "$OUT/designs/nx$other/arso_design.c" \
+            "$OUT/cargo-host/release/libarso_firmware.a" -o "$OUT/size-check-nx$nx"
+        "$OUT/size-check-nx$nx"
+        break
+    done
 
     for profile in $profiles; do
         lib=$(build_arm "$nx" "$profile")

@@ -118,6 +118,16 @@ def test_hostile_json_design_is_refused(tmp_path: Path, design: arso.ObserverDes
     assert list(tmp_path.iterdir()) == []
 
 
+def test_unstable_design_is_refused_unless_asked(tmp_path: Path, design: arso.ObserverDesign) -> None:
+    unstable = dataclasses.replace(RuntimeConfig.from_design(design), k=np.zeros((design.nstates, 1)),
+                                   phi=1.01 * np.eye(design.nstates))
+    with pytest.raises(ValueError, match=r"unstable: .* spectral radius 1.01 >= 1"):
+        arso.to_c(unstable, tmp_path)
+    assert list(tmp_path.iterdir()) == []
+    _, source = arso.to_c(unstable, tmp_path, require_stable=False)
+    assert "NULL, 0u);" in source.read_text()
+
+
 def test_errors_name_the_argument(tmp_path: Path, design: arso.ObserverDesign) -> None:
     with pytest.raises(ValueError, match="name must be a lower-case C identifier"):
         arso.to_c(design, tmp_path, name="Bad-Name")

@@ -80,6 +80,18 @@ def _bounds(bounds: Sequence[Sequence[float]]) -> tuple[float, float, float, flo
     return values[0], values[1], values[2], values[3]
 
 
+def _spectral_radius(cfg: RuntimeConfig) -> float:
+    """Spectral radius of the error matrix the firmware checks, from the f32 matrices."""
+    with np.errstate(over="ignore"):
+        phi, k, c = (np.asarray(m, dtype=np.float32).astype(np.float64) for m in (cfg.phi, cfg.k, cfg.c))
+    for name, m in (("phi", phi), ("k", k), ("c", c)):
+        if not np.all(np.isfinite(m)):
+            raise ValueError(f"{name} has an entry that is not finite in f32")
+    kc = k @ c
+    error = phi - kc if cfg.form == "predictor" else phi - phi @ kc
+    return float(np.max(np.abs(np.linalg.eigvals(error))))
+
+
 def to_c(design: object, directory: str | os.PathLike[str], *, name: str = "arso_design",
          bounds: Sequence[Sequence[float]] | None = None, require_stable: bool = True) -> tuple[Path, Path]:
     """Write the C header and source that configure the firmware's estimator for a design.
@@ -106,8 +118,9 @@ def to_c(design: object, directory: str | os.PathLike[str], *, name: str = "arso
         ``((position_min, position_max), (current_min, current_max))`` in m and A;
         samples outside are clamped and counted. Default: no bounds.
     require_stable : bool, optional
-        Pass ``ARSO_INIT_REQUIRE_STABLE``, so that ``NAME_init`` refuses a design whose
-        error matrix has spectral radius >= 1 (default True).
+        Refuse here a design whose error matrix (``phi - k c``, or ``phi (I - k c)`` in
+        current form, in f32) has spectral radius >= 1, and pass
+        ``ARSO_INIT_REQUIRE_STABLE`` so that ``NAME_init`` checks it again (default True).
 
     Returns
     -------
@@ -117,7 +130,8 @@ def to_c(design: object, directory: str | os.PathLike[str], *, name: str = "arso
     Raises
     ------
     ValueError
-        If the design is invalid, has no DOB/RFOB, has a non-zero ``x0``, has a value
+        If the design is invalid or unstable (with ``require_stable``), has no DOB/RFOB,
+        has a non-zero ``x0``, has a value
         that is not finite in f32 or a sample time that rounds to zero in f32, if a string
         that reaches the files (``method``, ``state_names``, ``metadata``) holds a control
         character or ``*/``, or if ``name``, ``bounds`` or ``directory`` is invalid.
@@ -151,6 +165,11 @@ def to_c(design: object, directory: str | os.PathLike[str], *, name: str = "arso
     meta = [(_check_text(k, "metadata key"), _check_text(str(v), f"metadata[{k!r}]")) for k, v in
             cfg.metadata.items()]
     limits = None if bounds is None else _bounds(bounds)
+    if require_stable:
+        rho = _spectral_radius(cfg)
+        if not rho < 1.0:
+            raise ValueError(f"design is unstable: the error matrix, in f32, has spectral radius {rho:.6g} >= 1 "
+                             f"(arso_init would refuse it; pass require_stable=False to export it anyway)")
     n, p, upper = cfg.nstates, name, name.upper()
     dob, rfob, ts = cfg.dob, cfg.rfob, cfg.sample_time
     form = "ARSO_FORM_PREDICTOR" if cfg.form == "predictor" else "ARSO_FORM_CURRENT"

@@ -349,3 +349,22 @@ def test_estimator_construction_errors_name_the_cause(dob: dict[str, Any], n: in
                       lambda: arso.ActionReactionEstimator(d_obs, r_obs, lo))
     raises_naming(TypeError, r"dob must be an arso.DisturbanceObserver", lambda: arso.ActionReactionEstimator(r_obs, d_obs, lo))  # type: ignore[arg-type]
     raises_naming(TypeError, r"observer must be an arso.LinearObserver", lambda: arso.ActionReactionEstimator(d_obs, r_obs, None))  # type: ignore[arg-type]
+
+
+@pytest.mark.parametrize("dtype", ["float64", "float32"])
+def test_estimator_refuses_a_dob_rfob_sample_time_mismatch(dtype: str) -> None:
+    lo = arso.LinearObserver(0.5 * np.eye(2), np.zeros((2, 3)), np.zeros((2, 3)), np.ones((1, 2)),
+                             np.zeros((1, 3)), np.zeros((2, 1)), dtype=dtype)
+    rfob = arso.ReactionForceObserver(628.0, 1e-3, dtype=dtype)
+    arso.ActionReactionEstimator(arso.DisturbanceObserver(0.059, 6.43, 628.0, 1e-3, dtype=dtype), rfob, lo)
+    # float32 reports the values it holds (0.01 as 0.009999999776...).
+    raises_naming(ValueError, r"DOB sample time \(0\.0(1|0999999\d*) s\) differs from the RFOB sample time "
+                  r"\(0\.001(00000\d*)? s\)",
+                  lambda: arso.ActionReactionEstimator(
+                      arso.DisturbanceObserver(0.059, 6.43, 628.0, 1e-2, dtype=dtype), rfob, lo))
+
+
+@pytest.mark.parametrize(("bandwidth", "sample_time"), [(1e-300, 1e-3), (628.0, 1e-300)])
+def test_dob_refuses_gains_that_underflow_to_zero(bandwidth: float, sample_time: float) -> None:
+    raises_naming(ValueError, r"derived DOB gain underflows to zero",
+                  lambda: arso.DisturbanceObserver(0.059, 6.43, bandwidth, sample_time))

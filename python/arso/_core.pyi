@@ -1,4 +1,12 @@
-"""Type stubs of the compiled runtime (Rust, via PyO3). See docs/runtime.md for the equations."""
+"""Type stubs of the compiled runtime (Rust, via PyO3). See docs/runtime.md for the equations.
+
+Array arguments take anything numpy can turn into real numbers. ``run`` reads aligned,
+C-contiguous inputs in the runtime's dtype (and float64 inputs of a float32 runtime) in
+place, converts anything else once, and writes into an output allocated by numpy
+(``MemoryError`` if it does not fit). A numpy masked array is refused with ``TypeError``,
+because its mask would be lost: ``arr.filled(np.nan)`` turns the masked samples into
+samples the runtime rejects (status ``RejectedInput``, previous output held).
+"""
 
 from typing import Literal, NamedTuple, Self, TypedDict, final
 

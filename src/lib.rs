@@ -80,6 +80,7 @@ pub mod dob;
 pub mod error;
 pub mod estimator;
 pub mod fault;
+pub mod feedback;
 pub mod observer;
 pub mod rfob;
 
@@ -90,6 +91,7 @@ pub use dob::{Dob, DobOrder, DobOutput, DobParams, DobState};
 pub use error::Error;
 pub use estimator::{ActionReactionEstimator, ArsoObserver, EstimatorGains, EstimatorState};
 pub use fault::{Bounds, RecoveryPolicy, Status};
+pub use feedback::{ControlledEstimator, StateFeedback};
 pub use observer::{Form, LinearObserver, ObserverMatrices, ObserverState};
 pub use rfob::{Rfob, RfobParams, RfobState};
 

@@ -159,3 +159,49 @@ fn f32_estimator_8_states_does_not_allocate() {
 fn f64_estimator_8_states_does_not_allocate() {
     run::<f64>();
 }
+
+/// The estimator and the state feedback as one step (`ControlledEstimator`): building the
+/// law and 100 000 controlled steps (saturated, and holding on NaN readings) allocate nothing.
+fn run_controlled<T: RealField + Copy>() {
+    use arso::nalgebra::{SVector, Vector2};
+    use arso::{ControlledEstimator, StateFeedback};
+    let m = matrices::<T>();
+    let inputs = common::drive_sequence::<T>();
+    let (dob, rfob) = common::blocks::<T>();
+    let c = |v: f64| -> T { arso::nalgebra::convert(v) };
+    let (mut axis, construction) = count_allocations(|| {
+        let observer = ArsoObserver::<T, 8>::new(&m, Form::Current).expect("finite design");
+        let estimator = ActionReactionEstimator::new(arso::EstimatorGains::new(dob, rfob, observer).expect("same sample time"));
+        let law = StateFeedback::new(Vector2::zeros(), SVector::<T, 8>::from_fn(|r, _| c(10.0 / (1.0 + r as f64))), c(10.0))
+            .and_then(|law| law.with_delay_gain(c(0.1)))
+            .and_then(|law| law.with_current_limit(c(0.5)))
+            .expect("finite gains");
+        ControlledEstimator::new(estimator, law)
+    });
+    assert_eq!(construction, 0, "construction allocated {construction} times");
+    let mask = common::SEQUENCE_LEN - 1;
+    let nan = c(f64::NAN);
+    let (saturated, steps) = count_allocations(|| {
+        let mut saturated = 0usize;
+        for k in 0..STEPS {
+            let x_a = if k % 1000 == 999 { nan } else { inputs[k & mask].0 };
+            let i = black_box(axis.step(black_box(x_a), black_box(c(if k % 2000 < 1000 { 0.0 } else { 0.01 }))));
+            assert!(i.is_finite());
+            saturated += usize::from(i.abs() >= c(0.5));
+        }
+        saturated
+    });
+    assert_eq!(steps, 0, "{STEPS} controlled steps allocated {steps} times");
+    assert!(saturated > 0, "the saturation path was exercised");
+    assert_eq!(axis.estimator().state().rejected() as usize, STEPS / 1000);
+}
+
+#[test]
+fn f32_controlled_estimator_does_not_allocate() {
+    run_controlled::<f32>();
+}
+
+#[test]
+fn f64_controlled_estimator_does_not_allocate() {
+    run_controlled::<f64>();
+}

@@ -17,13 +17,18 @@ fn cases() -> Vec<Value> {
     golden["cases"].as_array().expect("cases").clone()
 }
 
-fn check_case<T: RealField + Copy + From<f32> + Into<f64>, const NX: usize>(case: &Value, cast: fn(f64) -> T, tolerance: f64) {
+fn check_case<T: RealField + Copy + From<f32> + Into<f64>, const NX: usize>(
+    case: &Value,
+    cast: fn(f64) -> T,
+    tolerance: f64,
+) {
     let name = case["name"].as_str().unwrap();
     let (p, law) = (&case["estimator"], &case["law"]);
     let dob = Dob::new(&dob_params(&p["dob"], cast)).unwrap();
     let rfob = Rfob::new(&rfob_params(&p["rfob"], cast)).unwrap();
     let (obs, state) = observer::<T, NX, 3>(&p["observer"], cast);
-    let est = ActionReactionEstimator::with_initial(EstimatorGains::new(dob, rfob, obs).unwrap(), state.initial()).unwrap();
+    let est =
+        ActionReactionEstimator::with_initial(EstimatorGains::new(dob, rfob, obs).unwrap(), state.initial()).unwrap();
     let ka = list(&law["actuator_gain"]);
     let k = list(&law["gain"]);
     let feedback = StateFeedback::new(
@@ -47,7 +52,10 @@ fn check_case<T: RealField + Copy + From<f32> + Into<f64>, const NX: usize>(case
         let want = list(&case["outputs"][signal]);
         let peak = want.iter().fold(0.0f64, |m, v| m.max(v.abs())).max(1e-300);
         let worst = got.iter().zip(&want).map(|(g, w)| (g - w).abs()).fold(0.0, f64::max);
-        assert!(worst <= tolerance * peak, "{name}/{signal}: worst error {worst:e} > {tolerance:e} x peak {peak:e}");
+        assert!(
+            worst <= tolerance * peak,
+            "{name}/{signal}: worst error {worst:e} > {tolerance:e} x peak {peak:e}"
+        );
     }
 }
 

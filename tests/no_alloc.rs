@@ -171,11 +171,16 @@ fn run_controlled<T: RealField + Copy>() {
     let c = |v: f64| -> T { arso::nalgebra::convert(v) };
     let (mut axis, construction) = count_allocations(|| {
         let observer = ArsoObserver::<T, 8>::new(&m, Form::Current).expect("finite design");
-        let estimator = ActionReactionEstimator::new(arso::EstimatorGains::new(dob, rfob, observer).expect("same sample time"));
-        let law = StateFeedback::new(Vector2::zeros(), SVector::<T, 8>::from_fn(|r, _| c(10.0 / (1.0 + r as f64))), c(10.0))
-            .and_then(|law| law.with_delay_gain(c(0.1)))
-            .and_then(|law| law.with_current_limit(c(0.5)))
-            .expect("finite gains");
+        let estimator =
+            ActionReactionEstimator::new(arso::EstimatorGains::new(dob, rfob, observer).expect("same sample time"));
+        let law = StateFeedback::new(
+            Vector2::zeros(),
+            SVector::<T, 8>::from_fn(|r, _| c(10.0 / (1.0 + r as f64))),
+            c(10.0),
+        )
+        .and_then(|law| law.with_delay_gain(c(0.1)))
+        .and_then(|law| law.with_current_limit(c(0.5)))
+        .expect("finite gains");
         ControlledEstimator::new(estimator, law)
     });
     assert_eq!(construction, 0, "construction allocated {construction} times");

@@ -206,7 +206,7 @@ impl<T: RealField + Copy> DobState<T> {
         self.primed = false;
     }
 
-    fn reject(&mut self, status: Status) -> DobOutput<T> {
+    pub(crate) fn reject(&mut self, status: Status) -> DobOutput<T> {
         self.status = status;
         self.rejected = self.rejected.saturating_add(1);
         self.output

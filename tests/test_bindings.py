@@ -444,6 +444,35 @@ def test_bare_dob_and_observer_reject_and_hold_bad_samples_with_status_and_count
     assert np.all(np.isfinite(x)) and obs.rejected == 2 and obs.status == codes["RejectedInput"]
 
 
+def test_bare_dob_rejected_sample_never_happened() -> None:
+    """A rejected (x_a, i_a) pair leaves the held current alone, as in the estimator.
+
+    Dropping the bad sample from the record must give bit for bit the same outputs for the
+    remaining samples; a NaN current must not be integrated at the next sample either.
+    """
+    codes = arso.status_codes()
+    rng = np.random.default_rng(3)
+    x = np.cumsum(rng.normal(0.0, 1e-6, 40))
+    i = rng.normal(0.0, 0.2, 40)
+    bad_x, bad_i = x.copy(), i.copy()
+    bad_x[10] = np.nan          # encoder fault: the current of that sample must not be kept
+    bad_i[20] = np.inf          # current fault: must not reach the next sample's prior
+    keep = np.ones(40, dtype=bool)
+    keep[[10, 20]] = False
+    for dtype in ("float64", "float32"):
+        faulty = arso.DisturbanceObserver(0.059, 6.43, 628.0, 1e-3, dtype=dtype)
+        clean = arso.DisturbanceObserver(0.059, 6.43, 628.0, 1e-3, dtype=dtype)
+        v_bad, d_bad = faulty.run(bad_x, bad_i)
+        v_ok, d_ok = clean.run(x[keep], i[keep])
+        assert faulty.rejected == 2 and faulty.status == codes["Accepted"]
+        np.testing.assert_array_equal(v_bad[keep], v_ok)
+        np.testing.assert_array_equal(d_bad[keep], d_ok)
+        step = arso.DisturbanceObserver(0.059, 6.43, 628.0, 1e-3, dtype=dtype)
+        assert step.step(0.0, 0.1) == (0.0, 0.0)
+        step.step(1e-6, np.nan)
+        assert (step.status, step.rejected) == (codes["RejectedInput"], 1)
+
+
 def test_recovery_policy_reprimes_after_consecutive_state_rejections() -> None:
     """Finite but absurd encoder samples overflow the state; the default policy re-primes
     after 10 in a row, None never does, and a count below 1 is refused by name."""

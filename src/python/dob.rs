@@ -4,7 +4,7 @@ use super::convert::{
     arg_bandwidth, arg_force_constant, arg_i_a, arg_mass, arg_order, arg_sample_time, arg_x_a, cast, empty, inputs,
     run_chunked, signal, to_py_err, with_inputs, Array, Precision, Scalar,
 };
-use crate::{Dob, DobOrder, DobParams, DobState};
+use crate::{Dob, DobOrder, DobParams, DobState, Status};
 use numpy::PyArrayMethods;
 use pyo3::prelude::*;
 
@@ -60,8 +60,16 @@ impl<T: Scalar> DobRunner<T> {
 
     #[inline]
     fn advance(&mut self, x: T, i: T) -> (T, T) {
-        let out = self.dob.step(&mut self.state, x, self.previous_current);
-        self.previous_current = i;
+        // The sample is (x_a[k], i_a[k]); a rejected one never happened, so the current of
+        // the last accepted sample stays the one the next step integrates (runtime contract).
+        let out = if i.is_finite() {
+            self.dob.step(&mut self.state, x, self.previous_current)
+        } else {
+            self.state.reject(Status::RejectedInput)
+        };
+        if self.state.status().is_accepted() {
+            self.previous_current = i;
+        }
         (out.velocity, out.disturbance)
     }
 }

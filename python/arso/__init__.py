@@ -80,6 +80,8 @@ from arso.simulate import (
     Scenario,
     Record,
     perturb,
+    Sample,
+    Controller,
     simulate_plant,
     Metrics,
     metrics,
@@ -137,6 +139,7 @@ from arso.robustness import (
 from arso.plot_robustness import plot_eigenvalue_cloud, plot_histogram as plot_robustness_histogram
 from arso.export import RuntimeConfig, from_json, to_json, to_rust
 from arso.frequency import estimator_system, frequency_response, plot_estimator_bode
+from arso.feedback_design import StateFeedbackDesign, lqr_design, ClosedLoop, closed_loop, EstimateFeedback
 from arso.export_c import to_c
 from arso.plotting import (
     plot_estimates,
@@ -202,6 +205,8 @@ __all__ = [
     "Scenario",
     "Record",
     "perturb",
+    "Sample",
+    "Controller",
     "simulate_plant",
     "Metrics",
     "metrics",
@@ -209,6 +214,11 @@ __all__ = [
     "Estimator",
     "SimulationResult",
     "simulate",
+    "StateFeedbackDesign",
+    "lqr_design",
+    "ClosedLoop",
+    "closed_loop",
+    "EstimateFeedback",
     "PAPER_SLOWEST_POLES",
     "SCENARIOS",
     "modal_poles",

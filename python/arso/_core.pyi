@@ -20,6 +20,7 @@ __all__ = [
     "LinearObserver",
     "ReactionForceObserver",
     "Signals",
+    "StateFeedback",
     "status_codes",
 ]
 
@@ -187,6 +188,30 @@ class ActionReactionEstimator:
     def nx(self) -> int: ...
     @property
     def dtype(self) -> str: ...
+
+@final
+class StateFeedback:
+    """i = −(k_a·[x_a, v_a] + K x̂) − k_p·pending + N·reference, clipped to ±current_limit; 1..16 states."""
+
+    def __new__(
+        cls,
+        actuator_gain: _ArrayLike,
+        gain: _ArrayLike,
+        reference_gain: float,
+        delay_gain: float = 0.0,
+        current_limit: float | None = None,
+        dtype: _Dtype = "float64",
+    ) -> Self:
+        """Raises ValueError naming the argument on a bad shape or a non-finite gain, and on a
+        current_limit that is not a positive current (A)."""
+    def command(self, x_a: float, v_a: float, x_hat: _ArrayLike, pending: float = 0.0, reference: float = 0.0) -> float:
+        """The command in A; the pending command when the result would not be finite."""
+    @property
+    def nstates(self) -> int: ...
+    @property
+    def dtype(self) -> str: ...
+    @property
+    def current_limit(self) -> float | None: ...
 
 def status_codes() -> dict[str, int]:
     """Names of the status codes in run(...)['status']."""

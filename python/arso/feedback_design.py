@@ -18,7 +18,7 @@ from __future__ import annotations
 
 import math
 from dataclasses import dataclass
-from typing import Any
+from typing import Any, Literal
 
 import numpy as np
 import scipy.linalg
@@ -98,6 +98,41 @@ class StateFeedbackDesign:
         if self.current_limit is not None:
             u = min(max(u, -self.current_limit), self.current_limit)
         return u
+
+
+    def build(self, view: str = "plant", dtype: Literal["float64", "float32"] = "float64") -> Any:
+        """The runtime law (``arso._core.StateFeedback``) for an observer of the given view.
+
+        Parameters
+        ----------
+        view : {"plant", "full"}, optional
+            ``"plant"``: the observer estimates the chain, ``x_a`` comes from the encoder
+            and ``v_a`` from the DOB (gains split accordingly); ``"full"``: the observer
+            estimates the full state.
+        dtype : {"float64", "float32"}, optional
+            The runtime's scalar type.
+
+        Returns
+        -------
+        arso._core.StateFeedback
+
+        Examples
+        --------
+        >>> import arso
+        >>> chain = arso.MassSpringChain(0.059, 6.43, [0.019] * 3, [300.0] * 3, [0.1] * 3)
+        >>> law = lqr_design(chain, 1e-3, delay=True, current_limit=2.0).build()
+        >>> law.nstates, law.current_limit
+        (6, 2.0)
+        """
+        from arso._core import StateFeedback
+
+        if view == "plant":
+            actuator, gain = self.K[:2], self.K[2:]
+        elif view == "full":
+            actuator, gain = np.zeros(2), self.K
+        else:
+            raise ValueError(f"view must be 'plant' or 'full', got {view!r}")
+        return StateFeedback(actuator, gain, self.N, self.k_delay, self.current_limit, dtype)
 
 
 def _weights(chain: MassSpringChain, Q: ArrayLike | None, R: float | None) -> tuple[FloatArray, float]:
@@ -432,7 +467,17 @@ class EstimateFeedback:
         return x_hat
 
     def step(self, sample: Sample) -> float:
-        """The command for this sample, A (see :class:`arso.simulate.Controller`)."""
+        """The command for this sample, A (see :class:`arso.simulate.Controller`).
+
+        Parameters
+        ----------
+        sample : Sample
+            What the firmware sees at this sample (the true state only with ``source="true"``).
+
+        Returns
+        -------
+        float
+        """
         fb = self.feedback
         if fb.delay:
             applied = self._pending

@@ -7,6 +7,7 @@
 mod convert;
 mod dob;
 mod estimator;
+mod feedback;
 mod observer;
 mod rfob;
 
@@ -55,6 +56,7 @@ fn _core(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add_class::<rfob::ReactionForceObserver>()?;
     m.add_class::<observer::PyLinearObserver>()?;
     m.add_class::<estimator::PyActionReactionEstimator>()?;
+    m.add_class::<feedback::PyStateFeedback>()?;
     estimator::add_signals_type(m)?;
     m.add_function(wrap_pyfunction!(status_codes, m)?)?;
     m.add("MAX_STATES", MAX_STATES)?;

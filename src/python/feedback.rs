@@ -1,0 +1,164 @@
+//! `StateFeedback`: the runtime's state-feedback law, 1 to 16 observer states.
+
+use super::convert::{matrix, number, real_array, shape_str, to_py_err, Precision, Scalar};
+use super::{by_size, MAX_STATES};
+use crate::StateFeedback;
+use nalgebra::{SVector, Vector2};
+use pyo3::exceptions::PyValueError;
+use pyo3::prelude::*;
+
+/// Object-safe face of `StateFeedback<T, NX>` for any T and NX (f64 in and out).
+trait FeedbackRuntime: Send + Sync {
+    fn command(&self, x_a: f64, v_a: f64, x_hat: &[f64], pending: f64, reference: f64) -> f64;
+}
+
+struct SizedFeedback<T: Scalar, const NX: usize> {
+    law: StateFeedback<T, NX>,
+}
+
+impl<T: Scalar, const NX: usize> FeedbackRuntime for SizedFeedback<T, NX> {
+    fn command(&self, x_a: f64, v_a: f64, x_hat: &[f64], pending: f64, reference: f64) -> f64 {
+        let x_hat = SVector::<T, NX>::from_fn(|r, _| T::of_f64(x_hat[r]));
+        self.law
+            .command(
+                T::of_f64(x_a),
+                T::of_f64(v_a),
+                &x_hat,
+                T::of_f64(pending),
+                T::of_f64(reference),
+            )
+            .to_f64()
+    }
+}
+
+fn arg_delay_gain(obj: &Bound<'_, PyAny>) -> PyResult<f64> {
+    number(obj, "delay_gain")
+}
+fn arg_pending(obj: &Bound<'_, PyAny>) -> PyResult<f64> {
+    number(obj, "pending")
+}
+fn arg_reference(obj: &Bound<'_, PyAny>) -> PyResult<f64> {
+    number(obj, "reference")
+}
+
+/// The gains as given from Python, in f64.
+#[derive(Clone)]
+struct Gains {
+    actuator_gain: [f64; 2],
+    gain: Vec<f64>,
+    reference_gain: f64,
+    delay_gain: f64,
+    current_limit: Option<f64>,
+}
+
+fn sized_feedback<T: Scalar, const NX: usize>(g: &Gains) -> Result<Box<dyn FeedbackRuntime>, crate::Error> {
+    let law = StateFeedback::new(
+        Vector2::new(T::of_f64(g.actuator_gain[0]), T::of_f64(g.actuator_gain[1])),
+        SVector::<T, NX>::from_fn(|r, _| T::of_f64(g.gain[r])),
+        T::of_f64(g.reference_gain),
+    )?
+    .with_delay_gain(T::of_f64(g.delay_gain))?;
+    let law = match g.current_limit {
+        Some(limit) => law.with_current_limit(T::of_f64(limit))?,
+        None => law,
+    };
+    Ok(Box::new(SizedFeedback { law }))
+}
+
+#[pyclass(name = "StateFeedback", module = "arso._core")]
+pub struct PyStateFeedback {
+    gains: Gains,
+    precision: Precision,
+    runtime: Box<dyn FeedbackRuntime>,
+}
+
+#[pymethods]
+impl PyStateFeedback {
+    #[new]
+    #[pyo3(signature = (actuator_gain, gain, reference_gain, delay_gain = 0.0, current_limit = None, dtype = "float64"))]
+    fn new(
+        actuator_gain: &Bound<'_, PyAny>,
+        gain: &Bound<'_, PyAny>,
+        reference_gain: &Bound<'_, PyAny>,
+        #[pyo3(from_py_with = arg_delay_gain)] delay_gain: f64,
+        current_limit: Option<&Bound<'_, PyAny>>,
+        dtype: &str,
+    ) -> PyResult<Self> {
+        let precision = Precision::parse(dtype)?;
+        let nx = match real_array(gain, "gain")?.shape() {
+            [n] if *n > 0 && *n <= MAX_STATES => *n,
+            shape => {
+                return Err(PyValueError::new_err(format!(
+                    "gain must be a 1-D array of 1 to {MAX_STATES} gains on the observer's states, got shape {}",
+                    shape_str(shape)
+                )))
+            }
+        };
+        let actuator = matrix(actuator_gain, "actuator_gain", 2, 1)?;
+        let gains = Gains {
+            actuator_gain: [actuator[0], actuator[1]],
+            gain: matrix(gain, "gain", nx, 1)?,
+            reference_gain: number(reference_gain, "reference_gain")?,
+            delay_gain,
+            current_limit: current_limit.map(|c| number(c, "current_limit")).transpose()?,
+        };
+        // Validated in f64 first so the message does not depend on the precision.
+        by_size!(nx, sized_feedback::<f64>, &gains).map_err(to_py_err)?;
+        let runtime = match precision {
+            Precision::F64 => by_size!(nx, sized_feedback::<f64>, &gains),
+            Precision::F32 => by_size!(nx, sized_feedback::<f32>, &gains),
+        }
+        .map_err(to_py_err)?;
+        Ok(Self {
+            gains,
+            precision,
+            runtime,
+        })
+    }
+
+    /// The command −(k_a·[x_a, v_a] + K x̂) − k_p pending + N reference, clipped; the pending
+    /// command when the result is not finite.
+    #[pyo3(signature = (x_a, v_a, x_hat, pending = 0.0, reference = 0.0))]
+    fn command(
+        &self,
+        x_a: &Bound<'_, PyAny>,
+        v_a: &Bound<'_, PyAny>,
+        x_hat: &Bound<'_, PyAny>,
+        #[pyo3(from_py_with = arg_pending)] pending: f64,
+        #[pyo3(from_py_with = arg_reference)] reference: f64,
+    ) -> PyResult<f64> {
+        let x_hat = matrix(x_hat, "x_hat", self.gains.gain.len(), 1)?;
+        Ok(self
+            .runtime
+            .command(number(x_a, "x_a")?, number(v_a, "v_a")?, &x_hat, pending, reference))
+    }
+
+    /// Number of observer states the gain multiplies.
+    #[getter]
+    fn nstates(&self) -> usize {
+        self.gains.gain.len()
+    }
+
+    /// The runtime's scalar type, 'float64' or 'float32'.
+    #[getter]
+    fn dtype(&self) -> &'static str {
+        self.precision.name()
+    }
+
+    /// The current limit in A, or None.
+    #[getter]
+    fn current_limit(&self) -> Option<f64> {
+        self.gains.current_limit
+    }
+
+    fn __repr__(&self) -> String {
+        format!(
+            "StateFeedback(nstates={}, reference_gain={}, delay_gain={}, current_limit={:?}, dtype='{}')",
+            self.gains.gain.len(),
+            self.gains.reference_gain,
+            self.gains.delay_gain,
+            self.gains.current_limit,
+            self.precision.name()
+        )
+    }
+}

@@ -457,10 +457,16 @@ impl<T: RealField + Copy, const NX: usize, const NU: usize, const NY: usize> Lin
 /// Whether every entry is finite.
 #[inline]
 pub(crate) fn all_finite<T: RealField + Copy, const R: usize>(v: &SVector<T, R>) -> bool {
-    // `x · 0` is 0 for a finite `x` and NaN for ±∞ or NaN, and NaN survives the sum: one
-    // compare for the whole vector, two FP instructions an entry (a per-entry `is_finite`
-    // costs seven on a Cortex-M4F; measured by `make firmware-arm`).
-    v.iter().fold(T::zero(), |sum, &x| sum + x * T::zero()) == T::zero()
+    if cfg!(target_arch = "arm") {
+        // `x · 0` is 0 for a finite `x` and NaN for ±∞ or NaN, and NaN survives the sum: one
+        // compare for the whole vector, two FP instructions an entry, where a per-entry
+        // `is_finite` costs seven on a Cortex-M4F (841 → 727 instructions a step, `make
+        // firmware-arm`). Not elsewhere: on x86-64 the per-entry test vectorises and the
+        // sum's chain of dependent additions costs more (callgrind: 361 → 381 a step).
+        v.iter().fold(T::zero(), |sum, &x| sum + x * T::zero()) == T::zero()
+    } else {
+        v.iter().all(|x| x.is_finite())
+    }
 }
 
 /// `m · v` as a sum of scaled columns, in the same order of additions as nalgebra's own

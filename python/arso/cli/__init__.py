@@ -1,6 +1,6 @@
 """The ``arso`` command, one module per sub-command.
 
-Simulation: ``paper``, ``compare``, ``robustness``. Commissioning a rig: ``excite``,
+Simulation: ``paper``, ``compare``, ``robustness``, ``control``. Commissioning a rig: ``excite``,
 ``identify``, ``design``, ``estimate``, ``validate``.
 
 Every command has ``--quiet`` and ``--progress`` (a bar is drawn on a terminal, or with
@@ -17,7 +17,7 @@ import sys
 from collections.abc import Sequence
 from types import ModuleType
 
-from arso.cli import compare, design, estimate, excite, identify, paper, robustness, validate
+from arso.cli import compare, control, design, estimate, excite, identify, paper, robustness, validate
 from arso.cli._common import Misuse, Parser
 
 __all__ = ["main", "COMMANDS"]
@@ -25,7 +25,7 @@ __all__ = ["main", "COMMANDS"]
 #: The sub-commands, in help order.
 COMMANDS: dict[str, ModuleType] = {
     "paper": paper, "compare": compare, "robustness": robustness, "excite": excite, "identify": identify,
-    "design": design, "estimate": estimate, "validate": validate,
+    "design": design, "estimate": estimate, "validate": validate, "control": control,
 }
 
 

@@ -1,0 +1,71 @@
+"""``arso control``: a point-to-point move of the last mass under PD, PD + input shaping and
+state feedback on the ARSO estimate, the encoder Kalman estimate and the true state."""
+
+from __future__ import annotations
+
+import argparse
+import pathlib
+
+from arso.cli._common import add_output_options, check_out_dir, existing_file, positive_float, positive_int, say
+
+__all__ = ["register", "run"]
+
+
+def register(sub: argparse._SubParsersAction) -> None:
+    """Add the command to the ``arso`` parser."""
+    p = sub.add_parser("control", help="vibration control: a move of the last mass under PD, input shaping and state "
+                                       "feedback on the estimate")
+    p.add_argument("--setup", type=existing_file, metavar="SETUP",
+                   help="set-up file (TOML): its chain and sample time instead of the paper's")
+    p.add_argument("--move", type=positive_float, default=0.002, help="move of the last mass, m (default 0.002)")
+    p.add_argument("--move-time", type=positive_float, default=0.15, help="duration of the reference move, s (default 0.15)")
+    p.add_argument("--duration", type=positive_float, default=1.5, help="simulated time, s (default 1.5)")
+    p.add_argument("--seed", type=int, default=0, help="seed of the mismatch draw and the noise (default 0)")
+    p.add_argument("--mismatch-set", type=positive_int, default=20,
+                   help="±10%% plants for the robust-stability check (default 20)")
+    p.add_argument("--out", type=pathlib.Path, default=pathlib.Path("out/control"), help="where the figures go (default out/control)")
+    add_output_options(p)
+
+
+def check(args: argparse.Namespace) -> None:
+    """Refuse bad options before any work."""
+    check_out_dir(args.out)
+
+
+def run(args: argparse.Namespace) -> int:
+    """Run the command."""
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    from arso.compare import estimators
+    from arso.paper import BEST_ARSO, paper_chain
+    from arso.vibration import format_table, plot_moves, vibration_study
+
+    if args.setup is not None:
+        from arso.setup_file import Setup
+
+        setup = Setup.load(args.setup)
+        chain, ts = setup.chain, setup.sample_time
+        best = estimators(chain, ts, noise=setup.noise, dob=setup.dob, rfob=setup.rfob, include=[BEST_ARSO])[0]
+    else:
+        chain, ts = paper_chain(), 1e-3
+        best = estimators(chain, include=[BEST_ARSO])[0]
+    design = getattr(best, "design")
+    say(args, f"moving the last mass {1e3 * args.move:g} mm in {args.move_time:g} s; state feedback on {BEST_ARSO} ...")
+    study = vibration_study(chain, design, move=args.move, move_time=args.move_time, duration=args.duration,
+                            sample_time=ts, seed=args.seed, mismatch_set=args.mismatch_set)
+    print(format_table(study["table"]))
+    shaper = study["shaper"]
+    print(f"ZVD shaper on the PD loop's longest-ringing mode: {shaper['frequency_hz']:.3g} Hz, damping {shaper['damping']:.3g}")
+    for controller, r in study["robust"].items():
+        print(f"{controller}: true closed loop stable on {100 * r['stable_fraction']:.0f}% of {args.mismatch_set} "
+              f"±10% plants, worst spectral radius {r['worst_spectral_radius']:.6f}")
+    args.out.mkdir(parents=True, exist_ok=True)
+    for scenario in ("nominal", "mismatch", "friction", "noise"):
+        fig = plot_moves(study, scenario)
+        fig.savefig(args.out / f"move_{scenario}.png", dpi=110)
+        plt.close(fig)
+    say(args, f"wrote move_{{nominal,mismatch,friction,noise}}.png to {args.out}")
+    return 0

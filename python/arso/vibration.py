@@ -1,0 +1,285 @@
+"""Point-to-point moves of the last mass: does feeding back the estimate stop the ringing?
+
+Five controllers move the last mass of a chain by ``move`` metres along the same smooth
+reference: (a) the actuator's PD loop alone, (b) the PD loop with a ZVD input shaper on the
+mode of that loop that rings longest, (c) LQR state feedback on the ARSO estimate, (d) the same law on
+an encoder Kalman estimate, (e) the same law on the true state (the bound). Each runs in
+the exact sampled-data simulator (:func:`arso.simulate.simulate_plant`) under the
+scenarios nominal, mismatch, friction and noise.
+"""
+
+from __future__ import annotations
+
+import math
+from collections.abc import Sequence
+from dataclasses import dataclass
+from typing import Any
+
+import numpy as np
+from numpy.typing import NDArray
+
+from arso.feedback_design import EstimateFeedback, StateFeedbackDesign, closed_loop, lqr_design
+from arso.kalman_design import kalman_encoder
+from arso.models import MassSpringChain
+from arso.simulate import PositionLoop, Record, Reference, Scenario, perturb, simulate_plant
+
+__all__ = ["CONTROLLERS", "MoveMetrics", "move_reference", "zvd_shaper", "move_metrics", "vibration_study",
+           "format_table", "plot_moves"]
+
+FloatArray = NDArray[np.float64]
+
+#: The controllers compared, in table order.
+CONTROLLERS = ("PD", "PD + ZVD", "SF on ARSO", "SF on Kalman", "SF on true state")
+
+
+def move_reference(move: float, duration: float) -> Reference:
+    """A smooth move from 0 to ``move`` m over ``duration`` s (raised cosine), then rest.
+
+    Parameters
+    ----------
+    move : float
+        Move length, m.
+    duration : float
+        Move time, s (positive).
+
+    Returns
+    -------
+    Reference
+
+    Examples
+    --------
+    >>> r = move_reference(0.002, 0.1)
+    >>> round(float(r.position(np.array([0.05]))[0]), 12), float(r.position(np.array([1.0]))[0])
+    (0.001, 0.002)
+    """
+    if not (math.isfinite(duration) and duration > 0):
+        raise ValueError(f"duration must be a positive move time in s, got {duration}")
+    if not math.isfinite(move):
+        raise ValueError(f"move must be a finite length in m, got {move}")
+
+    def position(t: FloatArray) -> FloatArray:
+        phase = np.clip(np.asarray(t, dtype=float) / duration, 0.0, 1.0)
+        return move * (0.5 - 0.5 * np.cos(np.pi * phase))
+
+    def velocity(t: FloatArray) -> FloatArray:
+        t = np.asarray(t, dtype=float)
+        inside = (t >= 0) & (t <= duration)
+        return np.where(inside, move * 0.5 * np.pi / duration * np.sin(np.pi * np.clip(t / duration, 0.0, 1.0)), 0.0)
+
+    return Reference(f"move ({1e3 * move:g} mm in {duration:g} s)", position, velocity)
+
+
+def zvd_shaper(reference: Reference, frequency: float, damping: float) -> Reference:
+    """A reference passed through a zero-vibration-derivative shaper for one mode.
+
+    Three impulses ``[1, 2K, K²] / (1 + K)²`` at ``0, T/2, T`` with ``K = exp(−ζπ/√(1 − ζ²))``
+    and ``T`` the mode's damped period.
+
+    Parameters
+    ----------
+    reference : Reference
+        The unshaped motion.
+    frequency : float
+        Undamped natural frequency of the mode, rad/s.
+    damping : float
+        Its damping ratio, in [0, 1).
+
+    Returns
+    -------
+    Reference
+    """
+    if not (math.isfinite(frequency) and frequency > 0):
+        raise ValueError(f"frequency must be a positive natural frequency in rad/s, got {frequency}")
+    if not (0 <= damping < 1):
+        raise ValueError(f"damping must be a damping ratio in [0, 1), got {damping}")
+    k = math.exp(-damping * math.pi / math.sqrt(1 - damping**2))
+    period = 2 * math.pi / (frequency * math.sqrt(1 - damping**2))
+    amplitudes = np.array([1.0, 2 * k, k * k]) / (1 + k) ** 2
+    delays = np.array([0.0, period / 2, period])
+
+    def shaped(signal: Any) -> Any:
+        return lambda t: sum(a * signal(np.asarray(t, dtype=float) - d) for a, d in zip(amplitudes, delays))
+
+    return Reference(f"{reference.name}, ZVD at {frequency / (2 * np.pi):.3g} Hz", shaped(reference.position),
+                     shaped(reference.velocity))
+
+
+def _first_mode_of_pd(chain: MassSpringChain, loop: PositionLoop) -> tuple[float, float]:
+    """Frequency (rad/s) and damping of the oscillatory mode that rings longest (slowest decay) under the PD loop."""
+    model = chain.full_model(outputs=("x_a",))
+    gain = np.zeros(model.A.shape[0])
+    gain[0], gain[1] = loop.kp, loop.kd
+    poles = np.linalg.eigvals(model.A - np.outer(model.B[:, 0], gain))
+    oscillatory = poles[poles.imag > 1e-6]
+    pole = oscillatory[np.argmin(-oscillatory.real)]
+    return float(abs(pole)), float(-pole.real / abs(pole))
+
+
+@dataclass(frozen=True)
+class MoveMetrics:
+    """How one controller moved the last mass in one scenario.
+
+    Parameters
+    ----------
+    settling_time : float
+        Time from the start of the move after which the last mass stays within ±1 % of the
+        move around its target, s (``inf`` if it never does).
+    residual_vibration : float
+        Largest deviation of the last mass from its target in the last quarter of the run, m.
+    peak_current : float
+        Largest commanded current, A.
+    """
+
+    settling_time: float
+    residual_vibration: float
+    peak_current: float
+
+
+def move_metrics(record: Record, move: float) -> MoveMetrics:
+    """Settling time, residual vibration and peak current of a move record.
+
+    Parameters
+    ----------
+    record : Record
+        The simulated move.
+    move : float
+        Move length, m (the target of the last mass).
+
+    Returns
+    -------
+    MoveMetrics
+    """
+    last = record.x_true[:, -2]
+    error = np.abs(last - move)
+    outside = error > 0.01 * abs(move)
+    if not outside.any():
+        settling = 0.0
+    elif outside[-1]:
+        settling = math.inf
+    else:
+        settling = float(record.t[np.flatnonzero(outside)[-1] + 1])
+    tail = record.t >= 0.75 * record.t[-1]
+    return MoveMetrics(settling, float(np.max(error[tail])), float(np.max(np.abs(record.i_command))))
+
+
+def _scenarios(chain: MassSpringChain, duration: float, sample_time: float, seed: int) -> dict[str, Scenario]:
+    from arso.compare import scenario_levels
+
+    base = Scenario(duration=duration, sample_time=sample_time, fade_in=0.0, seed=seed)
+    levels = scenario_levels(chain)
+    return {name: base.with_(**levels[name]) for name in ("nominal", "mismatch", "friction", "noise")}
+
+
+def vibration_study(chain: MassSpringChain, arso_design: Any, *, move: float = 0.002, move_time: float = 0.15,
+                    duration: float = 1.5, sample_time: float = 1e-3, seed: int = 0, mismatch_set: int = 20,
+                    feedback: StateFeedbackDesign | None = None) -> dict[str, Any]:
+    """Runs the five controllers through the four scenarios and checks robust stability.
+
+    Parameters
+    ----------
+    chain : MassSpringChain
+        The nominal set-up.
+    arso_design : ObserverDesign
+        The ARSO estimator fed back in (c) (its Coulomb term must be zero).
+    move : float, optional
+        Move of the last mass, m.
+    move_time : float, optional
+        Duration of the reference move, s.
+    duration : float, optional
+        Simulated time, s.
+    sample_time : float, optional
+        Sample time, s.
+    seed : int, optional
+        Seed of the mismatch draw and the noise (the numbers are reproducible per seed).
+    mismatch_set : int, optional
+        Number of ±10 % plants (seeds ``seed .. seed + mismatch_set − 1``) for the
+        robust-stability check of the state-feedback loops.
+    feedback : StateFeedbackDesign, optional
+        The law (default ``lqr_design(chain, sample_time, delay=True, current_limit=5)``).
+
+    Returns
+    -------
+    dict
+        ``"table"``: rows (controller, scenario, settling_time, residual_vibration,
+        peak_current); ``"records"``: the records by (controller, scenario);
+        ``"robust"``: per state-feedback controller, the fraction of the mismatch set whose
+        true closed loop is stable and the largest spectral radius found.
+    """
+    loop = PositionLoop.for_chain(chain)
+    fb = feedback if feedback is not None else lqr_design(chain, sample_time, delay=True, current_limit=loop.current_limit)
+    kalman = kalman_encoder(chain, sample_time)
+    reference = move_reference(move, move_time)
+    frequency, damping = _first_mode_of_pd(chain, loop)
+    shaped = zvd_shaper(reference, frequency, damping)
+    scenarios = _scenarios(chain, duration, sample_time, seed)
+    table: list[dict[str, Any]] = []
+    records: dict[tuple[str, str], Record] = {}
+    for name, scenario in scenarios.items():
+        for controller in CONTROLLERS:
+            ref = shaped if controller == "PD + ZVD" else reference
+            run = scenario.with_(reference=ref)
+            if controller.startswith("PD"):
+                record = simulate_plant(chain, run, loop)
+            else:
+                source = {"SF on ARSO": arso_design, "SF on Kalman": kalman}.get(controller)
+                law = EstimateFeedback(fb, source=("true" if source is None else "estimate"), design=source, chain=chain)
+                record = simulate_plant(chain, run, controller=law)
+            records[(controller, name)] = record
+            m = move_metrics(record, move)
+            table.append({"controller": controller, "scenario": name, "settling_time": m.settling_time,
+                          "residual_vibration": m.residual_vibration, "peak_current": m.peak_current})
+    plants = [perturb(chain, 0.1, np.random.default_rng(seed + j)) for j in range(mismatch_set)]
+    robust: dict[str, dict[str, float]] = {}
+    for controller, design in (("SF on ARSO", arso_design), ("SF on Kalman", kalman)):
+        radii = [closed_loop(fb, design, chain, plant=p).spectral_radius for p in plants]
+        robust[controller] = {"stable_fraction": float(np.mean(np.array(radii) < 1)), "worst_spectral_radius": float(max(radii))}
+    return {"table": table, "records": records, "robust": robust, "feedback": fb,
+            "shaper": {"frequency_hz": frequency / (2 * math.pi), "damping": damping}}
+
+
+def format_table(rows: Sequence[dict[str, Any]]) -> str:
+    """The study's table as text: settling time in s, residual vibration in µm, peak current in A.
+
+    Parameters
+    ----------
+    rows : sequence of dict
+        ``vibration_study(...)["table"]``.
+
+    Returns
+    -------
+    str
+    """
+    lines = [f"{'controller':<18}{'scenario':<10}{'settling (s)':>13}{'residual (um)':>15}{'peak (A)':>10}"]
+    for r in rows:
+        lines.append(f"{r['controller']:<18}{r['scenario']:<10}{r['settling_time']:>13.3f}"
+                     f"{1e6 * r['residual_vibration']:>15.2f}{r['peak_current']:>10.3f}")
+    return "\n".join(lines)
+
+
+def plot_moves(study: dict[str, Any], scenario: str = "nominal") -> Any:
+    """Last-mass position and commanded current of every controller in one scenario.
+
+    Parameters
+    ----------
+    study : dict
+        From :func:`vibration_study`.
+    scenario : str, optional
+        Which scenario to draw.
+
+    Returns
+    -------
+    matplotlib.figure.Figure
+    """
+    import matplotlib.pyplot as plt
+
+    fig, (top, bottom) = plt.subplots(2, 1, sharex=True, figsize=(8, 6), layout="constrained")
+    for controller in CONTROLLERS:
+        record = study["records"][(controller, scenario)]
+        top.plot(record.t, 1e3 * record.x_true[:, -2], label=controller)
+        bottom.plot(record.t, 1e3 * record.i_command, label=controller)
+    top.set_ylabel("last mass position (mm)")
+    bottom.set_ylabel("commanded current (mA)")
+    bottom.set_xlabel("time (s)")
+    top.set_title(f"point-to-point move of the last mass, {scenario}")
+    top.legend(loc="lower right", fontsize="small")
+    return fig

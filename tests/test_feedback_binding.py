@@ -36,7 +36,9 @@ def test_design_builds_the_runtime_law_for_both_views() -> None:
     chain = arso.MassSpringChain(0.059, 6.43, [0.019] * 3, [300.0] * 3, [0.1] * 3)
     fb = lqr_design(chain, 1e-3, delay=True)
     x = np.linspace(-1e-3, 1e-3, 8)
-    plant, full = fb.build("plant"), fb.build("full", dtype="float32")
+    poles = [-60 + 40j, -60 - 40j, -80 + 90j, -80 - 90j, -100 + 150j, -100 - 150j]
+    plant = fb.build(arso.design_arso(chain, poles, 1e-3))
+    full = fb.build(arso.kalman_encoder(chain, 1e-3), dtype="float32")
     assert math.isclose(plant.command(x[0], x[1], x[2:], 0.1, 2e-3), fb.command(x, 2e-3, 0.1), rel_tol=1e-12)
     assert math.isclose(full.command(0.0, 0.0, x, 0.1, 2e-3), fb.command(x, 2e-3, 0.1), rel_tol=1e-5)
     assert full.dtype == "float32" and full.nstates == 8
@@ -55,3 +57,16 @@ def test_binding_refuses_bad_gains_naming_them() -> None:
         StateFeedback([0.0, 0.0], [1.0], "1")  # type: ignore[arg-type]
     with pytest.raises(ValueError, match=r"x_hat must have shape \(1, 1\)"):
         StateFeedback([0.0, 0.0], [1.0], 1.0).command(0.0, 0.0, [1.0, 2.0])
+
+
+def test_lag_states_get_zero_gain() -> None:
+    chain = arso.MassSpringChain(0.059, 6.43, [0.019] * 3, [300.0] * 3, [0.1] * 3)
+    fb = lqr_design(chain, 1e-3, delay=True)
+    design = arso.design_lag_compensated(chain, [-60 + 40j, -60 - 40j, -80 + 90j, -80 - 90j, -100 + 150j, -100 - 150j],
+                                         1e-3)
+    names = design.state_names
+    actuator, gain = fb.runtime_gains(design)
+    np.testing.assert_array_equal(actuator, fb.K[:2])
+    for name, g in zip(names, gain):
+        assert g == (fb.K[fb.state_names.index(name)] if name in fb.state_names else 0.0)
+    assert len(gain) > 6 and np.count_nonzero(gain) == 6

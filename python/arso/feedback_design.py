@@ -100,15 +100,51 @@ class StateFeedbackDesign:
         return u
 
 
-    def build(self, view: str = "plant", dtype: Literal["float64", "float32"] = "float64") -> Any:
-        """The runtime law (``arso._core.StateFeedback``) for an observer of the given view.
+    def runtime_gains(self, design: Any) -> tuple[FloatArray, FloatArray]:
+        """The law's gains as the runtime takes them for this estimator design.
+
+        The observer's states are matched to the full state by name: the entries of ``K``
+        on states the observer estimates multiply its estimate; ``x_a`` and ``v_a``, when
+        the observer does not estimate them, come from the encoder and the DOB (the
+        actuator gain); states of the observer outside the full state (lag filter states)
+        get zero gain.
 
         Parameters
         ----------
-        view : {"plant", "full"}, optional
-            ``"plant"``: the observer estimates the chain, ``x_a`` comes from the encoder
-            and ``v_a`` from the DOB (gains split accordingly); ``"full"``: the observer
-            estimates the full state.
+        design : ObserverDesign, RuntimeConfig or mapping
+            The estimator the law runs with.
+
+        Returns
+        -------
+        actuator_gain : ndarray, shape (2,)
+            Gains on ``[x_a, v̂_a]`` from the encoder and the DOB.
+        gain : ndarray, shape (nx,)
+            Gains on the observer's states.
+
+        Raises
+        ------
+        ValueError
+            If the design has no state names or does not cover the full state.
+        """
+        cfg = RuntimeConfig.from_design(design)
+        names = tuple(cfg.state_names or ())
+        if len(names) != cfg.nstates:
+            raise ValueError("design must name its states (state_names) to map the law's gains onto them")
+        by_name = dict(zip(self.state_names, self.K))
+        gain = np.array([by_name.get(n, 0.0) for n in names])
+        actuator = np.array([0.0 if n in names else by_name[n] for n in ("x_a", "v_a")])
+        missing = [n for n in self.state_names[2:] if n not in names]
+        if missing:
+            raise ValueError(f"design does not estimate {missing}, which the law feeds back")
+        return actuator, gain
+
+    def build(self, design: Any, dtype: Literal["float64", "float32"] = "float64") -> Any:
+        """The runtime law (``arso._core.StateFeedback``) for an estimator design.
+
+        Parameters
+        ----------
+        design : ObserverDesign, RuntimeConfig or mapping
+            The estimator the law runs with (see :meth:`runtime_gains`).
         dtype : {"float64", "float32"}, optional
             The runtime's scalar type.
 
@@ -120,18 +156,15 @@ class StateFeedbackDesign:
         --------
         >>> import arso
         >>> chain = arso.MassSpringChain(0.059, 6.43, [0.019] * 3, [300.0] * 3, [0.1] * 3)
-        >>> law = lqr_design(chain, 1e-3, delay=True, current_limit=2.0).build()
+        >>> est = arso.design_arso(chain, [-60 + 40j, -60 - 40j, -80 + 90j, -80 - 90j,
+        ...                                -100 + 150j, -100 - 150j], 1e-3)
+        >>> law = lqr_design(chain, 1e-3, delay=True, current_limit=2.0).build(est)
         >>> law.nstates, law.current_limit
         (6, 2.0)
         """
         from arso._core import StateFeedback
 
-        if view == "plant":
-            actuator, gain = self.K[:2], self.K[2:]
-        elif view == "full":
-            actuator, gain = np.zeros(2), self.K
-        else:
-            raise ValueError(f"view must be 'plant' or 'full', got {view!r}")
+        actuator, gain = self.runtime_gains(design)
         return StateFeedback(actuator, gain, self.N, self.k_delay, self.current_limit, dtype)
 
 

@@ -77,4 +77,4 @@ def test_feedback_to_rust_refuses_a_law_without_the_delay(tmp_path: Path) -> Non
     with pytest.raises(ValueError, match="feedback must be designed with delay=True"):
         feedback_to_rust(lqr_design(CHAIN, 1e-3), design, tmp_path / "f.rs")
     with pytest.raises(ValueError, match="scalar must be 'f32' or 'f64'"):
-        feedback_to_rust(lqr_design(CHAIN, 1e-3, delay=True), design, tmp_path / "f.rs", "f16")
+        feedback_to_rust(lqr_design(CHAIN, 1e-3, delay=True), design, tmp_path / "f.rs", "f16")  # type: ignore[arg-type]

@@ -4,14 +4,14 @@ from __future__ import annotations
 
 import os
 from pathlib import Path
-from typing import Any
+from typing import Any, Literal
 
 from arso.export import _array_const, _literal, _rust_ident
 
 __all__ = ["feedback_to_rust"]
 
 
-def feedback_to_rust(feedback: Any, design: Any, path: str | os.PathLike[str], scalar: str = "f32",
+def feedback_to_rust(feedback: Any, design: Any, path: str | os.PathLike[str], scalar: Literal["f32", "f64"] = "f32",
                      name: str = "FEEDBACK", estimator: str = "estimator") -> Path:
     """Write a Rust source file that builds the law and the controlled estimator in a ``no_std`` crate.
 

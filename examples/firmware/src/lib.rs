@@ -267,21 +267,26 @@ fn error_code(error: Error) -> i32 {
     }
 }
 
-/// A row-major `R × C` matrix from a C array of `R * C` floats.
+/// Copies a row-major C array of `R * C` floats into `m`.
 ///
 /// # Safety
 /// `ptr` is NULL or points to `R * C` readable `float`s.
 #[inline(always)]
-unsafe fn matrix<const R: usize, const C: usize>(ptr: *const f32) -> Result<SMatrix<f32, R, C>, i32> {
+unsafe fn fill<const R: usize, const C: usize>(m: &mut SMatrix<f32, R, C>, ptr: *const f32) -> Result<(), i32> {
     if ptr.is_null() {
         return Err(ARSO_ERR_NULL);
     }
     if !ptr.is_aligned() {
         return Err(ARSO_ERR_INVALID_ARGUMENT);
     }
-    // SAFETY: non-null and aligned (checked), `R * C` floats readable (the caller's
-    // contract), and `i * C + j < R * C`. A raw read, not a slice index: no bounds check.
-    Ok(SMatrix::from_fn(|i, j| unsafe { ptr.add(i * C + j).read() }))
+    for (j, column) in m.column_iter_mut().enumerate() {
+        for (i, entry) in column.into_iter().enumerate() {
+            // SAFETY: non-null and aligned (checked), `i * C + j < R * C` floats readable (the
+            // caller's contract). A raw read, not a slice index: no bounds check.
+            *entry = unsafe { ptr.add(i * C + j).read() };
+        }
+    }
+    Ok(())
 }
 
 /// A `#[repr(C)]` struct from a C pointer.
@@ -318,17 +323,17 @@ unsafe fn observer(
     k: *const f32,
     form: Form,
 ) -> Result<ArsoObserver<f32, NX>, i32> {
+    // Filled in place (one copy of the matrices in this frame, not one per matrix too).
+    let mut matrices = ObserverMatrices::zeros();
     // SAFETY: forwarded from the caller's contract.
-    let matrices = unsafe {
-        ObserverMatrices {
-            phi: matrix(phi)?,
-            gamma0: matrix(gamma0)?,
-            gamma1: matrix(gamma1)?,
-            c: matrix(c)?,
-            d: matrix(d)?,
-            k: matrix(k)?,
-        }
-    };
+    unsafe {
+        fill(&mut matrices.phi, phi)?;
+        fill(&mut matrices.gamma0, gamma0)?;
+        fill(&mut matrices.gamma1, gamma1)?;
+        fill(&mut matrices.c, c)?;
+        fill(&mut matrices.d, d)?;
+        fill(&mut matrices.k, k)?;
+    }
     ArsoObserver::<f32, NX>::new(&matrices, form).map_err(error_code)
 }
 

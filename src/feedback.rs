@@ -11,6 +11,9 @@
 //! command computed at the last sample (the estimator's step at sample `k` consumes the
 //! current of sample `k`, so a command computed from its estimate can only be applied at
 //! the next sample: the one-sample computation delay `lqr_design(delay=True)` designs for).
+//!
+//! The law has no integral action, so it has no integrator to wind up: saturation clips
+//! the command, and the clipped command is what the delay gain sees at the next sample.
 
 use nalgebra::{RealField, SVector, Vector2};
 

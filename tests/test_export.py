@@ -121,7 +121,9 @@ def rust_run(tmp_path_factory) -> subprocess.CompletedProcess[str]:
         to_rust(enc, src / f"enc_{scalar}.rs", scalar, name="ENCODER")
     unstable = RuntimeConfig(np.eye(2) * 1.01, np.zeros((2, 3)), np.zeros((2, 3)), [[1.0, 0.0]], np.zeros((1, 3)),
                              np.zeros((2, 1)), "predictor", DT, DOBParams(0.059, 6.43), RFOBParams())
-    to_rust(unstable, src / "unstable.rs", "f64", name="UNSTABLE")
+    with pytest.warns(UserWarning, match=r"design is unstable.*spectral radius 1.01 >= 1; the firmware's build\(\) will refuse it"):
+        to_rust(unstable, src / "unstable.rs", "f64", name="UNSTABLE")
+    assert "// WARNING: unstable design" in (src / "unstable.rs").read_text()
     x, i = inputs()
     (src / "inputs.rs").write_text(
         f"pub const X_A: [f64; {STEPS}] = [{', '.join(repr(float(v)) for v in x)}];\n"

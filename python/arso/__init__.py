@@ -12,6 +12,10 @@ from importlib.metadata import version as _distribution_version
 # The one version number lives in Cargo.toml; maturin writes it into the package metadata.
 __version__: str = _distribution_version("arso")
 
+# Each module owns its public names (its __all__); the package re-exports them. The
+# compiled runtime is listed here, as it cannot carry an __all__ of Python names.
+import importlib as _importlib
+
 from arso._core import (
     MAX_STATES,
     ActionReactionEstimator,
@@ -20,274 +24,42 @@ from arso._core import (
     ReactionForceObserver,
     status_codes,
 )
-from arso.models import (
-    LinearModel,
-    MassSpringChain,
-    as_model,
-)
-from arso.discretize import (
-    c2d,
-    c2d_hold,
-    hold_integrals,
-)
-from arso.observability import (
-    UnobservableMode,
-    ObservabilityReport,
-    obsv,
-    observability,
-)
-from arso.placement import (
-    ObserverPlacement,
-    place_observer,
-    place,
-    match_poles,
-)
-from arso.designs import (
-    DOBParams,
-    RFOBParams,
-    RuntimeModel,
-    ObserverDesign,
-    PaperFormDesign,
-    runtime_model,
-    paper_error_matrix,
-    paper_gain_to_state_gain,
-    state_gain_to_paper_gain,
-    design_paper_form,
-    design_arso,
-    PAPER_M,
-)
-from arso.lag import (
-    DOBErrorModel,
-    dob_error_model,
-    lag_model,
-    design_lag_compensated,
-)
-from arso.kalman_design import (
-    NoiseModel,
-    kalman_gain,
-    lqe,
-    dlqe,
-    kalman_reaction,
-    kalman_encoder,
-    reaction_noise_variance,
-)
-from arso.simulate import (
-    Reference,
-    multisine,
-    chirp,
-    steps,
-    PositionLoop,
-    Scenario,
-    Record,
-    perturb,
-    Sample,
-    Controller,
-    simulate_plant,
-    Metrics,
-    metrics,
-    EstimateTrace,
-    Estimator,
-    SimulationResult,
-    simulate,
-)
-from arso.compare import (
-    PAPER_SLOWEST_POLES,
-    SCENARIOS,
-    modal_poles,
-    paper_poles,
-    DesignEstimator,
-    IdentifiedEstimator,
-    estimators,
-    scenario_levels,
-    scenario_suite,
-    ComparisonRow,
-    Comparison,
-    compare,
-)
-from arso.paper import (
-    TABLE_I,
-    ASSUMED_STIFFNESS,
-    ASSUMED_DAMPING,
-    TARGET_MAX_ERROR_PCT,
-    TARGET_CONVERGENCE_S,
-    BEST_ARSO,
-    paper_chain,
-    paper_m_eigenvalues,
-    replica_scenario,
-    identified_chain,
-    Replica,
-    replicate,
-)
-from arso.identify import (
-    IdentificationResult,
-    IdentificationValidation,
-    chain_parameters,
-    identify,
-    predicted_reaction_force,
-    reaction_force,
-    validate_identification,
-    with_parameters,
-)
-from arso.robustness import (
-    AugmentedSystem,
-    RobustnessResult,
-    augmented_system,
-    pd_loop,
-    relative_intervals,
-    robustness,
-)
-from arso.plot_robustness import plot_eigenvalue_cloud, plot_histogram as plot_robustness_histogram
-from arso.export import RuntimeConfig, from_json, to_json, to_rust
-from arso.frequency import estimator_system, frequency_response, plot_estimator_bode
-from arso.feedback_design import StateFeedbackDesign, lqr_design, ClosedLoop, closed_loop, EstimateFeedback
-from arso.export_c import to_c
-from arso.plotting import (
-    plot_estimates,
-    plot_experiments,
-    plot_reaction_force,
-    plot_summary,
-)
-from arso.setup_file import LogColumn, LogFormat, Setup
-from arso.rig_log import Log, read_log
-from arso.excitation import Excitation, excitation
-from arso.commission import DesignSummary, Estimate, Validation, design_setup, design_summary, estimate, validate
-from arso.identify_rig import RigIdentification, identify_setup
+from arso.commission import *  # noqa: F403
+from arso.compare import *  # noqa: F403
+from arso.designs import *  # noqa: F403
+from arso.discretize import *  # noqa: F403
+from arso.export import *  # noqa: F403
+from arso.excitation import *  # noqa: F403
+from arso.export_c import *  # noqa: F403
+from arso.feedback_design import *  # noqa: F403
+from arso.frequency import *  # noqa: F403
+from arso.identify import *  # noqa: F403
+from arso.identify_rig import *  # noqa: F403
+from arso.kalman_design import *  # noqa: F403
+from arso.lag import *  # noqa: F403
+from arso.models import *  # noqa: F403
+from arso.observability import *  # noqa: F403
+from arso.paper import *  # noqa: F403
+from arso.placement import *  # noqa: F403
+from arso.plot_robustness import plot_eigenvalue_cloud
+from arso.plot_robustness import plot_histogram as plot_robustness_histogram
+from arso.plotting import *  # noqa: F403
+from arso.robustness import *  # noqa: F403
+from arso.rig_log import *  # noqa: F403
+from arso.runtime import *  # noqa: F403
+from arso.setup_file import *  # noqa: F403
+from arso.simulate import *  # noqa: F403
 
-__all__ = [
-    "MAX_STATES",
-    "ActionReactionEstimator",
-    "DisturbanceObserver",
-    "LinearObserver",
-    "ReactionForceObserver",
-    "status_codes",
-    "LinearModel",
-    "MassSpringChain",
-    "as_model",
-    "c2d",
-    "c2d_hold",
-    "hold_integrals",
-    "UnobservableMode",
-    "ObservabilityReport",
-    "obsv",
-    "observability",
-    "ObserverPlacement",
-    "place_observer",
-    "place",
-    "match_poles",
-    "DOBParams",
-    "RFOBParams",
-    "RuntimeModel",
-    "ObserverDesign",
-    "PaperFormDesign",
-    "runtime_model",
-    "paper_error_matrix",
-    "paper_gain_to_state_gain",
-    "state_gain_to_paper_gain",
-    "design_paper_form",
-    "design_arso",
-    "PAPER_M",
-    "DOBErrorModel",
-    "dob_error_model",
-    "lag_model",
-    "design_lag_compensated",
-    "NoiseModel",
-    "kalman_gain",
-    "lqe",
-    "dlqe",
-    "kalman_reaction",
-    "kalman_encoder",
-    "reaction_noise_variance",
-    "Reference",
-    "multisine",
-    "chirp",
-    "steps",
-    "PositionLoop",
-    "Scenario",
-    "Record",
-    "perturb",
-    "Sample",
-    "Controller",
-    "simulate_plant",
-    "Metrics",
-    "metrics",
-    "EstimateTrace",
-    "Estimator",
-    "SimulationResult",
-    "simulate",
-    "StateFeedbackDesign",
-    "lqr_design",
-    "ClosedLoop",
-    "closed_loop",
-    "EstimateFeedback",
-    "PAPER_SLOWEST_POLES",
-    "SCENARIOS",
-    "modal_poles",
-    "paper_poles",
-    "DesignEstimator",
-    "IdentifiedEstimator",
-    "estimators",
-    "scenario_levels",
-    "scenario_suite",
-    "ComparisonRow",
-    "Comparison",
-    "compare",
-    "TABLE_I",
-    "ASSUMED_STIFFNESS",
-    "ASSUMED_DAMPING",
-    "TARGET_MAX_ERROR_PCT",
-    "TARGET_CONVERGENCE_S",
-    "BEST_ARSO",
-    "paper_chain",
-    "paper_m_eigenvalues",
-    "replica_scenario",
-    "identified_chain",
-    "Replica",
-    "replicate",
-    "IdentificationResult",
-    "IdentificationValidation",
-    "chain_parameters",
-    "identify",
-    "predicted_reaction_force",
-    "reaction_force",
-    "validate_identification",
-    "with_parameters",
-    "AugmentedSystem",
-    "RobustnessResult",
-    "augmented_system",
-    "pd_loop",
-    "relative_intervals",
-    "robustness",
-    "plot_eigenvalue_cloud",
-    "plot_robustness_histogram",
-    "RuntimeConfig",
-    "from_json",
-    "to_json",
-    "to_rust",
-    "to_c",
-    "estimator_system",
-    "frequency_response",
-    "plot_estimator_bode",
-    "plot_estimates",
-    "plot_experiments",
-    "plot_reaction_force",
-    "plot_summary",
-    "LogColumn",
-    "LogFormat",
-    "Setup",
-    "Log",
-    "read_log",
-    "Excitation",
-    "excitation",
-    "DesignSummary",
-    "Estimate",
-    "Validation",
-    "design_setup",
-    "design_summary",
-    "estimate",
-    "validate",
-    "RigIdentification",
-    "identify_setup",
-]
+_CORE = ["MAX_STATES", "ActionReactionEstimator", "DisturbanceObserver", "LinearObserver", "ReactionForceObserver",
+         "status_codes"]
+# In order of the layers. Looked up in sys.modules: several package attributes of these
+# names (arso.compare, arso.identify, ...) are the modules' main functions.
+_MODULES = ["models", "discretize", "observability", "placement", "runtime", "designs", "lag", "kalman_design",
+            "simulate", "feedback_design", "compare", "paper", "identify", "robustness", "export", "export_c", "frequency", "plotting",
+            "setup_file", "rig_log", "excitation", "commission", "identify_rig"]
+
+__all__ = _CORE + [name for module in _MODULES for name in _importlib.import_module(f"arso.{module}").__all__]
+__all__ += ["plot_eigenvalue_cloud", "plot_robustness_histogram"]
 
 
 def __getattr__(name: str) -> object:

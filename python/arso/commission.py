@@ -328,7 +328,7 @@ def estimate(design: ObserverDesign, log: Log, dtype: Literal["float64", "float3
     >>> e.names, float(np.abs(e.states).max())
     (('x1', 'v1'), 0.0)
     """
-    from arso.export import RuntimeConfig
+    from arso.runtime import RuntimeConfig
 
     _check_timing(design, log)
     cols = design.plant_columns()

@@ -156,7 +156,7 @@ class DesignEstimator:
         -------
         EstimateTrace
         """
-        runtime = self.design.build(self.dtype)
+        runtime: Any = self.design.build(self.dtype)  # the encoder and estimator runtimes differ in run()
         columns = _plant_columns(self.design.state_names, record.true_chain.nmasses)
         if self.design.output == "x_a":
             n = len(record.t)

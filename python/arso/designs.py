@@ -39,138 +39,21 @@ import numpy as np
 import scipy.linalg
 from numpy.typing import ArrayLike, NDArray
 
+from ._common import NU, ComplexArray, FloatArray, Form, Hold, check_form, check_hold
 from .discretize import c2d_hold
 from .models import LinearModel, MassSpringChain, as_model
 from .observability import observability
-from .placement import (ObserverPlacement, _as_poles, _check_stable, _format_poles, _pole_array, match_poles,
-                    place_observer)
+from .placement import ObserverPlacement, check_stable, format_poles, match_poles, place_observer, paired_poles, pole_array
+from .runtime import Bounds, DOBParams, Dtype, RFOBParams, Runtime, RuntimeConfig
 
 __all__ = [
-    "DOBParams", "RFOBParams", "RuntimeModel", "ObserverDesign", "PaperFormDesign",
+    "RuntimeModel", "ObserverDesign", "PaperFormDesign",
     "runtime_model", "paper_error_matrix", "paper_gain_to_state_gain", "state_gain_to_paper_gain",
     "design_paper_form", "design_arso", "PAPER_M",
 ]
 
-FloatArray = NDArray[np.float64]
-ComplexArray = NDArray[np.complex128]
-Form = Literal["predictor", "current"]
-Hold = Literal["zoh", "foh"]
-Dtype = Literal["float64", "float32", "f64", "f32", "double", "single"]
-
 #: The observer gain of the paper's experiment (8 entries: the full 8-state system).
 PAPER_M: FloatArray = np.array([0.3, 0.1, 0.3, 0.3, 0.1, 0.2, 3.0, 3.0])
-
-#: Number of input columns of the estimator's observer: ``[x_a, v_hat_a, i_a]``.
-NU = 3
-
-
-def _real(value: Any, name: str) -> float:
-    try:
-        return float(value)
-    except (TypeError, ValueError) as exc:
-        raise TypeError(f"{name} must be a real number, got {value!r}") from exc
-
-
-def _positive(value: float, name: str) -> float:
-    v = _real(value, name)
-    if not (np.isfinite(v) and v > 0.0):
-        raise ValueError(f"{name} must be finite and positive, got {value!r}")
-    return v
-
-
-def _finite(value: float, name: str) -> float:
-    v = _real(value, name)
-    if not np.isfinite(v):
-        raise ValueError(f"{name} must be finite, got {value!r}")
-    return v
-
-
-@dataclass(frozen=True)
-class DOBParams:
-    """Parameters of the runtime's disturbance observer (docs/runtime.md).
-
-    Parameters
-    ----------
-    mass : float
-        Nominal actuator mass ``m_n`` in kg.
-    force_constant : float
-        Nominal force constant ``k_fn`` in N/A.
-    bandwidth : float, optional
-        Bandwidth ``g`` in rad/s; the discrete poles are at ``exp(-g Ts)``. Default 628
-        (the paper's ``g_dist``).
-    order : {2, 3}, optional
-        2: the paper's structure (state ``[x, v]``, ``d`` from the innovation); 3:
-        augmented state ``[x, v, d]``.
-
-    Raises
-    ------
-    ValueError
-        If a value is not positive and finite or ``order`` is not 2 or 3.
-    TypeError
-        If a value is not a number.
-    """
-
-    mass: float
-    force_constant: float
-    bandwidth: float = 628.0
-    order: int = 2
-
-    def __post_init__(self) -> None:
-        object.__setattr__(self, "mass", _positive(self.mass, "mass"))
-        object.__setattr__(self, "force_constant", _positive(self.force_constant, "force_constant"))
-        object.__setattr__(self, "bandwidth", _positive(self.bandwidth, "bandwidth"))
-        if isinstance(self.order, bool) or self.order not in (2, 3):
-            raise ValueError(f"order must be 2 or 3, got {self.order!r}")
-        object.__setattr__(self, "order", int(self.order))  # 3.0 -> 3: the runtime takes an int
-
-
-@dataclass(frozen=True)
-class RFOBParams:
-    """Parameters of the runtime's reaction force observer (eq. 10, docs/runtime.md).
-
-    Parameters
-    ----------
-    bandwidth : float, optional
-        Low-pass bandwidth ``g_r`` in rad/s (pole ``exp(-g_r Ts)``). Default 628.
-    mass_error : float, optional
-        Identified ``Delta m = m - m_n`` in kg.
-    force_constant_error : float, optional
-        Identified ``Delta k_f = k_f - k_fn`` in N/A.
-    viscous : float, optional
-        Viscous friction ``b`` in N s/m, non-negative.
-    coulomb : float, optional
-        Coulomb friction ``F_c`` in N, non-negative.
-    coulomb_velocity : float, optional
-        Smoothing velocity ``v_eps`` in m/s, non-negative (0: sign function).
-
-    Raises
-    ------
-    ValueError
-        If a value is not finite, ``bandwidth`` is not positive, or a friction value is
-        negative.
-    TypeError
-        If a value is not a number.
-    """
-
-    bandwidth: float = 628.0
-    mass_error: float = 0.0
-    force_constant_error: float = 0.0
-    viscous: float = 0.0
-    coulomb: float = 0.0
-    coulomb_velocity: float = 0.0
-
-    def __post_init__(self) -> None:
-        object.__setattr__(self, "bandwidth", _positive(self.bandwidth, "bandwidth"))
-        for name in ("mass_error", "force_constant_error", "viscous", "coulomb", "coulomb_velocity"):
-            v = _finite(getattr(self, name), name)
-            if name in ("viscous", "coulomb", "coulomb_velocity") and v < 0.0:
-                raise ValueError(f"{name} must be non-negative, got {v!r}")
-            object.__setattr__(self, name, v)
-
-    @property
-    def is_nominal(self) -> bool:
-        """True when no parameter deviation or friction is compensated."""
-        return self.mass_error == 0.0 and self.force_constant_error == 0.0 and self.viscous == 0.0 and self.coulomb == 0.0
 
 
 @dataclass(frozen=True, eq=False)
@@ -209,7 +92,7 @@ class RuntimeModel:
     c: FloatArray
     d: FloatArray
     dt: float
-    hold: str
+    hold: Hold
     state_names: tuple[str, ...]
     gw: FloatArray = field(default_factory=lambda: np.zeros((0, 0)))
     noise_names: tuple[str, ...] = ()
@@ -264,11 +147,10 @@ class RuntimeModel:
         return xs, y
 
 
-def _runtime_from_continuous(model: LinearModel, dt: float, hold: str, current_column: bool) -> RuntimeModel:
+def _runtime_from_continuous(model: LinearModel, dt: float, hold: Hold, current_column: bool) -> RuntimeModel:
     """Discretise a continuous 3-input model; the current column (2) always zero-order hold."""
-    if hold not in ("zoh", "foh"):
-        raise ValueError(f"hold must be 'zoh' or 'foh', got {hold!r}")
-    phi, g0, g1 = c2d_hold(model, dt, hold)  # type: ignore[arg-type]
+    check_hold(hold)
+    phi, g0, g1 = c2d_hold(model, dt, hold)
     if current_column:
         g0[:, 2] += g1[:, 2]
         g1[:, 2] = 0.0
@@ -276,7 +158,7 @@ def _runtime_from_continuous(model: LinearModel, dt: float, hold: str, current_c
     return RuntimeModel(phi, g0, g1, model.C.copy(), model.D.copy(), float(dt), hold, names, np.zeros((model.nstates, 0)))
 
 
-def _plant3(system: Any) -> LinearModel:
+def plant_side_model(system: Any) -> LinearModel:
     """Plant-side continuous model with the 3 estimator input columns."""
     if isinstance(system, MassSpringChain):
         p = system.plant_model()
@@ -293,7 +175,7 @@ def _plant3(system: Any) -> LinearModel:
                        None, names, ("x_a", "v_a", "i_a"), ("f_reac",))
 
 
-def _full3(chain: MassSpringChain) -> LinearModel:
+def full_system_model(chain: MassSpringChain) -> LinearModel:
     """Full-system model with the paper's measured-x_a force: y = f_reac, D on [x_a, v_a]."""
     f = chain.full_model(outputs=("f_reac",))
     n = f.nstates
@@ -335,15 +217,15 @@ def runtime_model(system: Any, dt: float, hold: Hold = "foh", view: str = "plant
         model has the wrong inputs/outputs.
     """
     if view == "plant":
-        return _runtime_from_continuous(_plant3(system), dt, hold, current_column=False)
+        return _runtime_from_continuous(plant_side_model(system), dt, hold, current_column=False)
     if view == "full":
         if not isinstance(system, MassSpringChain):
             raise ValueError("view 'full' needs a MassSpringChain as system")
-        return _runtime_from_continuous(_full3(system), dt, hold, current_column=True)
+        return _runtime_from_continuous(full_system_model(system), dt, hold, current_column=True)
     raise ValueError(f"view must be 'plant' or 'full', got {view!r}")
 
 
-def _default_dob(system: Any, dob: DOBParams | None) -> DOBParams:
+def default_dob(system: Any, dob: DOBParams | None) -> DOBParams:
     if dob is not None:
         return dob
     if isinstance(system, MassSpringChain):
@@ -394,8 +276,8 @@ class ObserverDesign:
     """
 
     method: str
-    form: str
-    hold: str
+    form: Form
+    hold: Hold
     sample_time: float
     phi: FloatArray
     gamma0: FloatArray
@@ -458,7 +340,8 @@ class ObserverDesign:
         """Error dynamics of the prior estimate, ``phi - K_pred c``."""
         return self.phi - self.predictor_gain @ self.c
 
-    def to_rust(self, path: str | os.PathLike[str], scalar: Literal["f32", "f64"] = "f32", name: str = "ESTIMATOR") -> pathlib.Path:
+    def to_rust(self, path: str | os.PathLike[str], scalar: Literal["f32", "f64"] = "f32", name: str = "ESTIMATOR", *,
+                bounds: Bounds | None = None) -> pathlib.Path:
         """Write a Rust source file of ``const`` matrices that builds this estimator in a ``no_std`` crate.
 
         Parameters
@@ -469,15 +352,18 @@ class ObserverDesign:
             Scalar type of the firmware.
         name : str, optional
             Prefix of the generated constants.
+        bounds : Bounds, optional
+            Sample ranges the firmware's estimator clamps to (see :class:`Bounds`).
 
         Returns
         -------
         pathlib.Path
             The file written (see :func:`arso.export.to_rust`).
         """
+        # Deliberately lazy: export imports this module (the serialiser knows the designs).
         from arso.export import to_rust
 
-        return to_rust(self, path, scalar=scalar, name=name)
+        return to_rust(self, path, scalar=scalar, name=name, bounds=bounds)
 
     def to_json(self) -> str:
         """Serialise this design exactly; :func:`arso.export.from_json` reads it back.
@@ -487,17 +373,19 @@ class ObserverDesign:
         str
             JSON text.
         """
-        from arso.export import to_json
+        from arso.export import to_json  # lazy, as in to_rust
 
         return to_json(self)
 
-    def build(self, dtype: Dtype = "float64") -> Any:
+    def build(self, dtype: Dtype = "float64", *, bounds: Bounds | None = None) -> Runtime:
         """Construct the Rust runtime for this design.
 
         Parameters
         ----------
         dtype : {"float64", "float32"}, optional
             Scalar type of the runtime.
+        bounds : Bounds, optional
+            Ranges the estimator clamps encoder and current samples to before use.
 
         Returns
         -------
@@ -508,32 +396,25 @@ class ObserverDesign:
 
         Raises
         ------
-        ImportError
-            If the compiled extension ``arso._core`` is not available.
+        ValueError
+            If ``bounds`` is given for an encoder-output baseline.
         """
-        from arso.export import RuntimeConfig
-
-        # One place builds runtimes from matrices: the exported configuration.
-        return RuntimeConfig.from_design(self).build(dtype)
-
-
-def _check_form(form: str) -> None:
-    if form not in ("predictor", "current"):
-        raise ValueError(f"form must be 'predictor' or 'current', got {form!r}")
+        # One place builds runtimes from matrices: the runtime configuration.
+        return RuntimeConfig.from_design(self).build(dtype, bounds=bounds)
 
 
 def _discrete_poles(poles: ArrayLike, dt: float, pole_domain: str) -> tuple[ComplexArray, ComplexArray | None]:
     """Validate requested poles (finite, stable in their domain) and map them to ``z``."""
     if pole_domain not in ("s", "z"):
         raise ValueError(f"pole_domain must be 's' or 'z', got {pole_domain!r}")
-    p = _pole_array(poles)
+    p = pole_array(poles)
     if not np.all(np.isfinite(p)):
-        raise ValueError(f"poles must be finite, got {_format_poles(p[~np.isfinite(p)])}")
-    _as_poles(p, p.size)  # conjugate pairs, checked on the poles as given (not after exp)
+        raise ValueError(f"poles must be finite, got {format_poles(p[~np.isfinite(p)])}")
+    paired_poles(p, p.size)  # conjugate pairs, checked on the poles as given (not after exp)
     if pole_domain == "s":
-        _check_stable(p, "continuous")
+        check_stable(p, "continuous")
         return np.exp(p * dt), p
-    _check_stable(p, "discrete")
+    check_stable(p, "discrete")
     return p, None
 
 
@@ -553,7 +434,7 @@ def _check_observable(model: RuntimeModel) -> None:
                      f"{s_txt}) is invisible to the output, so no gain can move it{tail}")
 
 
-def placed_design(model: RuntimeModel, poles: ArrayLike, *, method: str, form: str, pole_domain: str = "s",
+def placed_design(model: RuntimeModel, poles: ArrayLike, *, method: str, form: Form, pole_domain: str = "s",
                   dob: DOBParams | None, rfob: RFOBParams | None, chain: MassSpringChain | None) -> ObserverDesign:
     """Place the poles of ``phi - K_pred c`` on a runtime model and wrap the result.
 
@@ -590,18 +471,22 @@ def placed_design(model: RuntimeModel, poles: ArrayLike, *, method: str, form: s
     TypeError
         If ``poles`` are not numbers.
     """
-    _check_form(form)
+    check_form(form)
     dt = model.dt
-    zp, sp = _discrete_poles(poles, dt, pole_domain)
-    if zp.size != model.nstates:
-        raise ValueError(f"poles must have {model.nstates} entries (one per state), got {zp.size}")
+    z_poles, s_poles = _discrete_poles(poles, dt, pole_domain)
+    if z_poles.size != model.nstates:
+        raise ValueError(f"poles must have {model.nstates} entries (one per state), got {z_poles.size}")
     _check_observable(model)
-    pl = place_observer(model.phi, model.c, zp, state_names=model.state_names, shift=1.0, domain="discrete")
-    kp = pl.gain
-    k = kp if form == "predictor" else scipy.linalg.solve(model.phi, kp)
-    return ObserverDesign(method, form, model.hold, dt, model.phi, model.gamma0, model.gamma1, model.c, model.d, k,
-                          pl.requested, pl.achieved, model.state_names, dob, rfob, placement=pl, chain=chain,
-                          requested_poles_s=None if sp is None else match_poles(sp, np.log(pl.requested) / dt))
+    placement = place_observer(model.phi, model.c, z_poles, state_names=model.state_names, shift=1.0,
+                               domain="discrete")
+    predictor = placement.gain
+    k = predictor if form == "predictor" else scipy.linalg.solve(model.phi, predictor)
+    return ObserverDesign(
+        method=method, form=form, hold=model.hold, sample_time=dt, phi=model.phi, gamma0=model.gamma0,
+        gamma1=model.gamma1, c=model.c, d=model.d, k=k, requested_poles=placement.requested,
+        achieved_poles=placement.achieved, state_names=model.state_names, dob=dob, rfob=rfob, placement=placement,
+        chain=chain,
+        requested_poles_s=None if s_poles is None else match_poles(s_poles, np.log(placement.requested) / dt))
 
 
 def design_arso(system: Any, poles: ArrayLike, dt: float, form: Form = "predictor", hold: Hold = "foh", *,
@@ -659,7 +544,7 @@ def design_arso(system: Any, poles: ArrayLike, dt: float, form: Form = "predicto
     """
     model = runtime_model(system, dt, hold, view)
     return placed_design(model, poles, method="arso" if view == "plant" else "arso-full", form=form,
-                         pole_domain=pole_domain, dob=_default_dob(system, dob), rfob=rfob or RFOBParams(),
+                         pole_domain=pole_domain, dob=default_dob(system, dob), rfob=rfob or RFOBParams(),
                          chain=system if isinstance(system, MassSpringChain) else None)
 
 
@@ -917,15 +802,15 @@ class PaperFormDesign:
             If the design did not come from a chain with ``x_1`` observed, or an option is
             unknown.
         """
-        _check_form(form)
+        check_form(form)
         ch = self.chain
         if ch is None:
             raise ValueError("discretize needs a design made from a MassSpringChain")
         n = self.A.shape[0]
         if n == 2 * ch.nmasses and self.observed == 0:
-            cont = _plant3(ch)
+            cont = plant_side_model(ch)
         elif n == 2 * ch.nmasses + 2 and self.observed == 2:
-            cont = _full3(ch)
+            cont = full_system_model(ch)
         else:
             raise ValueError("discretize needs x_1 as the observed position")
         if self.convention != "paper":
@@ -938,17 +823,19 @@ class PaperFormDesign:
         phi_o, g0, g1 = c2d_hold(obs, dt, hold)
         g0[:, 2:] += g1[:, 2:]  # current and y columns: zero-order hold
         g1[:, 2:] = 0.0
-        kp = g0[:, NU:NU + 1]
-        phi = phi_o + kp @ cont.C
-        gamma0 = g0[:, :NU] + kp @ cont.D
+        predictor = g0[:, NU:NU + 1]
+        phi = phi_o + predictor @ cont.C
+        gamma0 = g0[:, :NU] + predictor @ cont.D
         gamma1 = g1[:, :NU]
-        req = np.exp(self.requested_poles * dt)
-        ach = match_poles(scipy.linalg.eigvals(phi - kp @ cont.C), req)
-        k = kp if form == "predictor" else scipy.linalg.solve(phi, kp)
+        requested = np.exp(self.requested_poles * dt)
+        achieved = match_poles(scipy.linalg.eigvals(phi - predictor @ cont.C), requested)
+        k = predictor if form == "predictor" else scipy.linalg.solve(phi, predictor)
         names = cont.state_names or tuple(f"s{i}" for i in range(n))
-        return ObserverDesign("arso-paper-form-discretized", form, hold, float(dt), phi, gamma0, gamma1, cont.C.copy(),
-                              cont.D.copy(), k, req, ach, names, _default_dob(ch, dob), rfob or RFOBParams(),
-                              chain=ch, requested_poles_s=self.requested_poles)
+        return ObserverDesign(
+            method="arso-paper-form-discretized", form=form, hold=hold, sample_time=float(dt), phi=phi,
+            gamma0=gamma0, gamma1=gamma1, c=cont.C.copy(), d=cont.D.copy(), k=k, requested_poles=requested,
+            achieved_poles=achieved, state_names=names, dob=default_dob(ch, dob), rfob=rfob or RFOBParams(),
+            chain=ch, requested_poles_s=self.requested_poles)
 
 
 def design_paper_form(system: Any, poles: ArrayLike, *, view: str = "plant", stiffness: float | None = None,
@@ -1005,9 +892,11 @@ def design_paper_form(system: Any, poles: ArrayLike, *, view: str = "plant", sti
     if not (np.isclose(la[j], 1.0, rtol=1e-12, atol=0.0) and np.count_nonzero(la) == 1):
         raise ValueError("observed: the derivative of the observed position must be a state (L A a unit row)")
     C = (-ks * row - cs * la).reshape(1, n)
-    pl = place_observer(A, C, poles, state_names=names, domain="continuous")
-    M = state_gain_to_paper_gain(pl.gain, cs, row)
+    placement = place_observer(A, C, poles, state_names=names, domain="continuous")
+    M = state_gain_to_paper_gain(placement.gain, cs, row)
     err = paper_error_matrix(system, M, stiffness=k, damping=c, observed=obs, convention=convention)
-    ach = match_poles(scipy.linalg.eigvals(err), pl.requested)
-    return PaperFormDesign(M, pl.gain, pl.requested, ach, pl, A, C, obs, k, c, convention, names,
-                           system if isinstance(system, MassSpringChain) else None)
+    achieved = match_poles(scipy.linalg.eigvals(err), placement.requested)
+    return PaperFormDesign(M=M, state_gain=placement.gain, requested_poles=placement.requested,
+                           achieved_poles=achieved, placement=placement, A=A, C=C, observed=obs, stiffness=k,
+                           damping=c, convention=convention, state_names=names,
+                           chain=system if isinstance(system, MassSpringChain) else None)

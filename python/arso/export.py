@@ -24,26 +24,30 @@ corrupted field by its path (e.g. ``ObserverDesign.dob.mass``).
 
 from __future__ import annotations
 
+import collections.abc
 import dataclasses
 import json
 import math
 import os
 import re
+import types
+import typing
+import warnings
 from collections.abc import Mapping
-from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any, Literal
 
 import numpy as np
-from numpy.typing import ArrayLike, NDArray
+from numpy.typing import ArrayLike
 
-from .designs import DOBParams, ObserverDesign, PaperFormDesign, RFOBParams
+from .designs import ObserverDesign, PaperFormDesign
 from .models import MassSpringChain
 from .placement import ObserverPlacement
+from ._common import plain_text
+from .runtime import Bounds, DOBParams, RFOBParams, RuntimeConfig
 
-__all__ = ["RuntimeConfig", "to_rust", "to_json", "from_json", "FORMAT", "VERSION"]
+__all__ = ["to_rust", "to_json", "from_json", "FORMAT", "VERSION"]
 
-FloatArray = NDArray[np.float64]
 Scalar = Literal["f32", "f64"]
 
 #: The ``"format"`` field of every document.
@@ -51,223 +55,26 @@ FORMAT = "arso-design"
 #: Version written by :func:`to_json`; :func:`from_json` reads this and older.
 VERSION = 1
 
-#: Number of input columns of the estimator's observer, ``u = [x_a, v_hat_a, i_a]``.
-NU = 3
-_FORMS = ("predictor", "current")
-_META_TYPES = (str, int, float, bool, type(None))
-
-
-def _matrix(value: Any, name: str, shape: tuple[int, int]) -> FloatArray:
-    try:
-        arr = np.array(value, dtype=np.float64)
-    except (TypeError, ValueError) as exc:
-        raise ValueError(f"{name} must be a real numeric array") from exc
-    if arr.size != shape[0] * shape[1] or (arr.ndim == 2 and arr.shape != shape) or arr.ndim > 2:
-        raise ValueError(f"{name} must have shape {shape}, got {arr.shape}")
-    arr = arr.reshape(shape)
-    if not np.all(np.isfinite(arr)):
-        raise ValueError(f"{name} must be finite")
-    arr.setflags(write=False)
-    return arr
-
-
-@dataclass(frozen=True, eq=False)
-class RuntimeConfig:
-    """The runtime's parameter set: what a firmware build needs, and nothing else.
-
-    Parameters
-    ----------
-    phi : array_like, shape (n, n)
-        Observer transition matrix.
-    gamma0, gamma1 : array_like, shape (n, 3)
-        Weights of ``u[k]`` and ``u[k+1]``, ``u = [x_a, v_hat_a, i_a]``.
-    c : array_like, shape (1, n)
-        Output row.
-    d : array_like, shape (1, 3)
-        Feed-through.
-    k : array_like, shape (n, 1)
-        Gain (predictor gain in ``"predictor"`` form, filter gain in ``"current"`` form).
-    form : {"predictor", "current"}
-        What ``step`` returns and what ``k`` means (docs/runtime.md).
-    sample_time : float
-        ``Ts`` in s, positive.
-    dob : DOBParams or None
-        Disturbance observer; ``None`` for an encoder-output design (``y = x_a``, no DOB
-        or RFOB; then ``rfob`` must be ``None`` too).
-    rfob : RFOBParams or None
-        Reaction force observer.
-    x0 : array_like, shape (n,), optional
-        Initial estimate (default zero).
-    state_names : tuple of str, optional
-        Names of the observer states (default ``s0, s1, ...``).
-    output : str, optional
-        ``"f_reac"`` (default when there is a DOB) or ``"x_a"`` (encoder design).
-    method : str, optional
-        How the design was made (free text, default ``"custom"``).
-    metadata : dict, optional
-        Extra ``str`` keys to ``str``/``int``/``float``/``bool``/``None`` values, carried
-        through JSON and written as comments into Rust.
-
-    Raises
-    ------
-    ValueError
-        If a shape does not match, a value is not finite, ``form`` or ``output`` is
-        unknown, ``sample_time`` is not positive, only one of ``dob``/``rfob`` is given,
-        or ``metadata`` holds other types.
-    """
-
-    phi: FloatArray
-    gamma0: FloatArray
-    gamma1: FloatArray
-    c: FloatArray
-    d: FloatArray
-    k: FloatArray
-    form: str
-    sample_time: float
-    dob: DOBParams | None
-    rfob: RFOBParams | None
-    x0: FloatArray | None = None
-    state_names: tuple[str, ...] = ()
-    output: str = ""
-    method: str = "custom"
-    metadata: dict[str, Any] = field(default_factory=dict)
-
-    def __post_init__(self) -> None:
-        phi = np.array(self.phi, dtype=np.float64)
-        if phi.ndim != 2 or phi.shape[0] != phi.shape[1] or phi.shape[0] == 0:
-            raise ValueError(f"phi must be a non-empty square matrix, got shape {phi.shape}")
-        n = phi.shape[0]
-        set_ = object.__setattr__
-        set_(self, "phi", _matrix(phi, "phi", (n, n)))
-        set_(self, "gamma0", _matrix(self.gamma0, "gamma0", (n, NU)))
-        set_(self, "gamma1", _matrix(self.gamma1, "gamma1", (n, NU)))
-        set_(self, "c", _matrix(self.c, "c", (1, n)))
-        set_(self, "d", _matrix(self.d, "d", (1, NU)))
-        set_(self, "k", _matrix(self.k, "k", (n, 1)))
-        if self.x0 is not None:
-            set_(self, "x0", _matrix(self.x0, "x0", (n, 1)).reshape(n))
-        if self.form not in _FORMS:
-            raise ValueError(f"form must be 'predictor' or 'current', got {self.form!r}")
-        ts = float(self.sample_time)
-        if not (math.isfinite(ts) and ts > 0.0):
-            raise ValueError(f"sample_time must be finite and positive, got {self.sample_time!r}")
-        set_(self, "sample_time", ts)
-        if (self.dob is None) != (self.rfob is None):
-            raise ValueError("dob and rfob must both be given (reaction-force design) or both be None (encoder design)")
-        if self.dob is not None and not isinstance(self.dob, DOBParams):
-            raise ValueError(f"dob must be a DOBParams, got {type(self.dob).__name__}")
-        if self.rfob is not None and not isinstance(self.rfob, RFOBParams):
-            raise ValueError(f"rfob must be an RFOBParams, got {type(self.rfob).__name__}")
-        names = tuple(str(s) for s in self.state_names) or tuple(f"s{j}" for j in range(n))
-        if len(names) != n:
-            raise ValueError(f"state_names must have {n} entries, got {len(names)}")
-        set_(self, "state_names", names)
-        output = self.output or ("f_reac" if self.dob is not None else "x_a")
-        if output not in ("f_reac", "x_a"):
-            raise ValueError(f"output must be 'f_reac' or 'x_a', got {output!r}")
-        set_(self, "output", output)
-        meta = dict(self.metadata)
-        for key, val in meta.items():
-            if not isinstance(key, str) or not isinstance(val, _META_TYPES):
-                raise ValueError(f"metadata[{key!r}] must map a str to str, int, float, bool or None, "
-                                 f"got {type(val).__name__}")
-        set_(self, "metadata", meta)
-        set_(self, "method", str(self.method))
-
-    @property
-    def nstates(self) -> int:
-        """Number of observer states."""
-        return int(self.phi.shape[0])
-
-    @classmethod
-    def from_design(cls, design: Any) -> RuntimeConfig:
-        """The runtime parameter set of a design.
-
-        Duck-typed on the attribute names of :class:`~arso.designs.ObserverDesign`:
-        ``phi, gamma0, gamma1, c, d, k, form, sample_time, dob, rfob`` (required) and
-        ``x0, state_names, output, method`` (optional). A mapping with those keys works
-        too. A :class:`RuntimeConfig` is returned as is.
-
-        Parameters
-        ----------
-        design : ObserverDesign, RuntimeConfig, mapping or object
-            The design.
-
-        Returns
-        -------
-        RuntimeConfig
-            Validated copy of its runtime matrices and parameters.
-
-        Raises
-        ------
-        ValueError
-            If a required attribute is missing or a value is invalid (see the class).
-        """
-        if isinstance(design, RuntimeConfig):
-            return design
-
-        def get(name: str, default: Any = dataclasses.MISSING) -> Any:
-            if isinstance(design, Mapping):
-                if name in design:
-                    return design[name]
-            elif hasattr(design, name):
-                return getattr(design, name)
-            if default is dataclasses.MISSING:
-                raise ValueError(f"design has no {name!r} (need phi, gamma0, gamma1, c, d, k, form, sample_time, "
-                                 f"dob, rfob)")
-            return default
-
-        return cls(get("phi"), get("gamma0"), get("gamma1"), get("c"), get("d"), get("k"), str(get("form")),
-                   get("sample_time"), get("dob"), get("rfob"), get("x0", None), tuple(get("state_names", ()) or ()),
-                   str(get("output", "") or ""), str(get("method", "custom")),
-                   dict(get("metadata", {}) or {}))
-
-    def build(self, dtype: str = "float64") -> Any:
-        """Construct the Python runtime (``arso._core``) for these parameters.
-
-        Parameters
-        ----------
-        dtype : {"float64", "float32"}, optional
-            Scalar type of the runtime.
-
-        Returns
-        -------
-        arso._core.ActionReactionEstimator or arso._core.LinearObserver
-            The estimator, or the bare observer of an encoder design.
-
-        Raises
-        ------
-        ImportError
-            If the compiled extension is not available.
-        """
-        import importlib
-
-        core: Any = importlib.import_module("arso._core")
-        obs = core.LinearObserver(self.phi, self.gamma0, self.gamma1, self.c, self.d, self.k, form=self.form,
-                                  x0=self.x0, dtype=dtype)
-        if self.dob is None or self.rfob is None:
-            return obs
-        dob = core.DisturbanceObserver(self.dob.mass, self.dob.force_constant, self.dob.bandwidth, self.sample_time,
-                                       order=self.dob.order, dtype=dtype)
-        r = self.rfob
-        rfob = core.ReactionForceObserver(r.bandwidth, self.sample_time, mass_error=r.mass_error,
-                                          force_constant_error=r.force_constant_error, viscous=r.viscous,
-                                          coulomb=r.coulomb, coulomb_velocity=r.coulomb_velocity, dtype=dtype)
-        return core.ActionReactionEstimator(dob, rfob, obs)
-
 
 # ---------------------------------------------------------------------------------------
 # Rust
 
 
-def _literal(value: float, scalar: Scalar, what: str) -> str:
-    """Shortest decimal literal that reads back as the same ``scalar`` value."""
+def _literal(value: float, scalar: Scalar, what: str, *, positive: bool = False) -> str:
+    """Shortest decimal literal that reads back as the same ``scalar`` value.
+
+    ``positive``: the value is a parameter the runtime requires positive (a sample time, a
+    mass, a bandwidth), so rounding it to zero or to a subnormal in f32 is refused.
+    """
     v = float(value)
     if scalar == "f32":
-        with np.errstate(over="ignore"):
+        with np.errstate(over="ignore", under="ignore"):
             f = np.float32(v)
         if not np.isfinite(f):
             raise ValueError(f"{what} = {v!r} is not finite in f32")
+        if positive and not f >= np.finfo(np.float32).tiny:
+            raise ValueError(f"{what} = {v!r} underflows in f32 (smallest normal f32 is "
+                             f"{float(np.finfo(np.float32).tiny):.6g}); export with scalar='f64'")
         text = str(f)
         if np.float32(float(text)) != f:  # pragma: no cover - numpy guarantees this
             raise ValueError(f"{what}: cannot write {v!r} exactly")
@@ -298,8 +105,14 @@ def _rust_ident(name: str) -> str:
     return name
 
 
+def _error_radius(cfg: RuntimeConfig) -> float:
+    """Spectral radius of the prior estimate's error dynamics ``phi - K_pred c``."""
+    predictor = cfg.k if cfg.form == "predictor" else cfg.phi @ cfg.k
+    return float(np.max(np.abs(np.linalg.eigvals(cfg.phi - predictor @ cfg.c))))
+
+
 def to_rust(design_or_matrices: Any, path: str | os.PathLike[str], scalar: Scalar = "f32", name: str = "ESTIMATOR",
-            *, require_stable: bool = True) -> Path:
+            *, require_stable: bool = True, bounds: Bounds | None = None) -> Path:
     """Write a Rust source file that builds the design's estimator in a ``no_std`` crate.
 
     The file holds ``pub const`` row-major arrays ``{name}_PHI, _GAMMA0, _GAMMA1, _C, _D,
@@ -334,8 +147,14 @@ def to_rust(design_or_matrices: Any, path: str | os.PathLike[str], scalar: Scala
     name : str, optional
         Upper-case prefix of the constants (default ``"ESTIMATOR"``).
     require_stable : bool, optional
-        Make ``build()`` refuse an observer whose error matrix has spectral radius >= 1
-        (``LinearObserver::require_stable``; default True).
+        Make ``build()`` refuse an observer whose error matrix ``phi - K_pred c`` has
+        spectral radius >= 1 (``LinearObserver::require_stable``; default True). Such a
+        design is flagged at export in any case: a ``UserWarning`` and a warning line in the
+        file's header comment.
+    bounds : Bounds, optional
+        Sample ranges written as ``{name}_POSITION_BOUNDS`` / ``{name}_CURRENT_BOUNDS`` and
+        applied by ``gains()`` (``EstimatorGains::with_bounds``); reaction-force designs
+        only.
 
     Returns
     -------
@@ -345,17 +164,47 @@ def to_rust(design_or_matrices: Any, path: str | os.PathLike[str], scalar: Scala
     Raises
     ------
     ValueError
-        If ``scalar`` or ``name`` is invalid, the design is incomplete or invalid, or a
-        value does not fit the scalar type.
+        If ``scalar`` or ``name`` is invalid, the design is incomplete or invalid (a string
+        with a control character included: it would end a comment), a value does not fit
+        the scalar type (a sample time that underflows in f32 included), or ``bounds`` is
+        given for an encoder design.
+
+    Warns
+    -----
+    UserWarning
+        If the design is unstable (see ``require_stable``).
+
+    Examples
+    --------
+    >>> import pathlib, tempfile
+    >>> import arso
+    >>> chain = arso.MassSpringChain(0.059, 6.43, masses=[0.03], stiffness=[700.0], damping=[0.5])
+    >>> design = arso.design_arso(chain, [-300.0, -320.0], dt=1e-3)
+    >>> out = arso.to_rust(design, pathlib.Path(tempfile.mkdtemp()) / "estimator.rs")
+    >>> "pub fn build()" in out.read_text()
+    True
     """
     if scalar not in ("f32", "f64"):
         raise ValueError(f"scalar must be 'f32' or 'f64', got {scalar!r}")
     p = _rust_ident(name)
     cfg = RuntimeConfig.from_design(design_or_matrices)
+    if bounds is not None and not isinstance(bounds, Bounds):
+        raise TypeError(f"bounds must be an arso.Bounds, got {type(bounds).__name__}")
+    if bounds is not None and cfg.dob is None:
+        raise ValueError("bounds: an encoder design builds a bare LinearObserver, which has no bounds")
+    radius = _error_radius(cfg)
+    unstable = not radius < 1.0
+    if unstable:
+        consequence = ("the firmware's build() will refuse it" if require_stable else
+                       "exported with require_stable=False, so the firmware will run it")
+        warnings.warn(f"design is unstable: the error dynamics phi - K_pred c have spectral radius {radius:.6g} >= 1; "
+                      f"{consequence}", UserWarning, stacklevel=2)
     n = cfg.nstates
     T = scalar
     x0 = np.zeros(n) if cfg.x0 is None else cfg.x0
-    lit = lambda v, what: _literal(v, T, f"{p}_{what}")  # noqa: E731
+    def lit(value: float, what: str, positive: bool = True) -> str:
+        return _literal(value, T, f"{p}_{what}", positive=positive)
+
     head = [
         "// Generated by arso.export.to_rust: do not edit; regenerate from the design instead.",
         f"// method: {cfg.method}; form: {cfg.form}; output: {cfg.output}; scalar: {T}; "
@@ -363,9 +212,13 @@ def to_rust(design_or_matrices: Any, path: str | os.PathLike[str], scalar: Scala
         f"// states ({n}): {', '.join(cfg.state_names)}",
     ]
     for key, val in cfg.metadata.items():
-        head.append(f"// {key}: {str(val).replace(chr(10), ' ')}")
+        head.append(f"// {key}: {val}")
+    if unstable:
+        head.append(f"// WARNING: unstable design: the spectral radius of phi - K_pred c is {radius!r} (>= 1).")
     head.append("// Matrices are row-major. Builds with `arso` with or without default features (std or no_std).")
     head.append("// Use: `mod estimator;` (this file as src/estimator.rs), then `estimator::build()`.")
+    for line in head:  # RuntimeConfig refuses control characters; this guards the comment lines themselves
+        plain_text(line, "a comment line of the generated file")
     parts = ["\n".join(head) + "\n"]
     parts.append(f"/// Number of observer states.\npub const {p}_NX: usize = {n};\n")
     # The DOB/RFOB read it; an encoder design does not, and a firmware need not either.
@@ -395,6 +248,13 @@ def to_rust(design_or_matrices: Any, path: str | os.PathLike[str], scalar: Scala
     if cfg.dob is not None and cfg.rfob is not None:
         dob, rfob = cfg.dob, cfg.rfob
         order = "Second" if dob.order == 2 else "Third"
+        with_bounds = ""
+        if bounds is not None:
+            for what, (low, high), unit in (("POSITION", bounds.position, "m"), ("CURRENT", bounds.current, "A")):
+                parts.append(f"/// Range the estimator clamps {what.lower()} samples to, in {unit}.\n"
+                             f"pub const {p}_{what}_BOUNDS: ({T}, {T}) = ({lit(low, what, False)}, "
+                             f"{lit(high, what, False)});\n")
+            with_bounds = f".with_bounds(arso::Bounds::new({p}_POSITION_BOUNDS, {p}_CURRENT_BOUNDS)?)"
         parts.append(
             f"/// Disturbance observer parameters.\npub const {p}_DOB: arso::DobParams<{T}> = arso::DobParams::new(\n"
             f"    {lit(dob.mass, 'DOB.mass')},\n    {lit(dob.force_constant, 'DOB.force_constant')},\n"
@@ -403,7 +263,7 @@ def to_rust(design_or_matrices: Any, path: str | os.PathLike[str], scalar: Scala
         parts.append(
             f"/// Reaction force observer parameters.\npub const {p}_RFOB: arso::RfobParams<{T}> = arso::RfobParams {{\n"
             + f"    sample_time: {p}_SAMPLE_TIME,\n"
-            + "".join(f"    {fld}: {lit(val, 'RFOB.' + fld)},\n" for fld, val in (
+            + "".join(f"    {fld}: {lit(val, 'RFOB.' + fld, fld == 'bandwidth')},\n" for fld, val in (
                 ("bandwidth", rfob.bandwidth), ("mass_error", rfob.mass_error),
                 ("force_constant_error", rfob.force_constant_error), ("viscous", rfob.viscous),
                 ("coulomb", rfob.coulomb), ("coulomb_velocity", rfob.coulomb_velocity)))
@@ -414,7 +274,8 @@ def to_rust(design_or_matrices: Any, path: str | os.PathLike[str], scalar: Scala
             f"    let dob = arso::Dob::new(&{p}_DOB)?;\n"
             f"    let rfob = arso::Rfob::new(&{p}_RFOB)?;\n"
             f"    let observer = {observer};\n"
-            f"    arso::EstimatorGains::new(dob, rfob, observer)\n}}\n")
+            + (f"    Ok(arso::EstimatorGains::new(dob, rfob, observer)?{with_bounds})\n}}\n" if with_bounds else
+               "    arso::EstimatorGains::new(dob, rfob, observer)\n}\n"))
         parts.append(
             f"/// A fresh estimator whose observer starts from `{p}_X0`.\n"
             f"pub fn build() -> Result<arso::ActionReactionEstimator<{T}, {p}_NX>, arso::Error> {{\n"
@@ -536,7 +397,10 @@ def _dec_float(value: Any, where: str) -> float:
     if isinstance(value, bool):
         raise ValueError(f"{where}: expected a number, got {value!r}")
     if isinstance(value, (int, float)):
-        return float(value)
+        try:
+            return float(value)
+        except OverflowError:
+            raise ValueError(f"{where}: {str(value)[:20]}... is outside the float range") from None
     if isinstance(value, dict) and set(value) == {"float"} and value["float"] in ("nan", "inf", "-inf"):
         return float(value["float"])
     raise ValueError(f"{where}: expected a number, got {value!r}")
@@ -552,7 +416,7 @@ def _decode_array(spec: Any, where: str) -> np.ndarray:
     if not isinstance(shape, list) or not all(isinstance(s, int) and not isinstance(s, bool) and s >= 0
                                               for s in shape):
         raise ValueError(f"{where}.shape: expected a list of non-negative integers, got {shape!r}")
-    size = int(np.prod(shape)) if shape else 1
+    size = math.prod(shape)  # Python ints: no overflow, compared with the data's length below
     keys = ("real", "imag") if dtype == "complex128" else ("data",)
     expected = {"dtype", "shape", *keys}
     if set(spec) != expected:
@@ -579,13 +443,18 @@ def _decode_array(spec: Any, where: str) -> np.ndarray:
         for j, v in enumerate(lists[0]):
             if not isinstance(v, int) or isinstance(v, bool):
                 raise ValueError(f"{where}.data[{j}]: expected an integer, got {v!r}")
+            if not -(2**63) <= v < 2**63:
+                raise ValueError(f"{where}.data[{j}]: {str(v)[:20]}... does not fit in int64")
         arr = np.array(lists[0], dtype=np.int64)
     else:
         for j, v in enumerate(lists[0]):
             if not isinstance(v, bool):
                 raise ValueError(f"{where}.data[{j}]: expected true or false, got {v!r}")
         arr = np.array(lists[0], dtype=bool)
-    return arr.reshape(shape)
+    try:
+        return arr.reshape(shape)
+    except (ValueError, OverflowError) as exc:  # e.g. a dimension beyond numpy's index range
+        raise ValueError(f"{where}.shape: {shape!r} is not a valid array shape ({exc})") from exc
 
 
 def _decode(value: Any, where: str) -> Any:
@@ -610,44 +479,70 @@ def _decode(value: Any, where: str) -> Any:
     raise ValueError(f"{where}: corrupted value {value!r}")
 
 
-def _check_type(value: Any, annotation: str, where: str) -> None:
-    """Light check of a decoded value against its field's annotation (a string)."""
-    options = [a.strip() for a in annotation.split("|")]
-    if value is None:
-        if "None" in options:
-            return
-        raise ValueError(f"{where}: must not be null")
-    for opt in options:
-        if opt in ("FloatArray", "ComplexArray") or opt.startswith("NDArray"):
-            if isinstance(value, np.ndarray):
-                return
-        elif opt == "float":
-            if isinstance(value, float):
-                return
-        elif opt == "int":
-            if isinstance(value, int) and not isinstance(value, bool):
-                return
-        elif opt == "bool":
-            if isinstance(value, bool):
-                return
-        elif opt == "str":
-            if isinstance(value, str):
-                return
-        elif opt.startswith("tuple[str"):
-            if isinstance(value, tuple) and all(isinstance(v, str) for v in value):
-                return
-        elif opt.startswith("tuple[float") or opt == "Sequence[float]":  # decoded sequences are tuples
-            if isinstance(value, tuple) and all(isinstance(v, float) for v in value):
-                return
-        elif opt.startswith("dict"):
-            if isinstance(value, dict):
-                return
-        elif opt in _CLASSES:
-            if type(value).__name__ == opt:
-                return
-        elif opt == "Any":
-            return
-    raise ValueError(f"{where}: expected {annotation}, got {type(value).__name__}")
+_NO_MATCH = object()
+
+
+def _coerce(value: Any, hint: Any) -> Any:
+    """``value`` if it has the type ``hint`` (a resolved annotation), else ``_NO_MATCH``.
+
+    JSON writes an integral float without a point, so an int is taken where a float is
+    expected (and converted). Decoded JSON lists are tuples.
+    """
+    if hint is Any:
+        return value
+    if hint is None or hint is type(None):
+        return value if value is None else _NO_MATCH
+    origin = typing.get_origin(hint)
+    args = typing.get_args(hint)
+    if origin is typing.Union or origin is types.UnionType:
+        for option in args:
+            out = _coerce(value, option)
+            if out is not _NO_MATCH:
+                return out
+        return _NO_MATCH
+    if origin is Literal:
+        return value if any(type(value) is type(option) and value == option for option in args) else _NO_MATCH
+    if origin is np.ndarray or hint is np.ndarray:
+        return value if isinstance(value, np.ndarray) else _NO_MATCH
+    if origin is tuple:
+        if not isinstance(value, tuple):
+            return _NO_MATCH
+        items = args[:1] * len(value) if len(args) == 2 and args[1] is Ellipsis else args
+        if len(items) != len(value):
+            return _NO_MATCH
+        out = tuple(_coerce(v, h) for v, h in zip(value, items))
+        return _NO_MATCH if any(v is _NO_MATCH for v in out) else out
+    if origin is collections.abc.Sequence:
+        if not isinstance(value, tuple):
+            return _NO_MATCH
+        out = tuple(_coerce(v, args[0] if args else Any) for v in value)
+        return _NO_MATCH if any(v is _NO_MATCH for v in out) else out
+    if origin is dict:
+        return value if isinstance(value, dict) and all(isinstance(k, str) for k in value) else _NO_MATCH
+    if hint is float:
+        if isinstance(value, int) and not isinstance(value, bool):
+            return float(value)
+        return value if isinstance(value, float) else _NO_MATCH
+    if hint is int:
+        return value if isinstance(value, int) and not isinstance(value, bool) else _NO_MATCH
+    if isinstance(hint, type):
+        return value if type(value) is hint or (hint in (str, bool) and isinstance(value, hint)) else _NO_MATCH
+    raise TypeError(f"unsupported field annotation {hint!r}")  # pragma: no cover - a new field type
+
+
+def _type_text(hint: Any) -> str:
+    """Short text of an annotation for error messages (``float | None``, ``ndarray``)."""
+    args = typing.get_args(hint)
+    origin = typing.get_origin(hint)
+    if origin is typing.Union or origin is types.UnionType:
+        return " | ".join(_type_text(a) for a in args)
+    if origin is np.ndarray:
+        return "ndarray"
+    if origin is Literal:
+        return " or ".join(repr(a) for a in args)
+    if hint is type(None):
+        return "None"
+    return getattr(hint, "__name__", str(hint))
 
 
 def _build(kind: Any, fields_: Any, where: str) -> Any:
@@ -657,6 +552,7 @@ def _build(kind: Any, fields_: Any, where: str) -> Any:
         raise ValueError(f"{where}: the fields of {kind} must be an object")
     cls = _CLASSES[kind]
     known = {f.name: f for f in dataclasses.fields(cls)}
+    hints = typing.get_type_hints(cls)
     extra = sorted(set(fields_) - set(known))
     if extra:
         raise ValueError(f"{where}.{extra[0]}: unknown field of {kind}")
@@ -667,11 +563,10 @@ def _build(kind: Any, fields_: Any, where: str) -> Any:
             if f.default is dataclasses.MISSING and f.default_factory is dataclasses.MISSING:
                 raise ValueError(f"{path}: missing field")
             continue
-        value = _decode(fields_[name], path)
-        annotation = f.type if isinstance(f.type, str) else getattr(f.type, "__name__", str(f.type))
-        if isinstance(value, int) and not isinstance(value, bool) and "float" in annotation and "int" not in annotation:
-            value = float(value)  # JSON may write an integral float without a point
-        _check_type(value, annotation, path)
+        value = _coerce(_decode(fields_[name], path), hints[name])
+        if value is _NO_MATCH:
+            got = "null" if fields_[name] is None else type(_decode(fields_[name], path)).__name__
+            raise ValueError(f"{path}: expected {_type_text(hints[name])}, got {got}")
         values[name] = value
     try:
         return cls(**values)
@@ -704,6 +599,10 @@ def from_json(text: str | bytes) -> Any:
         doc = json.loads(text)
     except (json.JSONDecodeError, UnicodeDecodeError) as exc:
         raise ValueError(f"text is not valid JSON: {exc}") from exc
+    except RecursionError:
+        raise ValueError("text: the JSON is nested too deeply to be an arso design") from None
+    except (TypeError, OverflowError) as exc:
+        raise ValueError(f"text: cannot read it as JSON ({exc})") from exc
     if not isinstance(doc, dict):
         raise ValueError("text must hold a JSON object")
     for key in ("format", "version", "kind", "data"):
@@ -722,7 +621,10 @@ def from_json(text: str | bytes) -> Any:
     extra = sorted(set(doc) - {"format", "version", "kind", "data"})
     if extra:
         raise ValueError(f"{extra[0]}: unknown field of the document")
-    obj = _build(kind, doc["data"], kind)
+    try:
+        obj = _build(kind, doc["data"], kind)
+    except RecursionError:
+        raise ValueError(f"{kind}: the document is nested too deeply to be an arso design") from None
     if isinstance(obj, ObserverDesign):
         try:
             RuntimeConfig.from_design(obj)

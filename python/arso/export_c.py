@@ -22,7 +22,7 @@ from pathlib import Path
 import numpy as np
 from numpy.typing import ArrayLike
 
-from .export import RuntimeConfig
+from .runtime import RuntimeConfig
 
 __all__ = ["to_c"]
 

@@ -16,7 +16,7 @@ from typing import Any
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
-from arso.export import RuntimeConfig
+from arso.runtime import RuntimeConfig
 from arso.lag import dob_error_model
 from arso.models import LinearModel
 

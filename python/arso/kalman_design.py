@@ -33,17 +33,18 @@ import numpy as np
 import scipy.linalg
 from numpy.typing import ArrayLike, NDArray
 
-from .designs import (NU, DOBParams, Form, Hold, ObserverDesign, RFOBParams, RuntimeModel, _check_form, _default_dob,
+from ._common import NU, FloatArray, Form, Hold, check_form, real_array
+from .runtime import DOBParams, RFOBParams
+from .designs import (ObserverDesign, RuntimeModel, default_dob,
                      runtime_model)
 from .discretize import c2d_hold
-from .lag import _chain_force_inputs, lag_model
+from .lag import chain_force_inputs, lag_model
 from .models import LinearModel, MassSpringChain
 from .observability import observability
 from .placement import match_poles
 
 __all__ = ["NoiseModel", "kalman_gain", "lqe", "dlqe", "kalman_reaction", "kalman_encoder", "reaction_noise_variance"]
 
-FloatArray = NDArray[np.float64]
 
 
 @dataclass(frozen=True)
@@ -92,15 +93,8 @@ class NoiseModel:
 
 
 def _matrix(value: Any, name: str) -> FloatArray:
-    try:
-        arr = np.asarray(value, dtype=np.float64)
-    except (TypeError, ValueError) as exc:
-        raise TypeError(f"{name} must be a real numeric array") from exc
-    if arr.ndim != 2:
-        raise ValueError(f"{name} must be 2-D, got an array of shape {arr.shape}")
-    if not np.all(np.isfinite(arr)):
-        raise ValueError(f"{name} must be finite")
-    return arr
+    """A finite real 2-D array (TypeError for complex or non-numeric input)."""
+    return real_array(value, name, ndim=2)
 
 
 def _undetectable(phi: FloatArray, c: FloatArray, state_names: tuple[str, ...] | None) -> str | None:
@@ -200,9 +194,9 @@ def kalman_gain(phi: FloatArray, c: FloatArray, Q: FloatArray, R: FloatArray, *,
                          or f"Q, R: the Riccati equation has no stabilising solution ({exc})") from exc
     P = 0.5 * (P + P.T)
     S = c @ P @ c.T + R
-    kc = scipy.linalg.solve(S.T, (P @ c.T).T).T
-    kp = phi @ kc if N is None else scipy.linalg.solve(S.T, (phi @ P @ c.T + cross).T).T
-    rho = float(np.max(np.abs(scipy.linalg.eigvals(phi - kp @ c))))
+    filter_gain = scipy.linalg.solve(S.T, (P @ c.T).T).T
+    predictor = phi @ filter_gain if N is None else scipy.linalg.solve(S.T, (phi @ P @ c.T + cross).T).T
+    rho = float(np.max(np.abs(scipy.linalg.eigvals(phi - predictor @ c))))
     if not (np.all(np.isfinite(P)) and rho < 1.0 - 1e-6):
         # An unobservable mode keeps its eigenvalue under any gain: when the error has a
         # pole this close to the unit circle, say whether it is one.
@@ -211,7 +205,7 @@ def kalman_gain(phi: FloatArray, c: FloatArray, Q: FloatArray, R: FloatArray, *,
             raise ValueError(why)
         if not (np.all(np.isfinite(P)) and rho < 1.0):
             raise ValueError(f"Q, R: the Riccati solution does not stabilise the error (spectral radius {rho:.6g})")
-    return kp, kc, P
+    return predictor, filter_gain, P
 
 
 def _lqe_matrices(A: ArrayLike, G: ArrayLike, C: ArrayLike, QN: ArrayLike, RN: ArrayLike,
@@ -394,15 +388,17 @@ def reaction_noise_variance(model: RuntimeModel, noise: NoiseModel) -> float:
     return float(X[-1, -1])
 
 
-def _kalman_design(model: RuntimeModel, Q: FloatArray, R: float, *, method: str, form: str, dob: DOBParams | None,
+def _kalman_design(model: RuntimeModel, Q: FloatArray, R: float, *, method: str, form: Form, dob: DOBParams | None,
                    rfob: RFOBParams | None, chain: MassSpringChain | None, output: str) -> ObserverDesign:
-    _check_form(form)
-    kp, kc, P = kalman_gain(model.phi, model.c, Q, np.array([[R]]), state_names=model.state_names)
-    poles = scipy.linalg.eigvals(model.phi - kp @ model.c)
+    check_form(form)
+    predictor, filter_gain, P = kalman_gain(model.phi, model.c, Q, np.array([[R]]), state_names=model.state_names)
+    poles = scipy.linalg.eigvals(model.phi - predictor @ model.c)
     poles = match_poles(poles, np.sort_complex(poles))
-    return ObserverDesign(method, form, model.hold, model.dt, model.phi, model.gamma0, model.gamma1, model.c, model.d,
-                          kp if form == "predictor" else kc, None, poles, model.state_names, dob, rfob, output=output,
-                          covariance=P, chain=chain)
+    return ObserverDesign(
+        method=method, form=form, hold=model.hold, sample_time=model.dt, phi=model.phi, gamma0=model.gamma0,
+        gamma1=model.gamma1, c=model.c, d=model.d, k=predictor if form == "predictor" else filter_gain,
+        requested_poles=None, achieved_poles=poles, state_names=model.state_names, dob=dob, rfob=rfob,
+        output=output, covariance=P, chain=chain)
 
 
 def kalman_reaction(system: Any, dt: float, form: Form = "current", hold: Hold = "foh", *, lag: bool = False,
@@ -446,7 +442,7 @@ def kalman_reaction(system: Any, dt: float, form: Form = "current", hold: Hold =
     if not isinstance(system, MassSpringChain):
         raise TypeError(f"system must be a MassSpringChain (the noise model needs its masses), got {type(system).__name__}")
     noise = noise or NoiseModel()
-    dob = _default_dob(system, dob)
+    dob = default_dob(system, dob)
     rfob = rfob or RFOBParams()
     lagm = lag_model(system, dt, hold, dob, rfob)
     nf = system.nmasses
@@ -509,7 +505,7 @@ def kalman_encoder(system: MassSpringChain, dt: float, form: Form = "current", *
     n = full.nstates
     A, B = full.A, np.hstack([np.zeros((n, 2)), full.B])
     names = full.state_names or ()
-    gf, _ = _chain_force_inputs(system, n, "full")
+    gf, _ = chain_force_inputs(system, n, "full")
     gi = full.B.copy()  # current noise enters like the current
     if disturbance:
         A = np.block([[A, np.zeros((n, 1))], [np.zeros((1, n + 1))]])

@@ -41,15 +41,15 @@ from typing import Any
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
-from .designs import (NU, DOBParams, Form, Hold, ObserverDesign, RFOBParams, RuntimeModel, _default_dob, _full3,
-                     _plant3, placed_design)
+from ._common import NU, FloatArray, Form, Hold
+from .designs import ObserverDesign, RuntimeModel, default_dob, full_system_model, placed_design, plant_side_model
+from .runtime import DOBParams, RFOBParams
 from .discretize import hold_integrals
 from .models import LinearModel, MassSpringChain
-from .placement import _pole_array
+from .placement import pole_array
 
 __all__ = ["DOBErrorModel", "dob_error_model", "lag_model", "design_lag_compensated"]
 
-FloatArray = NDArray[np.float64]
 
 
 @dataclass(frozen=True, eq=False)
@@ -112,33 +112,26 @@ def dob_error_model(dob: DOBParams, dt: float) -> DOBErrorModel:
     ValueError
         If ``dt`` is not positive.
     """
+    gains = dob.gains(dt)
     dt = float(dt)
-    if not (np.isfinite(dt) and dt > 0.0):
-        raise ValueError(f"dt must be a positive sample time, got {dt!r}")
     m = dob.mass
-    p = float(np.exp(-dob.bandwidth * dt))
-    q = 1.0 - p
+    lc = gains.filter_gain
+    runtime = {"Lc": lc, "beta": gains.beta, "gamma": gains.gamma, "p": gains.pole}
     if dob.order == 2:
-        lc = np.array([1.0 - p * p, q * q / dt])
-        beta = -m * q * q / dt**2
-        gamma = 2.0 * q / dt - 1.5 * q * q / dt
         F = np.array([[1.0, dt], [0.0, 1.0]])
         cz = np.array([[1.0, 0.0]])
         jz = np.eye(2) - np.outer(lc, cz)
-        hd = beta * cz
-        return DOBErrorModel(F, cz, jz, hd, lc, beta, {"Lc": lc, "beta": beta, "gamma": gamma, "p": p})
-    a, b, c = 3.0 * q, 3.0 * q * q - q**3 / 2.0, -(q**3)
-    lc_scaled = np.array([a - b - c / 2.0, b + c, c])
-    lc = np.array([lc_scaled[0], lc_scaled[1] / dt, lc_scaled[2] * m / dt**2])
+        hd = gains.beta * cz
+        return DOBErrorModel(F, cz, jz, hd, lc, gains.beta, runtime)
     F = np.array([[1.0, dt, dt * dt / (2.0 * m)], [0.0, 1.0, dt / m], [0.0, 0.0, 1.0]])
     cz = np.array([[1.0, 0.0, 0.0]])
     lcs = np.array([lc[0], lc[1], -lc[2]])  # d_hat is a state, not an error: its update has + sign
     jz = np.eye(3) - np.outer(lcs, cz)
     hd = (np.array([[0.0, 0.0, 1.0]]) @ jz).reshape(1, 3)
-    return DOBErrorModel(F, cz, jz, hd, lcs, float(lc[2]), {"Lc": lc, "p": p})
+    return DOBErrorModel(F, cz, jz, hd, lcs, float(lc[2]), {"Lc": lc, "p": gains.pole})
 
 
-def _chain_force_inputs(chain: MassSpringChain | None, n: int, view: str) -> tuple[FloatArray, tuple[str, ...]]:
+def chain_force_inputs(chain: MassSpringChain | None, n: int, view: str) -> tuple[FloatArray, tuple[str, ...]]:
     """Force-noise input columns: one per plant mass (per body in the full view)."""
     if chain is None:
         return np.zeros((n, 0)), ()
@@ -197,22 +190,22 @@ def lag_model(system: Any, dt: float, hold: Hold = "foh", dob: DOBParams | None 
         ``dob`` is missing for a plain model.
     """
     chain = system if isinstance(system, MassSpringChain) else None
-    dob = _default_dob(system, dob)
+    dob = default_dob(system, dob)
     rfob = rfob or RFOBParams()
     if view == "plant":
-        cont = _plant3(system)
+        cont = plant_side_model(system)
         f_c, f_d = cont.C, cont.D  # f_reac = C_f x + D_f u
     elif view == "full":
         if chain is None:
             raise ValueError("view 'full' needs a MassSpringChain as system")
-        cont = _full3(chain)
+        cont = full_system_model(chain)
         f_c = chain.reaction_row()
         f_d = np.zeros((1, NU))
         hold = "zoh"  # the only input is the held current
     else:
         raise ValueError(f"view must be 'plant' or 'full', got {view!r}")
     n = cont.nstates
-    gf, fnames = _chain_force_inputs(chain, n, view)
+    gf, fnames = chain_force_inputs(chain, n, view)
     # Current noise acts on the actuator where the actuator is modelled (full view).
     gi = np.zeros((n, 1))
     if view == "full":
@@ -243,7 +236,7 @@ def lag_model(system: Any, dt: float, hold: Hold = "foh", dob: DOBParams | None 
     gam_i[0, 0] = dob.force_constant / m * dt * dt / 2.0
     gam_i[1, 0] = dob.force_constant / m * dt
     Ww[:, -1:] -= gam_i  # zeta_prior = F zeta - W, so subtract
-    a = float(np.exp(-rfob.bandwidth * dt))
+    a = rfob.pole(dt)
     names = tuple(cont.state_names or ()) 
     nf = gf.shape[1]
     noise_names = fnames + ("n_x", "n_i")
@@ -366,10 +359,10 @@ def design_lag_compensated(system: Any, poles: ArrayLike, dt: float, form: Form 
     TypeError
         If ``poles`` are not numbers.
     """
-    dob = _default_dob(system, dob)
+    dob = default_dob(system, dob)
     rfob = rfob or RFOBParams()
     model = lag_model(system, dt, hold, dob, rfob)
-    p = _pole_array(poles)
+    p = pole_array(poles)
     nplant = model.nstates - dob.order - 1
     if p.size == nplant:
         extra_s = np.array([-dob.bandwidth] * dob.order + [-rfob.bandwidth], dtype=np.complex128)

@@ -30,13 +30,11 @@ import scipy.linalg
 import scipy.optimize
 from numpy.typing import ArrayLike, NDArray
 
+from ._common import ComplexArray, FloatArray, real_array
 from .models import LinearModel
 from .observability import observability
 
-__all__ = ["ObserverPlacement", "place_observer", "place", "match_poles"]
-
-FloatArray = NDArray[np.float64]
-ComplexArray = NDArray[np.complex128]
+__all__ = ["ObserverPlacement", "place_observer", "place", "match_poles", "pole_error_bound"]
 
 
 @dataclass(frozen=True, eq=False)
@@ -79,7 +77,7 @@ class ObserverPlacement:
     gain_norm: float
 
 
-def _format_poles(p: ArrayLike) -> str:
+def format_poles(p: ArrayLike) -> str:
     """Short text of a pole list for error messages."""
     arr = np.atleast_1d(np.asarray(p, dtype=np.complex128)).ravel()
     arr = arr + 0.0  # no "-0" in the text
@@ -88,7 +86,7 @@ def _format_poles(p: ArrayLike) -> str:
     return "[" + ", ".join(items) + more + "]"
 
 
-def _pole_array(poles: ArrayLike, name: str = "poles") -> ComplexArray:
+def pole_array(poles: ArrayLike, name: str = "poles") -> ComplexArray:
     """Flat complex array of ``poles``; TypeError naming ``name`` if they are not numbers."""
     try:
         return np.atleast_1d(np.asarray(poles, dtype=np.complex128)).ravel()
@@ -96,34 +94,41 @@ def _pole_array(poles: ArrayLike, name: str = "poles") -> ComplexArray:
         raise TypeError(f"{name} must be an array of real or complex numbers, got {poles!r}") from exc
 
 
-def _check_stable(poles: ArrayLike, domain: str, name: str = "poles") -> None:
+def check_stable(poles: ArrayLike, domain: str, name: str = "poles") -> None:
     """Raise ValueError naming ``name`` if ``poles`` are not strictly stable in ``domain``.
 
     ``domain`` is ``"continuous"`` (every ``Re p < 0``) or ``"discrete"`` (every
     ``|z| < 1``); the message lists the offending poles.
     """
-    p = _pole_array(poles, name)
+    p = pole_array(poles, name)
     if domain == "continuous":
         bad = p[~(p.real < 0.0)]
         if bad.size:
-            raise ValueError(f"{name} must be stable: got {_format_poles(bad)} with Re >= 0 "
+            raise ValueError(f"{name} must be stable: got {format_poles(bad)} with Re >= 0 "
                              "(continuous poles need Re < 0)")
     elif domain == "discrete":
         bad = p[~(np.abs(p) < 1.0)]
         if bad.size:
-            raise ValueError(f"{name} must be stable: got {_format_poles(bad)} with |z| >= 1 "
+            raise ValueError(f"{name} must be stable: got {format_poles(bad)} with |z| >= 1 "
                              "(discrete poles must lie inside the unit circle)")
     else:
         raise ValueError(f"domain must be 'continuous', 'discrete' or None, got {domain!r}")
 
 
-def _as_poles(poles: ArrayLike, n: int) -> ComplexArray:
-    p = _pole_array(poles)
+def paired_poles(poles: ArrayLike, n: int) -> ComplexArray:
+    """``n`` finite poles with exact conjugate pairs, sorted with each pair adjacent.
+
+    Sorted by real part, then by ``|imag|``, a pair always as ``(re + j im, re - j im)``:
+    the Ackermann loop multiplies a pair as one real quadratic and steps over both, so a
+    real pole with the pair's real part must not fall between them. ValueError if the
+    count is not ``n``, a pole is not finite or a complex pole lacks its conjugate.
+    """
+    p = pole_array(poles)
     if p.size != n:
         raise ValueError(f"poles must have {n} entries (one per state), got {p.size}")
     if not np.all(np.isfinite(p)):
-        raise ValueError(f"poles must be finite, got {_format_poles(p[~np.isfinite(p)])}")
-    out = []
+        raise ValueError(f"poles must be finite, got {format_poles(p[~np.isfinite(p)])}")
+    out: list[complex] = []
     used = np.zeros(p.size, dtype=bool)
     scale = max(float(np.max(np.abs(p))), 1e-300)
     for i, lam in enumerate(p):
@@ -137,9 +142,11 @@ def _as_poles(poles: ArrayLike, n: int) -> ComplexArray:
         if not cands:
             raise ValueError(f"poles: complex pole {lam} has no conjugate; the gain must be real")
         used[cands[0]] = True
-        out += [complex(lam.real, abs(lam.imag)), complex(lam.real, -abs(lam.imag))]
-    arr = np.array(out, dtype=np.complex128)
-    return arr[np.lexsort((arr.imag, arr.real))]
+        out.append(complex(lam.real, abs(lam.imag)))
+    # One entry per real pole or pair (the pair by its upper member), sorted, then expanded.
+    out.sort(key=lambda z: (z.real, z.imag))
+    expanded = [w for z in out for w in ((z,) if z.imag == 0.0 else (z, z.conjugate()))]
+    return np.array(expanded, dtype=np.complex128)
 
 
 def match_poles(achieved: ArrayLike, requested: ArrayLike) -> ComplexArray:
@@ -227,31 +234,28 @@ def place_observer(A: ArrayLike, C: ArrayLike, poles: ArrayLike, *, state_names:
         If shapes do not match, ``A`` or ``C`` is not finite, ``C`` has more than one row,
         the number of poles is not ``n``, a pole is not finite, a complex pole lacks its
         conjugate, a pole is unstable for the given ``domain`` (the message lists the
-        offending poles), ``domain`` is unknown, or ``(A, C)`` is unobservable (the
-        message names the mode, whose eigenvalue no gain can move).
+        offending poles), ``domain`` is unknown, ``(A, C)`` is unobservable (the
+        message names the mode, whose eigenvalue no gain can move), or the achieved poles
+        are further from the requested ones than the conditioning allows (see
+        :func:`pole_error_bound`): no gain is returned silently wrong.
     TypeError
-        If ``A``, ``C`` or ``poles`` are not numbers.
+        If ``A`` or ``C`` is not real numbers (complex included) or ``poles`` are not
+        numbers.
     """
-    try:
-        a = np.atleast_2d(np.asarray(A, dtype=np.float64))
-    except (TypeError, ValueError) as exc:
-        raise TypeError("A must be a real numeric array") from exc
+    a = np.atleast_2d(real_array(A, "A", finite=False))
     n = a.shape[0]
     if a.ndim != 2 or a.shape != (n, n):
         raise ValueError(f"A must be square, got shape {a.shape}")
     if n == 0:
         raise ValueError("A must have at least one state, got shape (0, 0)")
-    try:
-        c = np.atleast_2d(np.asarray(C, dtype=np.float64))
-    except (TypeError, ValueError) as exc:
-        raise TypeError("C must be a real numeric array") from exc
+    c = np.atleast_2d(real_array(C, "C", finite=False))
     if c.shape != (1, n):
         raise ValueError(f"C must be a single output row of shape (1, {n}), got {c.shape}")
     if domain not in (None, "continuous", "discrete"):
         raise ValueError(f"domain must be 'continuous', 'discrete' or None, got {domain!r}")
-    req = _as_poles(poles, n)
+    req = paired_poles(poles, n)
     if domain is not None:
-        _check_stable(req, domain)
+        check_stable(req, domain)
     report = observability(LinearModel(a, np.zeros((n, 1)), c, np.zeros((1, 1)), None, state_names))
     if not report.is_observable:
         if domain == "discrete":
@@ -304,8 +308,46 @@ def place_observer(A: ArrayLike, C: ArrayLike, poles: ArrayLike, *, state_names:
     achieved = match_poles(w, req)
     err, spread = _pole_errors(achieved, req)
     cond_v = float(np.linalg.cond(v))
-    return ObserverPlacement(gain, req, achieved, err, spread, report.cond_scaled, cond_v,
-                             float(np.linalg.norm(gain)))
+    result = ObserverPlacement(gain=gain, requested=req, achieved=achieved, pole_error=err, spread=spread,
+                               cond_obsv=report.cond_scaled, cond_eigvec=cond_v, gain_norm=float(np.linalg.norm(gain)))
+    bound = pole_error_bound(a, c, result)
+    if not err <= bound:
+        raise ValueError(f"poles: the computed gain places {format_poles(achieved)} for the requested "
+                         f"{format_poles(req)} (relative error {err:.3g}, more than the {bound:.3g} that the "
+                         f"conditioning allows); the gain is wrong, not only inaccurate")
+    return result
+
+
+def pole_error_bound(A: FloatArray, C: FloatArray, placement: ObserverPlacement) -> float:
+    """Largest ``pole_error`` that rounding can explain for a placement on ``(A, C)``.
+
+    A backward-stable gain is exact for ``A, C`` perturbed by ``eps`` relative, amplified by
+    the observability conditioning ``cond_obsv``; an eigenvalue of ``A - L C`` moves by at
+    most ``cond_eigvec`` times a perturbation of that matrix (Bauer-Fike). Relative to the
+    smallest requested pole, with a factor ``1e4 n`` of slack:
+    ``1e4 n eps cond_eigvec cond_obsv (||A|| + ||L|| ||C||) / min |pole|``. A larger error
+    means the gain itself is wrong (as the mis-ordered conjugate pairs once made it).
+
+    Parameters
+    ----------
+    A : ndarray, shape (n, n)
+        State matrix of the placement.
+    C : ndarray, shape (1, n)
+        Output row.
+    placement : ObserverPlacement
+        Its result.
+
+    Returns
+    -------
+    float
+        The bound on :attr:`ObserverPlacement.pole_error`.
+    """
+    n = A.shape[0]
+    eps = float(np.finfo(np.float64).eps)
+    size = float(np.linalg.norm(A, 2) + placement.gain_norm * np.linalg.norm(C, 2))
+    smallest = max(float(np.min(np.abs(placement.requested))), 1e-300)
+    bound = 1e4 * n * eps * placement.cond_eigvec * max(placement.cond_obsv, 1.0) * size / smallest
+    return bound if np.isfinite(bound) else float("inf")
 
 
 def place(A: ArrayLike, C: ArrayLike, poles: ArrayLike) -> FloatArray:

@@ -20,7 +20,9 @@ import numpy as np
 import scipy.linalg
 from numpy.typing import ArrayLike, NDArray
 
+from ._common import zoh
 from .identify import chain_parameters
+from .runtime import DOBParams
 from .models import MassSpringChain
 from .parallel import check_jobs, parallel_map
 
@@ -156,33 +158,20 @@ def _attr(design: Any, name: str) -> Any:
     return getattr(design, name)
 
 
-def _zoh(a: FloatArray, b: FloatArray, dt: float) -> tuple[FloatArray, FloatArray]:
-    n = a.shape[0]
-    big = np.zeros((n + 1, n + 1))
-    big[:n, :n] = a * dt
-    big[:n, n] = b * dt
-    ex = scipy.linalg.expm(big)
-    return ex[:n, :n], ex[:n, n]
-
-
 def _dob_matrices(mass: float, force_constant: float, bandwidth: float, order: int,
                   dt: float) -> dict[str, Any]:
     """The runtime's DOB (docs/runtime.md): model, filter gain and output weights."""
-    q = -math.expm1(-bandwidth * dt)
-    p = 1.0 - q
     g = force_constant / mass
     if order == 2:
+        gains = DOBParams(mass, force_constant, bandwidth, 2).gains(dt)
         phi = np.array([[1.0, dt], [0.0, 1.0]])
         gam = g * np.array([dt * dt / 2.0, dt])
-        lc = np.array([1.0 - p * p, q * q / dt])
-        l1, l2 = 2.0 * q, q * q / dt
-        return {"phi": phi, "gamma": gam, "lc": lc, "beta": -mass * q * q / dt**2, "gamma_v": l1 / dt - 1.5 * l2}
+        return {"phi": phi, "gamma": gam, "lc": gains.filter_gain, "beta": gains.beta, "gamma_v": gains.gamma}
     if order == 3:
+        gains = DOBParams(mass, force_constant, bandwidth, 3).gains(dt)
         phi = np.array([[1.0, dt, -dt * dt / (2.0 * mass)], [0.0, 1.0, -dt / mass], [0.0, 0.0, 1.0]])
         gam = g * np.array([dt * dt / 2.0, dt, 0.0])
-        a, b, c = 3.0 * q, 3.0 * q * q - q**3 / 2.0, -(q**3)
-        lc = np.array([a - b - c / 2.0, (b + c) / dt, c * mass / dt**2])
-        return {"phi": phi, "gamma": gam, "lc": lc}
+        return {"phi": phi, "gamma": gam, "lc": gains.filter_gain}
     raise ValueError(f"design.dob.order must be 2 or 3, got {order!r}")
 
 
@@ -374,7 +363,7 @@ def _augmented(design: Any, chain: MassSpringChain, loop: tuple[float, float] | 
         return np.asarray(f[:, :I] + np.outer(f[:, I], i_form[:I]), dtype=np.float64)
 
     fm = chain.full_model(outputs=("x_a",))
-    phys_phi, phys_gam = _zoh(fm.A, fm.B[:, 0], dt)
+    phys_phi, phys_gam = zoh(fm.A, fm.B[:, 0], dt)
     new = np.zeros((nz, nz + 1))
     new[blocks["physics"]] = subst(phys_phi @ s + np.outer(phys_gam, eye[I]))
     if loop is not None:

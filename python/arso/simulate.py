@@ -21,12 +21,10 @@ from dataclasses import dataclass, field
 from typing import Any, Protocol
 
 import numpy as np
-import scipy.linalg
 from numpy.typing import ArrayLike, NDArray
 
+from arso._common import FloatArray, zoh
 from arso.models import MassSpringChain
-
-FloatArray = NDArray[np.float64]
 
 __all__ = [
     "Reference",
@@ -395,14 +393,6 @@ def perturb(chain: MassSpringChain, mismatch: float, rng: np.random.Generator) -
     )
 
 
-def _zoh(a: FloatArray, b: FloatArray, ts: float) -> tuple[FloatArray, FloatArray]:
-    n, m = b.shape
-    block = np.zeros((n + m, n + m))
-    block[:n, :n], block[:n, n:] = a, b
-    e = scipy.linalg.expm(block * ts)
-    return e[:n, :n], e[:n, n:]
-
-
 @dataclass(frozen=True)
 class Sample:
     """What a digital controller sees at sample ``k``: what firmware would see, plus the
@@ -538,7 +528,7 @@ def simulate_plant(chain: MassSpringChain, scenario: Scenario, loop: PositionLoo
         x[2 + 2 * j] = scenario.initial_offset * (j + 1) / true.nmasses
     nonlinear = scenario.viscous_friction > 0 or scenario.coulomb_friction > 0
     if not nonlinear:
-        phi, gamma = _zoh(a, b, ts)
+        phi, gamma = zoh(a, b, ts)
     inv_ma = 1.0 / true.actuator_mass
 
     def deriv(state: FloatArray, current: float) -> FloatArray:

@@ -31,12 +31,20 @@ CALLGRIND_N2 ?= 110000
 PYTHON ?= python3
 STAMP := $(VENV)/.requirements-installed
 
-.PHONY: test venv develop pytest typecheck stubtest paper package-check
+.PHONY: help test venv develop pytest doctest lint typecheck stubtest paper package-check
+
+# This list: each documented target with the first sentence of the comment above it.
+help:
+	@awk '/^# / && !/^# ---/ { doc = doc " " substr($$0, 3); next } \
+	     /^[A-Z_]+ *[:?]?=/ { next } \
+	     /^[a-z][a-z-]*:/ && doc { split($$0, t, ":"); s = substr(doc, 2); \
+	         if (match(s, /\. /)) s = substr(s, 1, RSTART); printf "  %-14s %s\n", t[1], s } \
+	     { doc = "" }' $(MAKEFILE_LIST)
 
 # Everything CI runs: Rust tests, the no_std and firmware builds, the benches built, the
-# Python package built into $(VENV) and its tests, type check and stub check, and the
-# packaging checks.
-test: rust-test nostd firmware firmware-arm bench-build pytest typecheck stubtest package-check
+# Python package built into $(VENV) and its tests, docstring examples, lint, type check and
+# stub check, and the packaging checks.
+test: rust-test nostd firmware firmware-arm bench-build pytest doctest lint typecheck stubtest package-check
 
 # $(VENV) with the pinned requirements (re-made when they change).
 venv: $(STAMP)
@@ -49,9 +57,22 @@ $(STAMP): requirements.txt requirements-dev.txt
 develop: venv
 	VIRTUAL_ENV=$(abspath $(VENV)) $(VENV)/bin/maturin develop --release --quiet
 
+# The Python tests (tests/).
 pytest: develop
 	$(PY) -m pytest
 
+# The Examples sections of the package's docstrings, run (the deprecated module aliases
+# are left out: importing them only warns).
+DEPRECATED_MODULES := place design kalman plot
+doctest: develop
+	$(PY) -m pytest -p no:cacheprovider --doctest-modules python/arso \
+		$(foreach m,$(DEPRECATED_MODULES),--ignore=python/arso/$(m).py)
+
+# ruff on the Python package (configuration in pyproject.toml).
+lint: venv
+	$(VENV)/bin/ruff check python/arso
+
+# mypy on the Python package.
 typecheck: develop
 	$(PY) -m mypy python/arso
 	$(PY) -m mypy --strict tests/typecheck_usage.py

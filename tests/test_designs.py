@@ -646,3 +646,65 @@ def test_kalman_gain_rejects_bad_matrices_naming_them(n: int, data: st.DataObjec
         raises_naming(TypeError, r"phi must be a real numeric array", lambda: arso.kalman_gain(*args))
         return
     raises_naming(ValueError, pattern, lambda: arso.kalman_gain(*args))
+
+
+# --- misuse that used to fail far from its cause -------------------------------------------
+
+SMALL = MassSpringChain(0.059, 6.43, masses=[0.03], stiffness=[700.0], damping=[0.5])
+
+
+@pytest.mark.parametrize("design", [
+    lambda dt: design_arso(SMALL, [-300.0, -320.0], dt),
+    lambda dt: design_lag_compensated(SMALL, [-300.0, -320.0], dt),
+    lambda dt: kalman_reaction(SMALL, dt),
+])
+def test_a_sample_time_in_milliseconds_gets_a_units_hint(design: Callable[[float], Any]) -> None:
+    with pytest.raises(ValueError, match=r"dt = 0.5 s puts the DOB bandwidth 628 rad/s above the Nyquist rate "
+                                         r".*sample times are in seconds \(for 0.5 ms pass dt=0.0005\)"):
+        design(0.5)
+
+
+def test_discrete_poles_without_pole_domain_get_a_hint() -> None:
+    with pytest.raises(ValueError, match=r"inside the unit circle: for discrete poles pass pole_domain='z'"):
+        design_arso(SMALL, [0.9, 0.8], TS)
+    # Unstable continuous poles that are not plausible z-poles get no such hint.
+    with pytest.raises(ValueError, match=r"poles must be stable: got \[300\] with Re >= 0 \(continuous poles "
+                                         r"need Re < 0\)$"):
+        design_arso(SMALL, [300.0, -320.0], TS)
+
+
+def test_a_sample_time_too_short_for_double_precision() -> None:
+    with pytest.raises(ValueError, match=r"bandwidth \* dt = 6.28e-298 is too small: the RFOB's pole rounds to 1"):
+        design_arso(SMALL, [-300.0, -320.0], 1e-300)
+    from arso.designs import placed_design, runtime_model
+
+    with pytest.raises(ValueError, match=r"Phi is the identity to double precision: dt = 1e-300 s is too short"):
+        placed_design(runtime_model(SMALL, 1e-300), [-300.0, -320.0], method="arso", form="predictor", dob=None,
+                      rfob=None, chain=None)
+
+
+def test_all_zero_gains_are_refused() -> None:
+    from arso.designs import check_gain
+
+    with pytest.raises(ValueError, match=r"k: every gain is zero at dt = 0.001 s"):
+        check_gain(np.zeros((2, 1)), 1e-3)
+    check_gain(np.array([[0.0], [1e-300]]), 1e-3)
+    with pytest.raises(ValueError, match=r"the DOB's gain underflows to zero"):
+        design_arso(SMALL, [-300.0, -320.0], TS, dob=DOBParams(0.059, 6.43, bandwidth=1e-300))
+    with pytest.raises(ValueError, match=r"the RFOB's pole rounds to 1"):
+        design_arso(SMALL, [-300.0, -320.0], TS, rfob=RFOBParams(bandwidth=1e-300))
+
+
+@pytest.mark.parametrize("argument", ["phi", "c", "Q", "R"])
+def test_kalman_gain_refuses_complex_input(argument: str) -> None:
+    args = {"phi": 0.5 * np.eye(2), "c": np.array([[1.0, 0.0]]), "Q": np.eye(2), "R": np.eye(1)}
+    args[argument] = args[argument] * (1 + 1j)
+    with pytest.raises(TypeError, match=rf"^{argument} must be a real numeric array, got a complex array$"):
+        kalman_gain(args["phi"], args["c"], args["Q"], args["R"])
+
+
+def test_objects_are_built_with_keywords() -> None:
+    design = design_arso(SMALL, [-300.0, -320.0], TS, form="current")
+    assert design.form == "current" and design.hold == "foh" and design.sample_time == TS
+    assert design.placement is not None and design.requested_poles is not None
+    np.testing.assert_array_equal(design.requested_poles, design.placement.requested)

@@ -28,7 +28,8 @@ import numpy as np
 import pytest
 
 from arso.designs import DOBParams, ObserverDesign, RFOBParams, design_arso, design_paper_form
-from arso.export import FORMAT, VERSION, RuntimeConfig, from_json, to_json, to_rust
+from arso.export import FORMAT, VERSION, from_json, to_json, to_rust
+from arso.runtime import Bounds, RuntimeConfig
 from arso.kalman_design import kalman_encoder, kalman_reaction
 from arso.lag import design_lag_compensated
 from arso.models import MassSpringChain
@@ -40,6 +41,8 @@ DT = 1e-3
 CHAIN = MassSpringChain(0.059, 6.43, [0.019] * 3, [300.0, 250.0, 350.0], [0.10, 0.08, 0.15])
 POLES = np.array([-60 + 40j, -60 - 40j, -80 + 90j, -80 - 90j, -100 + 150j, -100 - 150j])
 STEPS = 300
+# Tighter than the test signal (1.2 mm, 70 mA peak), so the clamping shows.
+BOUNDS = Bounds(position=(-5e-4, 8e-4), current=(-0.04, 0.05))
 
 
 def estimator_design() -> ObserverDesign:
@@ -62,7 +65,7 @@ def inputs() -> tuple[np.ndarray, np.ndarray]:
 
 
 MAIN_RS = """
-use arso_export_check::{enc_f32, enc_f64, est_f32, est_f64, inputs, unstable};
+use arso_export_check::{bounded, enc_f32, enc_f64, est_f32, est_f64, inputs, unstable};
 
 macro_rules! run_estimator {
     ($m:ident, $t:ty, $tag:expr) => {{
@@ -93,6 +96,7 @@ fn main() {
     run_estimator!(est_f64, f64, "est_f64");
     run_encoder!(enc_f32, f32, "enc_f32");
     run_encoder!(enc_f64, f64, "enc_f64");
+    run_estimator!(bounded, f64, "bounded");
     match unstable::build() {
         Err(arso::Error::Unstable { spectral_radius }) => println!("unstable rejected {:?}", spectral_radius),
         Err(e) => println!("unstable other error {}", e),
@@ -124,6 +128,7 @@ def rust_run(tmp_path_factory) -> subprocess.CompletedProcess[str]:
     with pytest.warns(UserWarning, match=r"design is unstable.*spectral radius 1.01 >= 1; the firmware's build\(\) will refuse it"):
         to_rust(unstable, src / "unstable.rs", "f64", name="UNSTABLE")
     assert "// WARNING: unstable design" in (src / "unstable.rs").read_text()
+    to_rust(est, src / "bounded.rs", "f64", name="BOUNDED", bounds=BOUNDS)
     x, i = inputs()
     (src / "inputs.rs").write_text(
         f"pub const X_A: [f64; {STEPS}] = [{', '.join(repr(float(v)) for v in x)}];\n"
@@ -133,7 +138,7 @@ def rust_run(tmp_path_factory) -> subprocess.CompletedProcess[str]:
     to_rust(est, src / "estimator.rs")
     to_rust(enc, src / "encoder.rs", name="ENCODER")
     (src / "lib.rs").write_text("#![no_std]\npub mod est_f32;\npub mod est_f64;\npub mod enc_f32;\npub mod enc_f64;\n"
-                                "pub mod inputs;\npub mod unstable;\nmod estimator;\nmod encoder;\n"
+                                "pub mod inputs;\npub mod unstable;\npub mod bounded;\nmod estimator;\nmod encoder;\n"
                                 "pub fn private_modules_build() -> bool {\n"
                                 "    estimator::build().is_ok() && encoder::build().is_ok()\n}\n")
     (src / "main.rs").write_text(MAIN_RS)
@@ -199,6 +204,15 @@ def test_rust_encoder_observer_matches_python(rust_output, scalar, rtol):
     assert_close_to_peak(rust_output[f"enc_{scalar}"], np.asarray(want, dtype=np.float64), rtol)
 
 
+def test_rust_bounds_match_python(rust_output):
+    x, i = inputs()
+    want = estimator_design().build(bounds=BOUNDS).run(x, i)["x_hat"]
+    assert_close_to_peak(rust_output["bounded"], np.asarray(want, dtype=np.float64), 1e-12)
+    # The bounds matter: without them the estimate differs.
+    free = estimator_design().build().run(x, i)["x_hat"]
+    assert np.max(np.abs(rust_output["bounded"] - free)) > 1e-2 * np.max(np.abs(free))
+
+
 def test_rust_build_rejects_an_unstable_observer(rust_output):
     assert rust_output["unstable"].tolist() == [[1.0]]
 
@@ -237,6 +251,54 @@ def test_to_rust_errors(tmp_path):
         to_rust(big, tmp_path / "x.rs", "f32")
     with pytest.raises(ValueError, match="design has no 'k'"):
         to_rust({"phi": d.phi, "gamma0": d.gamma0, "gamma1": d.gamma1, "c": d.c, "d": d.d}, tmp_path / "x.rs")
+    with pytest.raises(ValueError, match="bounds: an encoder design builds a bare LinearObserver"):
+        to_rust(encoder_design(), tmp_path / "x.rs", bounds=BOUNDS)
+    with pytest.raises(TypeError, match="bounds must be an arso.Bounds, got tuple"):
+        to_rust(d, tmp_path / "x.rs", bounds=((-1.0, 1.0), (-1.0, 1.0)))  # type: ignore[arg-type]
+
+
+def test_to_rust_refuses_an_f32_sample_time_that_underflows(tmp_path):
+    tiny = RuntimeConfig.from_design(estimator_design())
+    tiny = dataclasses.replace(tiny, sample_time=1e-46, rfob=None, dob=None, output="x_a")
+    with pytest.raises(ValueError, match=r"ESTIMATOR_SAMPLE_TIME = 1e-46 underflows in f32"):
+        to_rust(tiny, tmp_path / "x.rs", "f32", require_stable=False)
+    assert to_rust(tiny, tmp_path / "x.rs", "f64", require_stable=False).exists()
+
+
+HOSTILE = "x\npub fn injected() {}\n//"
+
+
+@pytest.mark.parametrize("where", ["method", "state_names", "metadata key", "metadata value"])
+@pytest.mark.parametrize("character", ["\n", "\r", "\u2028", "\x00", "\x1b"])
+def test_hostile_json_cannot_inject_code(tmp_path, where, character):
+    doc = json.loads(to_json(RuntimeConfig.from_design(estimator_design())))
+    payload = HOSTILE.replace("\n", character)
+    if where == "method":
+        doc["data"]["method"] = payload
+    elif where == "state_names":
+        doc["data"]["state_names"][1] = payload
+    elif where == "metadata key":
+        doc["data"]["metadata"] = {"dict": {payload: "v"}}
+    else:
+        doc["data"]["metadata"] = {"dict": {"note": payload}}
+    with pytest.raises(ValueError, match="must not contain control characters"):
+        design = from_json(json.dumps(doc))
+        to_rust(design, tmp_path / "x.rs")
+    assert not (tmp_path / "x.rs").exists()
+
+
+def test_from_json_wraps_parser_failures():
+    with pytest.raises(ValueError, match="text: the JSON is nested too deeply"):
+        from_json("[" * 100_000 + "]" * 100_000)
+    doc = json.loads(to_json(RuntimeConfig.from_design(estimator_design())))
+    doc["data"]["sample_time"] = 10**400
+    with pytest.raises(ValueError, match=r"RuntimeConfig.sample_time: 10+\.\.\. is outside the float range"):
+        from_json(json.dumps(doc))
+    doc = json.loads(to_json(RuntimeConfig.from_design(estimator_design())))
+    doc["data"]["phi"]["ndarray"]["shape"] = [2**70, 0]
+    doc["data"]["phi"]["ndarray"]["data"] = []
+    with pytest.raises(ValueError, match=r"RuntimeConfig.phi.shape: .* is not a valid array shape"):
+        from_json(json.dumps(doc))
 
 
 # ---------------------------------------------------------------------------------------

@@ -236,3 +236,21 @@ def test_chain_rejects_invalid_parameters_naming_them(chain: arso.MassSpringChai
     else:
         kwargs.update(masses=[], stiffness=[], damping=[])
         raises_naming(ValueError, "masses must have at least one entry", lambda: arso.MassSpringChain(**kwargs))
+
+
+@pytest.mark.parametrize("argument", ["A", "B", "C", "D"])
+def test_linear_model_refuses_complex_matrices(argument: str) -> None:
+    matrices = {"A": -np.eye(2), "B": np.ones((2, 1)), "C": np.ones((1, 2)), "D": np.zeros((1, 1))}
+    matrices[argument] = matrices[argument] * (1 + 1j)
+    with pytest.raises(TypeError, match=rf"{argument} must be a real numeric array, got a complex array"):
+        LinearModel(**matrices)
+
+
+@pytest.mark.parametrize("field, value", [("actuator_mass", 0.059 + 1j), ("masses", [0.03 + 0.1j]),
+                                          ("stiffness", [700.0j])])
+def test_chain_refuses_complex_parameters(field: str, value: object) -> None:
+    kwargs: dict[str, Any] = {"actuator_mass": 0.059, "force_constant": 6.43, "masses": [0.03], "stiffness": [700.0],
+                              "damping": [0.5]}
+    kwargs[field] = value
+    with pytest.raises(TypeError, match=rf"{field} must be a"):
+        MassSpringChain(**kwargs)

@@ -74,9 +74,6 @@ def test_clustered_poles_on_an_integrator_chain(n: int, spread: float) -> None:
     np.testing.assert_allclose(gain, want, rtol=1e-13, atol=0)
 
 
-@pytest.mark.xfail(strict=True, raises=AssertionError,
-                   reason="a real pole with the real part of a complex pair is placed wrong (known bug; "
-                          "once fixed, delete this marker)")
 def test_real_pole_sharing_the_real_part_of_a_complex_pair() -> None:
     # (s + 2)(s^2 + 4 s + 5) = s^3 + 6 s^2 + 13 s + 10.
     gain = arso.place_observer(np.eye(3, k=1), np.eye(1, 3), [-2 + 1j, -2 - 1j, -2]).gain.ravel()

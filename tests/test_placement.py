@@ -182,3 +182,56 @@ def test_place_observer_names_the_unobservable_mode(chain: arso.MassSpringChain)
     else:
         raises_naming(ValueError, r"unobservable: the rigid-body translation",
                       lambda: arso.place_observer(full.A, full.C, poles, state_names=full.state_names))
+
+
+# --- issue: a real pole with the real part of a complex pair -------------------------------
+
+def test_real_pole_with_the_real_part_of_a_pair_is_placed() -> None:
+    # (s + 2)(s^2 + 4 s + 5) = s^3 + 6 s^2 + 13 s + 10: for this chain of integrators the gain
+    # is the characteristic polynomial's coefficients.
+    placement = place_observer(np.eye(3, k=1), np.eye(1, 3), [-2 + 1j, -2 - 1j, -2])
+    np.testing.assert_allclose(placement.gain.ravel(), [6.0, 13.0, 10.0], rtol=1e-13)
+    assert placement.pole_error < 1e-12
+
+
+def test_paired_poles_keep_conjugates_adjacent() -> None:
+    from arso.placement import paired_poles
+
+    poles = paired_poles([-2.0, -2 - 1j, -3, -2 + 1j, -2 + 5j, -2 - 5j], 6)
+    for k, pole in enumerate(poles):
+        if pole.imag > 0:
+            assert poles[k + 1] == pole.conjugate()
+    np.testing.assert_array_equal(poles, [-3, -2, -2 + 1j, -2 - 1j, -2 + 5j, -2 - 5j])
+
+
+def test_a_wrong_gain_is_refused_not_returned(monkeypatch: pytest.MonkeyPatch) -> None:
+    # Bring back the old ordering (the real pole between the conjugates): the Ackermann
+    # loop then computes a wrong gain, which the conditioning check must refuse.
+    import arso.placement as placement_module
+
+    original = placement_module.paired_poles
+
+    def interleaved(poles: object, n: int) -> np.ndarray:
+        arr = original(poles, n)
+        return arr[np.lexsort((arr.imag, arr.real))]
+
+    monkeypatch.setattr(placement_module, "paired_poles", interleaved)
+    with pytest.raises(ValueError, match=r"poles: the computed gain places .* more than the .* that the conditioning"):
+        place_observer(np.eye(3, k=1), np.eye(1, 3), [-2 + 1j, -2 - 1j, -2])
+
+
+def test_paper_form_with_shared_real_parts() -> None:
+    chain = arso.MassSpringChain(0.059, 6.43, masses=[0.03, 0.03, 0.03], stiffness=[700.0] * 3, damping=[0.5] * 3)
+    poles = [-300, -300 + 200j, -300 - 200j, -500, -500 + 100j, -500 - 100j]
+    design = arso.design_paper_form(chain, poles)
+    requested = np.array(poles, dtype=complex)
+    np.testing.assert_allclose(match_poles(design.achieved_poles, requested), requested, rtol=1e-8)
+
+
+@pytest.mark.parametrize("argument", ["A", "C"])
+def test_complex_matrices_are_a_type_error(argument: str) -> None:
+    a, c = np.eye(2, k=1), np.eye(1, 2)
+    args = {"A": a, "C": c}
+    args[argument] = args[argument] * (1 + 1j)
+    with pytest.raises(TypeError, match=rf"{argument} must be a real numeric array, got a complex array"):
+        place_observer(args["A"], args["C"], [-1.0, -2.0])

@@ -194,3 +194,9 @@ def test_drive_arguments_are_checked() -> None:
 
     with pytest.raises(ValueError, match="non-finite current"):
         simulate_plant(CHAIN, scenario, controller=Broken())
+
+
+def test_metrics_on_an_empty_signal_is_a_clear_error() -> None:
+    empty = np.zeros((0, 2))
+    with pytest.raises(ValueError, match="t must be a non-empty 1-D array of sample times in s"):
+        metrics(np.zeros(0), empty, empty)

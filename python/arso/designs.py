@@ -37,7 +37,7 @@ from typing import Any, Literal
 
 import numpy as np
 import scipy.linalg
-from numpy.typing import ArrayLike, NDArray
+from numpy.typing import ArrayLike
 
 from ._common import NU, ComplexArray, FloatArray, Form, Hold, check_form, check_hold
 from .discretize import c2d_hold
@@ -412,10 +412,35 @@ def _discrete_poles(poles: ArrayLike, dt: float, pole_domain: str) -> tuple[Comp
         raise ValueError(f"poles must be finite, got {format_poles(p[~np.isfinite(p)])}")
     paired_poles(p, p.size)  # conjugate pairs, checked on the poles as given (not after exp)
     if pole_domain == "s":
-        check_stable(p, "continuous")
+        try:
+            check_stable(p, "continuous")
+        except ValueError as exc:
+            if np.all((np.abs(p) < 1.0) & (p.real > 0.0)):
+                raise ValueError(f"{exc}; they lie inside the unit circle: for discrete poles pass "
+                                 "pole_domain='z'") from None
+            raise
         return np.exp(p * dt), p
     check_stable(p, "discrete")
     return p, None
+
+
+def check_realisable(dt: float, dob: DOBParams | None, rfob: RFOBParams | None) -> None:
+    """ValueError (with a units hint) if the DOB or RFOB bandwidth is above the Nyquist rate of ``dt``."""
+    if dob is not None:
+        dob.gains(dt)
+    if rfob is not None:
+        rfob.pole(dt)
+
+
+def check_gain(k: FloatArray, dt: float) -> None:
+    """ValueError if every entry of the gain ``k`` is zero: such a design estimates nothing.
+
+    It is what a bandwidth or sample time so small that every ``1 - exp(-g Ts)`` rounds to
+    zero gives (e.g. ``dt=1e-300``).
+    """
+    if not np.any(k):
+        raise ValueError(f"k: every gain is zero at dt = {dt!r} s (the poles do not move the estimate); is the "
+                         "sample time in seconds, and the bandwidth in rad/s?")
 
 
 def _check_observable(model: RuntimeModel) -> None:
@@ -430,6 +455,8 @@ def _check_observable(model: RuntimeModel) -> None:
     s_txt = f", s = log(z)/Ts = {np.log(z) / model.dt:.6g} rad/s" if z != 0 else ""
     more = len(report.unobservable) - 1
     tail = f" ({more} more unobservable mode{'s' if more > 1 else ''})" if more else ""
+    if np.all(np.abs(model.phi - np.eye(n)) <= 4.0 * np.finfo(np.float64).eps):
+        tail += f"; Phi is the identity to double precision: dt = {model.dt!r} s is too short"
     raise ValueError(f"system: the design model (Phi, C) is unobservable: the {mode.name} (eigenvalue z = {z:.6g}"
                      f"{s_txt}) is invisible to the output, so no gain can move it{tail}")
 
@@ -481,6 +508,8 @@ def placed_design(model: RuntimeModel, poles: ArrayLike, *, method: str, form: F
                                domain="discrete")
     predictor = placement.gain
     k = predictor if form == "predictor" else scipy.linalg.solve(model.phi, predictor)
+    check_gain(k, dt)
+    check_realisable(dt, dob, rfob)
     return ObserverDesign(
         method=method, form=form, hold=model.hold, sample_time=dt, phi=model.phi, gamma0=model.gamma0,
         gamma1=model.gamma1, c=model.c, d=model.d, k=k, requested_poles=placement.requested,
@@ -541,10 +570,23 @@ def design_arso(system: Any, poles: ArrayLike, dt: float, form: Form = "predicto
         unobservable (the message names the mode).
     TypeError
         If ``poles`` are not numbers.
+
+    Examples
+    --------
+    >>> import numpy as np
+    >>> import arso
+    >>> chain = arso.MassSpringChain(0.059, 6.43, masses=[0.03], stiffness=[700.0], damping=[0.5])
+    >>> design = arso.design_arso(chain, [-300.0, -320.0], dt=1e-3)
+    >>> design.method, design.nstates
+    ('arso', 2)
+    >>> np.abs(design.achieved_poles).round(4)  # exp(-300 Ts), exp(-320 Ts)
+    array([0.7261, 0.7408])
     """
+    dob, rfob = default_dob(system, dob), rfob or RFOBParams()
+    check_realisable(dt, dob, rfob)  # first: a dt in ms would otherwise fail far from its cause
     model = runtime_model(system, dt, hold, view)
     return placed_design(model, poles, method="arso" if view == "plant" else "arso-full", form=form,
-                         pole_domain=pole_domain, dob=default_dob(system, dob), rfob=rfob or RFOBParams(),
+                         pole_domain=pole_domain, dob=dob, rfob=rfob,
                          chain=system if isinstance(system, MassSpringChain) else None)
 
 
@@ -877,6 +919,14 @@ def design_paper_form(system: Any, poles: ArrayLike, *, view: str = "plant", sti
         unobservable (the message names the mode), or an option is unknown.
     TypeError
         If ``poles`` are not numbers.
+
+    Examples
+    --------
+    >>> import arso
+    >>> chain = arso.MassSpringChain(0.059, 6.43, masses=[0.03], stiffness=[700.0], damping=[0.5])
+    >>> design = arso.design_paper_form(chain, [-300.0, -320.0])
+    >>> design.M.ravel().round(6)
+    array([  -1.299663, -171.268238])
     """
     if isinstance(system, MassSpringChain):
         if view not in ("plant", "full"):

@@ -87,6 +87,14 @@ def c2d_hold(model: Any, dt: float, hold: Hold = "foh") -> tuple[FloatArray, Flo
     state ``xi = x - Gamma1 u``: ``Ad = Phi``, ``Bd = Gamma0 + Phi Gamma1``, ``Cd = C``,
     ``Dd = D + C Gamma1``. That ``xi`` is exactly the state the runtime keeps between
     samples.
+
+    Examples
+    --------
+    >>> import arso
+    >>> chain = arso.MassSpringChain(0.059, 6.43, masses=[0.03], stiffness=[700.0], damping=[0.5])
+    >>> phi, gamma0, gamma1 = arso.c2d_hold(chain.plant_model(), 1e-3, "foh")
+    >>> phi.shape, gamma0.shape, gamma1.shape
+    ((2, 2), (2, 2), (2, 2))
     """
     m = _continuous(model)
     dt = _check_dt(dt)

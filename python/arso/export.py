@@ -385,6 +385,16 @@ def to_json(design: Any, *, indent: int | None = None) -> str:
         If ``design`` is not one of the supported classes.
     ValueError
         If a field holds a value that cannot be serialised.
+
+    Examples
+    --------
+    >>> import arso
+    >>> chain = arso.MassSpringChain(0.059, 6.43, masses=[0.03], stiffness=[700.0], damping=[0.5])
+    >>> design = arso.design_arso(chain, [-300.0, -320.0], dt=1e-3)
+    >>> text = arso.to_json(design)
+    >>> back = arso.from_json(text)
+    >>> back.method, bool((back.k == design.k).all()), arso.to_json(back) == text
+    ('arso', True, True)
     """
     kind = type(design).__name__
     if kind not in _TOP or not isinstance(design, _CLASSES[kind]):
@@ -563,7 +573,10 @@ def _build(kind: Any, fields_: Any, where: str) -> Any:
             if f.default is dataclasses.MISSING and f.default_factory is dataclasses.MISSING:
                 raise ValueError(f"{path}: missing field")
             continue
-        value = _coerce(_decode(fields_[name], path), hints[name])
+        try:
+            value = _coerce(_decode(fields_[name], path), hints[name])
+        except OverflowError:  # an integer too large for a float field
+            raise ValueError(f"{path}: {str(fields_[name])[:20]}... is outside the float range") from None
         if value is _NO_MATCH:
             got = "null" if fields_[name] is None else type(_decode(fields_[name], path)).__name__
             raise ValueError(f"{path}: expected {_type_text(hints[name])}, got {got}")
@@ -594,6 +607,14 @@ def from_json(text: str | bytes) -> Any:
         If the text is not JSON, not an arso design, of a newer version, or a field is
         missing or corrupted (the message names it by path, e.g.
         ``ObserverDesign.dob.mass``).
+
+    Examples
+    --------
+    >>> import arso
+    >>> arso.from_json('{"format": "arso-design", "version": 1, "kind": "RuntimeConfig"}')
+    Traceback (most recent call last):
+        ...
+    ValueError: data: missing field of the document
     """
     try:
         doc = json.loads(text)

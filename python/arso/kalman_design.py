@@ -34,9 +34,8 @@ import scipy.linalg
 from numpy.typing import ArrayLike, NDArray
 
 from ._common import NU, FloatArray, Form, Hold, check_form, real_array
+from .designs import ObserverDesign, RuntimeModel, check_gain, check_realisable, default_dob, runtime_model
 from .runtime import DOBParams, RFOBParams
-from .designs import (ObserverDesign, RuntimeModel, default_dob,
-                     runtime_model)
 from .discretize import c2d_hold
 from .lag import chain_force_inputs, lag_model
 from .models import LinearModel, MassSpringChain
@@ -156,6 +155,15 @@ def kalman_gain(phi: FloatArray, c: FloatArray, Q: FloatArray, R: FloatArray, *,
         another reason (e.g. an undisturbed mode on the unit circle).
     TypeError
         If a matrix is not numeric.
+
+    Examples
+    --------
+    >>> import numpy as np
+    >>> import arso
+    >>> phi = np.array([[1.0, 1e-3], [0.0, 1.0]])
+    >>> k_pred, k_c, P = arso.kalman_gain(phi, [[1.0, 0.0]], np.diag([0.0, 1e-6]), [[1e-6]])
+    >>> bool(np.allclose(k_pred, phi @ k_c))
+    True
     """
     phi = _matrix(phi, "phi")
     n = phi.shape[0]
@@ -394,9 +402,12 @@ def _kalman_design(model: RuntimeModel, Q: FloatArray, R: float, *, method: str,
     predictor, filter_gain, P = kalman_gain(model.phi, model.c, Q, np.array([[R]]), state_names=model.state_names)
     poles = scipy.linalg.eigvals(model.phi - predictor @ model.c)
     poles = match_poles(poles, np.sort_complex(poles))
+    k = predictor if form == "predictor" else filter_gain
+    check_gain(k, model.dt)
+    check_realisable(model.dt, dob, rfob)
     return ObserverDesign(
         method=method, form=form, hold=model.hold, sample_time=model.dt, phi=model.phi, gamma0=model.gamma0,
-        gamma1=model.gamma1, c=model.c, d=model.d, k=predictor if form == "predictor" else filter_gain,
+        gamma1=model.gamma1, c=model.c, d=model.d, k=k,
         requested_poles=None, achieved_poles=poles, state_names=model.state_names, dob=dob, rfob=rfob,
         output=output, covariance=P, chain=chain)
 
@@ -438,6 +449,15 @@ def kalman_reaction(system: Any, dt: float, form: Form = "current", hold: Hold =
     ValueError
         If an option is unknown, the plant-side model is not detectable from ``f_hat``
         (the message names the mode) or the Riccati equation has no stabilising solution.
+
+    Examples
+    --------
+    >>> import numpy as np
+    >>> import arso
+    >>> chain = arso.MassSpringChain(0.059, 6.43, masses=[0.03], stiffness=[700.0], damping=[0.5])
+    >>> design = arso.kalman_reaction(chain, 1e-3)
+    >>> design.method, bool(np.all(np.abs(design.achieved_poles) < 1.0))
+    ('kalman-reaction', True)
     """
     if not isinstance(system, MassSpringChain):
         raise TypeError(f"system must be a MassSpringChain (the noise model needs its masses), got {type(system).__name__}")
@@ -497,6 +517,14 @@ def kalman_encoder(system: MassSpringChain, dt: float, form: Form = "current", *
         If ``system`` is not a MassSpringChain.
     ValueError
         If an option is unknown or the Riccati equation has no stabilising solution.
+
+    Examples
+    --------
+    >>> import arso
+    >>> chain = arso.MassSpringChain(0.059, 6.43, masses=[0.03], stiffness=[700.0], damping=[0.5])
+    >>> design = arso.kalman_encoder(chain, 1e-3)
+    >>> design.method, design.output
+    ('kalman-encoder', 'x_a')
     """
     if not isinstance(system, MassSpringChain):
         raise TypeError(f"system must be a MassSpringChain, got {type(system).__name__}")

@@ -39,7 +39,7 @@ from dataclasses import dataclass
 from typing import Any
 
 import numpy as np
-from numpy.typing import ArrayLike, NDArray
+from numpy.typing import ArrayLike
 
 from ._common import NU, FloatArray, Form, Hold
 from .designs import ObserverDesign, RuntimeModel, default_dob, full_system_model, placed_design, plant_side_model
@@ -237,7 +237,7 @@ def lag_model(system: Any, dt: float, hold: Hold = "foh", dob: DOBParams | None 
     gam_i[1, 0] = dob.force_constant / m * dt
     Ww[:, -1:] -= gam_i  # zeta_prior = F zeta - W, so subtract
     a = rfob.pole(dt)
-    names = tuple(cont.state_names or ()) 
+    names = tuple(cont.state_names or ())
     nf = gf.shape[1]
     noise_names = fnames + ("n_x", "n_i")
 
@@ -358,6 +358,14 @@ def design_lag_compensated(system: Any, poles: ArrayLike, dt: float, form: Form 
         names the mode).
     TypeError
         If ``poles`` are not numbers.
+
+    Examples
+    --------
+    >>> import arso
+    >>> chain = arso.MassSpringChain(0.059, 6.43, masses=[0.03], stiffness=[700.0], damping=[0.5])
+    >>> design = arso.design_lag_compensated(chain, [-300.0, -320.0], dt=1e-3)
+    >>> design.method, design.nstates  # 2 plant states, 2 DOB and 1 RFOB state
+    ('arso-lag-compensated', 5)
     """
     dob = default_dob(system, dob)
     rfob = rfob or RFOBParams()

@@ -22,17 +22,14 @@ import numpy as np
 import scipy.linalg
 from numpy.typing import ArrayLike, NDArray
 
-__all__ = ["LinearModel", "MassSpringChain", "as_model"]
+from ._common import FloatArray, real_array
 
-FloatArray = NDArray[np.float64]
+__all__ = ["LinearModel", "MassSpringChain", "as_model"]
 
 
 def _float_array(a: ArrayLike, name: str) -> FloatArray:
-    """``a`` as a float array; TypeError naming ``name`` if it is not numeric."""
-    try:
-        return np.array(a, dtype=np.float64)
-    except (TypeError, ValueError) as exc:
-        raise TypeError(f"{name} must be a real numeric array") from exc
+    """``a`` as a float array; TypeError naming ``name`` if it is not real numbers (complex included)."""
+    return real_array(a, name, finite=False)
 
 
 def _frozen(a: ArrayLike, name: str) -> FloatArray:
@@ -325,10 +322,10 @@ def _state_space_of_transfer_function(obj: Any) -> Any:
 def _positive(values: Sequence[float] | float, name: str, allow_zero: bool, scalar: bool = False) -> tuple[float, ...]:
     """Validated float values of a parameter; ``scalar``: a single number, else a 1-D sequence."""
     try:
-        arr = np.asarray(values, dtype=np.float64)
-    except (TypeError, ValueError) as exc:
+        arr = real_array(values, name, finite=False)
+    except TypeError:
         kind = "a real number" if scalar else "a sequence of real numbers"
-        raise TypeError(f"{name} must be {kind}, got {values!r}") from exc
+        raise TypeError(f"{name} must be {kind}, got {values!r}") from None
     if scalar and arr.ndim != 0:
         raise ValueError(f"{name} must be a single number, got an array of shape {arr.shape}")
     if not scalar and arr.ndim > 1:

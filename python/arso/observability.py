@@ -192,6 +192,13 @@ def observability(model: Any, tol: float = 1e-9) -> ObservabilityReport:
     ------
     ValueError
         If ``tol`` is not in (0, 1).
+
+    Examples
+    --------
+    >>> import arso
+    >>> chain = arso.MassSpringChain(0.059, 6.43, masses=[0.03], stiffness=[700.0], damping=[0.5])
+    >>> arso.observability(chain.plant_model()).is_observable
+    True
     """
     if not 0.0 < tol < 1.0:
         raise ValueError(f"tol must be in (0, 1), got {tol!r}")

@@ -28,7 +28,7 @@ from dataclasses import dataclass
 import numpy as np
 import scipy.linalg
 import scipy.optimize
-from numpy.typing import ArrayLike, NDArray
+from numpy.typing import ArrayLike
 
 from ._common import ComplexArray, FloatArray, real_array
 from .models import LinearModel
@@ -241,6 +241,16 @@ def place_observer(A: ArrayLike, C: ArrayLike, poles: ArrayLike, *, state_names:
     TypeError
         If ``A`` or ``C`` is not real numbers (complex included) or ``poles`` are not
         numbers.
+
+    Examples
+    --------
+    >>> import numpy as np
+    >>> import arso
+    >>> result = arso.place_observer(np.array([[0.0, 1.0], [0.0, 0.0]]), [[1.0, 0.0]], [-2.0, -3.0])
+    >>> result.gain.ravel()
+    array([5., 6.])
+    >>> bool(result.pole_error < 1e-12)
+    True
     """
     a = np.atleast_2d(real_array(A, "A", finite=False))
     n = a.shape[0]

@@ -308,7 +308,7 @@ def _augmented(design: Any, chain: MassSpringChain, loop: tuple[float, float] | 
     nz = pos
     # Linear forms over [Z (nz), r, i] (i: the current of this sample, eliminated below).
     ncol = nz + 2
-    R, I = nz, nz + 1
+    R, I = nz, nz + 1  # noqa: E741 - the column of the current i, as in the formulas
     eye = np.eye(ncol)
 
     def rows(block: str) -> FloatArray:

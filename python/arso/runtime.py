@@ -186,8 +186,9 @@ class DOBParams:
         Raises
         ------
         ValueError
-            If ``dt`` is not finite and positive, or the bandwidth is above the Nyquist
-            rate ``pi / dt`` (the message suggests a sample time typed in ms).
+            If ``dt`` is not finite and positive, the bandwidth is above the Nyquist
+            rate ``pi / dt`` (the message suggests a sample time typed in ms), or so low
+            that a gain underflows to zero.
         TypeError
             If ``dt`` is not a real number.
 
@@ -203,17 +204,21 @@ class DOBParams:
         q = -math.expm1(-self.bandwidth * ts)
         pole = 1.0 - q
         m = self.mass
+        rate = q / ts  # (1 - p) / Ts, finite even where Ts^2 underflows
         if self.order == 2:
             # Predictor gain [2q, q^2/Ts]; the filter gain is Phi^-1 of it. q (2 - q) = 1 - p^2
             # without the cancellation of 1 - p^2 near p = 1.
-            filter_gain = np.array([q * (2.0 - q), q * q / ts])
-            beta = -m * q * q / ts**2
-            gamma = 2.0 * q / ts - 1.5 * q * q / ts
+            filter_gain = np.array([q * (2.0 - q), q * rate])
+            beta = -m * rate * rate
+            gamma = rate * (2.0 - 1.5 * q)
         else:
             # Scaled coordinates [x, Ts v, Ts^2 d / m]: predictor gain (a, b, c), then Phi'^-1.
             a, b, c = 3.0 * q, 3.0 * q * q - q**3 / 2.0, -(q**3)
-            filter_gain = np.array([a - b - c / 2.0, (b + c) / ts, c * m / ts**2])
+            filter_gain = np.array([a - b - c / 2.0, rate * (3.0 * q - 1.5 * q * q), -m * rate * rate * q])
             beta = gamma = 0.0
+        if not np.all(filter_gain != 0.0):
+            raise ValueError(f"bandwidth * dt = {self.bandwidth * ts:.3g} is too small: the DOB's gain underflows to "
+                             "zero, so it would never follow the encoder (bandwidth in rad/s, dt in s?)")
         filter_gain.setflags(write=False)
         return DOBGains(pole=pole, q=q, filter_gain=filter_gain, beta=beta, gamma=gamma)
 
@@ -282,11 +287,16 @@ class RFOBParams:
         Raises
         ------
         ValueError
-            If ``dt`` is not positive or the bandwidth is above the Nyquist rate.
+            If ``dt`` is not positive, the bandwidth is above the Nyquist rate, or
+            ``bandwidth * dt`` is so small that the pole rounds to 1.
         """
         ts = sample_time(dt)
         check_nyquist(self.bandwidth, ts, "RFOB")
-        return math.exp(-self.bandwidth * ts)
+        pole = math.exp(-self.bandwidth * ts)
+        if pole == 1.0:
+            raise ValueError(f"bandwidth * dt = {self.bandwidth * ts:.3g} is too small: the RFOB's pole rounds to 1, "
+                             "so its output never moves (bandwidth in rad/s, dt in s?)")
+        return pole
 
 
 @dataclass(frozen=True, eq=False)

@@ -636,8 +636,12 @@ def metrics(t: FloatArray, truth: FloatArray, estimate: FloatArray, t_eval: floa
     Raises
     ------
     ValueError
-        If the shapes disagree or the window is empty.
+        If ``t`` is empty, the shapes disagree or the window is empty.
     """
+    t = np.asarray(t, dtype=np.float64)
+    if t.ndim != 1 or t.size == 0:
+        raise ValueError(f"t must be a non-empty 1-D array of sample times in s, got shape {t.shape} (an empty "
+                         "signal: is the run shorter than one sample?)")
     truth, estimate = np.asarray(truth, dtype=np.float64), np.asarray(estimate, dtype=np.float64)
     if truth.shape != estimate.shape or truth.ndim != 2 or truth.shape[0] != len(t):
         raise ValueError(f"truth and estimate must both have shape ({len(t)}, m), got {truth.shape} and {estimate.shape}")

@@ -57,8 +57,7 @@ CASES = [
          refuse=r"C must be a single output row of shape \(1, 4\)"),
     # The single-column B of test_tricky_B: a real pole with the real part of the complex pair.
     dict(name="scipy-tricky-B-one-column", source=SCIPY_LTISYS + "::TestPlacePoles::test_tricky_B",
-         A=SCIPY_A, B=SCIPY_B4[:, 0].reshape(4, 1), poles=[-2 + 1j, -2 - 1j, -3, -2], **SCIPY_TOL,
-         known_bug="a real pole with the real part of a complex pair is placed wrong"),
+         A=SCIPY_A, B=SCIPY_B4[:, 0].reshape(4, 1), poles=[-2 + 1j, -2 - 1j, -3, -2], **SCIPY_TOL),
     dict(name="scipy-complex-two-inputs", source=SCIPY_LTISYS + "::TestPlacePoles::test_complex",
          A=np.array([[0, 7, 0, 0], [0, 0, 0, 7 / 3.], [0, 0, 0, 0], [0, 0, 0, 0]]),
          B=np.array([[0, 0], [0, 0], [1, 0], [0, 1]]), poles=[-3, -1, -2 - 1j, -2 + 1j], **SCIPY_TOL,

@@ -29,18 +29,17 @@ MAX_TOL[15] = 2.0e-2
 MAX_TOL[16] = 2.0e-4
 
 COMPLEX = r"must be a real numeric array|must hold real numbers|real"
-CAST = "complex input is cast to real (a warning, then a wrong result or a misleading error)"
 _RAW = [
     # TEST CASE 0 : Complex a; real b, q, r
     (np.array([[2, 1 - 2j], [0, -3j]]), np.array([[0], [1]]), np.array([[1, 0], [0, 2]]), np.array([[1]]),
-     dict(refuse=COMPLEX, exception="TypeError", known_bug=CAST)),
+     dict(refuse=COMPLEX, exception="TypeError")),
     # TEST CASE 1 :Real a, q, r; complex b
     (np.array([[2, 1], [0, -1]]), np.array([[-2j], [1j]]), np.array([[1, 0], [0, 2]]), np.array([[1]]),
-     dict(refuse=COMPLEX, exception="TypeError", known_bug=CAST)),
+     dict(refuse=COMPLEX, exception="TypeError")),
     # TEST CASE 2 : Real a, b; complex q, r
     (np.array([[3, 1], [0, -1]]), np.array([[1, 2], [1, 3]]), np.array([[1, 1 + 1j], [1 - 1j, 2]]),
      np.array([[2, -2j], [2j, 3]]),
-     dict(refuse=COMPLEX, exception="TypeError", known_bug=CAST)),
+     dict(refuse=COMPLEX, exception="TypeError")),
     # TEST CASE 3 : User-reported gh-2251 (Trac #1732)
     (np.array([[0.63399379, 0.54906824, 0.76253406],
                [0.5404729, 0.53745766, 0.08731853],

@@ -36,6 +36,9 @@ def test_dob_gains_match_the_rust_runtime(order: int) -> None:
     gains = dob.gains(1e-3)
     runtime = arso.DisturbanceObserver(dob.mass, dob.force_constant, dob.bandwidth, 1e-3, order=order)
     np.testing.assert_allclose(runtime.gain[:order], gains.filter_gain, rtol=1e-13)
+    # The coefficients the runtime reports.
+    assert runtime.beta == pytest.approx(gains.beta, rel=1e-13, abs=0.0)
+    assert runtime.gamma == pytest.approx(gains.gamma, rel=1e-13, abs=0.0)
     if order == 2:
         # At rest, a position step delta is the innovation e: d_hat = beta e and
         # v_hat = Lc[1] e + gamma e.

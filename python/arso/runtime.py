@@ -155,7 +155,7 @@ class DOBParams:
     mass: float
     force_constant: float
     bandwidth: float = 628.0
-    order: Literal[2, 3] = 2
+    order: int = 2
 
     def __post_init__(self) -> None:
         object.__setattr__(self, "mass", positive_number(self.mass, "mass", "kg"))
@@ -480,7 +480,7 @@ class RuntimeConfig:
                 raise ValueError("bounds: an encoder design builds a bare LinearObserver, which has no bounds")
             return observer
         dob = DisturbanceObserver(self.dob.mass, self.dob.force_constant, self.dob.bandwidth, self.sample_time,
-                                  order=self.dob.order, dtype=dtype)
+                                  order=2 if self.dob.order == 2 else 3, dtype=dtype)
         r = self.rfob
         rfob = ReactionForceObserver(r.bandwidth, self.sample_time, mass_error=r.mass_error,
                                      force_constant_error=r.force_constant_error, viscous=r.viscous,

@@ -129,6 +129,8 @@ def _target(kind: str, obj: Any) -> tuple[str | None, inspect.Signature | None]:
     if kind == "class":
         if _is_protocol(obj):
             return obj.__doc__, None  # a protocol has no constructor to document
+        if issubclass(obj, BaseException) and "__init__" not in vars(obj) and "__new__" not in vars(obj):
+            return obj.__doc__, None  # an exception or warning class with the builtin constructor
         init = vars(obj).get("__init__")
         doc = obj.__doc__
         if init is not None and init.__doc__ and "Parameters" in init.__doc__ and "Parameters" not in (doc or ""):

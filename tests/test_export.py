@@ -253,8 +253,10 @@ def test_to_rust_errors(tmp_path):
         to_rust({"phi": d.phi, "gamma0": d.gamma0, "gamma1": d.gamma1, "c": d.c, "d": d.d}, tmp_path / "x.rs")
     with pytest.raises(ValueError, match="bounds: an encoder design builds a bare LinearObserver"):
         to_rust(encoder_design(), tmp_path / "x.rs", bounds=BOUNDS)
-    with pytest.raises(TypeError, match="bounds must be an arso.Bounds, got tuple"):
-        to_rust(d, tmp_path / "x.rs", bounds=((-1.0, 1.0), (-1.0, 1.0)))  # type: ignore[arg-type]
+    with pytest.raises(TypeError, match=r"bounds must be an arso.Bounds or \(\(x_low, x_high\), \(i_low, i_high\)\), got str"):
+        to_rust(d, tmp_path / "x.rs", bounds="-1..1")  # type: ignore[arg-type]
+    pairs = to_rust(d, tmp_path / "pairs.rs", bounds=(BOUNDS.position, BOUNDS.current)).read_text()
+    assert pairs == to_rust(d, tmp_path / "bounds.rs", bounds=BOUNDS).read_text()
 
 
 def test_to_rust_refuses_an_f32_sample_time_that_underflows(tmp_path):

@@ -97,15 +97,17 @@ HOSTILE = ["x\n#include <stdlib.h>\nint injected;", "x\r\ny", "tab\there", "nul\
 @pytest.mark.parametrize("where", ["method", "state_names", "metadata_key", "metadata_value"])
 def test_hostile_strings_are_refused(tmp_path: Path, design: arso.ObserverDesign, text: str, where: str) -> None:
     cfg = RuntimeConfig.from_design(design)
-    if where == "method":
-        cfg = dataclasses.replace(cfg, method=text)
-    elif where == "state_names":
-        cfg = dataclasses.replace(cfg, state_names=(text,) + cfg.state_names[1:])
-    elif where == "metadata_key":
-        cfg = dataclasses.replace(cfg, metadata={text: 1})
-    else:
-        cfg = dataclasses.replace(cfg, metadata={"note": text})
+    # RuntimeConfig refuses control characters itself (dataclasses.replace re-validates);
+    # to_c refuses what can still reach it, e.g. a comment terminator.
     with pytest.raises(ValueError, match=r"control characters|\*/"):
+        if where == "method":
+            cfg = dataclasses.replace(cfg, method=text)
+        elif where == "state_names":
+            cfg = dataclasses.replace(cfg, state_names=(text,) + cfg.state_names[1:])
+        elif where == "metadata_key":
+            cfg = dataclasses.replace(cfg, metadata={text: 1})
+        else:
+            cfg = dataclasses.replace(cfg, metadata={"note": text})
         arso.to_c(cfg, tmp_path)
     assert list(tmp_path.iterdir()) == []  # nothing written
 

@@ -112,7 +112,8 @@ def _error_radius(cfg: RuntimeConfig) -> float:
 
 
 def to_rust(design_or_matrices: Any, path: str | os.PathLike[str], scalar: Scalar = "f32", name: str = "ESTIMATOR",
-            *, require_stable: bool = True, bounds: Bounds | None = None) -> Path:
+            *, require_stable: bool = True,
+            bounds: Bounds | tuple[tuple[float, float], tuple[float, float]] | None = None) -> Path:
     """Write a Rust source file that builds the design's estimator in a ``no_std`` crate.
 
     The file holds ``pub const`` row-major arrays ``{name}_PHI, _GAMMA0, _GAMMA1, _C, _D,
@@ -151,8 +152,8 @@ def to_rust(design_or_matrices: Any, path: str | os.PathLike[str], scalar: Scala
         spectral radius >= 1 (``LinearObserver::require_stable``; default True). Such a
         design is flagged at export in any case: a ``UserWarning`` and a warning line in the
         file's header comment.
-    bounds : Bounds, optional
-        Sample ranges written as ``{name}_POSITION_BOUNDS`` / ``{name}_CURRENT_BOUNDS`` and
+    bounds : Bounds or tuple of two (low, high) pairs, optional
+        Sample ranges (position in m, current in A) written as ``{name}_POSITION_BOUNDS`` / ``{name}_CURRENT_BOUNDS`` and
         applied by ``gains()`` (``EstimatorGains::with_bounds``); reaction-force designs
         only.
 
@@ -188,8 +189,11 @@ def to_rust(design_or_matrices: Any, path: str | os.PathLike[str], scalar: Scala
         raise ValueError(f"scalar must be 'f32' or 'f64', got {scalar!r}")
     p = _rust_ident(name)
     cfg = RuntimeConfig.from_design(design_or_matrices)
+    if isinstance(bounds, tuple) and len(bounds) == 2:  # ((x_lo, x_hi), (i_lo, i_hi)), as arso.to_c takes
+        bounds = Bounds(position=bounds[0], current=bounds[1])
     if bounds is not None and not isinstance(bounds, Bounds):
-        raise TypeError(f"bounds must be an arso.Bounds, got {type(bounds).__name__}")
+        raise TypeError(f"bounds must be an arso.Bounds or ((x_low, x_high), (i_low, i_high)), got "
+                        f"{type(bounds).__name__}")
     if bounds is not None and cfg.dob is None:
         raise ValueError("bounds: an encoder design builds a bare LinearObserver, which has no bounds")
     radius = _error_radius(cfg)

@@ -263,9 +263,9 @@ def place_observer(A: ArrayLike, C: ArrayLike, poles: ArrayLike, *, state_names:
         raise ValueError(f"C must be a single output row of shape (1, {n}), got {c.shape}")
     if domain not in (None, "continuous", "discrete"):
         raise ValueError(f"domain must be 'continuous', 'discrete' or None, got {domain!r}")
-    req = paired_poles(poles, n)
+    requested = paired_poles(poles, n)
     if domain is not None:
-        check_stable(req, domain)
+        check_stable(requested, domain)
     report = observability(LinearModel(a, np.zeros((n, 1)), c, np.zeros((1, 1)), None, state_names))
     if not report.is_observable:
         if domain == "discrete":
@@ -275,17 +275,17 @@ def place_observer(A: ArrayLike, C: ArrayLike, poles: ArrayLike, *, state_names:
         mode = report.unobservable[0]
         raise ValueError(f"(A, C) is unobservable: the {mode.name} (eigenvalue {mode.eigenvalue:.6g}) "
                          "is invisible to the output, so no gain can move it")
-    sigma = float(np.mean(req.real)) if shift is None else float(shift)
+    sigma = float(np.mean(requested.real)) if shift is None else float(shift)
 
     # Dual controller problem (A^T, C^T) in balanced, shifted, time-scaled coordinates:
     # Ab = D^-1 (A^T - sigma I) D / alpha, bb = D^-1 C^T.
     at = a.T - sigma * np.eye(n)
     _, (dscale, _perm) = scipy.linalg.matrix_balance(at, permute=False, separate=True)
     ab = at / dscale[:, None] * dscale[None, :]
-    alpha = max(float(np.linalg.norm(ab, 2)), float(np.max(np.abs(req - sigma))), 1e-300)
+    alpha = max(float(np.linalg.norm(ab, 2)), float(np.max(np.abs(requested - sigma))), 1e-300)
     ab = ab / alpha
     bb = c.ravel() / dscale
-    ps = (req - sigma) / alpha
+    ps = (requested - sigma) / alpha
 
     # Orthogonal T with T^T bb = beta e1 and T^T Ab T upper Hessenberg (gehrd keeps e1).
     q, r = scipy.linalg.qr(bb.reshape(n, 1))
@@ -315,15 +315,15 @@ def place_observer(A: ArrayLike, C: ArrayLike, poles: ArrayLike, *, state_names:
 
     closed = a - gain @ c
     w, v = scipy.linalg.eig(closed)
-    achieved = match_poles(w, req)
-    err, spread = _pole_errors(achieved, req)
+    achieved = match_poles(w, requested)
+    err, spread = _pole_errors(achieved, requested)
     cond_v = float(np.linalg.cond(v))
-    result = ObserverPlacement(gain=gain, requested=req, achieved=achieved, pole_error=err, spread=spread,
+    result = ObserverPlacement(gain=gain, requested=requested, achieved=achieved, pole_error=err, spread=spread,
                                cond_obsv=report.cond_scaled, cond_eigvec=cond_v, gain_norm=float(np.linalg.norm(gain)))
     bound = pole_error_bound(a, c, result)
     if not err <= bound:
         raise ValueError(f"poles: the computed gain places {format_poles(achieved)} for the requested "
-                         f"{format_poles(req)} (relative error {err:.3g}, more than the {bound:.3g} that the "
+                         f"{format_poles(requested)} (relative error {err:.3g}, more than the {bound:.3g} that the "
                          f"conditioning allows); the gain is wrong, not only inaccurate")
     return result
 

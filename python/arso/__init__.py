@@ -55,8 +55,8 @@ _CORE = ["MAX_STATES", "ActionReactionEstimator", "DisturbanceObserver", "Linear
 # In order of the layers. Looked up in sys.modules: several package attributes of these
 # names (arso.compare, arso.identify, ...) are the modules' main functions.
 _MODULES = ["models", "discretize", "observability", "placement", "runtime", "designs", "lag", "kalman_design",
-            "simulate", "feedback_design", "compare", "paper", "identify", "robustness", "export", "export_c", "frequency", "plotting",
-            "setup_file", "rig_log", "excitation", "commission", "identify_rig"]
+            "simulate", "feedback_design", "compare", "paper", "identify", "robustness", "export", "export_c",
+            "frequency", "plotting", "setup_file", "rig_log", "excitation", "commission", "identify_rig"]
 
 __all__ = _CORE + [name for module in _MODULES for name in _importlib.import_module(f"arso.{module}").__all__]
 __all__ += ["plot_eigenvalue_cloud", "plot_robustness_histogram"]

@@ -125,3 +125,25 @@ def test_runtime_config_is_built_with_keywords_and_checks_form() -> None:
         RuntimeConfig.from_design({**{f: getattr(config, f) for f in ("phi", "gamma0", "gamma1", "c", "d", "k",
                                                                         "sample_time", "dob", "rfob")},
                                    "form": "pred"})
+
+
+def test_float32_outside_the_documented_g_ts_range_warns_in_build_and_to_rust(tmp_path) -> None:
+    """g·Ts below the measured f32 range (docs/runtime.md) warns; at 1 kHz nothing is said."""
+    import warnings
+
+    chain = arso.paper_chain()
+    poles = arso.modal_poles(chain) + [-628.0] * 3
+    slow = arso.design_lag_compensated(chain, poles, 1e-3)
+    with warnings.catch_warnings():
+        warnings.simplefilter("error")
+        slow.build("float32")
+        slow.build("float64")
+    fast_dt = 2e-6  # g·Ts = 1.3e-3 < 3e-3
+    fast = arso.design_arso(chain, [complex(p) for p in arso.modal_poles(chain)], fast_dt)
+    with pytest.warns(UserWarning, match="float32 DOB at g·Ts"):
+        fast.build("float32")
+    with warnings.catch_warnings():
+        warnings.simplefilter("error")
+        fast.build("float64")
+    with pytest.warns(UserWarning, match="float32 DOB at g·Ts"):
+        arso.to_rust(fast, tmp_path / "fast.rs", scalar="f32", require_stable=False)

@@ -44,7 +44,7 @@ from .designs import ObserverDesign, PaperFormDesign
 from .models import MassSpringChain
 from .placement import ObserverPlacement
 from ._common import plain_text
-from .runtime import Bounds, DOBParams, RFOBParams, RuntimeConfig
+from .runtime import Bounds, DOBParams, RFOBParams, RuntimeConfig, warn_f32_range
 
 __all__ = ["to_rust", "to_json", "from_json", "FORMAT", "VERSION"]
 
@@ -196,6 +196,7 @@ def to_rust(design_or_matrices: Any, path: str | os.PathLike[str], scalar: Scala
                         f"{type(bounds).__name__}")
     if bounds is not None and cfg.dob is None:
         raise ValueError("bounds: an encoder design builds a bare LinearObserver, which has no bounds")
+    warn_f32_range(cfg.dob, cfg.sample_time, scalar)
     radius = _error_radius(cfg)
     unstable = not radius < 1.0
     if unstable:

@@ -9,6 +9,7 @@ from __future__ import annotations
 
 import dataclasses
 import math
+import warnings
 from collections.abc import Mapping
 from dataclasses import dataclass, field
 from typing import Any, Literal, TypeAlias
@@ -20,7 +21,51 @@ from ._common import (NU, FloatArray, Form, check_form, check_nyquist, finite_nu
                       real_array, sample_time)
 from ._core import ActionReactionEstimator, DisturbanceObserver, LinearObserver, ReactionForceObserver
 
-__all__ = ["DOBParams", "DOBGains", "RFOBParams", "Bounds", "RuntimeConfig"]
+__all__ = ["DOBParams", "DOBGains", "RFOBParams", "Bounds", "RuntimeConfig", "F32_MIN_BANDWIDTH_SAMPLE_TIME",
+           "warn_f32_range"]
+
+#: Smallest ``g·Ts`` at which the float32 DOB velocity stays within 1e-3 of its float64 peak
+#: (measured, docs/runtime.md "f32 range"; the Rust ``DobParams::f32_in_range`` flags the same).
+F32_MIN_BANDWIDTH_SAMPLE_TIME = 3e-3
+
+
+def warn_f32_range(dob: DOBParams | None, sample_time: float, scalar: str) -> bool:
+    """Warn when a float32 runtime would run its DOB outside the documented accuracy range.
+
+    Parameters
+    ----------
+    dob : DOBParams or None
+        The design's DOB (None for encoder designs, which have no DOB: nothing to check).
+    sample_time : float
+        Sample time ``Ts`` in s.
+    scalar : str
+        ``"float32"``/``"f32"`` or ``"float64"``/``"f64"``.
+
+    Returns
+    -------
+    bool
+        True if a warning was issued.
+
+    Examples
+    --------
+    >>> import warnings
+    >>> from arso.runtime import DOBParams, warn_f32_range
+    >>> with warnings.catch_warnings():
+    ...     warnings.simplefilter("ignore")
+    ...     warn_f32_range(DOBParams(0.059, 6.43, 628.0), 1e-6, "float32")
+    True
+    >>> warn_f32_range(DOBParams(0.059, 6.43, 628.0), 1e-3, "float32")
+    False
+    """
+    if dob is None or scalar not in ("float32", "f32"):
+        return False
+    product = dob.bandwidth * sample_time
+    if product >= F32_MIN_BANDWIDTH_SAMPLE_TIME:
+        return False
+    warnings.warn(f"float32 DOB at g·Ts = {product:.3g} (below {F32_MIN_BANDWIDTH_SAMPLE_TIME:g}): its velocity "
+                  "may differ from float64 by more than 1e-3 of peak (docs/runtime.md, 'f32 range'); use float64 "
+                  "or a lower sample rate", UserWarning, stacklevel=3)
+    return True
 
 #: Scalar type names the runtime accepts.
 Dtype = Literal["float64", "float32", "f64", "f32", "double", "single"]
@@ -473,6 +518,7 @@ class RuntimeConfig:
         ValueError
             If ``bounds`` is given for an encoder design (it has no estimator to clamp).
         """
+        warn_f32_range(self.dob, self.sample_time, dtype)
         observer = LinearObserver(self.phi, self.gamma0, self.gamma1, self.c, self.d, self.k, form=self.form,
                                   x0=self.x0, dtype=dtype)
         if self.dob is None or self.rfob is None:

@@ -427,7 +427,7 @@ def test_runtime_config_is_a_design_everywhere():
 
 
 def test_design_methods_delegate_to_export(tmp_path: Path) -> None:
-    """``design.to_rust`` / ``design.to_json`` are the issue's spelling of the export functions."""
+    """``design.to_rust`` / ``design.to_json`` are the method spelling of the export functions."""
     from arso.export import from_json, to_json, to_rust
     from arso.paper import paper_chain
     from arso.kalman_design import kalman_encoder

@@ -11,7 +11,7 @@ Tolerances, fixed before measuring:
   cubic interpolation of the encoder between samples is approximate);
 * noise-free fit from a 20 % wrong start: every parameter within 1e-3 relative;
 * with encoder noise (0.3 µm RMS, about a 1 µm quantiser): within 1 % relative (the
-  issue's requirement) and within 4 reported standard deviations.
+  acceptance bound) and within 4 reported standard deviations.
 """
 
 from __future__ import annotations

@@ -38,7 +38,7 @@ def test_best_arso_meets_the_papers_claims_on_the_replica(replica) -> None:  # t
 
 
 def test_lag_compensation_is_what_makes_the_difference(replica) -> None:  # type: ignore[no-untyped-def]
-    """Design notes: comparing f_hat with the unfiltered model force injects the filters' lag."""
+    """docs/design.md, "Lag compensation": comparing f_hat with the unfiltered model force injects the filters' lag."""
     plain = replica.metrics["ARSO discrete (foh)"].worst_position_pct
     lagged = replica.metrics[BEST_ARSO].worst_position_pct
     assert lagged < plain / 10

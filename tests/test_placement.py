@@ -17,7 +17,7 @@ from checks import assert_placed, raises_naming, simple_pole_tolerances
 from strategies import FAST, QUICK, SAMPLE_TIMES, finite, physical_chains, stable_pole_sets
 
 DT = 1e-3
-REL = 1e-8  # the tolerance on placed poles
+REL = 1e-8  # our tolerance on placed (simple, well-conditioned) poles
 
 
 def chain(n: int) -> MassSpringChain:

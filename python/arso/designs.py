@@ -198,7 +198,7 @@ def runtime_model(system: Any, dt: float, hold: Hold = "foh", view: str = "plant
     dt : float
         Sample time in s.
     hold : {"zoh", "foh"}, optional
-        Hold of the ``x_a, v_a`` inputs (design notes, "Input hold"). Default ``"foh"``.
+        Hold of the ``x_a, v_a`` inputs (docs/design.md, "Input hold"). Default ``"foh"``.
     view : {"plant", "full"}, optional
         ``"plant"``: ``2N`` plant states, inputs ``x_a, v_a`` (columns 0, 1), output
         ``f_reac = C_f x + D_f u``. ``"full"`` (chain only): the ``2N+2`` states of the

@@ -7,7 +7,7 @@ The runtime's linear observer (docs/runtime.md) propagates
 which is the exact discretisation when ``u`` is linear between samples (first-order or
 "triangle" hold) and reduces to the zero-order hold with ``Gamma1 = 0``. On the plant side
 the input ``u = [x_a, v_a]`` is the actuator's continuous motion, so the triangle hold is
-the better approximation (design notes, "Input hold").
+the better approximation (docs/design.md, "Input hold").
 """
 
 from __future__ import annotations

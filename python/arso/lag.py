@@ -3,7 +3,7 @@
 ``f_hat`` is ``f_reac`` seen through the DOB and the RFOB (three poles near 628 rad/s,
 about 5 ms of lag). An ARSO that compares ``f_hat`` with the *unfiltered* model force
 injects that lag as an error. Both filters are linear and known, so the observer's model
-can carry them (design notes, "Lag compensation").
+can carry them (docs/design.md, "Lag compensation").
 
 Derivation (nominal parameters: the actuator is ``m_n x_a'' = k_fn i - f_reac``)
 -------------------------------------------------------------------------------------

@@ -1,6 +1,6 @@
 """Linear models: a validated state-space container and the actuator + mass-spring chain.
 
-Two state-space views of one physical set-up are needed (design notes, section 2):
+Two state-space views of one physical set-up are needed (docs/design.md, "Models"):
 
 * the **full system**, states ``[x_a, v_a, x_1, v_1, ..., x_N, v_N]`` driven by the
   actuator current ``i_a``;

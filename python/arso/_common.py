@@ -17,7 +17,7 @@ from numpy.typing import ArrayLike, NDArray
 
 __all__ = [
     "FloatArray", "ComplexArray", "Form", "Hold", "NU", "FORMS", "HOLDS",
-    "real_number", "finite_number", "positive_number", "sample_time", "check_nyquist", "real_array", "check_form", "check_hold", "plain_text",
+    "real_number", "finite_number", "positive_number", "positive_value", "sample_time", "check_nyquist", "real_array", "check_form", "check_hold", "plain_text",
     "zoh",
 ]
 
@@ -58,6 +58,22 @@ def positive_number(value: Any, name: str, unit: str = "") -> float:
         what = f" (in {unit})" if unit else ""
         raise ValueError(f"{name} must be finite and positive{what}, got {value!r}")
     return v
+
+
+def positive_value(value: Any, expected: str) -> float:
+    """``float(value)`` if it is finite and positive; else an error ``"{expected}, got {value!r}"``.
+
+    TypeError if ``float()`` refuses ``value``, ValueError if the number is not finite or
+    not positive. Unlike :func:`positive_number`, a numeric string such as ``"1e-3"`` is
+    accepted, as ``float()`` accepts it.
+    """
+    try:
+        number = float(value)
+    except (TypeError, ValueError) as exc:
+        raise TypeError(f"{expected}, got {value!r}") from exc
+    if not (np.isfinite(number) and number > 0.0):
+        raise ValueError(f"{expected}, got {value!r}")
+    return number
 
 
 def sample_time(value: Any, name: str = "dt") -> float:

@@ -19,6 +19,7 @@ import scipy.linalg
 import scipy.signal
 from numpy.typing import NDArray
 
+from ._common import positive_value
 from .models import LinearModel, as_model
 
 __all__ = ["c2d", "c2d_hold", "hold_integrals"]
@@ -28,13 +29,7 @@ Hold = Literal["zoh", "foh"]
 
 
 def _check_dt(dt: float) -> float:
-    try:
-        dt = float(dt)
-    except (TypeError, ValueError) as exc:
-        raise TypeError(f"dt must be a positive sample time, got {dt!r}") from exc
-    if not (np.isfinite(dt) and dt > 0.0):
-        raise ValueError(f"dt must be a positive sample time, got {dt!r}")
-    return dt
+    return positive_value(dt, "dt must be a positive sample time")
 
 
 def _continuous(model: Any) -> LinearModel:
@@ -343,12 +338,7 @@ def c2d(model: Any, dt: float, method: str = "zoh", prewarp: float | None = None
     if method in ("tustin", "bilinear"):
         if prewarp is None:
             return _tustin(m, dt)
-        try:
-            w = float(prewarp)
-        except (TypeError, ValueError) as exc:
-            raise TypeError(f"prewarp must be a positive frequency in rad/s, got {prewarp!r}") from exc
-        if not (np.isfinite(w) and w > 0.0):
-            raise ValueError(f"prewarp must be a positive frequency in rad/s, got {prewarp!r}")
+        w = positive_value(prewarp, "prewarp must be a positive frequency in rad/s")
         if w * dt >= np.pi:
             raise ValueError(f"prewarp must be below the Nyquist frequency pi/dt = {np.pi / dt:g} rad/s, got {w:g}")
         warped = _tustin(m, 2.0 * np.tan(w * dt / 2.0) / w)

@@ -22,7 +22,7 @@ import numpy as np
 import scipy.linalg
 from numpy.typing import ArrayLike, NDArray
 
-from ._common import FloatArray, real_array
+from ._common import FloatArray, positive_value, real_array
 
 __all__ = ["LinearModel", "MassSpringChain", "as_model"]
 
@@ -117,12 +117,7 @@ class LinearModel:
             raise ValueError(f"D must have shape ({p}, {m}) to match B and C, got {D.shape}")
         dt = self.dt
         if dt is not None:
-            try:
-                dt = float(dt)
-            except (TypeError, ValueError) as exc:
-                raise TypeError(f"dt must be a positive sample time or None, got {self.dt!r}") from exc
-            if not (np.isfinite(dt) and dt > 0.0):
-                raise ValueError(f"dt must be a positive sample time or None, got {self.dt!r}")
+            dt = positive_value(dt, "dt must be a positive sample time or None")
         object.__setattr__(self, "A", A)
         object.__setattr__(self, "B", B)
         object.__setattr__(self, "C", C)

@@ -24,6 +24,7 @@ import numpy as np
 import scipy.linalg
 from numpy.typing import ArrayLike, NDArray
 
+from arso._common import zoh
 from arso.export import RuntimeConfig
 from arso.frequency import _dob_matrices, estimator_system
 from arso.models import MassSpringChain
@@ -35,13 +36,10 @@ FloatArray = NDArray[np.float64]
 ComplexArray = NDArray[np.complex128]
 
 
-def _zoh(chain: MassSpringChain, dt: float) -> tuple[FloatArray, FloatArray]:
+def _plant_zoh(chain: MassSpringChain, dt: float) -> tuple[FloatArray, FloatArray]:
+    """The chain's zero-order-hold transition and input matrices, ``(n, n)`` and ``(n, 1)``."""
     model = chain.full_model(outputs=("x_a",))
-    n = model.A.shape[0]
-    block = np.zeros((n + 1, n + 1))
-    block[:n, :n], block[:n, n:] = model.A, model.B
-    e = scipy.linalg.expm(block * dt)
-    return e[:n, :n], e[:n, n:]
+    return zoh(model.A, model.B, dt)
 
 
 @dataclass(frozen=True)
@@ -231,7 +229,7 @@ def lqr_design(chain: MassSpringChain, dt: float, Q: ArrayLike | None = None, R:
     if current_limit is not None and not (math.isfinite(current_limit) and current_limit > 0):
         raise ValueError(f"current_limit must be a positive current in A, got {current_limit}")
     q, r = _weights(chain, Q, R)
-    phi, gam = _zoh(chain, dt)
+    phi, gam = _plant_zoh(chain, dt)
     nx = phi.shape[0]
     if delay:
         a = np.block([[phi, gam], [np.zeros((1, nx + 1))]])
@@ -428,7 +426,7 @@ def closed_loop(feedback: StateFeedbackDesign, design: Any, chain: MassSpringCha
     if not math.isclose(cfg.sample_time, feedback.sample_time, rel_tol=1e-12):
         raise ValueError(f"design and feedback sample times differ: {cfg.sample_time} s and {feedback.sample_time} s")
     est = _full_estimate(design, chain)
-    phi, gam = _zoh(chain if plant is None else plant, feedback.sample_time)
+    phi, gam = _plant_zoh(chain if plant is None else plant, feedback.sample_time)
     ac, bc, cc, dc = _controller(feedback, est)
     nx, nc = phi.shape[0], ac.shape[0]
     a = np.zeros((nx + nc, nx + nc))
@@ -438,7 +436,7 @@ def closed_loop(feedback: StateFeedbackDesign, design: Any, chain: MassSpringCha
     a[nx:, nx:] = ac
     b = np.concatenate([gam[:, 0] * dc[0, 1], bc[:, 1]])
     poles = np.linalg.eigvals(a).astype(np.complex128)
-    nominal_phi, nominal_gam = _zoh(chain, feedback.sample_time)
+    nominal_phi, nominal_gam = _plant_zoh(chain, feedback.sample_time)
     if feedback.delay:
         nominal_phi = np.block([[nominal_phi, nominal_gam], [np.zeros((1, nx + 1))]])
         nominal_gam = np.eye(nx + 1)[:, [nx]]

@@ -502,7 +502,7 @@ class RobustnessResult:
     @property
     def worst_parameters(self) -> dict[str, float]:
         """Parameters of the case with the largest ``radius``."""
-        return dict(zip(self.names, (float(v) for v in self.samples[self.worst_index])))
+        return self._parameters_of(self.worst_index)
 
     @property
     def worst_error_index(self) -> int:
@@ -517,7 +517,11 @@ class RobustnessResult:
     @property
     def worst_error_parameters(self) -> dict[str, float]:
         """Parameters of the case with the largest ``error_gain``."""
-        return dict(zip(self.names, (float(v) for v in self.samples[self.worst_error_index])))
+        return self._parameters_of(self.worst_error_index)
+
+    def _parameters_of(self, case: int) -> dict[str, float]:
+        """Parameter name to value of row ``case`` of ``samples``."""
+        return dict(zip(self.names, (float(v) for v in self.samples[case])))
 
 
 def _vertices(p: int, rng: np.random.Generator) -> NDArray[np.bool_]:

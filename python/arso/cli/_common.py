@@ -7,12 +7,23 @@ import math
 import os
 import pathlib
 import sys
-from collections.abc import Iterator
+from collections.abc import Callable, Iterator
 from contextlib import contextmanager
-from typing import Any, NoReturn
+from typing import TYPE_CHECKING, Any, NoReturn, TypeVar
 
-__all__ = ["Misuse", "Parser", "add_output_options", "check_out_dir", "check_out_file", "existing_file",
-           "fraction", "non_negative_int", "positive_float", "positive_int", "progress_bar", "progress_output", "show_progress", "say"]
+if TYPE_CHECKING:
+    from types import ModuleType
+
+    from arso.models import MassSpringChain
+    from arso.simulate import Estimator
+
+__all__ = ["T_EVAL", "Misuse", "Parser", "add_output_options", "add_experiment_options", "best_arso_estimator", "check_experiment_options", "check_out_dir", "check_out_file", "existing_file",
+           "fraction", "non_negative_int", "positive_float", "positive_int", "progress_bar", "progress_output", "pyplot", "show_progress", "say"]
+
+_Number = TypeVar("_Number", int, float)
+
+#: Errors are measured after this time, so a run must be longer.
+T_EVAL = 0.5
 
 
 class Misuse(Exception):
@@ -26,37 +37,30 @@ class Parser(argparse.ArgumentParser):
         self.exit(2, f"{self.prog}: error: {message} (see '{self.prog} --help')\n")
 
 
+def _number(text: str, convert: Callable[[str], _Number], accept: Callable[[_Number], bool], expected: str) -> _Number:
+    """``convert(text)`` if ``accept`` takes it; else ArgumentTypeError ``"expected {expected}, got {text!r}"``."""
+    try:
+        value = convert(text)
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"expected {expected}, got {text!r}") from None
+    if not accept(value):
+        raise argparse.ArgumentTypeError(f"expected {expected}, got {text!r}")
+    return value
+
+
 def positive_int(text: str) -> int:
     """A whole number >= 1."""
-    try:
-        value = int(text)
-    except ValueError:
-        raise argparse.ArgumentTypeError(f"expected a positive whole number, got {text!r}") from None
-    if value < 1:
-        raise argparse.ArgumentTypeError(f"expected a positive whole number, got {text!r}")
-    return value
+    return _number(text, int, lambda value: value >= 1, "a positive whole number")
 
 
 def non_negative_int(text: str) -> int:
     """A whole number >= 0."""
-    try:
-        value = int(text)
-    except ValueError:
-        raise argparse.ArgumentTypeError(f"expected a whole number >= 0, got {text!r}") from None
-    if value < 0:
-        raise argparse.ArgumentTypeError(f"expected a whole number >= 0, got {text!r}")
-    return value
+    return _number(text, int, lambda value: value >= 0, "a whole number >= 0")
 
 
 def positive_float(text: str) -> float:
     """A finite number > 0."""
-    try:
-        value = float(text)
-    except ValueError:
-        raise argparse.ArgumentTypeError(f"expected a positive number, got {text!r}") from None
-    if not (math.isfinite(value) and value > 0):
-        raise argparse.ArgumentTypeError(f"expected a positive number, got {text!r}")
-    return value
+    return _number(text, float, lambda value: math.isfinite(value) and value > 0, "a positive number")
 
 
 def fraction(text: str) -> float:
@@ -115,6 +119,48 @@ def add_output_options(parser: argparse.ArgumentParser) -> None:
     parser.add_argument("--quiet", action="store_true", help="no progress bar and no notes; only results and errors")
     parser.add_argument("--progress", action="store_true",
                         help="draw a progress bar even when standard error is not a terminal")
+
+
+def add_experiment_options(parser: argparse.ArgumentParser) -> None:
+    """Add ``--duration``, ``--no-identify`` and ``--jobs`` of the commands that run the comparison experiment."""
+    parser.add_argument("--duration", type=positive_float, default=2.0,
+                        help=f"length of each run in s, more than {T_EVAL:g} (default 2)")
+    parser.add_argument("--no-identify", action="store_true", help="leave out the identified-then-ARSO method (faster)")
+    parser.add_argument("--jobs", type=positive_int, default=None,
+                        help="worker processes (default: the number of cores); results do not depend on it")
+
+
+def check_experiment_options(args: argparse.Namespace) -> None:
+    """Refuse ``--out`` that cannot be written and a ``--duration`` not longer than :data:`T_EVAL`."""
+    check_out_dir(args.out)
+    if args.duration <= T_EVAL:
+        raise Misuse(f"--duration {args.duration:g}: must exceed {T_EVAL:g} s (errors are measured after {T_EVAL:g} s)")
+
+
+def best_arso_estimator(args: argparse.Namespace) -> tuple[MassSpringChain, float, Estimator]:
+    """The chain, sample time and best ARSO estimator of ``--setup``, or of the paper's chain at 1 kHz without it."""
+    from arso.compare import estimators
+    from arso.paper import BEST_ARSO, paper_chain
+
+    if args.setup is not None:
+        from arso.setup_file import Setup
+
+        setup = Setup.load(args.setup)
+        best = estimators(setup.chain, setup.sample_time, noise=setup.noise, dob=setup.dob, rfob=setup.rfob,
+                          include=[BEST_ARSO])[0]
+        return setup.chain, setup.sample_time, best
+    chain = paper_chain()
+    return chain, 1e-3, estimators(chain, include=[BEST_ARSO])[0]
+
+
+def pyplot() -> ModuleType:
+    """``matplotlib.pyplot`` on the non-interactive Agg backend (the commands only write files)."""
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    return plt
 
 
 def show_progress(args: argparse.Namespace) -> bool:

@@ -5,9 +5,8 @@ from __future__ import annotations
 import argparse
 import pathlib
 
-from arso.cli._common import (Misuse, add_output_options, check_out_dir, existing_file, positive_float, positive_int,
-                              progress_bar, say)
-from arso.cli.paper import T_EVAL
+from arso.cli._common import (add_experiment_options, add_output_options, check_experiment_options, existing_file,
+                              positive_int, progress_bar, say)
 
 __all__ = ["register", "run"]
 
@@ -23,20 +22,14 @@ def register(sub: argparse._SubParsersAction) -> None:
     p.add_argument("--seeds", type=positive_int, default=3, help="seeds per scenario (default 3)")
     p.add_argument("--scenarios", nargs="+", choices=SCENARIOS, default=list(SCENARIOS), metavar="NAME",
                    help=f"scenarios to run (default all: {', '.join(repr(s) for s in SCENARIOS)})")
-    p.add_argument("--duration", type=positive_float, default=2.0,
-                   help=f"length of each run in s, more than {T_EVAL:g} (default 2)")
     p.add_argument("--out", type=pathlib.Path, help="also write table.md and table.csv here")
-    p.add_argument("--no-identify", action="store_true", help="leave out the identified-then-ARSO method (faster)")
-    p.add_argument("--jobs", type=positive_int, default=None,
-                   help="worker processes (default: the number of cores); results do not depend on it")
+    add_experiment_options(p)
     add_output_options(p)
 
 
 def check(args: argparse.Namespace) -> None:
     """Refuse bad options before any work."""
-    check_out_dir(args.out)
-    if args.duration <= T_EVAL:
-        raise Misuse(f"--duration {args.duration:g}: must exceed {T_EVAL:g} s (errors are measured after {T_EVAL:g} s)")
+    check_experiment_options(args)
 
 
 def run(args: argparse.Namespace) -> int:

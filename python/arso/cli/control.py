@@ -6,7 +6,8 @@ from __future__ import annotations
 import argparse
 import pathlib
 
-from arso.cli._common import add_output_options, check_out_dir, existing_file, positive_float, positive_int, say
+from arso.cli._common import (add_output_options, best_arso_estimator, check_out_dir, existing_file, positive_float, positive_int,
+                              pyplot, say)
 
 __all__ = ["register", "run"]
 
@@ -34,24 +35,11 @@ def check(args: argparse.Namespace) -> None:
 
 def run(args: argparse.Namespace) -> int:
     """Run the command."""
-    import matplotlib
-
-    matplotlib.use("Agg")
-    import matplotlib.pyplot as plt
-
-    from arso.compare import estimators
-    from arso.paper import BEST_ARSO, paper_chain
+    from arso.paper import BEST_ARSO
     from arso.vibration import format_table, plot_moves, vibration_study
 
-    if args.setup is not None:
-        from arso.setup_file import Setup
-
-        setup = Setup.load(args.setup)
-        chain, ts = setup.chain, setup.sample_time
-        best = estimators(chain, ts, noise=setup.noise, dob=setup.dob, rfob=setup.rfob, include=[BEST_ARSO])[0]
-    else:
-        chain, ts = paper_chain(), 1e-3
-        best = estimators(chain, include=[BEST_ARSO])[0]
+    plt = pyplot()
+    chain, ts, best = best_arso_estimator(args)
     design = getattr(best, "design")  # noqa: B009 - a DesignEstimator; the Estimator protocol has no design
     say(args, f"moving the last mass {1e3 * args.move:g} mm in {args.move_time:g} s; state feedback on {BEST_ARSO} ...")
     study = vibration_study(chain, design, move=args.move, move_time=args.move_time, duration=args.duration,

@@ -6,7 +6,7 @@ import argparse
 import pathlib
 from typing import Any
 
-from arso.cli._common import add_output_options, check_out_file, existing_file, say
+from arso.cli._common import add_output_options, check_out_file, existing_file, pyplot, say
 
 __all__ = ["register", "run", "load_inputs"]
 
@@ -64,13 +64,9 @@ def run(args: argparse.Namespace) -> int:
     est.write_csv(args.out, all_states=args.all_states)
     written = [str(args.out)]
     if args.plot is not None:
-        import matplotlib
-
-        matplotlib.use("Agg")
-        import matplotlib.pyplot as plt
-
         from arso.rig_plots import plot_estimate
 
+        plt = pyplot()
         fig = plot_estimate(est)
         fig.savefig(args.plot, dpi=110)
         plt.close(fig)

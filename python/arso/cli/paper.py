@@ -5,12 +5,10 @@ from __future__ import annotations
 import argparse
 import pathlib
 
-from arso.cli._common import Misuse, add_output_options, check_out_dir, positive_float, positive_int, progress_output, say
+from arso.cli._common import (add_experiment_options, add_output_options, check_experiment_options, positive_int, progress_output,
+                              say)
 
 __all__ = ["register", "run"]
-
-#: Errors are measured after this time, so a run must be longer.
-T_EVAL = 0.5
 
 
 def register(sub: argparse._SubParsersAction) -> None:
@@ -18,19 +16,13 @@ def register(sub: argparse._SubParsersAction) -> None:
     p = sub.add_parser("paper", help="replicate the paper's experiment: figures, comparison table and report")
     p.add_argument("--out", type=pathlib.Path, default=pathlib.Path("out/paper"), help="output directory (default out/paper)")
     p.add_argument("--seeds", type=positive_int, default=3, help="seeds per comparison scenario (default 3)")
-    p.add_argument("--duration", type=positive_float, default=2.0,
-                   help=f"length of each run in s, more than {T_EVAL:g} (default 2)")
-    p.add_argument("--no-identify", action="store_true", help="leave out the identified-then-ARSO method (faster)")
-    p.add_argument("--jobs", type=positive_int, default=None,
-                   help="worker processes (default: the number of cores); results do not depend on it")
+    add_experiment_options(p)
     add_output_options(p)
 
 
 def check(args: argparse.Namespace) -> None:
     """Refuse bad options before any work."""
-    check_out_dir(args.out)
-    if args.duration <= T_EVAL:
-        raise Misuse(f"--duration {args.duration:g}: must exceed {T_EVAL:g} s (errors are measured after {T_EVAL:g} s)")
+    check_experiment_options(args)
 
 
 def run(args: argparse.Namespace) -> int:

@@ -7,8 +7,8 @@ import pathlib
 
 import numpy as np
 
-from arso.cli._common import (add_output_options, check_out_dir, existing_file, fraction, non_negative_int, positive_int,
-                              progress_bar, say)
+from arso.cli._common import (add_output_options, best_arso_estimator, check_out_dir, existing_file, fraction, non_negative_int,
+                              positive_int, progress_bar, pyplot, say)
 
 __all__ = ["register", "run"]
 
@@ -35,25 +35,13 @@ def check(args: argparse.Namespace) -> None:
 
 def run(args: argparse.Namespace) -> int:
     """Run the command."""
-    import matplotlib
-
-    matplotlib.use("Agg")
-    import matplotlib.pyplot as plt
-
-    from arso.compare import DesignEstimator, estimators
-    from arso.paper import BEST_ARSO, paper_chain
+    from arso.compare import DesignEstimator
+    from arso.paper import BEST_ARSO
     from arso.plot_robustness import plot_eigenvalue_cloud, plot_histogram
     from arso.robustness import relative_intervals, robustness
 
-    if args.setup is not None:
-        from arso.setup_file import Setup
-
-        setup = Setup.load(args.setup)
-        chain = setup.chain
-        best = estimators(chain, setup.sample_time, noise=setup.noise, dob=setup.dob, rfob=setup.rfob, include=[BEST_ARSO])[0]
-    else:
-        chain = paper_chain()
-        best = estimators(chain, include=[BEST_ARSO])[0]
+    plt = pyplot()
+    chain, _, best = best_arso_estimator(args)
     assert isinstance(best, DesignEstimator)
     intervals = relative_intervals(chain, args.spread)
     say(args, f"{BEST_ARSO}: {len(intervals)} parameters ±{100 * args.spread:g}%, {args.samples} random cases plus the "

@@ -5,7 +5,7 @@ from __future__ import annotations
 import argparse
 import pathlib
 
-from arso.cli._common import Misuse, add_output_options, check_out_file, existing_file, positive_float, say
+from arso.cli._common import Misuse, add_output_options, check_out_file, existing_file, positive_float, pyplot, say
 from arso.cli.estimate import load_inputs
 
 __all__ = ["register", "run", "FAILED"]
@@ -63,13 +63,9 @@ def run(args: argparse.Namespace) -> int:
     for line in v.lines():
         print(line)
     if args.plot is not None:
-        import matplotlib
-
-        matplotlib.use("Agg")
-        import matplotlib.pyplot as plt
-
         from arso.rig_plots import plot_validation
 
+        plt = pyplot()
         fig = plot_validation(v)
         fig.savefig(args.plot, dpi=110)
         plt.close(fig)

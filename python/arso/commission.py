@@ -18,6 +18,7 @@ import numpy as np
 import scipy.linalg
 from numpy.typing import NDArray
 
+from arso._common import FloatArray
 from arso.designs import ObserverDesign
 from arso.rig_log import SAMPLE_TIME_TOLERANCE, Log
 from arso.setup_file import Setup
@@ -25,7 +26,6 @@ from arso.setup_file import Setup
 __all__ = ["METHODS", "DesignSummary", "Estimate", "Validation", "design_setup", "design_summary", "estimate",
            "validate", "CONVERGENCE_BAND_PCT"]
 
-FloatArray = NDArray[np.float64]
 
 #: Estimator designs :func:`design_setup` makes, in the order of the CLI's help.
 METHODS = ("lag-compensated", "kalman-lag", "kalman-encoder", "kalman-encoder-disturbance", "arso")

@@ -27,7 +27,6 @@ from arso.models import MassSpringChain
 from arso.parallel import check_jobs, parallel_map
 from arso.simulate import EstimateTrace, Estimator, PositionLoop, Record, Scenario, SimulationResult, simulate
 
-FloatArray = NDArray[np.float64]
 
 __all__ = [
     "PAPER_SLOWEST_POLES",

@@ -19,12 +19,11 @@ import scipy.linalg
 import scipy.signal
 from numpy.typing import NDArray
 
-from ._common import positive_value
+from ._common import FloatArray, positive_value
 from .models import LinearModel, as_model
 
 __all__ = ["c2d", "c2d_hold", "hold_integrals"]
 
-FloatArray = NDArray[np.float64]
 Hold = Literal["zoh", "foh"]
 
 

@@ -16,13 +16,12 @@ from dataclasses import dataclass
 
 import numpy as np
 import scipy.signal
-from numpy.typing import NDArray
 
+from arso._common import FloatArray
 from arso.setup_file import Setup
 
 __all__ = ["Excitation", "excitation"]
 
-FloatArray = NDArray[np.float64]
 
 _TAPER = 0.05
 

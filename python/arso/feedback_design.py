@@ -22,18 +22,15 @@ from typing import Any, Literal
 
 import numpy as np
 import scipy.linalg
-from numpy.typing import ArrayLike, NDArray
+from numpy.typing import ArrayLike
 
-from arso._common import zoh
+from arso._common import ComplexArray, FloatArray, zoh
 from arso.export import RuntimeConfig
 from arso.frequency import _dob_matrices, estimator_system
 from arso.models import MassSpringChain
 from arso.simulate import Sample
 
 __all__ = ["StateFeedbackDesign", "lqr_design", "ClosedLoop", "closed_loop", "EstimateFeedback"]
-
-FloatArray = NDArray[np.float64]
-ComplexArray = NDArray[np.complex128]
 
 
 def _plant_zoh(chain: MassSpringChain, dt: float) -> tuple[FloatArray, FloatArray]:

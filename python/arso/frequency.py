@@ -14,16 +14,15 @@ from collections.abc import Sequence
 from typing import Any
 
 import numpy as np
-from numpy.typing import ArrayLike, NDArray
+from numpy.typing import ArrayLike
 
+from arso._common import FloatArray, ComplexArray
 from arso.runtime import RuntimeConfig
 from arso.lag import dob_error_model
 from arso.models import LinearModel
 
 __all__ = ["estimator_system", "frequency_response", "plot_estimator_bode"]
 
-FloatArray = NDArray[np.float64]
-ComplexArray = NDArray[np.complex128]
 
 INPUT_NAMES = ("x_a", "i_a")
 INPUT_UNITS = {"x_a": "m", "i_a": "A"}

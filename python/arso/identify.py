@@ -21,8 +21,9 @@ import numpy as np
 import scipy.linalg
 import scipy.optimize
 import scipy.signal
-from numpy.typing import ArrayLike, NDArray
+from numpy.typing import ArrayLike
 
+from ._common import FloatArray
 from .models import MassSpringChain
 
 __all__ = [
@@ -38,7 +39,6 @@ __all__ = [
     "validate_identification",
 ]
 
-FloatArray = NDArray[np.float64]
 Source = Literal["dob", "actuator"]
 
 _SOURCES = ("dob", "actuator")

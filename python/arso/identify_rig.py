@@ -21,8 +21,8 @@ from dataclasses import dataclass
 from typing import Literal
 
 import numpy as np
-from numpy.typing import NDArray
 
+from arso._common import FloatArray
 from arso.identify import (IdentificationResult, IdentificationValidation, chain_parameters, identify,
                            predicted_reaction_force, reaction_force)
 from arso.rig_log import Log
@@ -30,7 +30,6 @@ from arso.setup_file import Setup
 
 __all__ = ["RigIdentification", "identify_setup", "HOLDOUT"]
 
-FloatArray = NDArray[np.float64]
 
 #: Fraction of the log kept for validation (its end).
 HOLDOUT = 0.25

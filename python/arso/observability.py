@@ -17,11 +17,10 @@ import numpy as np
 import scipy.linalg
 from numpy.typing import ArrayLike, NDArray
 
+from ._common import FloatArray
 from .models import as_model
 
 __all__ = ["UnobservableMode", "ObservabilityReport", "obsv", "observability"]
-
-FloatArray = NDArray[np.float64]
 
 
 def obsv(A: ArrayLike, C: ArrayLike) -> FloatArray:

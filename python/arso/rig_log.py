@@ -18,11 +18,11 @@ from dataclasses import dataclass, field
 import numpy as np
 from numpy.typing import NDArray
 
+from arso._common import FloatArray
 from arso.setup_file import LogColumn, Setup
 
 __all__ = ["Log", "LogWarning", "read_log", "SAMPLE_TIME_TOLERANCE", "MIN_SAMPLES"]
 
-FloatArray = NDArray[np.float64]
 
 #: Relative tolerance of the log's median sample interval against the set-up's sample time.
 SAMPLE_TIME_TOLERANCE = 0.01

@@ -20,7 +20,7 @@ import numpy as np
 import scipy.linalg
 from numpy.typing import ArrayLike, NDArray
 
-from ._common import zoh
+from ._common import ComplexArray, FloatArray, zoh
 from .identify import chain_parameters
 from .runtime import DOBParams
 from .models import MassSpringChain
@@ -35,8 +35,6 @@ __all__ = [
     "robustness",
 ]
 
-FloatArray = NDArray[np.float64]
-ComplexArray = NDArray[np.complex128]
 
 #: Largest number of parameters whose 2^p vertices are all evaluated.
 MAX_FULL_VERTICES = 12

@@ -16,8 +16,8 @@ from dataclasses import dataclass
 from typing import Any
 
 import numpy as np
-from numpy.typing import NDArray
 
+from arso._common import FloatArray
 from arso.feedback_design import EstimateFeedback, StateFeedbackDesign, closed_loop, lqr_design
 from arso.kalman_design import kalman_encoder
 from arso.models import MassSpringChain
@@ -26,7 +26,6 @@ from arso.simulate import PositionLoop, Record, Reference, Scenario, perturb, si
 __all__ = ["CONTROLLERS", "MoveMetrics", "move_reference", "zvd_shaper", "move_metrics", "vibration_study",
            "format_table", "plot_moves"]
 
-FloatArray = NDArray[np.float64]
 
 #: The controllers compared, in table order.
 CONTROLLERS = ("PD", "PD + ZVD", "SF on ARSO", "SF on Kalman", "SF on true state")

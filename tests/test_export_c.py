@@ -12,6 +12,7 @@ from __future__ import annotations
 
 import dataclasses
 import json
+import os
 import re
 import shutil
 import subprocess
@@ -22,6 +23,7 @@ import pytest
 
 import arso
 from arso.export import RuntimeConfig, from_json, to_json
+from arso.simulate import Sample, Scenario
 
 REPO = Path(__file__).resolve().parents[1]
 INCLUDE = REPO / "examples" / "firmware" / "include"
@@ -149,3 +151,165 @@ def test_errors_name_the_argument(tmp_path: Path, design: arso.ObserverDesign) -
         arso.to_c(dataclasses.replace(RuntimeConfig.from_design(design), sample_time=1e-50), tmp_path)
     with pytest.raises(ValueError, match="reaction-force design"):
         arso.to_c(arso.kalman_encoder(CHAIN, DT), tmp_path)
+
+
+# --- State feedback through the C path (arso.feedback_to_c, arso_control_step) ---------------
+
+FIRMWARE = REPO / "examples" / "firmware"
+STEPS = 600
+MOVE = 2e-3  # m, of the last mass
+LIMIT = 0.15  # A: below the unsaturated peak of the move (0.21 A), so both branches of the law run
+
+
+@pytest.fixture(scope="module")
+def lag_design() -> arso.ObserverDesign:
+    # The recommended design of the paper's chain: 6 plant + 2 DOB error + 1 RFOB states. (The
+    # 8-state full-system ARSO of the default library build is unstable with state feedback:
+    # its reaction force lags.)
+    chain = arso.paper_chain()
+    return arso.design_lag_compensated(chain, arso.modal_poles(chain), DT, form="current")
+
+
+@pytest.fixture(scope="module")
+def law() -> arso.StateFeedbackDesign:
+    return arso.lqr_design(arso.paper_chain(), DT, delay=True, current_limit=LIMIT)
+
+
+class Recorder:
+    """The f64 Python runtime's controlled step on the simulated plant, recording the encoder."""
+
+    def __init__(self, design: object, law: arso.StateFeedbackDesign) -> None:
+        self.est = RuntimeConfig.from_design(design).build("float64")  # type: ignore[arg-type]
+        self.fb = law.build(design)  # type: ignore[arg-type]
+        self.encoder: list[float] = []
+        self.pending = 0.0
+
+    def reset(self) -> None:
+        self.est.reset()
+        self.encoder, self.pending = [], 0.0
+
+    def step(self, sample: Sample) -> float:
+        applied = self.pending
+        self.est.step(sample.encoder, applied)
+        self.pending = self.fb.command(sample.encoder, self.est.signals().velocity, self.est.estimate, applied,
+                                       MOVE if sample.k >= 5 else 0.0)
+        self.encoder.append(sample.encoder)
+        return applied
+
+
+
+
+def signals(design: object, law: arso.StateFeedbackDesign) -> tuple[np.ndarray, np.ndarray]:
+    """Encoder readings of a closed-loop 2 mm move on the paper's plant, and its reference, in f32."""
+    rec = Recorder(design, law)
+    arso.simulate_plant(arso.paper_chain(), Scenario(duration=STEPS * DT), controller=rec)
+    r = np.where(np.arange(STEPS) >= 5, MOVE, 0.0)
+    return np.array(rec.encoder, dtype=np.float32), r.astype(np.float32)
+
+
+def python_currents(design: object, law: arso.StateFeedbackDesign, dtype: str, x_a: np.ndarray,
+                    r: np.ndarray) -> np.ndarray:
+    """The Python runtime's controlled step: apply the pending command, step, compute the next."""
+    est = RuntimeConfig.from_design(design).build(dtype)  # type: ignore[arg-type]
+    fb = law.build(design, dtype=dtype)  # type: ignore[arg-type]
+    pending, out = 0.0, []
+    for x, ref in zip(x_a, r):
+        applied = pending
+        est.step(float(x), applied)
+        pending = fb.command(float(x), est.signals().velocity, est.estimate, applied, float(ref))
+        out.append(applied)
+    return np.array(out)
+
+
+def firmware_library(nx: int) -> Path:
+    """The host release library for ``nx`` states, in its own target directory (so that it
+    does not rebuild `make firmware`'s default 8-state one); a no-op when up to date."""
+    cargo = shutil.which("cargo")
+    assert cargo is not None, "cargo is needed to build the firmware library (make firmware needs it too)"
+    target = FIRMWARE / "target" / f"pytest-nx{nx}"
+    subprocess.run([cargo, "build", "--quiet", "--locked", "--release", "--manifest-path",
+                    str(FIRMWARE / "Cargo.toml"), "--target-dir", str(target)], check=True,
+                   env={**os.environ, "ARSO_NX": str(nx)})
+    return target / "release" / "libarso_firmware.a"
+
+
+def test_feedback_to_c_step_matches_the_python_runtime(tmp_path: Path, lag_design: arso.ObserverDesign,
+                                                       law: arso.StateFeedbackDesign) -> None:
+    cc = shutil.which("gcc") or shutil.which("cc")
+    assert cc is not None, "a C compiler is needed (make firmware needs one too)"
+    assert lag_design.nstates == 9
+    arso.to_c(lag_design, tmp_path)
+    arso.feedback_to_c(law, lag_design, tmp_path)
+    x_a, r = signals(lag_design, law)
+    assert x_a.shape == (STEPS,) and abs(float(x_a[-1]) - MOVE) < 0.1 * MOVE  # the loop made the move
+    lit = lambda a: ", ".join(f"{float(v)!r}f" for v in a)  # noqa: E731 - repr of an f32 round-trips
+    main = tmp_path / "main.c"
+    main.write_text("\n".join([
+        "#include <stdio.h>", '#include "arso_design.h"', '#include "arso_law.h"',
+        f"static const float x_a[{STEPS}] = {{{lit(x_a)}}};", f"static const float r[{STEPS}] = {{{lit(r)}}};",
+        "int main(void) {",
+        "    if (arso_design_init() != ARSO_OK || arso_law_init() != ARSO_OK) return 2;",
+        "    float x_hat[ARSO_NX], i;",
+        f"    for (int k = 0; k < {STEPS}; k++) {{",
+        "        if (arso_control_step(x_a[k], r[k], &i, x_hat) != ARSO_STATUS_ACCEPTED) return 3;",
+        '        printf("%.9g\\n", (double)i);',
+        "    }",
+        "    return 0;",
+        "}", ""]))
+    exe = tmp_path / "controlled"
+    subprocess.run([cc, "-std=c11", "-Wall", "-Wextra", "-Werror", "-pedantic", f"-I{INCLUDE}", f"-I{tmp_path}",
+                    str(main), str(tmp_path / "arso_design.c"), str(tmp_path / "arso_law.c"),
+                    str(firmware_library(lag_design.nstates)),                    "-lm", "-o", str(exe)], check=True)
+    c_out = np.array([float(v) for v in subprocess.run([str(exe)], check=True, capture_output=True,
+                                                        text=True).stdout.split()])
+    f32 = python_currents(lag_design, law, "float32", x_a, r)
+    f64 = python_currents(lag_design, law, "float64", x_a, r)
+    assert c_out.shape == (STEPS,) and c_out[0] == 0.0  # one-sample delay: nothing computed yet
+    peak = float(np.max(np.abs(f64)))
+    saturated = np.abs(f64) == LIMIT
+    assert peak == LIMIT and 0 < np.sum(saturated) < 0.1 * STEPS
+    # Same f32 arithmetic (the crate's, on bit-identical constants, printed with 9 digits):
+    # equal to the f32 Python runtime to f32 rounding of each current.
+    np.testing.assert_allclose(c_out, f32, rtol=0, atol=float(np.spacing(np.float32(peak))))
+    # Against the float64 runtime: f32 rounds each constant and operation to 6e-8 relative,
+    # and the observer's slow error poles carry the rounding over hundreds of samples; 4e-6 of
+    # the peak was measured, so 2e-5 of it is the bound. A wrong gain, layout or delay
+    # changes the currents by a fraction of the peak itself.
+    err = float(np.max(np.abs(c_out - f64)))
+    print(f"max |i_C - i_f64| = {err:.3g} A of a {peak:.3g} A peak")
+    assert err <= 2e-5 * peak
+
+
+def test_feedback_to_c_refuses_what_it_cannot_write(tmp_path: Path, lag_design: arso.ObserverDesign,
+                                                     law: arso.StateFeedbackDesign) -> None:
+    with pytest.raises(ValueError, match="delay=True"):
+        arso.feedback_to_c(dataclasses.replace(law, delay=False, k_delay=0.0), lag_design, tmp_path)
+    with pytest.raises(ValueError, match="name must not be 'arso_feedback'"):
+        arso.feedback_to_c(law, lag_design, tmp_path, name="arso_feedback")
+    with pytest.raises(ValueError, match="name must be a lower-case C identifier"):
+        arso.feedback_to_c(law, lag_design, tmp_path, name="Law")
+    with pytest.raises(ValueError, match="directory must be an existing directory"):
+        arso.feedback_to_c(law, lag_design, tmp_path / "missing")
+    cfg = RuntimeConfig.from_design(lag_design)
+    with pytest.raises(ValueError, match=r"must not contain '\*/'"):
+        arso.feedback_to_c(law, dataclasses.replace(cfg, method="x */ int injected; /*"), tmp_path)
+    with pytest.raises(ValueError, match="not finite in f32"):
+        arso.feedback_to_c(dataclasses.replace(law, N=1e40), lag_design, tmp_path)
+    with pytest.raises(ValueError, match="does not estimate"):
+        arso.feedback_to_c(law, arso.design_lag_compensated(CHAIN, arso.modal_poles(CHAIN), DT), tmp_path)
+    assert list(tmp_path.iterdir()) == []  # nothing written
+
+
+def test_feedback_header_refuses_another_size(tmp_path: Path, lag_design: arso.ObserverDesign,
+                                              law: arso.StateFeedbackDesign) -> None:
+    cc = shutil.which("gcc") or shutil.which("cc")
+    assert cc is not None
+    header, source = arso.feedback_to_c(law, lag_design, tmp_path)
+    assert "static const float arso_law_current_limit = 0.15f;" in source.read_text()
+    assert "arso_feedback_init(arso_law_actuator_gain, arso_law_gain, arso_law_reference_gain, " \
+           "arso_law_delay_gain, &arso_law_current_limit);" in source.read_text()
+    wrong = tmp_path / "wrong.c"
+    wrong.write_text('#define ARSO_NX 8\n#include "arso_law.h"\n')
+    result = subprocess.run([cc, "-std=c11", f"-I{INCLUDE}", f"-I{tmp_path}", "-c", str(wrong), "-o",
+                             str(tmp_path / "wrong.o")], capture_output=True, text=True)
+    assert result.returncode != 0 and "law for 9 states" in result.stderr

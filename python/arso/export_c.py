@@ -8,6 +8,10 @@ flash, and ``NAME_init()``, which checks the library's size and calls ``arso_ini
 Floats are rounded to ``f32`` and written with the shortest decimal that reads back as
 that same ``f32`` (C compilers parse literals correctly rounded), so the firmware's
 constants are bit-identical to the Python runtime's ``dtype="float32"``.
+
+:func:`feedback_to_c` writes a state-feedback law (:func:`arso.lqr_design`) the same way,
+as ``NAME_init()`` calling ``arso_feedback_init``, for the firmware's combined step
+``arso_control_step`` (encoder and reference in, current out).
 """
 
 from __future__ import annotations
@@ -18,13 +22,14 @@ import re
 import unicodedata
 from collections.abc import Sequence
 from pathlib import Path
+from typing import Any
 
 import numpy as np
 from numpy.typing import ArrayLike
 
 from .runtime import RuntimeConfig
 
-__all__ = ["to_c"]
+__all__ = ["to_c", "feedback_to_c"]
 
 _C_NAME = re.compile(r"[a-z][a-z0-9_]*")
 _FIRMWARE_BUILD = "ARSO_NX={n} cargo build --release --manifest-path examples/firmware/Cargo.toml"
@@ -244,6 +249,140 @@ def to_c(design: object, directory: str | os.PathLike[str], *, name: str = "arso
     ]))
     if limits is None:
         parts[0] += "#include <stddef.h>\n"
+    header_path, source_path = out / f"{p}.h", out / f"{p}.c"
+    header_path.write_text(header, encoding="utf-8")
+    source_path.write_text("\n".join(parts), encoding="utf-8")
+    return header_path, source_path
+
+
+def feedback_to_c(feedback: Any, design: object, directory: str | os.PathLike[str], *, name: str = "arso_law"
+                  ) -> tuple[Path, Path]:
+    """Write the C header and source that configure the firmware's state-feedback law.
+
+    ``NAME.h`` includes ``arso.h`` (with ``ARSO_NX``, the design's state count) and declares
+    ``int32_t NAME_init(void)``; ``NAME.c`` holds the gains as ``const float`` data
+    (``NAME_actuator_gain[2]``, ``NAME_gain[ARSO_NX]``, ``NAME_reference_gain``,
+    ``NAME_delay_gain`` and, with a saturation, ``NAME_current_limit``), rounded to ``f32``
+    as :func:`to_c` rounds the estimator, and ``NAME_init``, which returns
+    ``ARSO_ERR_SIZE_MISMATCH`` if the library was built for another size and otherwise what
+    ``arso_feedback_init`` returns. Write the estimator with :func:`to_c` for the same
+    design; firmware calls both ``_init`` functions, then ``arso_control_step`` once per
+    sample.
+
+    Parameters
+    ----------
+    feedback : StateFeedbackDesign
+        The law (:func:`arso.lqr_design` with ``delay=True``: ``arso_control_step`` applies
+        each command one sample after it is computed).
+    design : ObserverDesign, RuntimeConfig or mapping
+        The estimator design the law runs with (see
+        :meth:`arso.feedback_design.StateFeedbackDesign.runtime_gains`).
+    directory : str or os.PathLike
+        Existing directory to write the two files into.
+    name : str, optional
+        Lower-case C identifier used for the file names and as the prefix of every symbol
+        (default ``"arso_law"``; not ``"arso"`` or ``"arso_feedback"``, whose ``_init``
+        is a library function, and not the estimator's).
+
+    Returns
+    -------
+    (pathlib.Path, pathlib.Path)
+        The header and the source written.
+
+    Raises
+    ------
+    ValueError
+        If the law was designed without the computation delay, the design does not
+        estimate the states the law feeds back, a gain is not finite in f32, a string that
+        reaches the files (the design's ``method`` and ``state_names``) holds a control
+        character or ``*/``, or ``name`` or ``directory`` is invalid.
+
+    Examples
+    --------
+    >>> import tempfile
+    >>> import arso
+    >>> chain = arso.paper_chain()
+    >>> est = arso.design_arso(chain, list(arso.modal_poles(chain)) + [-628.0, -700.0], 1e-3,
+    ...                        form="predictor", view="full")
+    >>> law = arso.lqr_design(chain, 1e-3, delay=True, current_limit=2.0)
+    >>> with tempfile.TemporaryDirectory() as out:
+    ...     header, source = arso.feedback_to_c(law, est, out)
+    ...     print(header.name, "arso_law_current_limit = 2.0f;" in source.read_text())
+    arso_law.h True
+    """
+    if not isinstance(name, str) or not _C_NAME.fullmatch(name):
+        raise ValueError(f"name must be a lower-case C identifier such as 'arso_law', got {name!r}")
+    if name in ("arso", "arso_feedback"):
+        raise ValueError(f"name must not be {name!r}: {name}_init is a function of the C library")
+    out = Path(directory)
+    if not out.is_dir():
+        raise ValueError(f"directory must be an existing directory, got {str(directory)!r}")
+    if not getattr(feedback, "delay", False):
+        raise ValueError("feedback must be designed with delay=True: arso_control_step applies each command one "
+                         "sample after it is computed")
+    cfg = RuntimeConfig.from_design(design)
+    method = _check_text(cfg.method, "method")
+    states = [_check_text(s, f"state_names[{j}]") for j, s in enumerate(cfg.state_names)]
+    actuator, gain = feedback.runtime_gains(cfg)
+    n, p, upper = gain.size, name, name.upper()
+    f = _float
+    limit = feedback.current_limit
+    comment = [
+        " * Generated by arso.feedback_to_c: do not edit; regenerate from the design instead.",
+        " * law: i = -(actuator_gain . [x_a, v_hat_a] + gain . x_hat) - delay_gain * p + reference_gain * r",
+        f" * estimator: {method}; sample time: {float(feedback.sample_time)!r} s",
+        f" * states ({n}): {', '.join(states)}",
+        f" * The library must be built for {n} states: {_FIRMWARE_BUILD.format(n=n)}",
+    ]
+    header = "\n".join([
+        f"/*\n * {p}.h: a state-feedback law for the firmware's C API (arso.h).",
+        *comment,
+        " */",
+        f"#ifndef {upper}_H",
+        f"#define {upper}_H",
+        "",
+        "#ifdef ARSO_NX",
+        f"#if ARSO_NX != {n}",
+        f"#error \"{p}.h is a law for {n} states, but ARSO_NX is defined to another value\"",
+        "#endif",
+        "#else",
+        f"#define ARSO_NX {n}",
+        "#endif",
+        "#include \"arso.h\"",
+        "",
+        f"#define {upper}_NX {n}",
+        f"extern const float {p}_actuator_gain[2], {p}_gain[{n}];",
+        f"extern const float {p}_reference_gain, {p}_delay_gain;",
+        "",
+        "/* Configures the law (no command pending). Returns ARSO_ERR_SIZE_MISMATCH if the library",
+        " * was built for another ARSO_NX, otherwise what arso_feedback_init returns. */",
+        f"int32_t {p}_init(void);",
+        "",
+        f"#endif /* {upper}_H */",
+        "",
+    ])
+    parts = [
+        "\n".join([f"/*\n * {p}.c: gains of one arso state-feedback law (f32).", *comment, " */",
+                   f"#include \"{p}.h\"", ""]),
+        _array(f"{p}_actuator_gain", actuator.reshape(1, 2), "actuator_gain", "gains on [x_a, v_hat_a], A/m and A s/m"),
+        _array(f"{p}_gain", gain.reshape(1, n), "gain", f"gains on the {n} estimated states"),
+        f"/* reference gain N (A/m) and gain on the pending command */\n"
+        f"const float {p}_reference_gain = {f(feedback.N, 'reference_gain')};\n"
+        f"const float {p}_delay_gain = {f(feedback.k_delay, 'delay_gain')};\n",
+    ]
+    if limit is not None:
+        parts.append(f"/* current saturation (A) */\nstatic const float {p}_current_limit = "
+                     f"{f(limit, 'current_limit')};\n")
+    else:
+        parts[0] += "#include <stddef.h>\n"
+    limit_arg = f"&{p}_current_limit" if limit is not None else "NULL"
+    parts.append("\n".join([
+        f"int32_t {p}_init(void) {{",
+        f"    if (arso_nx() != {upper}_NX) return ARSO_ERR_SIZE_MISMATCH;",
+        f"    return arso_feedback_init({p}_actuator_gain, {p}_gain, {p}_reference_gain, {p}_delay_gain, {limit_arg});",
+        "}",
+        "",
+    ]))
     header_path, source_path = out / f"{p}.h", out / f"{p}.c"
     header_path.write_text(header, encoding="utf-8")
     source_path.write_text("\n".join(parts), encoding="utf-8")

@@ -5,7 +5,8 @@
 #   - the ARM output equals the host f32 run bit for bit (diff of the two texts);
 #   - the instructions per step from SysTick under -icount and from QEMU's execution trace
 #     over two run lengths agree within 1 %;
-#   - arso_step cannot reach a panic symbol in the linked image, at every shipped profile.
+#   - arso_step, arso_control_step and arso_feedback_init cannot reach a panic symbol in
+#     the linked image, at every shipped profile.
 # It prints flash, RAM and stack use, and the estimated cycles per step.
 #
 # Usage: run.sh PYTHON [SIZE ...]   (PYTHON: an interpreter with arso installed)
@@ -118,7 +119,8 @@ for nx in $SIZES; do
         echo "--- profile $profile"
         # No path from arso_step to a panic, in the image as linked (opt_table.sh reports
         # other opt-levels' panic paths instead of failing on them).
-        "$PYTHON" "$HERE/check_panic.py" "$elf" arso_step || [ -n "${ARSO_ARM_REPORT_PANICS:-}" ]
+        "$PYTHON" "$HERE/check_panic.py" "$elf" arso_step arso_control_step arso_feedback_init ||
+            [ -n "${ARSO_ARM_REPORT_PANICS:-}" ]
         run_qemu "$elf" > "$OUT/arm-nx$nx-$profile.txt"
         sed '/^--- measurements/,$d' "$OUT/arm-nx$nx-$profile.txt" > "$OUT/arm-nx$nx-$profile.compare.txt"
         if ! diff -u "$OUT/host-nx$nx.txt" "$OUT/arm-nx$nx-$profile.compare.txt"; then

@@ -147,6 +147,19 @@ int main(void) {
     p = golden_put_u32(p, (uint32_t)(tenths % 10u));
     golden_put_text(p, "\n")[0] = '\0';
     emit(line);
+    /* The combined step of state feedback (linked here so that check_panic.py walks it too):
+     * its stack, with a law of unit reference gain. */
+    static const float actuator_gain[2] = {0.0f, 0.0f};
+    static float law_gain[ARSO_NX];
+    float current;
+    if (arso_feedback_init(actuator_gain, law_gain, 1.0f, 0.0f, NULL) != ARSO_OK) {
+        emit("FAIL: arso_feedback_init\n");
+        return 1;
+    }
+    (void)arso_reset();
+    PAINT_STACK();
+    (void)arso_control_step(table_x[0], 0.0f, &current, x_hat);
+    emit_value("stack of arso_control_step: ", stack_used(top), " bytes");
     emit_value("static estimator (arso_footprint): ", arso_footprint(), " bytes");
     return 0;
 }

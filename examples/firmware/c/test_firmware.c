@@ -267,6 +267,79 @@ static void test_bounds(void) {
     CHECK(arso_clamped() == 2);
 }
 
+static void test_feedback(void) {
+    float act[2] = {20.0f, 0.5f};
+    float gain[NX];
+    for (int r = 0; r < NX; r++) gain[r] = 0.5f * (float)(r + 1) - 1.2f;
+    float limit = 0.2f, zero = 0.0f, i_now = -1.0f, x[NX];
+    const float ref_gain = 60.0f, delay_gain = 0.25f;
+
+    /* Before the law: the combined step refuses; bad laws are refused with their code. */
+    CHECK(init_closed(NULL) == ARSO_OK);
+    CHECK(arso_control_step(0.0f, 0.0f, &i_now, x) == ARSO_ERR_NO_FEEDBACK);
+    CHECK(arso_feedback_init(NULL, gain, ref_gain, delay_gain, NULL) == ARSO_ERR_NULL);
+    CHECK(arso_feedback_init(act, NULL, ref_gain, delay_gain, NULL) == ARSO_ERR_NULL);
+    CHECK(arso_feedback_init(act, gain, NAN, delay_gain, NULL) == ARSO_ERR_NON_FINITE);
+    CHECK(arso_feedback_init(act, gain, ref_gain, INFINITY, NULL) == ARSO_ERR_NON_FINITE);
+    CHECK(arso_feedback_init(act, gain, ref_gain, delay_gain, &zero) == ARSO_ERR_NOT_POSITIVE);
+    float saved = gain[NX - 1];
+    gain[NX - 1] = NAN;
+    CHECK(arso_feedback_init(act, gain, ref_gain, delay_gain, NULL) == ARSO_ERR_NON_FINITE);
+    gain[NX - 1] = saved;
+    CHECK(arso_control_step(0.0f, 0.0f, &i_now, x) == ARSO_ERR_NO_FEEDBACK); /* none configured */
+
+    CHECK(arso_feedback_init(act, gain, ref_gain, delay_gain, &limit) == ARSO_OK);
+    CHECK(arso_control_step(0.0f, 0.0f, NULL, x) == ARSO_ERR_NULL);
+
+    /* The delay: the current of call k is the law on call k-1's estimate, signals and
+     * current (x_hat_out NULL on every third call: the step must not depend on it). */
+    double expected = 0.0;
+    int saturated = 0, inside = 0;
+    for (int k = 0; k < 400; k++) {
+        float xa = x_a_at(k), r = (k < 200) ? 2e-3f : -1e-3f, v, d, f;
+        float *out = (k % 3 == 2) ? NULL : x;
+        if (out == NULL) CHECK(arso_control_step(xa, r, &i_now, NULL) == ARSO_STATUS_ACCEPTED);
+        else CHECK(arso_control_step(xa, r, &i_now, x) == ARSO_STATUS_ACCEPTED);
+        CHECK(fabs((double)i_now - expected) <= 1e-5 * (1.0 + fabs(expected)));
+        if (out == NULL) {
+            /* No estimate this call: the next current is not predicted; take it as given. */
+            float next;
+            CHECK(arso_control_step(x_a_at(k + 1), r, &next, x) == ARSO_STATUS_ACCEPTED);
+            k++;
+            xa = x_a_at(k);
+            i_now = next;
+        }
+        CHECK(arso_signals(&v, &d, &f) == ARSO_OK);
+        double u = ref_gain * (double)r - act[0] * (double)xa - act[1] * (double)v - delay_gain * (double)i_now;
+        for (int j = 0; j < NX; j++) u -= (double)gain[j] * (double)x[j];
+        if (u > limit) {
+            u = limit;
+            saturated++;
+        } else if (u < -limit) {
+            u = -limit;
+            saturated++;
+        } else {
+            inside++;
+        }
+        expected = u;
+    }
+    printf("feedback: %d saturated and %d unsaturated commands checked\n", saturated, inside);
+    CHECK(saturated > 0 && inside > 0); /* both branches of the law were exercised */
+
+    /* A rejected sample holds the command; reset clears it (the law stays). */
+    CHECK(arso_control_step(NAN, 0.0f, &i_now, x) == ARSO_STATUS_REJECTED_INPUT);
+    CHECK(fabs((double)i_now - expected) <= 1e-5 * (1.0 + fabs(expected)));
+    float held = i_now;
+    CHECK(arso_control_step(0.0f, 0.0f, &i_now, x) == ARSO_STATUS_ACCEPTED);
+    CHECK(i_now == held); /* the held command, bit for bit */
+    CHECK(arso_reset() == ARSO_OK);
+    CHECK(arso_control_step(0.0f, 0.0f, &i_now, x) == ARSO_STATUS_ACCEPTED);
+    CHECK(i_now == 0.0f);
+    /* A failed reconfiguration keeps the law. */
+    CHECK(arso_feedback_init(act, gain, ref_gain, delay_gain, &zero) == ARSO_ERR_NOT_POSITIVE);
+    CHECK(arso_control_step(0.0f, 0.0f, &i_now, x) == ARSO_STATUS_ACCEPTED);
+}
+
 int main(void) {
     make_design();
     test_before_init();
@@ -274,6 +347,7 @@ int main(void) {
     test_open_loop_layout();
     test_rejection();
     test_bounds();
+    test_feedback();
     printf("static estimator: %u bytes\n", arso_footprint());
     printf("%d passed, %d failed\n", passed, failed);
     return failed == 0 ? 0 : 1;

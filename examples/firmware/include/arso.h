@@ -7,6 +7,13 @@
  * arso_design_init() that arso.to_c generates for a design), then call arso_step() once
  * per sample (e.g. from the control ISR).
  *
+ * State feedback on the estimate (optional): configure the law with arso_feedback_init()
+ * (or the NAME_init() that arso.feedback_to_c generates), then call arso_control_step()
+ * instead of arso_step() once per sample: encoder position and reference in, the current to
+ * apply out. That current was computed at the previous sample (the one-sample computation
+ * delay the law is designed for, as arso::ControlledEstimator in Rust). Do not mix
+ * arso_step() and arso_control_step() on one run: arso_step() does not advance the law.
+ *
  * Return codes: negative values are errors; 0 is success for the configuring functions;
  * arso_step() returns the step status 1..4.
  *
@@ -54,6 +61,7 @@ extern "C" {
 #define ARSO_ERR_UNSTABLE (-9)         /* ARSO_INIT_REQUIRE_STABLE given and the error matrix is unstable */
 #define ARSO_ERR_SAMPLE_TIME_MISMATCH (-10) /* DOB and RFOB sample times differ */
 #define ARSO_ERR_SIZE_MISMATCH (-11)   /* generated design's state count != arso_nx() */
+#define ARSO_ERR_NO_FEEDBACK (-12)     /* arso_control_step before arso_feedback_init succeeded */
 
 /* Flags of arso_init. */
 #define ARSO_INIT_REQUIRE_STABLE 1u /* refuse a design whose error matrix has spectral radius >= 1 */
@@ -137,13 +145,43 @@ uint32_t arso_clamped(void);
  * Returns ARSO_OK or a negative code. */
 int32_t arso_signals(float *velocity, float *disturbance, float *reaction_force);
 
-/* Starts over from the zero state with the same gains; counters restart. */
+/*
+ * Configures (or reconfigures) the state-feedback law
+ *     i = -(actuator_gain . [x_a, v_hat_a] + gain . x_hat) - delay_gain * p + reference_gain * r,
+ * clipped to +-*current_limit, where p is the command being applied during this interval
+ * (computed at the last sample) and r the reference (m). actuator_gain: 2 floats (A/m,
+ * A s/m; zero for an observer that estimates x_a and v_a itself); gain: ARSO_NX floats;
+ * current_limit: NULL for no saturation, else a pointer to the limit (A, > 0). Needs no
+ * arso_init first, and arso_init / arso_reset keep it (they clear the pending command).
+ * Every input is validated; returns ARSO_OK or ARSO_ERR_NULL / ARSO_ERR_INVALID_ARGUMENT
+ * (misaligned) / ARSO_ERR_NON_FINITE / ARSO_ERR_NOT_POSITIVE (limit) / ARSO_ERR_BUSY, in
+ * which case the previous law and pending command stay as they were. Clears the pending
+ * command on success.
+ */
+int32_t arso_feedback_init(const float *actuator_gain, const float *gain, float reference_gain, float delay_gain,
+                           const float *current_limit);
+
+/*
+ * One sample of the controlled axis. x_a: encoder position (m) read now; reference: wanted
+ * position of the last mass (m). Writes to *current_out the current (A) to command now and
+ * hold until the next call: the law's output of the previous call (0 at the first call
+ * after arso_init, arso_reset or arso_feedback_init). Then runs the estimator on x_a and
+ * that current and computes the next command from the estimate. A rejected sample (status
+ * 3 or 4) holds the command; the current is never NaN. x_hat_out may be NULL; otherwise
+ * the ARSO_NX estimated states are written to it. Returns ARSO_STATUS_* (1..4), or
+ * ARSO_ERR_NULL (current_out) / ARSO_ERR_INVALID_ARGUMENT / ARSO_ERR_NOT_INITIALISED /
+ * ARSO_ERR_NO_FEEDBACK / ARSO_ERR_BUSY, in which case nothing is written and nothing
+ * changes. Never allocates, never panics; constant time.
+ */
+int32_t arso_control_step(float x_a, float reference, float *current_out, float *x_hat_out);
+
+/* Starts over from the zero state with the same gains; counters restart; no command pending. */
 int32_t arso_reset(void);
 
 /* Number of states the library was built for (its ARSO_NX). */
 uint32_t arso_nx(void);
 
-/* Bytes of static RAM the estimator occupies (gains, state and guard; all in .bss). */
+/* Bytes of static RAM the estimator occupies (gains, state, law and guard; all in .bss). */
 uint32_t arso_footprint(void);
 
 #ifdef __cplusplus

@@ -7,6 +7,12 @@
 //! success for the functions that configure, and `arso_step` returns the step status
 //! (`1` accepted, `2` clamped, `3` rejected input, `4` rejected state), see [`codes`].
 //!
+//! The state-feedback law of `arso::StateFeedback` runs here too: `arso_feedback_init`
+//! configures it next to the estimator, and `arso_control_step` is the one call per sample
+//! of the controlled axis (encoder and reference in, current out), with the one-sample
+//! computation delay of `arso::ControlledEstimator`: the current it returns was computed at
+//! the previous sample, and the one it computes now is returned at the next.
+//!
 //! The number of states is fixed at build time by `ARSO_NX` (see [`NX`]); `arso.to_c`
 //! writes the matching design header and the line that builds this library for it.
 //!
@@ -42,7 +48,7 @@ use core::sync::atomic::{compiler_fence, AtomicBool, Ordering};
 use arso::nalgebra::SMatrix;
 use arso::{
     ArsoObserver, Bounds, Dob, DobOrder, DobParams, Error, EstimatorGains, EstimatorState, Form, ObserverMatrices,
-    Rfob, RfobParams,
+    Rfob, RfobParams, StateFeedback,
 };
 
 /// Number of observer states of this build: `ARSO_NX` in the build environment (1 to
@@ -75,6 +81,7 @@ const fn parse_nx(text: &str) -> usize {
 
 type Gains = EstimatorGains<f32, NX>;
 type State = EstimatorState<f32, NX>;
+type Law = StateFeedback<f32, NX>;
 
 /// The return codes (mirrored as `#define`s in `include/arso.h`).
 pub mod codes {
@@ -110,6 +117,8 @@ pub mod codes {
     pub const ARSO_ERR_SAMPLE_TIME_MISMATCH: i32 = -10;
     /// The design's state count differs from the library's `ARSO_NX` (generated code).
     pub const ARSO_ERR_SIZE_MISMATCH: i32 = -11;
+    /// `arso_control_step`: `arso_feedback_init` has not succeeded yet.
+    pub const ARSO_ERR_NO_FEEDBACK: i32 = -12;
     /// `arso_init` flag: refuse a design whose error matrix (`Φ − K C`, or `Φ (I − K C)` in
     /// current form) has spectral radius >= 1.
     pub const ARSO_INIT_REQUIRE_STABLE: u32 = 1;
@@ -166,11 +175,16 @@ pub struct ArsoBounds {
     pub current_max: f32,
 }
 
-/// What the slot holds: `gains` and `state` are initialised exactly when `ready` is true.
+/// What the slot holds: `gains` and `state` are initialised exactly when `ready` is true,
+/// `law` exactly when `law_ready` is; `pending` is the command computed at the last
+/// `arso_control_step`, applied at the next (0.0, all zero bits, until then).
 struct Contents {
     ready: bool,
     gains: MaybeUninit<Gains>,
     state: MaybeUninit<State>,
+    law_ready: bool,
+    law: MaybeUninit<Law>,
+    pending: f32,
 }
 
 /// The estimator in use: gains and state, both initialised (the `ready` half of [`Contents`]).
@@ -198,6 +212,9 @@ static SLOT: Slot = Slot {
         ready: false,
         gains: MaybeUninit::uninit(),
         state: MaybeUninit::uninit(),
+        law_ready: false,
+        law: MaybeUninit::uninit(),
+        pending: 0.0,
     }),
 };
 
@@ -251,6 +268,33 @@ impl Slot {
                 }
             };
             Ok(f(estimator))
+        })?
+    }
+
+    /// Runs `f` on the configured estimator, the law and the pending command: as [`Slot::with`],
+    /// and `Err(ARSO_ERR_NO_FEEDBACK)` before a successful `arso_feedback_init`. (A function
+    /// of its own, so that `arso_step` does not pay for the law.)
+    #[inline(always)]
+    fn with_law<R>(&self, f: impl FnOnce(Estimator<'_>, &Law, &mut f32) -> R) -> Result<R, i32> {
+        self.with_contents(|contents| {
+            if !contents.ready {
+                return Err(ARSO_ERR_NOT_INITIALISED);
+            }
+            if !contents.law_ready {
+                return Err(ARSO_ERR_NO_FEEDBACK);
+            }
+            // SAFETY: `ready` is set only after `gains` and `state` were written (`arso_init`),
+            // `law_ready` only after `law` was (`arso_feedback_init`).
+            let (estimator, law) = unsafe {
+                (
+                    Estimator {
+                        gains: contents.gains.assume_init_mut(),
+                        state: contents.state.assume_init_mut(),
+                    },
+                    contents.law.assume_init_ref(),
+                )
+            };
+            Ok(f(estimator, law, &mut contents.pending))
         })?
     }
 }
@@ -452,6 +496,7 @@ pub unsafe extern "C" fn arso_init(
     SLOT.with_contents(|contents| {
         contents.gains.write(gains);
         contents.state.write(State::default());
+        contents.pending = 0.0;
         contents.ready = true;
     })
     .map_or_else(|busy| busy, |()| ARSO_OK)
@@ -545,12 +590,130 @@ pub unsafe extern "C" fn arso_signals(velocity: *mut f32, disturbance: *mut f32,
     }
 }
 
-/// Starts over from the zero state with the same gains (counters restart). Returns
-/// `ARSO_OK` or a negative code.
+/// Starts over from the zero state with the same gains (counters restart) and no command
+/// pending (the law, if configured, is kept). Returns `ARSO_OK` or a negative code.
 #[unsafe(no_mangle)]
 pub extern "C" fn arso_reset() -> i32 {
-    SLOT.with(|est| *est.state = State::default())
-        .map_or_else(|code| code, |()| ARSO_OK)
+    SLOT.with_contents(|contents| {
+        if !contents.ready {
+            return ARSO_ERR_NOT_INITIALISED;
+        }
+        contents.state.write(State::default());
+        contents.pending = 0.0;
+        ARSO_OK
+    })
+    .unwrap_or_else(|busy| busy)
+}
+
+/// Validates and builds the law.
+///
+/// # Safety
+/// As for [`arso_feedback_init`].
+unsafe fn build_law(
+    actuator_gain: *const f32,
+    gain: *const f32,
+    reference_gain: f32,
+    delay_gain: f32,
+    current_limit: *const f32,
+) -> Result<Law, i32> {
+    let mut actuator = SMatrix::<f32, 2, 1>::zeros();
+    let mut observer = SMatrix::<f32, NX, 1>::zeros();
+    // SAFETY (all reads): forwarded from the caller's contract.
+    unsafe {
+        fill(&mut actuator, actuator_gain)?;
+        fill(&mut observer, gain)?;
+    }
+    let law = StateFeedback::new(actuator, observer, reference_gain)
+        .and_then(|law| law.with_delay_gain(delay_gain))
+        .map_err(error_code)?;
+    if current_limit.is_null() {
+        Ok(law)
+    } else {
+        // SAFETY: non-NULL here; readable (the caller's contract); `read` checks alignment.
+        let limit = unsafe { read(current_limit)? };
+        law.with_current_limit(limit).map_err(error_code)
+    }
+}
+
+/// Configures (or reconfigures) the state-feedback law
+/// `i = −(k_a · [x_a, v̂_a] + K x̂) − k_p p + N r` (see `arso::StateFeedback`) and clears the
+/// pending command. `actuator_gain` is 2 floats (A/m, A s/m), `gain` NX floats (on the
+/// estimate), `reference_gain` `N` (A/m), `delay_gain` `k_p`; `current_limit` points to the
+/// saturation (A, > 0) or is NULL for none. It does not need `arso_init` first, and
+/// `arso_init` keeps it. Returns `ARSO_OK` or a negative code (`ARSO_ERR_NULL`,
+/// `ARSO_ERR_INVALID_ARGUMENT`, `ARSO_ERR_NON_FINITE`, `ARSO_ERR_NOT_POSITIVE`,
+/// `ARSO_ERR_BUSY`); on error the previous law (if any) and the pending command are kept.
+///
+/// # Safety
+/// `actuator_gain` and `gain` are NULL or point to 2 and NX readable `float`s, and
+/// `current_limit` is NULL or points to a readable `float`.
+#[unsafe(no_mangle)]
+pub unsafe extern "C" fn arso_feedback_init(
+    actuator_gain: *const f32,
+    gain: *const f32,
+    reference_gain: f32,
+    delay_gain: f32,
+    current_limit: *const f32,
+) -> i32 {
+    // SAFETY: forwarded from this function's contract.
+    let law = match unsafe { build_law(actuator_gain, gain, reference_gain, delay_gain, current_limit) } {
+        Ok(law) => law,
+        Err(code) => return code,
+    };
+    SLOT.with_contents(|contents| {
+        contents.law.write(law);
+        contents.pending = 0.0;
+        contents.law_ready = true;
+    })
+    .map_or_else(|busy| busy, |()| ARSO_OK)
+}
+
+/// One sample of the controlled axis (the estimator and the law, as
+/// `arso::ControlledEstimator::step`): writes to `current_out` the current (A) to apply now,
+/// which the law computed at the previous sample (0 at the first), runs the estimator on the
+/// encoder position `x_a` (m) and that current, and computes from the estimate and
+/// `reference` (m, the wanted position of the last mass) the command applied at the next
+/// call. A rejected sample holds the command (never NaN). Writes the NX estimated states to
+/// `x_hat_out` unless it is NULL. Returns the step status (`ARSO_STATUS_*`, 1–4) or a
+/// negative code (`ARSO_ERR_NULL`, `ARSO_ERR_INVALID_ARGUMENT`, `ARSO_ERR_NOT_INITIALISED`,
+/// `ARSO_ERR_NO_FEEDBACK`, `ARSO_ERR_BUSY`; then nothing is written and nothing changes).
+///
+/// # Safety
+/// `current_out` is NULL or points to a writable `float`; `x_hat_out` is NULL or points to
+/// NX writable `float`s.
+#[unsafe(no_mangle)]
+pub unsafe extern "C" fn arso_control_step(
+    x_a: f32,
+    reference: f32,
+    current_out: *mut f32,
+    x_hat_out: *mut f32,
+) -> i32 {
+    let out = x_hat_out.cast::<[f32; NX]>();
+    if current_out.is_null() {
+        return ARSO_ERR_NULL;
+    }
+    if !current_out.is_aligned() || !out.is_aligned() {
+        return ARSO_ERR_INVALID_ARGUMENT;
+    }
+    let stepped = SLOT.with_law(|est, law, pending| {
+        let applied = *pending;
+        let status = est.gains.step(est.state, x_a, applied);
+        let x_hat = est.state.estimate();
+        *pending = law.command(x_a, est.state.velocity(), &x_hat, applied, reference);
+        (applied, <[f32; NX]>::from(x_hat), status)
+    });
+    match stepped {
+        Ok((applied, x_hat, status)) => {
+            // SAFETY: non-null and aligned (checked), writable (the caller's contract).
+            unsafe { current_out.write(applied) };
+            if !out.is_null() {
+                // SAFETY: non-null and aligned (checked), NX floats writable (the contract).
+                unsafe { out.write(x_hat) };
+            }
+            i32::from(status as u8)
+        }
+        Err(code) => code,
+    }
 }
 
 /// Number of states this library was built for (`ARSO_NX`).
@@ -559,7 +722,7 @@ pub extern "C" fn arso_nx() -> u32 {
     NX as u32
 }
 
-/// Bytes of static RAM the estimator occupies (gains and state), for the firmware's map file.
+/// Bytes of static RAM the estimator occupies (gains, state and law), for the firmware's map file.
 #[unsafe(no_mangle)]
 pub extern "C" fn arso_footprint() -> u32 {
     core::mem::size_of::<Slot>() as u32

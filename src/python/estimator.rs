@@ -2,8 +2,8 @@
 
 use super::by_size;
 use super::convert::{
-    arg_i_a, arg_reprime_after, arg_x_a, cast, empty, filled, inputs, run_chunked, runtime_arg, signal, to_py_err, with_inputs, Array,
-    Precision, Scalar,
+    arg_i_a, arg_reprime_after, arg_x_a, cast, empty, filled, inputs, run_chunked, runtime_arg, signal, to_py_err,
+    with_inputs, Array, Precision, Scalar,
 };
 use super::dob::{dob_in, DisturbanceObserver};
 use super::observer::{linear_observer, Matrices, PyLinearObserver};

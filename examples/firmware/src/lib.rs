@@ -577,7 +577,13 @@ pub unsafe extern "C" fn arso_signals(velocity: *mut f32, disturbance: *mut f32,
     if !outs.iter().all(|p| p.is_aligned()) {
         return ARSO_ERR_INVALID_ARGUMENT;
     }
-    let signals = SLOT.with(|est| [est.state.velocity(), est.state.disturbance(), est.state.reaction_force()]);
+    let signals = SLOT.with(|est| {
+        [
+            est.state.velocity(),
+            est.state.disturbance(),
+            est.state.reaction_force(),
+        ]
+    });
     match signals {
         Ok(values) => {
             for (p, v) in outs.into_iter().zip(values) {

@@ -135,6 +135,10 @@ def test_unstable_design_is_refused_unless_asked(tmp_path: Path, design: arso.Ob
 def test_errors_name_the_argument(tmp_path: Path, design: arso.ObserverDesign) -> None:
     with pytest.raises(ValueError, match="name must be a lower-case C identifier"):
         arso.to_c(design, tmp_path, name="Bad-Name")
+    for taken in ("arso", "arso_feedback"):  # arso_init / arso_feedback_init are library functions
+        with pytest.raises(ValueError, match=f"{taken}_init is a function of the C library"):
+            arso.to_c(design, tmp_path, name=taken)
+    assert not list(tmp_path.iterdir()), "a refused export must write nothing"
     with pytest.raises(ValueError, match="directory must be an existing directory"):
         arso.to_c(design, tmp_path / "missing")
     with pytest.raises(ValueError, match="bounds must be"):

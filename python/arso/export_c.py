@@ -97,6 +97,14 @@ def _spectral_radius(cfg: RuntimeConfig) -> float:
     return float(np.max(np.abs(np.linalg.eigvals(error))))
 
 
+def _check_c_name(name: object, example: str) -> None:
+    """Refuse a symbol prefix that is not a C identifier or whose ``_init`` is a library function."""
+    if not isinstance(name, str) or not _C_NAME.fullmatch(name):
+        raise ValueError(f"name must be a lower-case C identifier such as {example!r}, got {name!r}")
+    if name in ("arso", "arso_feedback"):
+        raise ValueError(f"name must not be {name!r}: {name}_init is a function of the C library")
+
+
 def to_c(design: object, directory: str | os.PathLike[str], *, name: str = "arso_design",
          bounds: Sequence[Sequence[float]] | None = None, require_stable: bool = True) -> tuple[Path, Path]:
     """Write the C header and source that configure the firmware's estimator for a design.
@@ -118,7 +126,8 @@ def to_c(design: object, directory: str | os.PathLike[str], *, name: str = "arso
         Existing directory to write the two files into.
     name : str, optional
         Lower-case C identifier used for the file names and as the prefix of every
-        symbol (default ``"arso_design"``).
+        symbol (default ``"arso_design"``; not ``"arso"`` or ``"arso_feedback"``, whose
+        ``_init`` is a library function).
     bounds : ((float, float), (float, float)), optional
         ``((position_min, position_max), (current_min, current_max))`` in m and A;
         samples outside are clamped and counted. Default: no bounds.
@@ -152,8 +161,7 @@ def to_c(design: object, directory: str | os.PathLike[str], *, name: str = "arso
     ...     print(header.name, source.name, "#define ARSO_NX 9" in header.read_text())
     arso_design.h arso_design.c True
     """
-    if not isinstance(name, str) or not _C_NAME.fullmatch(name):
-        raise ValueError(f"name must be a lower-case C identifier such as 'arso_design', got {name!r}")
+    _check_c_name(name, "arso_design")
     out = Path(directory)
     if not out.is_dir():
         raise ValueError(f"directory must be an existing directory, got {str(directory)!r}")
@@ -310,10 +318,7 @@ def feedback_to_c(feedback: Any, design: object, directory: str | os.PathLike[st
     ...     print(header.name, "arso_law_current_limit = 2.0f;" in source.read_text())
     arso_law.h True
     """
-    if not isinstance(name, str) or not _C_NAME.fullmatch(name):
-        raise ValueError(f"name must be a lower-case C identifier such as 'arso_law', got {name!r}")
-    if name in ("arso", "arso_feedback"):
-        raise ValueError(f"name must not be {name!r}: {name}_init is a function of the C library")
+    _check_c_name(name, "arso_law")
     out = Path(directory)
     if not out.is_dir():
         raise ValueError(f"directory must be an existing directory, got {str(directory)!r}")

@@ -24,6 +24,7 @@ from arso._core import (
     ReactionForceObserver,
     status_codes,
 )
+from arso.augmented_loop import *  # noqa: F403
 from arso.commission import *  # noqa: F403
 from arso.compare import *  # noqa: F403
 from arso.designs import *  # noqa: F403
@@ -40,11 +41,13 @@ from arso.lag import *  # noqa: F403
 from arso.models import *  # noqa: F403
 from arso.observability import *  # noqa: F403
 from arso.paper import *  # noqa: F403
+from arso.parameter_intervals import *  # noqa: F403
 from arso.placement import *  # noqa: F403
 from arso.plot_robustness import plot_eigenvalue_cloud
 from arso.plot_robustness import plot_histogram as plot_robustness_histogram
 from arso.plotting import *  # noqa: F403
 from arso.robustness import *  # noqa: F403
+from arso.robustness_result import *  # noqa: F403
 from arso.rig_log import *  # noqa: F403
 from arso.runtime import *  # noqa: F403
 from arso.setup_file import *  # noqa: F403

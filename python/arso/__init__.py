@@ -27,6 +27,7 @@ from arso._core import (
 from arso.augmented_loop import *  # noqa: F403
 from arso.commission import *  # noqa: F403
 from arso.compare import *  # noqa: F403
+from arso.design_model import *  # noqa: F403
 from arso.designs import *  # noqa: F403
 from arso.discretize import *  # noqa: F403
 from arso.export import *  # noqa: F403
@@ -41,6 +42,7 @@ from arso.lag import *  # noqa: F403
 from arso.models import *  # noqa: F403
 from arso.observability import *  # noqa: F403
 from arso.paper import *  # noqa: F403
+from arso.paper_error_dynamics import *  # noqa: F403
 from arso.parameter_intervals import *  # noqa: F403
 from arso.placement import *  # noqa: F403
 from arso.plot_robustness import plot_eigenvalue_cloud
@@ -55,7 +57,8 @@ from arso.simulate import *  # noqa: F403
 
 _CORE = ["MAX_STATES", "ActionReactionEstimator", "DisturbanceObserver", "LinearObserver", "ReactionForceObserver",
          "status_codes"]
-# In order of the layers. Looked up in sys.modules: several package attributes of these
+# In order of the layers (design_model and paper_error_dynamics: their names come through
+# designs' __all__). Looked up in sys.modules: several package attributes of these
 # names (arso.compare, arso.identify, ...) are the modules' main functions.
 _MODULES = ["models", "discretize", "observability", "placement", "runtime", "designs", "lag", "kalman_design",
             "simulate", "feedback_design", "compare", "paper", "identify", "robustness", "export", "export_c",

@@ -1,30 +1,15 @@
-"""Observer designs for the runtime: the design object, the paper's form, the discrete ARSO.
+"""Observer designs for the runtime: the design object, the discrete ARSO and the paper's form.
 
 Every design returns an :class:`ObserverDesign`: the matrices of the runtime's generic
 linear observer (docs/runtime.md)
-
-    x_hat[k+1] = Phi x_hat[k] + Gamma0 u[k] + Gamma1 u[k+1] + K (y[k] - C x_hat[k] - D u[k])
-
+``x_hat[k+1] = Phi x_hat[k] + Gamma0 u[k] + Gamma1 u[k+1] + K (y[k] - C x_hat[k] - D u[k])``
 with the estimator's three input columns ``u[k] = [x_a[k], v_hat_a[k], i_a[k]]`` and
 output ``y[k] = f_hat_reac[k]``, plus the DOB and RFOB parameters, the sample time, the
 form (``"predictor"``: ``K`` is the predictor gain; ``"current"``: ``K`` is the filter gain
 ``K_c``, the predictor gain being ``Phi K_c``), the input hold and the requested and
-achieved poles. ``build()`` constructs the Rust runtime.
-
-The paper's form (eqs. 11-14)
------------------------------
-With ``f = k (x_a - x_1) + c (v_a - v_1)`` the force on the actuator, the innovation
-``f_hat - f_model`` and a model force that uses the derivative of the estimate,
-``f_model = k (x_a - L x_hat) + c (v_a - L dx_hat/dt)``, the error ``e = x - x_hat`` obeys
-``e' = A e - M (f - f_model) = A e + k M L e + c M L e'``, i.e. eq. 14,
-
-    e' = (I - c M L)^{-1} (A + k M L) e.
-
-Because ``L A = L_v`` (the derivative of the observed position is a state) this is the
-ordinary state form ``e' = (A - M' C) e`` with ``C = -k L - c L A`` and
-``M' = M / (1 - c L M)`` (Sherman-Morrison), back ``M = M' / (1 + c L M')``. The opposite
-sign convention (force on the plant, or innovation ``f_model - f_hat``) flips ``k`` and
-``c``: ``(I + c M L)^{-1} (A - k M L)``.
+achieved poles. ``build()`` constructs the Rust runtime. The design model lives in
+:mod:`arso.design_model`, the paper's error dynamics (eqs. 11-14) in
+:mod:`arso.paper_error_dynamics`.
 """
 
 from __future__ import annotations
@@ -32,17 +17,20 @@ from __future__ import annotations
 import os
 import pathlib
 
-from dataclasses import dataclass, field
+from dataclasses import dataclass
 from typing import Any, Literal
 
 import numpy as np
 import scipy.linalg
 from numpy.typing import ArrayLike
 
-from ._common import NU, ComplexArray, FloatArray, Form, Hold, check_form, check_hold
+from ._common import NU, ComplexArray, FloatArray, Form, Hold, check_form
+from .design_model import RuntimeModel, full_system_model, plant_side_model, runtime_model
 from .discretize import c2d_hold
 from .models import LinearModel, MassSpringChain, as_model
 from .observability import observability
+from .paper_error_dynamics import (PAPER_M, _paper_setup, _signed, _unit_row, paper_error_matrix,
+                                   paper_gain_to_state_gain, state_gain_to_paper_gain)
 from .placement import ObserverPlacement, check_stable, format_poles, match_poles, place_observer, paired_poles, pole_array
 from .runtime import Bounds, DOBParams, Dtype, RFOBParams, Runtime, RuntimeConfig
 
@@ -51,178 +39,6 @@ __all__ = [
     "runtime_model", "paper_error_matrix", "paper_gain_to_state_gain", "state_gain_to_paper_gain",
     "design_paper_form", "design_arso", "PAPER_M",
 ]
-
-#: The observer gain of the paper's experiment (8 entries: the full 8-state system).
-PAPER_M: FloatArray = np.array([0.3, 0.1, 0.3, 0.3, 0.1, 0.2, 3.0, 3.0])
-
-
-@dataclass(frozen=True, eq=False)
-class RuntimeModel:
-    """A discrete model in the runtime's form, with the estimator's input columns.
-
-    ``x[k+1] = phi x[k] + gamma0 u[k] + gamma1 u[k+1] + gw w[k]``,
-    ``y[k] = c x[k] + d u[k]``, ``u = [x_a, v_a, i_a]``.
-
-    Parameters
-    ----------
-    phi : ndarray, shape (n, n)
-        Transition matrix.
-    gamma0, gamma1 : ndarray, shape (n, 3)
-        Weights of ``u[k]`` and ``u[k+1]``.
-    c : ndarray, shape (1, n)
-        Output row.
-    d : ndarray, shape (1, 3)
-        Feed-through.
-    dt : float
-        Sample time in s.
-    hold : {"zoh", "foh"}
-        Hold assumed for the ``x_a, v_a`` columns (the current column is always a
-        zero-order hold: the current really is held).
-    state_names : tuple of str
-        State names.
-    gw : ndarray, shape (n, r)
-        Weights of noise inputs ``w`` (may have zero columns).
-    noise_names : tuple of str
-        Names of the noise inputs.
-    """
-
-    phi: FloatArray
-    gamma0: FloatArray
-    gamma1: FloatArray
-    c: FloatArray
-    d: FloatArray
-    dt: float
-    hold: Hold
-    state_names: tuple[str, ...]
-    gw: FloatArray = field(default_factory=lambda: np.zeros((0, 0)))
-    noise_names: tuple[str, ...] = ()
-
-    @property
-    def nstates(self) -> int:
-        """Number of states."""
-        return int(self.phi.shape[0])
-
-    def simulate(self, u: ArrayLike, x0: ArrayLike | None = None, w: ArrayLike | None = None) -> tuple[FloatArray, FloatArray]:
-        """Simulate the model.
-
-        Parameters
-        ----------
-        u : array_like, shape (K, 3)
-            Inputs ``u[0..K-1]``.
-        x0 : array_like, shape (n,), optional
-            Initial state (default zero).
-        w : array_like, shape (K, r), optional
-            Noise inputs (default zero).
-
-        Returns
-        -------
-        x : ndarray, shape (K, n)
-            States ``x[0..K-1]``.
-        y : ndarray, shape (K,)
-            Outputs.
-
-        Raises
-        ------
-        ValueError
-            If the shapes do not match.
-        """
-        uu = np.asarray(u, dtype=np.float64)
-        if uu.ndim != 2 or uu.shape[1] != NU:
-            raise ValueError(f"u must have shape (K, {NU}), got {uu.shape}")
-        n, kk = self.nstates, uu.shape[0]
-        x = np.zeros(n) if x0 is None else np.asarray(x0, dtype=np.float64).copy()
-        if x.shape != (n,):
-            raise ValueError(f"x0 must have shape ({n},), got {x.shape}")
-        ww = None if w is None else np.asarray(w, dtype=np.float64)
-        if ww is not None and ww.shape != (kk, self.gw.shape[1]):
-            raise ValueError(f"w must have shape ({kk}, {self.gw.shape[1]}), got {ww.shape}")
-        xs = np.zeros((kk, n))
-        for k in range(kk):
-            xs[k] = x
-            if k + 1 < kk:
-                x = self.phi @ x + self.gamma0 @ uu[k] + self.gamma1 @ uu[k + 1]
-                if ww is not None:
-                    x = x + self.gw @ ww[k]
-        y = xs @ self.c[0] + uu @ self.d[0]
-        return xs, y
-
-
-def _runtime_from_continuous(model: LinearModel, dt: float, hold: Hold, current_column: bool) -> RuntimeModel:
-    """Discretise a continuous 3-input model; the current column (2) always zero-order hold."""
-    check_hold(hold)
-    phi, g0, g1 = c2d_hold(model, dt, hold)
-    if current_column:
-        g0[:, 2] += g1[:, 2]
-        g1[:, 2] = 0.0
-    names = model.state_names or tuple(f"s{i}" for i in range(model.nstates))
-    return RuntimeModel(phi, g0, g1, model.C.copy(), model.D.copy(), float(dt), hold, names, np.zeros((model.nstates, 0)))
-
-
-def plant_side_model(system: Any) -> LinearModel:
-    """Plant-side continuous model with the 3 estimator input columns."""
-    if isinstance(system, MassSpringChain):
-        p = system.plant_model()
-    else:
-        p = as_model(system)
-        if p.isdiscrete:
-            raise ValueError("system must be a continuous plant-side model (dt=None)")
-        if p.ninputs != 2 or p.noutputs != 1:
-            raise ValueError(f"system must be a plant-side model with inputs [x_a, v_a] and output f_reac, got "
-                             f"{p.ninputs} inputs and {p.noutputs} outputs")
-    n = p.nstates
-    names = p.state_names or tuple(f"s{i}" for i in range(n))
-    return LinearModel(p.A, np.hstack([p.B, np.zeros((n, 1))]), p.C, np.hstack([p.D, np.zeros((1, 1))]),
-                       None, names, ("x_a", "v_a", "i_a"), ("f_reac",))
-
-
-def full_system_model(chain: MassSpringChain) -> LinearModel:
-    """Full-system model with the paper's measured-x_a force: y = f_reac, D on [x_a, v_a]."""
-    f = chain.full_model(outputs=("f_reac",))
-    n = f.nstates
-    row = f.C.copy()
-    d = np.zeros((1, NU))
-    d[0, :2] = row[0, :2]
-    row[0, :2] = 0.0  # the actuator part of f_reac uses the measured x_a, v_hat_a
-    return LinearModel(f.A, np.hstack([np.zeros((n, 2)), f.B]), row, d, None, f.state_names,
-                       ("x_a", "v_a", "i_a"), ("f_reac",))
-
-
-def runtime_model(system: Any, dt: float, hold: Hold = "foh", view: str = "plant") -> RuntimeModel:
-    """The discrete model an ARSO design is placed on, in the runtime's form.
-
-    Parameters
-    ----------
-    system : MassSpringChain or model-like
-        A chain, or a continuous plant-side model (inputs ``[x_a, v_a]``, output
-        ``f_reac``).
-    dt : float
-        Sample time in s.
-    hold : {"zoh", "foh"}, optional
-        Hold of the ``x_a, v_a`` inputs (docs/design.md, "Input hold"). Default ``"foh"``.
-    view : {"plant", "full"}, optional
-        ``"plant"``: ``2N`` plant states, inputs ``x_a, v_a`` (columns 0, 1), output
-        ``f_reac = C_f x + D_f u``. ``"full"`` (chain only): the ``2N+2`` states of the
-        paper's experiment, input ``i_a`` (column 2), output ``f_reac`` with the measured
-        ``x_a, v_hat_a`` in ``D`` (eq. 13 read literally).
-
-    Returns
-    -------
-    RuntimeModel
-        ``phi, gamma0, gamma1, c, d`` with three input columns.
-
-    Raises
-    ------
-    ValueError
-        If ``view`` is unknown, ``"full"`` is asked of a model that is not a chain, or the
-        model has the wrong inputs/outputs.
-    """
-    if view == "plant":
-        return _runtime_from_continuous(plant_side_model(system), dt, hold, current_column=False)
-    if view == "full":
-        if not isinstance(system, MassSpringChain):
-            raise ValueError("view 'full' needs a MassSpringChain as system")
-        return _runtime_from_continuous(full_system_model(system), dt, hold, current_column=True)
-    raise ValueError(f"view must be 'plant' or 'full', got {view!r}")
 
 
 def default_dob(system: Any, dob: DOBParams | None) -> DOBParams:
@@ -592,169 +408,6 @@ def design_arso(system: Any, poles: ArrayLike, dt: float, form: Form = "predicto
 
 # ---------------------------------------------------------------------------------------
 # The paper's form
-
-
-def _unit_row(L: ArrayLike | int, n: int) -> FloatArray:
-    if isinstance(L, (int, np.integer)):
-        if not 0 <= int(L) < n:
-            raise ValueError(f"L as an index must be in [0, {n}), got {L}")
-        row = np.zeros(n)
-        row[int(L)] = 1.0
-        return row
-    row = np.asarray(L, dtype=np.float64).ravel()
-    if row.size != n:
-        raise ValueError(f"L must have {n} entries, got {row.size}")
-    return row
-
-
-def paper_gain_to_state_gain(M: ArrayLike, c: float, L: ArrayLike | int = 0) -> FloatArray:
-    """Map the paper's gain ``M`` (eq. 11) to the state-form gain ``M' = M / (1 - c L M)``.
-
-    Parameters
-    ----------
-    M : array_like, shape (n,)
-        Paper-form gain.
-    c : float
-        Damping of the observed link (N s/m), with the sign of the convention used
-        (``+c`` for the paper's).
-    L : array_like of shape (n,) or int, optional
-        Selection row of the observed position, or its index (default 0, the paper's
-        ``L = [1 0 ... 0]``).
-
-    Returns
-    -------
-    ndarray, shape (n, 1)
-        ``M'``, the gain of ``x_hat' = A x_hat + B u + M' (y - C x_hat - D u)``.
-
-    Raises
-    ------
-    ValueError
-        If ``1 - c L M = 0`` (the paper form is then not defined).
-    """
-    m = np.asarray(M, dtype=np.float64).ravel()
-    row = _unit_row(L, m.size)
-    den = 1.0 - float(c) * float(row @ m)
-    if abs(den) <= 1e-14:
-        raise ValueError("M: 1 - c L M is zero, so (I - c M L) is singular")
-    return (m / den).reshape(-1, 1)
-
-
-def state_gain_to_paper_gain(M_state: ArrayLike, c: float, L: ArrayLike | int = 0) -> FloatArray:
-    """Inverse of :func:`paper_gain_to_state_gain`: ``M = M' / (1 + c L M')``.
-
-    Parameters
-    ----------
-    M_state : array_like, shape (n,)
-        State-form gain ``M'``.
-    c : float
-        Damping of the observed link with the convention's sign.
-    L : array_like of shape (n,) or int, optional
-        Selection row or index of the observed position (default 0).
-
-    Returns
-    -------
-    ndarray, shape (n, 1)
-        Paper-form gain ``M``.
-
-    Raises
-    ------
-    ValueError
-        If ``1 + c L M' = 0`` (no paper-form gain gives this state gain).
-    """
-    m = np.asarray(M_state, dtype=np.float64).ravel()
-    row = _unit_row(L, m.size)
-    den = 1.0 + float(c) * float(row @ m)
-    if abs(den) <= 1e-14:
-        raise ValueError("M_state: 1 + c L M' is zero; no paper-form gain maps to it")
-    return (m / den).reshape(-1, 1)
-
-
-def _paper_setup(system: Any, n: int, stiffness: float | None, damping: float | None,
-                 observed: int | None) -> tuple[FloatArray, float, float, int, tuple[str, ...] | None]:
-    if isinstance(system, MassSpringChain):
-        nn = system.nmasses
-        if n == 2 * nn:
-            model = system.plant_model()
-            default_obs = 0
-        elif n == 2 * nn + 2:
-            model = system.full_model()
-            default_obs = 2  # x_1 in [x_a, v_a, x_1, v_1, ...]
-        else:
-            raise ValueError(f"M must have {2 * nn} (plant side) or {2 * nn + 2} (full system) entries, got {n}")
-        k = system.stiffness[0] if stiffness is None else float(stiffness)
-        c = system.damping[0] if damping is None else float(damping)
-        A = model.A
-        names = model.state_names
-    else:
-        model = as_model(system)
-        if stiffness is None or damping is None:
-            raise ValueError("stiffness and damping must be given when system is not a MassSpringChain")
-        k, c = float(stiffness), float(damping)
-        A = model.A
-        names = model.state_names
-        default_obs = 0
-        if model.nstates != n:
-            raise ValueError(f"M must have {model.nstates} entries to match the model, got {n}")
-    obs = default_obs if observed is None else int(observed)
-    if not 0 <= obs < n:
-        raise ValueError(f"observed must be a state index in [0, {n}), got {observed}")
-    return A, k, c, obs, names
-
-
-def _signed(k: float, c: float, convention: str) -> tuple[float, float]:
-    if convention == "paper":
-        return k, c
-    if convention == "opposite":
-        return -k, -c
-    raise ValueError(f"convention must be 'paper' or 'opposite', got {convention!r}")
-
-
-def paper_error_matrix(system: Any, M: ArrayLike, *, stiffness: float | None = None, damping: float | None = None,
-                       observed: int | None = None, convention: str = "paper") -> FloatArray:
-    """The paper's error matrix ``(I - c M L)^{-1} (A + k M L)`` (eq. 14).
-
-    Parameters
-    ----------
-    system : MassSpringChain or model-like
-        A chain (the view follows from ``len(M)``: ``2N`` the plant side, ``2N+2`` the
-        full system, states ``[x_a, v_a, x_1, v_1, ...]``), or a continuous model whose
-        ``A`` is used (then ``stiffness`` and ``damping`` are required).
-    M : array_like, shape (n,)
-        Paper-form gain, in the model's state order.
-    stiffness : float, optional
-        ``k`` of the link between actuator and the observed mass (default the chain's
-        ``stiffness[0]``).
-    damping : float, optional
-        ``c`` of that link (default the chain's ``damping[0]``).
-    observed : int, optional
-        Index of the observed position, the 1 of ``L``. Default: ``x_1``, index 0 on the
-        plant side (the paper's ``L = [1 0 ... 0]``) and 2 on the full system (where the
-        paper's ``L = [1 0 ... 0]`` can only select ``x_1`` if its state order puts the
-        plant first; see ``MassSpringChain.full_model(order="plant-first")``).
-    convention : {"paper", "opposite"}, optional
-        ``"paper"``: ``(I - c M L)^{-1} (A + k M L)``, derived in the module notes for
-        ``f`` the force on the actuator and innovation ``f_hat - f_model``.
-        ``"opposite"``: ``(I + c M L)^{-1} (A - k M L)``.
-
-    Returns
-    -------
-    ndarray, shape (n, n)
-        The error matrix; the observer converges when it is Hurwitz.
-
-    Raises
-    ------
-    ValueError
-        If sizes do not match, an option is unknown, or ``I - c M L`` is singular.
-    """
-    m = np.asarray(M, dtype=np.float64).ravel()
-    A, k, c, obs, _ = _paper_setup(system, m.size, stiffness, damping, observed)
-    ks, cs = _signed(k, c, convention)
-    n = m.size
-    row = _unit_row(obs, n)
-    left = np.eye(n) - cs * np.outer(m, row)
-    if abs(1.0 - cs * float(row @ m)) <= 1e-14:
-        raise ValueError("M: I - c M L is singular (c L M = 1)")
-    return np.asarray(scipy.linalg.solve(left, A + ks * np.outer(m, row)), dtype=np.float64)
 
 
 @dataclass(frozen=True, eq=False)

@@ -34,7 +34,8 @@ import scipy.linalg
 from numpy.typing import ArrayLike, NDArray
 
 from ._common import NU, FloatArray, Form, Hold, check_form, real_array
-from .designs import ObserverDesign, RuntimeModel, check_gain, check_realisable, default_dob, runtime_model
+from .design_model import RuntimeModel, runtime_model
+from .designs import ObserverDesign, check_gain, check_realisable, default_dob
 from .runtime import DOBParams, RFOBParams
 from .discretize import c2d_hold
 from .lag import chain_force_inputs, lag_model

@@ -42,7 +42,8 @@ import numpy as np
 from numpy.typing import ArrayLike
 
 from ._common import NU, FloatArray, Form, Hold
-from .designs import ObserverDesign, RuntimeModel, default_dob, full_system_model, placed_design, plant_side_model
+from .design_model import RuntimeModel, full_system_model, plant_side_model
+from .designs import ObserverDesign, default_dob, placed_design
 from .runtime import DOBParams, RFOBParams
 from .discretize import hold_integrals
 from .models import LinearModel, MassSpringChain

@@ -35,6 +35,7 @@ from arso.excitation import *  # noqa: F403
 from arso.export_c import *  # noqa: F403
 from arso.feedback_design import *  # noqa: F403
 from arso.frequency import *  # noqa: F403
+from arso.identification_validation import *  # noqa: F403
 from arso.identify import *  # noqa: F403
 from arso.identify_rig import *  # noqa: F403
 from arso.kalman_design import *  # noqa: F403
@@ -44,10 +45,12 @@ from arso.observability import *  # noqa: F403
 from arso.paper import *  # noqa: F403
 from arso.paper_error_dynamics import *  # noqa: F403
 from arso.parameter_intervals import *  # noqa: F403
+from arso.parameter_names import *  # noqa: F403
 from arso.placement import *  # noqa: F403
 from arso.plot_robustness import plot_eigenvalue_cloud
 from arso.plot_robustness import plot_histogram as plot_robustness_histogram
 from arso.plotting import *  # noqa: F403
+from arso.reaction_forces import *  # noqa: F403
 from arso.robustness import *  # noqa: F403
 from arso.robustness_result import *  # noqa: F403
 from arso.rig_log import *  # noqa: F403

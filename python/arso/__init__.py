@@ -24,9 +24,11 @@ from arso._core import (
     ReactionForceObserver,
     status_codes,
 )
+from arso.accuracy import *  # noqa: F403
 from arso.augmented_loop import *  # noqa: F403
 from arso.commission import *  # noqa: F403
 from arso.compare import *  # noqa: F403
+from arso.controller_interface import *  # noqa: F403
 from arso.design_model import *  # noqa: F403
 from arso.designs import *  # noqa: F403
 from arso.discretize import *  # noqa: F403
@@ -50,11 +52,14 @@ from arso.placement import *  # noqa: F403
 from arso.plot_robustness import plot_eigenvalue_cloud
 from arso.plot_robustness import plot_histogram as plot_robustness_histogram
 from arso.plotting import *  # noqa: F403
+from arso.position_loop import *  # noqa: F403
+from arso.reference_motion import *  # noqa: F403
 from arso.reaction_forces import *  # noqa: F403
 from arso.robustness import *  # noqa: F403
 from arso.robustness_result import *  # noqa: F403
 from arso.rig_log import *  # noqa: F403
 from arso.runtime import *  # noqa: F403
+from arso.scenario import *  # noqa: F403
 from arso.setup_file import *  # noqa: F403
 from arso.simulate import *  # noqa: F403
 

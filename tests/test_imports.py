@@ -7,11 +7,6 @@ from pathlib import Path
 
 PACKAGE = Path(__file__).resolve().parent.parent / "python" / "arso"
 
-# Deliberate lazy imports inside functions that point back up the layers; each is listed,
-# so that a new one is a decision, not an accident.
-LAZY_BACK_EDGES = {
-    ("designs", "export"),  # ObserverDesign.to_rust / to_json delegate to the serialiser
-}
 
 
 def _is_type_checking(node: ast.If) -> bool:
@@ -57,7 +52,7 @@ def import_graph() -> dict[str, set[str]]:
     for path in PACKAGE.glob("*.py"):
         if path.stem in ("__init__", "__main__") or path.stem in RENAMED:
             continue
-        graph[path.stem] = {m for m in _imports(path) if (path.stem, m) not in LAZY_BACK_EDGES}
+        graph[path.stem] = _imports(path)
     return graph
 
 
@@ -96,6 +91,7 @@ def test_the_cycle_finder_finds_a_cycle() -> None:
 
 def test_the_graph_sees_relative_absolute_and_lazy_imports() -> None:
     graph = import_graph()
-    assert "runtime" in graph["designs"] and "designs" in graph["export"] and "runtime" in graph["export"]
+    assert "observer_design" in graph["designs"] and "export" in graph["observer_design"]
+    assert "runtime" in graph["export"] and "designs" not in graph["export"]
     assert "_common" in graph["runtime"]
     assert "plotting" in graph["paper"]  # imported inside a function

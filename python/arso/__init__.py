@@ -31,6 +31,7 @@ from arso.compare import *  # noqa: F403
 from arso.controller_interface import *  # noqa: F403
 from arso.design_model import *  # noqa: F403
 from arso.designs import *  # noqa: F403
+from arso.discrete_design import *  # noqa: F403
 from arso.discretize import *  # noqa: F403
 from arso.export import *  # noqa: F403
 from arso.excitation import *  # noqa: F403
@@ -44,8 +45,10 @@ from arso.kalman_design import *  # noqa: F403
 from arso.lag import *  # noqa: F403
 from arso.models import *  # noqa: F403
 from arso.observability import *  # noqa: F403
+from arso.observer_design import *  # noqa: F403
 from arso.paper import *  # noqa: F403
 from arso.paper_error_dynamics import *  # noqa: F403
+from arso.paper_form import *  # noqa: F403
 from arso.parameter_intervals import *  # noqa: F403
 from arso.parameter_names import *  # noqa: F403
 from arso.placement import *  # noqa: F403
@@ -65,9 +68,10 @@ from arso.simulate import *  # noqa: F403
 
 _CORE = ["MAX_STATES", "ActionReactionEstimator", "DisturbanceObserver", "LinearObserver", "ReactionForceObserver",
          "status_codes"]
-# In order of the layers (design_model and paper_error_dynamics: their names come through
-# designs' __all__). Looked up in sys.modules: several package attributes of these
-# names (arso.compare, arso.identify, ...) are the modules' main functions.
+# In order of the layers (design_model, paper_error_dynamics, observer_design,
+# discrete_design and paper_form: their names come through designs' __all__). Looked up
+# in sys.modules: several package attributes of these names (arso.compare, arso.identify,
+# ...) are the modules' main functions.
 _MODULES = ["models", "discretize", "observability", "placement", "runtime", "designs", "lag", "kalman_design",
             "simulate", "feedback_design", "compare", "paper", "identify", "robustness", "export", "export_c",
             "frequency", "plotting", "setup_file", "rig_log", "excitation", "commission", "identify_rig"]

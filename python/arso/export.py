@@ -40,7 +40,6 @@ from typing import Any, Literal
 import numpy as np
 from numpy.typing import ArrayLike
 
-from .designs import ObserverDesign, PaperFormDesign
 from .models import MassSpringChain
 from .placement import ObserverPlacement
 from ._common import plain_text
@@ -304,12 +303,23 @@ def to_rust(design_or_matrices: Any, path: str | os.PathLike[str], scalar: Scala
 # JSON
 
 
+# The classes a document may hold, by name. The two design classes add themselves with
+# json_class when arso.designs is imported (as ``import arso`` does), so that this module
+# does not import the designs and the designs may import it.
 _CLASSES: dict[str, type] = {
-    cls.__name__: cls
-    for cls in (ObserverDesign, PaperFormDesign, RuntimeConfig, DOBParams, RFOBParams, ObserverPlacement,
-                MassSpringChain)
+    cls.__name__: cls for cls in (RuntimeConfig, DOBParams, RFOBParams, ObserverPlacement, MassSpringChain)
 }
 _TOP = ("ObserverDesign", "PaperFormDesign", "RuntimeConfig")
+
+_T = typing.TypeVar("_T", bound=type)
+
+
+def json_class(cls: _T) -> _T:
+    """Class decorator: let documents hold instances of the dataclass ``cls`` (by its name)."""
+    if not dataclasses.is_dataclass(cls):
+        raise TypeError(f"{cls.__name__} is not a dataclass")
+    _CLASSES[cls.__name__] = cls
+    return cls
 _DTYPES = ("float64", "complex128", "int64", "bool")
 
 
@@ -402,7 +412,7 @@ def to_json(design: Any, *, indent: int | None = None) -> str:
     ('arso', True, True)
     """
     kind = type(design).__name__
-    if kind not in _TOP or not isinstance(design, _CLASSES[kind]):
+    if kind not in _TOP or kind not in _CLASSES or not isinstance(design, _CLASSES[kind]):
         raise TypeError(f"design must be an ObserverDesign, PaperFormDesign or RuntimeConfig, got {kind}")
     doc = {"format": FORMAT, "version": VERSION, "kind": kind, "data": _fields(design, kind)}
     return json.dumps(doc, indent=indent, allow_nan=False)
@@ -651,7 +661,7 @@ def from_json(text: str | bytes) -> Any:
         obj = _build(kind, doc["data"], kind)
     except RecursionError:
         raise ValueError(f"{kind}: the document is nested too deeply to be an arso design") from None
-    if isinstance(obj, ObserverDesign):
+    if kind == "ObserverDesign":
         try:
             RuntimeConfig.from_design(obj)
         except ValueError as exc:

@@ -35,7 +35,7 @@ from numpy.typing import ArrayLike, NDArray
 
 from ._common import NU, FloatArray, Form, Hold, check_form, real_array
 from .design_model import RuntimeModel, runtime_model
-from .designs import ObserverDesign, check_gain, check_realisable, default_dob
+from .observer_design import ObserverDesign, check_gain, check_realisable, default_dob
 from .runtime import DOBParams, RFOBParams
 from .discretize import c2d_hold
 from .lag import chain_force_inputs, lag_model

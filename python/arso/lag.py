@@ -43,7 +43,8 @@ from numpy.typing import ArrayLike
 
 from ._common import NU, FloatArray, Form, Hold
 from .design_model import RuntimeModel, full_system_model, plant_side_model
-from .designs import ObserverDesign, default_dob, placed_design
+from .discrete_design import placed_design
+from .observer_design import ObserverDesign, default_dob
 from .runtime import DOBParams, RFOBParams
 from .discretize import hold_integrals
 from .models import LinearModel, MassSpringChain

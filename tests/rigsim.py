@@ -342,14 +342,20 @@ def write_log(rr: RigRun, path: str | pathlib.Path, position_unit: str = "m", cu
 
 
 def log_section(rig: Rig, position_unit: str = "m", current_unit: str = "A", time_unit: str = "s",
-                columns: Mapping[str, str] | None = None, counts: bool = False) -> dict[str, Any]:
-    """The ``[log]`` section of a set-up file that reads what :func:`write_log` wrote with these options."""
+                columns: Mapping[str, str] | None = None, counts: bool = False,
+                laser: Sequence[int] = ()) -> dict[str, Any]:
+    """The ``[log]`` section of a set-up file that reads what :func:`write_log` wrote with these options.
+
+    ``laser`` declares the ``laser<j>`` columns too (to m, under their own names).
+    """
     names = {"t": "t", "x_a": "x_a", "i_a": "i_a", **(columns or {})}
     x_scale = rig.encoder_resolution if counts else 1.0 / POSITION_UNITS[position_unit]
+    laser_scale = 1.0 if counts else 1.0 / POSITION_UNITS[position_unit]
     return {
         "t": {"column": names["t"], "scale": 1.0 / TIME_UNITS[time_unit]},
         "x_a": {"column": names["x_a"], "scale": x_scale},
         "i_a": {"column": names["i_a"], "scale": 1.0 / CURRENT_UNITS[current_unit]},
+        **{f"laser{j}": {"column": f"laser{j}", "scale": laser_scale} for j in laser},
     }
 
 

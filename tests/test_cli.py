@@ -112,7 +112,7 @@ def test_commissioning_from_excite_to_rust(capsys: pytest.CaptureFixture[str], t
     assert "\r" not in captured.err  # --progress into a redirected stream: lines, not \r frames
     assert "held-out validation (last 25 %" in captured.out and "m_a (kg)" in captured.out
     text = identified.read_text()
-    assert text.startswith(f"# Identified by arso identify on ") and str(log) in text.splitlines()[0]
+    assert text.startswith("# Identified by arso identify on ") and str(log) in text.splitlines()[0]
     assert sorted(p.name for p in report.iterdir()) == ["frequency_response.png", "parameters.md", "residual.png"]
 
     design, rust = tmp_path / "design.json", tmp_path / "estimator.rs"
@@ -136,6 +136,16 @@ def test_commissioning_from_excite_to_rust(capsys: pytest.CaptureFixture[str], t
     assert "laser2 vs x2: worst error" in capsys.readouterr().out
     assert main(args + ["--max-error", "0.001"]) == 3
     assert "above --max-error 0.001 %" in capsys.readouterr().out
+    # The laser declared in [log] (um to m) gives the same result; a reference scale on top of it is misuse.
+    assert main(args) == 0
+    line = capsys.readouterr().out
+    declared = tmp_path / "rig_laser.toml"
+    declared.write_text(identified.read_text() + '\n[log.laser2]\ncolumn = "laser2"\nscale = 1e-6\n')
+    args_declared = [*args[:4], str(declared), *args[5:]]
+    assert main(args_declared) == 0
+    assert capsys.readouterr().out == line
+    assert main(args + ["--reference-scale", "1e-6"]) == 0 and capsys.readouterr().out == line
+    _one_line_misuse(capsys, args_declared + ["--reference-scale", "1e-6"], "--reference-scale: every reference column")
 
     # A log at another rate than the design's is refused.
     fast = rigsim.write_log(rigsim.run(rigsim.Rig(0.059, 6.43, (0.019,) * 2, (300.0,) * 2, (0.1,) * 2, sample_time=1e-3),

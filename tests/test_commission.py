@@ -138,6 +138,33 @@ def test_validate_reports_error_and_convergence_against_a_laser(tmp_path: pathli
         validate(design_setup(setup), read_log(path, setup), {"laser2": "x7"}, setup=setup)
 
 
+
+def test_validate_reads_a_reference_declared_in_log_once_in_si(tmp_path: pathlib.Path) -> None:
+    """A [log]-declared reference is in SI already; the scale applies only to undeclared columns."""
+    rig = _rig(2, 1e-3)
+    rr = _separate_run(rig, 1.5, seed=5)
+    path = rigsim.write_log(rr, tmp_path / "run.csv", position_unit="um", laser=[1, 2])
+    plain = _log_format(rig, position_unit="um")
+    setup = _setup(rig, log=dataclasses.replace(plain, columns={"laser2": LogColumn("laser2", 1e-6)}))
+    design, log = design_setup(setup), read_log(path, setup)
+    v = validate(design, log, {"laser2": "x2"}, after=1.0, setup=setup)
+    err = v.estimate.state("x2") - rr.positions[:, 2]
+    assert v.error_pct["laser2"] == pytest.approx(100 * np.abs(err[rr.t >= 1.0]).max() / np.ptp(rr.positions[:, 2]),
+                                                  rel=1e-6)
+    assert v.error_pct["laser2"] < 1.0  # not scaled a second time by the encoder's 1e-6
+    # Mixed: the explicit scale converts the undeclared laser1 (um) and leaves laser2 alone.
+    mixed = validate(design, log, {"laser1": "x1", "laser2": "x2"}, after=1.0, scale=1e-6, setup=setup)
+    assert mixed.error_pct["laser2"] == v.error_pct["laser2"] and mixed.error_pct["laser1"] < 1.0
+    np.testing.assert_allclose(mixed.references["laser1"][1], rr.positions[:, 1], rtol=1e-12, atol=1e-15)
+    with pytest.raises(ValueError, match="applies only to columns the set-up's \\[log\\] section does not declare; "
+                                         "'laser2' is read in SI there already"):
+        validate(design, log, {"laser2": "x2"}, scale=1e-6, setup=setup)
+    # The file's name of a renamed column points to its new name.
+    renamed = _setup(rig, log=dataclasses.replace(plain, columns={"ref2": LogColumn("laser2", 1e-6)}))
+    with pytest.raises(ValueError, match="no column 'laser2' .*reads it as 'ref2'"):
+        validate(design, read_log(path, renamed), {"laser2": "x2"}, setup=renamed)
+
+
 @pytest.fixture(scope="module")
 def identified(tmp_path_factory: pytest.TempPathFactory) -> tuple[rigsim.Rig, Setup, object]:
     """A 2-mass rig at 2 kHz, every parameter started 20 % off, identified from a 2 s chirp logged in counts and mA."""

@@ -45,7 +45,7 @@ def _csv(tmp_path: pathlib.Path, text: str) -> pathlib.Path:
     return p
 
 
-def _table(rows: list[tuple[float, float, float]], header: str = "t,x_a,i_a") -> str:
+def _table(rows: list[tuple[float, ...]], header: str = "t,x_a,i_a") -> str:
     return header + "\n" + "".join(",".join(repr(float(v)) for v in r) + "\n" for r in rows)
 
 
@@ -177,3 +177,53 @@ def test_current_shift_pairs_each_encoder_sample_with_its_current(tmp_path: path
 def test_header_is_required(tmp_path: pathlib.Path) -> None:
     with pytest.raises(ValueError, match="the first row must be a header"):
         read_log(_csv(tmp_path, "0,0,0\n0.001,0,0\n"), SETUP_1K)
+
+
+@pytest.mark.parametrize(("key", "units"), [
+    ((2, 1e-3), dict(position_unit="um", current_unit="mA")),
+    ((4, 5e-4), dict(counts=True, current_unit="mA", time_unit="ms")),  # laser in m next to a count encoder
+])
+@pytest.mark.parametrize("suffix", [".csv", ".npz"])
+def test_extra_columns_declared_in_log_come_out_in_si(tmp_path: pathlib.Path, runs: dict, key: tuple[int, float],
+                                                      units: dict, suffix: str) -> None:
+    rr = runs[key]
+    path = rigsim.write_log(rr, tmp_path / f"log{suffix}", columns=COLUMNS, laser=[1, 2], **units)
+    section = rigsim.log_section(rr.rig, columns=COLUMNS, **units)
+    laser_scale = 1.0 if units.get("counts") else 1e-6
+    fmt = dataclasses.replace(_format(section), columns={"ref2": LogColumn("laser2", laser_scale)})
+    log = read_log(path, _setup(rr.rig, fmt))
+    # Declared: under its name, in m. Undeclared: under the file's name, in the file's unit.
+    assert sorted(log.columns) == ["laser1", "ref2"] and log.si_columns == {"ref2"}
+    np.testing.assert_allclose(log.columns["ref2"], rr.positions[:, 2], rtol=1e-12, atol=1e-15)
+    np.testing.assert_allclose(log.columns["laser1"], rr.positions[:, 1] / laser_scale, rtol=1e-12, atol=1e-15)
+    # Parts of the log keep the names and which are in SI.
+    tail = log.tail(0.25)
+    assert tail.si_columns == {"ref2"} and len(tail.columns["ref2"]) == tail.nsamples
+
+
+def test_extra_column_keeps_the_samples_current_shift_keeps(tmp_path: pathlib.Path) -> None:
+    rows = _rows()
+    text = _table([(t, x, i, 1e6 * x) for t, x, i in rows], "t,x_a,i_a,L")
+    fmt = LogFormat(current_shift=2, columns={"laser": LogColumn("L", 1e-6)})
+    log = read_log(_csv(tmp_path, text), dataclasses.replace(SETUP_1K, log=fmt))
+    np.testing.assert_allclose(log.columns["laser"], log.x_a, rtol=1e-12)
+
+
+def test_extra_column_errors(tmp_path: pathlib.Path) -> None:
+    text = _table(_rows(), "t,x_a,i_a")
+    missing = dataclasses.replace(SETUP_1K, log=LogFormat(columns={"laser": LogColumn("L")}))
+    with pytest.raises(ValueError, match=r"no column 'L' \(laser\); the file has 't', 'x_a', 'i_a'"):
+        read_log(_csv(tmp_path, text), missing)
+    rows = _rows()
+    text = _table([(t, x, i, 1.0, 2.0) for t, x, i in rows], "t,x_a,i_a,L,laser")
+    with pytest.raises(ValueError, match="reads column 'L' as 'laser', but the file also has a column 'laser'"):
+        read_log(_csv(tmp_path, text), missing)
+
+
+def test_nan_in_an_extra_column_is_kept_as_nan(tmp_path: pathlib.Path) -> None:
+    lines = _table([(t, x, i, 1.0) for t, x, i in _rows()], "t,x_a,i_a,L").splitlines()
+    lines[8] = lines[8].rsplit(",", 1)[0] + ","  # sample 7: an empty reference cell
+    setup = dataclasses.replace(SETUP_1K, log=LogFormat(columns={"laser": LogColumn("L", 1e-3)}))
+    log = read_log(_csv(tmp_path, "\n".join(lines) + "\n"), setup)
+    assert np.flatnonzero(np.isnan(log.columns["laser"])).tolist() == [7] and not log.rejected.any()
+    assert np.nanmax(log.columns["laser"]) == pytest.approx(1e-3)

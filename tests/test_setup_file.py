@@ -112,3 +112,51 @@ def test_constructor_validates() -> None:
         Setup(0.001, chain, -1e-6)
     with pytest.raises(ValueError, match="dob_order must be 2 or 3"):
         Setup(0.001, chain, 1e-6, dob_order=1)
+
+
+EXTRA = EXAMPLE + 'laser3 = { column = "L3", scale = 1e-6 }  # an extra column, logged in um\nref = "R"\n'
+
+
+def test_extra_log_columns_are_read_and_round_trip(tmp_path: pathlib.Path) -> None:
+    s = Setup.load(_write(tmp_path, EXTRA))
+    assert dict(s.log.columns) == {"laser3": LogColumn("L3", 1e-6), "ref": LogColumn("R", 1.0)}
+    assert (s.log.t, s.log.x_a, s.log.current_shift) == (LogColumn("time", 1.0), LogColumn("enc", 1e-6), 0)
+    out = s.save(tmp_path / "out.toml")
+    assert '[log.laser3]\ncolumn = "L3"\nscale = 1e-06\n' in out.read_text()
+    back = Setup.load(out)
+    assert back == s and dict(back.log.columns) == dict(s.log.columns)
+    assert hash(back) == hash(s)  # a frozen set-up stays hashable with extra columns
+    # Extra columns alone make the section worth writing.
+    only = Setup(s.sample_time, s.chain, s.encoder_resolution, log=LogFormat(columns={"laser3": LogColumn("L3", 1e-6)}))
+    assert not only.log.is_default and Setup.load(only.save(tmp_path / "only.toml")) == only
+
+
+@pytest.mark.parametrize(("line", "expected"), [
+    ('laser3 = { column = "L3", scale = -1e-6 }', "'log.laser3.scale' must be a positive number in SI unit per file unit"),
+    ("laser3 = 5", "'log.laser3' must be { column = \"NAME\", scale = FACTOR } (an extra column"),
+    ('laser3 = { column = "" }', "'log.laser3' must be { column"),
+    ('laser3 = { column = "L3", unit = "um" }', "unknown key 'log.laser3.unit' (expected column, scale)"),
+    ('laser3 = { column = "enc", scale = 1e-6 }', "'log.laser3' reads column 'enc', which 'log.x_a' already reads"),
+])
+def test_extra_log_column_errors_name_file_key_and_unit(tmp_path: pathlib.Path, line: str, expected: str) -> None:
+    path = _write(tmp_path, EXAMPLE + line + "\n")
+    with pytest.raises(ValueError) as info:
+        Setup.load(path)
+    message = str(info.value)
+    assert message.startswith(f"{path}: ") and expected in message and "\n" not in message
+
+
+def test_log_format_constructor_validates() -> None:
+    with pytest.raises(ValueError, match="an extra column needs a name other than t, x_a, i_a, current_shift"):
+        LogFormat(columns={"x_a": LogColumn("enc2")})
+    with pytest.raises(ValueError, match=r"columns\['laser'\] reads column 't', which t already reads"):
+        LogFormat(columns={"laser": LogColumn("t")})
+    with pytest.raises(ValueError, match="three different columns"):
+        LogFormat(x_a=LogColumn("t"))
+    with pytest.raises(ValueError, match="scale must be a positive number in SI unit per file unit"):
+        LogColumn("L3", 0.0)
+    with pytest.raises(ValueError, match="current_shift must be a whole number of samples"):
+        LogFormat(current_shift=-1)
+    fmt = LogFormat(columns={"laser": LogColumn("L")})
+    with pytest.raises(TypeError):
+        fmt.columns["other"] = LogColumn("O")  # type: ignore[index]

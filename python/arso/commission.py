@@ -457,13 +457,15 @@ def validate(design: ObserverDesign, log: Log, references: Mapping[str, str], *,
         The log, with the reference columns among its other columns.
     references : mapping of str to str
         ``{column: state}``, e.g. ``{"laser3": "x3"}``: the log column measures that
-        estimated state.
+        estimated state. A column the set-up's ``[log]`` section declares
+        (``laser3 = { column = ..., scale = ... }``, listed in ``log.si_columns``) is
+        already in SI and used as it is.
     after : float, optional
         Errors are judged from this many seconds after the first sample (default: each
         reference's convergence time; the whole log for a reference that never converges).
     scale : float, optional
-        Factor from the reference columns' unit to SI (default: the encoder column's
-        scale from the set-up, 1 without a set-up).
+        Factor from the unit of the reference columns that ``[log]`` does not declare to
+        SI (default: the encoder column's scale from the set-up, 1 without a set-up).
     setup : Setup, optional
         The set-up (bounds and default scale).
 
@@ -475,7 +477,8 @@ def validate(design: ObserverDesign, log: Log, references: Mapping[str, str], *,
     ------
     ValueError
         If a column is not in the log, a state is not estimated, the reference does not
-        move, or the window after ``after`` is empty.
+        move, the window after ``after`` is empty, or ``scale`` is given but every
+        reference is declared in ``[log]`` (it would apply to none of them).
 
     Examples
     --------
@@ -490,6 +493,11 @@ def validate(design: ObserverDesign, log: Log, references: Mapping[str, str], *,
     """
     if not references:
         raise ValueError("references must name at least one COLUMN=STATE pair")
+    declared = [col for col in references if col in log.si_columns]
+    if scale is not None and len(declared) == len(references):
+        raise ValueError(f"a reference scale applies only to columns the set-up's [log] section does not declare; "
+                         f"{', '.join(repr(c) for c in declared)} {'is' if len(declared) == 1 else 'are'} read in SI "
+                         f"there already")
     est = estimate(design, log, setup=setup)
     if scale is None:
         scale = setup.log.x_a.scale if setup is not None else 1.0
@@ -497,9 +505,12 @@ def validate(design: ObserverDesign, log: Log, references: Mapping[str, str], *,
     t_rel = log.t - log.t[0]
     for col, state in references.items():
         if col not in log.columns:
+            renamed = [name for name, c in (setup.log.columns.items() if setup is not None else ()) if c.column == col]
+            hint = f"; the set-up's [log] section reads it as '{renamed[0]}'" if renamed else ""
             raise ValueError(f"{log.path}: no column '{col}' for the reference (other columns: "
-                             f"{', '.join(log.columns) or 'none'})")
-        ref = np.asarray(log.columns[col], dtype=np.float64) * scale
+                             f"{', '.join(log.columns) or 'none'}{hint})")
+        # A declared column is in SI already: scaling it again would be wrong by the factor.
+        ref = np.asarray(log.columns[col], dtype=np.float64) * (1.0 if col in log.si_columns else scale)
         err = est.state(state) - ref
         ok = np.isfinite(err)
         span = float(np.ptp(ref[ok])) if ok.any() else 0.0

@@ -3,7 +3,9 @@
 A log holds, per sample ``k``, the time ``t_k``, the encoder position ``x_a[k]`` read at
 ``t_k`` and the current ``i_a[k]`` commanded at ``t_k`` and held until ``t_{k+1}`` (the
 runtime's timing contract, docs/runtime.md). The set-up's ``[log]`` section says which
-columns hold them and how to scale them to s, m and A.
+columns hold them and how to scale them to s, m and A, and which other columns (a
+reference sensor, say) to scale to SI under which name; the remaining columns are kept
+under their file names, in the file's units.
 """
 
 from __future__ import annotations
@@ -55,7 +57,9 @@ class Log:
     i_a : ndarray, shape (n,)
         Commanded current, A (NaN on rejected samples).
     columns : dict of str to ndarray
-        The file's other columns, unscaled.
+        The file's other columns: those the set-up's ``[log]`` section declares
+        (``NAME = { column = ..., scale = ... }``) under ``NAME`` in SI units, the rest
+        under their file names, unscaled. Empty or non-numeric cells are NaN.
     sample_time : float
         Median sample interval, s.
     jitter : float
@@ -65,6 +69,9 @@ class Log:
         the runtime rejects them.
     warnings : tuple of str
         The :class:`LogWarning` messages issued while reading.
+    si_columns : frozenset of str
+        The names in ``columns`` that the ``[log]`` section scaled to SI (the others are
+        in the file's units).
     """
 
     path: str
@@ -76,6 +83,7 @@ class Log:
     jitter: float
     rejected: NDArray[np.bool_]
     warnings: tuple[str, ...] = field(default=())
+    si_columns: frozenset[str] = field(default=frozenset())
 
     @property
     def nsamples(self) -> int:
@@ -117,7 +125,7 @@ class Log:
 
     def _part(self, s: slice) -> Log:
         return Log(self.path, self.t[s], self.x_a[s], self.i_a[s], {k: v[s] for k, v in self.columns.items()},
-                   self.sample_time, self.jitter, self.rejected[s], self.warnings)
+                   self.sample_time, self.jitter, self.rejected[s], self.warnings, self.si_columns)
 
 
 def read_log(path: str | os.PathLike[str], setup: Setup, *, allow_gaps: bool = False,
@@ -129,8 +137,9 @@ def read_log(path: str | os.PathLike[str], setup: Setup, *, allow_gaps: bool = F
     path : str or path-like
         The log.
     setup : Setup
-        The set-up: its ``[log]`` section maps and scales the columns, its sample time is
-        what the log's timing is checked against.
+        The set-up: its ``[log]`` section maps and scales the columns (``t``, ``x_a``,
+        ``i_a`` and any extra ones), its sample time is what the log's timing is checked
+        against.
     allow_gaps : bool, optional
         Pass missing samples (a time gap), NaN and empty cells on to the runtime as
         rejected samples instead of refusing the log. Default False.
@@ -146,7 +155,8 @@ def read_log(path: str | os.PathLike[str], setup: Setup, *, allow_gaps: bool = F
     Raises
     ------
     ValueError
-        If a column is missing; a cell is empty, NaN or not a number (naming row and
+        If a column is missing (or an extra column's name is also a column of the file);
+        a cell is empty, NaN or not a number (naming row and
         column) without ``allow_gaps``; ``t`` does not increase strictly; the median
         interval differs from ``setup.sample_time`` by more than 1 %; there is a gap
         without ``allow_gaps``; or the log is too short.
@@ -174,7 +184,8 @@ def read_log(path: str | os.PathLike[str], setup: Setup, *, allow_gaps: bool = F
     fmt = setup.log
     specs = {"t": fmt.t, "x_a": fmt.x_a, "i_a": fmt.i_a}
     raw, rows = _read_table(path)
-    missing = [f"'{s.column}' ({name})" for name, s in specs.items() if s.column not in raw]
+    extra = dict(fmt.columns)
+    missing = [f"'{s.column}' ({name})" for name, s in {**specs, **extra}.items() if s.column not in raw]
     if missing:
         raise ValueError(f"{path}: no column {', '.join(missing)}; the file has {', '.join(repr(c) for c in raw)} "
                          f"(map them in the set-up's [log] section)")
@@ -216,8 +227,13 @@ def read_log(path: str | os.PathLike[str], setup: Setup, *, allow_gaps: bool = F
                          f"(must agree within {100 * SAMPLE_TIME_TOLERANCE:g} %; is the time column in the unit its "
                          f"scale says, log.t.scale = {fmt.t.scale:g}?)")
     gaps = np.flatnonzero(dt > _GAP_FACTOR * median)
-    other = {c: np.asarray(_column(v, LogColumn(c), rows)[0][: len(t)]) for c, v in raw.items()
-             if c not in {s.column for s in specs.values()}}
+    read = {s.column for s in (*specs.values(), *extra.values())}
+    other = {c: _column(v, LogColumn(c), rows)[0][: len(t)] for c, v in raw.items() if c not in read}
+    for name, spec in extra.items():
+        if name in other:
+            raise ValueError(f"{path}: the set-up's [log] section reads column '{spec.column}' as '{name}', but the "
+                             f"file also has a column '{name}' (rename one of them)")
+        other[name] = _column(raw[spec.column], spec, rows)[0][: len(t)]
     x, i = sig["x_a"], sig["i_a"]
     if gaps.size:
         k = int(gaps[0])
@@ -235,7 +251,7 @@ def read_log(path: str | os.PathLike[str], setup: Setup, *, allow_gaps: bool = F
     notes = _suspicions(t, x, i, bad, median, jitter, setup, rows, fmt.x_a.column, fmt.i_a.column)
     for note in notes:
         warnings.warn(f"{path}: {note}", LogWarning, stacklevel=2)
-    log = Log(str(path), t, x, i, other, median, jitter, bad, tuple(notes))
+    log = Log(str(path), t, x, i, other, median, jitter, bad, tuple(notes), frozenset(extra))
     if min_duration is not None and log.duration < min_duration:
         raise ValueError(f"{path}: the log is {log.duration:.3g} s long; {purpose} needs at least {min_duration:.3g} s")
     return log

@@ -26,6 +26,12 @@ The keys, with their units::
     x_a = { column = "enc", scale = 1e-6 }
     i_a = { column = "iq_ref", scale = 1e-3 }
     current_shift = 0              # samples, if the logger writes i_a late
+    laser3 = { column = "L3", scale = 1e-6 }  # any other NAME: an extra column, to SI
+
+Any other key of ``[log]`` names an extra column: ``NAME = { column = "...", scale = ... }``
+reads the file's column ``column``, multiplies it by ``scale`` (to its SI unit) and puts
+it in :attr:`arso.rig_log.Log.columns` under ``NAME``. Columns that no entry names are
+kept under their file name, with the file's values (unscaled).
 
 Reading uses :mod:`tomllib`; writing uses ``tomli-w`` (a small, maintained TOML writer:
 the standard library only reads TOML).
@@ -37,6 +43,8 @@ import math
 import os
 import pathlib
 import tomllib
+import types
+from collections.abc import Mapping
 from dataclasses import dataclass, field
 from typing import Any
 
@@ -48,6 +56,8 @@ __all__ = ["LogColumn", "LogFormat", "Setup", "MAX_SAMPLE_TIME"]
 
 #: Largest plausible sample time, s: above it the value is usually milliseconds typed as seconds.
 MAX_SAMPLE_TIME = 0.1
+# Keys of [log] that are not extra columns.
+_LOG_KEYS = ("t", "x_a", "i_a", "current_shift")
 
 
 @dataclass(frozen=True)
@@ -65,10 +75,15 @@ class LogColumn:
     column: str
     scale: float = 1.0
 
+    def __post_init__(self) -> None:
+        if not isinstance(self.column, str) or not self.column:
+            raise ValueError(f"column must be a non-empty column name, got {self.column!r}")
+        object.__setattr__(self, "scale", _positive_number(self.scale, "scale", "SI unit per file unit"))
+
 
 @dataclass(frozen=True)
 class LogFormat:
-    """The ``[log]`` section: column names, scales and the current shift.
+    """The ``[log]`` section: column names, scales, the current shift and extra columns.
 
     Parameters
     ----------
@@ -77,12 +92,58 @@ class LogFormat:
     current_shift : int, optional
         Samples by which the logger writes ``i_a`` late: ``i_a[k]`` is read from row
         ``k + current_shift``. Default 0.
+    columns : mapping of str to LogColumn, optional
+        Extra columns: ``{NAME: LogColumn(column, scale)}`` puts the file's column
+        ``column``, times ``scale`` (to SI), in the log's ``columns`` under ``NAME`` (for
+        example a reference laser logged in µm). Columns no entry names keep their file
+        name and values. Default none.
+
+    Raises
+    ------
+    ValueError
+        If a ``columns`` name is one of ``t``, ``x_a``, ``i_a``, ``current_shift``, or
+        one file column is read twice.
+
+    Examples
+    --------
+    >>> fmt = LogFormat(x_a=LogColumn("enc", 1e-6), columns={"laser3": LogColumn("L3", 1e-6)})
+    >>> fmt.columns["laser3"].scale, fmt.is_default
+    (1e-06, False)
     """
 
     t: LogColumn = field(default_factory=lambda: LogColumn("t"))
     x_a: LogColumn = field(default_factory=lambda: LogColumn("x_a"))
     i_a: LogColumn = field(default_factory=lambda: LogColumn("i_a"))
     current_shift: int = 0
+    columns: Mapping[str, LogColumn] = field(default_factory=dict)
+
+    def __post_init__(self) -> None:
+        for name in ("t", "x_a", "i_a"):
+            if not isinstance(getattr(self, name), LogColumn):
+                raise ValueError(f"{name} must be a LogColumn, got {getattr(self, name)!r}")
+        if isinstance(self.current_shift, bool) or not isinstance(self.current_shift, int) or self.current_shift < 0:
+            raise ValueError(f"current_shift must be a whole number of samples >= 0, got {self.current_shift!r}")
+        if not isinstance(self.columns, Mapping):
+            raise ValueError(f"columns must map names to LogColumn, got {self.columns!r}")
+        extra = dict(self.columns)
+        read = {self.t.column: "t", self.x_a.column: "x_a", self.i_a.column: "i_a"}
+        if len(read) < 3:
+            raise ValueError(f"t, x_a and i_a must be read from three different columns, got "
+                             f"{self.t.column!r}, {self.x_a.column!r}, {self.i_a.column!r}")
+        for name, col in extra.items():
+            if not isinstance(name, str) or not name or name in _LOG_KEYS:
+                raise ValueError(f"an extra column needs a name other than {', '.join(_LOG_KEYS)}, got {name!r}")
+            if not isinstance(col, LogColumn):
+                raise ValueError(f"columns[{name!r}] must be a LogColumn, got {col!r}")
+            if col.column in read:
+                raise ValueError(f"columns[{name!r}] reads column {col.column!r}, which {read[col.column]} already "
+                                 f"reads")
+            read[col.column] = name
+        # Read-only, so that the frozen format (and its hash) cannot change.
+        object.__setattr__(self, "columns", types.MappingProxyType(extra))
+
+    def __hash__(self) -> int:
+        return hash((self.t, self.x_a, self.i_a, self.current_shift, tuple(sorted(self.columns.items()))))
 
     @property
     def is_default(self) -> bool:
@@ -264,6 +325,7 @@ class Setup:
             out["log"] = {name: {"column": col.column, "scale": col.scale}
                           for name, col in (("t", lg.t), ("x_a", lg.x_a), ("i_a", lg.i_a))}
             out["log"]["current_shift"] = lg.current_shift
+            out["log"].update({name: {"column": col.column, "scale": col.scale} for name, col in lg.columns.items()})
         return out
 
 
@@ -395,26 +457,32 @@ def _req(value: float | None) -> float:
 
 
 def _log_format(r: _Reader, table: dict[str, Any]) -> LogFormat:
-    extra = sorted(set(table) - {"t", "x_a", "i_a", "current_shift"})
-    if extra:
-        raise ValueError(f"{r.where}: unknown key 'log.{extra[0]}' (expected t, x_a, i_a, current_shift)")
     units = {"t": "s", "x_a": "m", "i_a": "A"}
+    extra = [name for name in table if name not in _LOG_KEYS]
     cols: dict[str, LogColumn] = {}
-    for name, unit in units.items():
+    for name in (*units, *extra):
         spec = table.get(name, {"column": name})
         if isinstance(spec, str):
             spec = {"column": spec}
+        what = "" if name in units else " (an extra column, read into the log under this name)"
         if not isinstance(spec, dict) or not isinstance(spec.get("column"), str) or not spec["column"]:
-            raise r.fail(f"log.{name}", '{ column = "NAME", scale = FACTOR }', spec)
+            raise r.fail(f"log.{name}", '{ column = "NAME", scale = FACTOR }' + what, spec)
         bad = sorted(set(spec) - {"column", "scale"})
         if bad:
             raise ValueError(f"{r.where}: unknown key 'log.{name}.{bad[0]}' (expected column, scale)")
+        unit = units.get(name, "SI unit")
         scale = r.number(spec, f"log.{name}.scale", f"{unit} per file unit", required=False, default=1.0)
         cols[name] = LogColumn(spec["column"], _req(scale))
     shift = table.get("current_shift", 0)
     if isinstance(shift, bool) or not isinstance(shift, int) or shift < 0:
         raise r.fail("log.current_shift", "a whole number of samples >= 0", shift)
-    return LogFormat(cols["t"], cols["x_a"], cols["i_a"], shift)
+    read: dict[str, str] = {}
+    for name, col in cols.items():
+        if col.column in read:
+            raise ValueError(f"{r.where}: 'log.{name}' reads column '{col.column}', which 'log.{read[col.column]}' "
+                             f"already reads")
+        read[col.column] = name
+    return LogFormat(cols["t"], cols["x_a"], cols["i_a"], shift, {name: cols[name] for name in extra})
 
 
 def _check_setup(s: Setup) -> None:

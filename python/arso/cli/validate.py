@@ -25,7 +25,9 @@ def register(sub: argparse._SubParsersAction) -> None:
     """Add the command to the ``arso`` parser."""
     p = sub.add_parser("validate", help="compare the estimates with reference-sensor columns of a log",
                        description="Runs the estimator on the log and compares each estimated state with a reference "
-                                   "column of the same log (in the encoder column's unit, or --reference-scale). "
+                                   "column of the same log: in SI when the set-up's [log] section declares it "
+                                   "(NAME = { column = ..., scale = ... }), otherwise in the encoder column's unit "
+                                   "or --reference-scale. "
                                    f"Exit status {FAILED} when the worst error is above --max-error.")
     p.add_argument("design", type=existing_file, metavar="DESIGN", help="design file (.json, from arso design)")
     p.add_argument("log", type=existing_file, metavar="LOG", help="log with reference columns (.csv or .npz)")
@@ -36,7 +38,8 @@ def register(sub: argparse._SubParsersAction) -> None:
     p.add_argument("--after", type=float, metavar="S",
                    help="judge errors from this time on, s after the first sample (default: after convergence)")
     p.add_argument("--reference-scale", type=positive_float, metavar="FACTOR",
-                   help="factor from the reference columns' unit to SI (default: the encoder column's scale)")
+                   help="factor to SI for the reference columns that the set-up's [log] section does not declare "
+                        "(default: the encoder column's scale); declared ones are in SI already")
     p.add_argument("--setup", type=existing_file, metavar="SETUP",
                    help="set-up file whose [log] section reads the log (default: columns t, x_a, i_a in s, m, A)")
     p.add_argument("--plot", type=pathlib.Path, metavar="FILE.png", help="also draw reference, estimate and error")
@@ -58,6 +61,9 @@ def run(args: argparse.Namespace) -> int:
     from arso.commission import validate
 
     design, setup, log = load_inputs(args)
+    if args.reference_scale is not None and all(c in log.si_columns for c, _ in args.reference):
+        raise Misuse(f"--reference-scale: every reference column is declared in {args.setup}'s [log] section, "
+                     f"which reads it in SI already; drop --reference-scale (or the [log] entry)")
     v = validate(design, log, dict(args.reference), after=args.after, scale=args.reference_scale,
                  setup=setup if args.setup is not None else None)
     for line in v.lines():

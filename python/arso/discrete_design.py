@@ -12,7 +12,7 @@ from ._common import ComplexArray, Form, Hold, check_form
 from .design_model import RuntimeModel, runtime_model
 from .models import LinearModel, MassSpringChain
 from .observability import observability
-from .observer_design import ObserverDesign, check_gain, check_realisable, default_dob
+from .observer_design import ObserverDesign, check_realisable, default_dob, model_design
 from .placement import check_stable, format_poles, match_poles, paired_poles, place_observer, pole_array
 from .runtime import DOBParams, RFOBParams
 
@@ -106,13 +106,9 @@ def placed_design(model: RuntimeModel, poles: ArrayLike, *, method: str, form: F
                                domain="discrete")
     predictor = placement.gain
     k = predictor if form == "predictor" else scipy.linalg.solve(model.phi, predictor)
-    check_gain(k, dt)
-    check_realisable(dt, dob, rfob)
-    return ObserverDesign(
-        method=method, form=form, hold=model.hold, sample_time=dt, phi=model.phi, gamma0=model.gamma0,
-        gamma1=model.gamma1, c=model.c, d=model.d, k=k, requested_poles=placement.requested,
-        achieved_poles=placement.achieved, state_names=model.state_names, dob=dob, rfob=rfob, placement=placement,
-        chain=chain,
+    return model_design(
+        model, k, method=method, form=form, requested_poles=placement.requested, achieved_poles=placement.achieved,
+        dob=dob, rfob=rfob, chain=chain, placement=placement,
         requested_poles_s=None if s_poles is None else match_poles(s_poles, np.log(placement.requested) / dt))
 
 

@@ -105,6 +105,42 @@ def _check_c_name(name: object, example: str) -> None:
         raise ValueError(f"name must not be {name!r}: {name}_init is a function of the C library")
 
 
+def _output_directory(directory: str | os.PathLike[str]) -> Path:
+    out = Path(directory)
+    if not out.is_dir():
+        raise ValueError(f"directory must be an existing directory, got {str(directory)!r}")
+    return out
+
+
+def _header(p: str, n: int, title: str, comment: list[str], mismatch: str, declarations: list[str],
+            init_doc: list[str]) -> str:
+    """``NAME.h``: include guard, ``ARSO_NX`` (checked if already defined), ``arso.h``, the
+    declarations and ``NAME_init``."""
+    upper = p.upper()
+    return "\n".join([
+        f"/*\n * {p}.h: {title}", *comment, " */",
+        f"#ifndef {upper}_H", f"#define {upper}_H", "",
+        "#ifdef ARSO_NX", f"#if ARSO_NX != {n}",
+        f"#error \"{p}.h is {mismatch}, but ARSO_NX is defined to another value\"",
+        "#endif", "#else", f"#define ARSO_NX {n}", "#endif", "#include \"arso.h\"", "",
+        f"#define {upper}_NX {n}", *declarations, "", *init_doc, f"int32_t {p}_init(void);", "",
+        f"#endif /* {upper}_H */", "",
+    ])
+
+
+def _init_function(p: str, call: str) -> str:
+    """``NAME_init``: refuse a library built for another size, else return what ``call`` returns."""
+    return (f"int32_t {p}_init(void) {{\n    if (arso_nx() != {p.upper()}_NX) return ARSO_ERR_SIZE_MISMATCH;\n"
+            f"    return {call};\n}}\n")
+
+
+def _write(out: Path, p: str, header: str, parts: list[str]) -> tuple[Path, Path]:
+    header_path, source_path = out / f"{p}.h", out / f"{p}.c"
+    header_path.write_text(header, encoding="utf-8")
+    source_path.write_text("\n".join(parts), encoding="utf-8")
+    return header_path, source_path
+
+
 def to_c(design: object, directory: str | os.PathLike[str], *, name: str = "arso_design",
          bounds: Sequence[Sequence[float]] | None = None, require_stable: bool = True) -> tuple[Path, Path]:
     """Write the C header and source that configure the firmware's estimator for a design.
@@ -162,9 +198,7 @@ def to_c(design: object, directory: str | os.PathLike[str], *, name: str = "arso
     arso_design.h arso_design.c True
     """
     _check_c_name(name, "arso_design")
-    out = Path(directory)
-    if not out.is_dir():
-        raise ValueError(f"directory must be an existing directory, got {str(directory)!r}")
+    out = _output_directory(directory)
     cfg = RuntimeConfig.from_design(design)
     if cfg.dob is None or cfg.rfob is None:
         raise ValueError("design must be a reaction-force design (with dob and rfob): the C API runs the DOB and "
@@ -183,7 +217,7 @@ def to_c(design: object, directory: str | os.PathLike[str], *, name: str = "arso
         if not rho < 1.0:
             raise ValueError(f"design is unstable: the error matrix, in f32, has spectral radius {rho:.6g} >= 1 "
                              f"(arso_init would refuse it; pass require_stable=False to export it anyway)")
-    n, p, upper = cfg.nstates, name, name.upper()
+    n, p = cfg.nstates, name
     dob, rfob, ts = cfg.dob, cfg.rfob, cfg.sample_time
     form = "ARSO_FORM_PREDICTOR" if cfg.form == "predictor" else "ARSO_FORM_CURRENT"
     comment = [
@@ -193,35 +227,15 @@ def to_c(design: object, directory: str | os.PathLike[str], *, name: str = "arso
         *(f" * {key}: {val}" for key, val in meta),
         f" * The library must be built for {n} states: {_FIRMWARE_BUILD.format(n=n)}",
     ]
-    header = "\n".join([
-        f"/*\n * {p}.h: one arso design for the firmware's C API (arso.h).",
-        *comment,
-        " */",
-        f"#ifndef {upper}_H",
-        f"#define {upper}_H",
-        "",
-        "#ifdef ARSO_NX",
-        f"#if ARSO_NX != {n}",
-        f"#error \"{p}.h is a {n}-state design, but ARSO_NX is defined to another value\"",
-        "#endif",
-        "#else",
-        f"#define ARSO_NX {n}",
-        "#endif",
-        "#include \"arso.h\"",
-        "",
-        f"#define {upper}_NX {n}",
+    header = _header(p, n, "one arso design for the firmware's C API (arso.h).", comment, f"a {n}-state design", [
         f"extern const float {p}_phi[{n * n}], {p}_gamma0[{n * 3}], {p}_gamma1[{n * 3}];",
         f"extern const float {p}_c[{n}], {p}_d[3], {p}_k[{n}];",
         f"extern const arso_dob_params_t {p}_dob;",
         f"extern const arso_rfob_params_t {p}_rfob;",
-        "",
+    ], [
         "/* Configures the estimator for this design (state zero, counters zero). Returns",
         " * ARSO_ERR_SIZE_MISMATCH if the library was built for another ARSO_NX, otherwise what",
         " * arso_init returns. */",
-        f"int32_t {p}_init(void);",
-        "",
-        f"#endif /* {upper}_H */",
-        "",
     ])
     f = _float
     parts = [
@@ -247,20 +261,11 @@ def to_c(design: object, directory: str | os.PathLike[str], *, name: str = "arso
                      + ", ".join(f(v, "bounds") for v in limits) + "};\n")
     bounds_arg = f"&{p}_bounds" if limits is not None else "NULL"
     flags = "ARSO_INIT_REQUIRE_STABLE" if require_stable else "0u"
-    parts.append("\n".join([
-        f"int32_t {p}_init(void) {{",
-        f"    if (arso_nx() != {upper}_NX) return ARSO_ERR_SIZE_MISMATCH;",
-        f"    return arso_init({p}_phi, {p}_gamma0, {p}_gamma1, {p}_c, {p}_d, {p}_k, {form}, &{p}_dob, &{p}_rfob,",
-        f"                     {bounds_arg}, {flags});",
-        "}",
-        "",
-    ]))
+    parts.append(_init_function(p, f"arso_init({p}_phi, {p}_gamma0, {p}_gamma1, {p}_c, {p}_d, {p}_k, {form}, &{p}_dob, "
+                                   f"&{p}_rfob,\n                     {bounds_arg}, {flags})"))
     if limits is None:
         parts[0] += "#include <stddef.h>\n"
-    header_path, source_path = out / f"{p}.h", out / f"{p}.c"
-    header_path.write_text(header, encoding="utf-8")
-    source_path.write_text("\n".join(parts), encoding="utf-8")
-    return header_path, source_path
+    return _write(out, p, header, parts)
 
 
 def feedback_to_c(feedback: Any, design: object, directory: str | os.PathLike[str], *, name: str = "arso_law"
@@ -319,9 +324,7 @@ def feedback_to_c(feedback: Any, design: object, directory: str | os.PathLike[st
     arso_law.h True
     """
     _check_c_name(name, "arso_law")
-    out = Path(directory)
-    if not out.is_dir():
-        raise ValueError(f"directory must be an existing directory, got {str(directory)!r}")
+    out = _output_directory(directory)
     if not getattr(feedback, "delay", False):
         raise ValueError("feedback must be designed with delay=True: arso_control_step applies each command one "
                          "sample after it is computed")
@@ -329,7 +332,7 @@ def feedback_to_c(feedback: Any, design: object, directory: str | os.PathLike[st
     method = _check_text(cfg.method, "method")
     states = [_check_text(s, f"state_names[{j}]") for j, s in enumerate(cfg.state_names)]
     actuator, gain = feedback.runtime_gains(cfg)
-    n, p, upper = gain.size, name, name.upper()
+    n, p = gain.size, name
     f = _float
     limit = feedback.current_limit
     comment = [
@@ -339,32 +342,12 @@ def feedback_to_c(feedback: Any, design: object, directory: str | os.PathLike[st
         f" * states ({n}): {', '.join(states)}",
         f" * The library must be built for {n} states: {_FIRMWARE_BUILD.format(n=n)}",
     ]
-    header = "\n".join([
-        f"/*\n * {p}.h: a state-feedback law for the firmware's C API (arso.h).",
-        *comment,
-        " */",
-        f"#ifndef {upper}_H",
-        f"#define {upper}_H",
-        "",
-        "#ifdef ARSO_NX",
-        f"#if ARSO_NX != {n}",
-        f"#error \"{p}.h is a law for {n} states, but ARSO_NX is defined to another value\"",
-        "#endif",
-        "#else",
-        f"#define ARSO_NX {n}",
-        "#endif",
-        "#include \"arso.h\"",
-        "",
-        f"#define {upper}_NX {n}",
+    header = _header(p, n, "a state-feedback law for the firmware's C API (arso.h).", comment, f"a law for {n} states", [
         f"extern const float {p}_actuator_gain[2], {p}_gain[{n}];",
         f"extern const float {p}_reference_gain, {p}_delay_gain;",
-        "",
+    ], [
         "/* Configures the law (no command pending). Returns ARSO_ERR_SIZE_MISMATCH if the library",
         " * was built for another ARSO_NX, otherwise what arso_feedback_init returns. */",
-        f"int32_t {p}_init(void);",
-        "",
-        f"#endif /* {upper}_H */",
-        "",
     ])
     parts = [
         "\n".join([f"/*\n * {p}.c: gains of one arso state-feedback law (f32).", *comment, " */",
@@ -381,14 +364,6 @@ def feedback_to_c(feedback: Any, design: object, directory: str | os.PathLike[st
     else:
         parts[0] += "#include <stddef.h>\n"
     limit_arg = f"&{p}_current_limit" if limit is not None else "NULL"
-    parts.append("\n".join([
-        f"int32_t {p}_init(void) {{",
-        f"    if (arso_nx() != {upper}_NX) return ARSO_ERR_SIZE_MISMATCH;",
-        f"    return arso_feedback_init({p}_actuator_gain, {p}_gain, {p}_reference_gain, {p}_delay_gain, {limit_arg});",
-        "}",
-        "",
-    ]))
-    header_path, source_path = out / f"{p}.h", out / f"{p}.c"
-    header_path.write_text(header, encoding="utf-8")
-    source_path.write_text("\n".join(parts), encoding="utf-8")
-    return header_path, source_path
+    parts.append(_init_function(
+        p, f"arso_feedback_init({p}_actuator_gain, {p}_gain, {p}_reference_gain, {p}_delay_gain, {limit_arg})"))
+    return _write(out, p, header, parts)

@@ -11,10 +11,11 @@ parameters. Parameter names are in :mod:`arso.parameter_names`, the check on hel
 
 from __future__ import annotations
 
+import functools
 import math
-from collections.abc import Sequence
+from collections.abc import Callable, Sequence
 from dataclasses import dataclass
-from typing import Any, Literal
+from typing import Any, Literal, ParamSpec, TypeVar
 
 import numpy as np
 import scipy.optimize
@@ -26,6 +27,9 @@ from .identification_validation import IdentificationValidation, validate_identi
 from .models import MassSpringChain
 from .parameter_names import chain_parameters, with_parameters
 from .reaction_forces import Source, _check_source, _positive, _signals, predicted_reaction_force, reaction_force
+
+_P = ParamSpec("_P")
+_R = TypeVar("_R")
 
 __all__ = [
     "MAX_RELATIVE_STD",
@@ -193,6 +197,24 @@ def _prediction_stage(initial: MassSpringChain, names: tuple[str, ...], x: Float
 
 
 
+def _one_blas_thread(function: Callable[_P, _R]) -> Callable[_P, _R]:
+    """``function`` run with BLAS limited to one thread.
+
+    The fit's matrices have tens of rows: BLAS threads cost more than they gain (on the
+    loaded 2-core development machine, 27 s with OpenBLAS's threads against 2.3 s without).
+    """
+
+    @functools.wraps(function)
+    def limited(*args: _P.args, **kwargs: _P.kwargs) -> _R:
+        from threadpoolctl import threadpool_limits
+
+        with threadpool_limits(limits=1, user_api="blas"):
+            return function(*args, **kwargs)
+
+    return limited
+
+
+@_one_blas_thread
 def identify(x_a: ArrayLike, i_a: ArrayLike, dt: float, initial: MassSpringChain, *,
              free: Sequence[str] | None = None, source: Source = "dob", mass: float | None = None,
              force_constant: float | None = None, bandwidth: float = 628.0, rfob_bandwidth: float = 628.0,
@@ -296,23 +318,6 @@ def identify(x_a: ArrayLike, i_a: ArrayLike, dt: float, initial: MassSpringChain
     >>> bool(res.validation.error_rms < 1.5 * res.residual_rms)  # held out: at the fit's noise floor
     True
     """
-    from threadpoolctl import threadpool_limits
-
-    # The fit's matrices have tens of rows: BLAS threads cost more than they gain (on the
-    # loaded 2-core development machine, 27 s with OpenBLAS's threads against 2.3 s without).
-    with threadpool_limits(limits=1, user_api="blas"):
-        return _identify(x_a, i_a, dt, initial, free=free, source=source, mass=mass, force_constant=force_constant,
-                         bandwidth=bandwidth, rfob_bandwidth=rfob_bandwidth, order=order, skip=skip, holdout=holdout,
-                         max_relative_std=max_relative_std, prediction_gain=prediction_gain, xtol=xtol,
-                         max_nfev=max_nfev, **least_squares_options)
-
-
-def _identify(x_a: ArrayLike, i_a: ArrayLike, dt: float, initial: MassSpringChain, *,
-             free: Sequence[str] | None = None, source: Source = "dob", mass: float | None = None,
-             force_constant: float | None = None, bandwidth: float = 628.0, rfob_bandwidth: float = 628.0,
-             order: Literal[2, 3] = 2, skip: int = 0, holdout: float = 0.0,
-             max_relative_std: float | None = MAX_RELATIVE_STD, prediction_gain: float | None = 1.0,
-             xtol: float = 1e-10, max_nfev: int | None = None, **least_squares_options: Any) -> IdentificationResult:
     if not isinstance(initial, MassSpringChain):
         raise TypeError(f"initial must be a MassSpringChain, got {type(initial).__name__}")
     x, i = _signals(x_a, i_a)

@@ -26,6 +26,7 @@ the DOB/RFOB recursion), plus ``force_floor^2``.
 
 from __future__ import annotations
 
+from collections.abc import Callable
 from dataclasses import dataclass
 from typing import Any
 
@@ -35,16 +36,15 @@ from numpy.typing import ArrayLike, NDArray
 
 from ._common import NU, FloatArray, Form, Hold, check_form, real_array
 from .design_model import RuntimeModel, runtime_model
-from .observer_design import ObserverDesign, check_gain, check_realisable, default_dob
-from .runtime import DOBParams, RFOBParams
 from .discretize import c2d_hold
 from .lag import chain_force_inputs, lag_model
 from .models import LinearModel, MassSpringChain
 from .observability import observability
+from .observer_design import ObserverDesign, default_dob, model_design
 from .placement import match_poles
+from .runtime import DOBParams, RFOBParams
 
 __all__ = ["NoiseModel", "kalman_gain", "lqe", "dlqe", "kalman_reaction", "kalman_encoder", "reaction_noise_variance"]
-
 
 
 @dataclass(frozen=True)
@@ -95,6 +95,37 @@ class NoiseModel:
 def _matrix(value: Any, name: str) -> FloatArray:
     """A finite real 2-D array (TypeError for complex or non-numeric input)."""
     return real_array(value, name, ndim=2)
+
+
+def _noise_problem(names: tuple[str, str, str, str, str, str], A: Any, C: Any, G: Any, Q: Any, R: Any,
+                   N: Any) -> tuple[FloatArray, FloatArray, FloatArray, FloatArray, FloatArray, FloatArray]:
+    """Checked ``A, C, G, Q, R, N`` of a Kalman problem, named ``names`` in the messages.
+
+    ``G`` defaults to the identity (then ``Q`` is the state noise), ``N`` to zero.
+    """
+    a_name, c_name, g_name, q_name, r_name, n_name = names
+    a = _matrix(A, a_name)
+    n = a.shape[0]
+    if a.shape != (n, n) or n == 0:
+        raise ValueError(f"{a_name} must be square with at least one state, got shape {a.shape}")
+    c = _matrix(C, c_name)
+    if c.shape[1] != n or c.shape[0] == 0:
+        raise ValueError(f"{c_name} must have shape (p, {n}) to match {a_name}, got {c.shape}")
+    g = np.eye(n) if G is None else _matrix(G, g_name)
+    if g.shape[0] != n:
+        raise ValueError(f"{g_name} must have shape ({n}, m) to match {a_name}, got {g.shape}")
+    m, p = g.shape[1], c.shape[0]
+    q = _matrix(Q, q_name)
+    r = _matrix(R, r_name)
+    if q.shape != (m, m):
+        raise ValueError(f"{q_name} must have shape ({m}, {m}){f' to match {g_name}' if G is not None else ''}, "
+                         f"got {q.shape}")
+    if r.shape != (p, p):
+        raise ValueError(f"{r_name} must have shape ({p}, {p}) to match {c_name}, got {r.shape}")
+    cross = np.zeros((m, p)) if N is None else _matrix(N, n_name)
+    if cross.shape != (m, p):
+        raise ValueError(f"{n_name} must have shape ({m}, {p}), got {cross.shape}")
+    return a, c, g, q, r, cross
 
 
 def _undetectable(phi: FloatArray, c: FloatArray, state_names: tuple[str, ...] | None) -> str | None:
@@ -166,26 +197,7 @@ def kalman_gain(phi: FloatArray, c: FloatArray, Q: FloatArray, R: FloatArray, *,
     >>> bool(np.allclose(k_pred, phi @ k_c))
     True
     """
-    phi = _matrix(phi, "phi")
-    n = phi.shape[0]
-    if phi.shape != (n, n) or n == 0:
-        raise ValueError(f"phi must be square with at least one state, got shape {phi.shape}")
-    c = _matrix(c, "c")
-    if c.shape[1] != n or c.shape[0] == 0:
-        raise ValueError(f"c must have shape (p, {n}) to match phi, got {c.shape}")
-    Q = _matrix(Q, "Q")
-    R = _matrix(R, "R")
-    g = np.eye(n) if G is None else _matrix(G, "G")
-    if g.shape[0] != n:
-        raise ValueError(f"G must have shape ({n}, m) to match phi, got {g.shape}")
-    m = g.shape[1]
-    if Q.shape != (m, m):
-        raise ValueError(f"Q must have shape ({m}, {m}){' to match G' if G is not None else ''}, got {Q.shape}")
-    if R.shape != (c.shape[0], c.shape[0]):
-        raise ValueError(f"R must have shape ({c.shape[0]}, {c.shape[0]}), got {R.shape}")
-    cross = np.zeros((m, c.shape[0])) if N is None else _matrix(N, "N")
-    if cross.shape != (m, c.shape[0]):
-        raise ValueError(f"N must have shape ({m}, {c.shape[0]}), got {cross.shape}")
+    phi, c, g, Q, R, cross = _noise_problem(("phi", "c", "G", "Q", "R", "N"), phi, c, G, Q, R, N)
     Qs = 0.5 * (Q + Q.T)
     qeig = scipy.linalg.eigvalsh(Qs)
     if qeig[0] < -1e-9 * max(float(np.max(np.abs(qeig))), 1e-300):
@@ -217,32 +229,18 @@ def kalman_gain(phi: FloatArray, c: FloatArray, Q: FloatArray, R: FloatArray, *,
     return predictor, filter_gain, P
 
 
-def _lqe_matrices(A: ArrayLike, G: ArrayLike, C: ArrayLike, QN: ArrayLike, RN: ArrayLike,
-                  NN: ArrayLike | None) -> tuple[FloatArray, FloatArray, FloatArray, FloatArray, FloatArray, FloatArray]:
-    """Checked ``A, C, G QN G^T, RN, G NN`` for :func:`lqe` and :func:`dlqe`, and ``G``."""
-    a = _matrix(A, "A")
-    n = a.shape[0]
-    if a.shape != (n, n) or n == 0:
-        raise ValueError(f"A must be square with at least one state, got shape {a.shape}")
-    g = _matrix(G, "G")
-    if g.shape[0] != n:
-        raise ValueError(f"G must have shape ({n}, m) to match A, got {g.shape}")
-    c = _matrix(C, "C")
-    if c.shape[1] != n or c.shape[0] == 0:
-        raise ValueError(f"C must have shape (p, {n}) to match A, got {c.shape}")
-    m, p = g.shape[1], c.shape[0]
-    q = _matrix(QN, "QN")
-    r = _matrix(RN, "RN")
-    if q.shape != (m, m):
-        raise ValueError(f"QN must have shape ({m}, {m}) to match G, got {q.shape}")
-    if r.shape != (p, p):
-        raise ValueError(f"RN must have shape ({p}, {p}) to match C, got {r.shape}")
-    cross = np.zeros((m, p)) if NN is None else _matrix(NN, "NN")
-    if cross.shape != (m, p):
-        raise ValueError(f"NN must have shape ({m}, {p}), got {cross.shape}")
+def _lqe_riccati(solve_are: Callable[..., FloatArray], A: ArrayLike, G: ArrayLike, C: ArrayLike, QN: ArrayLike, RN: ArrayLike,
+                 NN: ArrayLike | None) -> tuple[FloatArray, FloatArray, FloatArray, FloatArray, FloatArray]:
+    """Checked ``A, C, RN, G NN`` of :func:`lqe` or :func:`dlqe`, and the Riccati solution ``P``."""
+    a, c, g, q, r, cross = _noise_problem(("A", "C", "G", "QN", "RN", "NN"), A, C, G, QN, RN, NN)
     if not scipy.linalg.eigvalsh(0.5 * (r + r.T))[0] > 0.0:
         raise ValueError("RN must be positive definite")
-    return a, c, g @ q @ g.T, r, g @ cross, g
+    s = g @ cross
+    try:
+        P = solve_are(a.T, c.T, g @ q @ g.T, r, s=s)
+    except (np.linalg.LinAlgError, ValueError) as exc:
+        raise ValueError(f"QN, RN: the Riccati equation has no stabilising solution ({exc})") from exc
+    return a, c, r, s, P
 
 
 def lqe(A: ArrayLike, G: ArrayLike, C: ArrayLike, QN: ArrayLike, RN: ArrayLike,
@@ -293,11 +291,7 @@ def lqe(A: ArrayLike, G: ArrayLike, C: ArrayLike, QN: ArrayLike, RN: ArrayLike,
     >>> L.round(6).ravel()
     array([1.414214, 1.      ])
     """
-    a, c, qw, r, s, _ = _lqe_matrices(A, G, C, QN, RN, NN)
-    try:
-        P = scipy.linalg.solve_continuous_are(a.T, c.T, qw, r, s=s)
-    except (np.linalg.LinAlgError, ValueError) as exc:
-        raise ValueError(f"QN, RN: the Riccati equation has no stabilising solution ({exc})") from exc
+    a, c, r, s, P = _lqe_riccati(scipy.linalg.solve_continuous_are, A, G, C, QN, RN, NN)
     gain = scipy.linalg.solve(r, (P @ c.T + s).T, assume_a="pos").T
     return gain, P, scipy.linalg.eigvals(a - gain @ c)
 
@@ -353,11 +347,7 @@ def dlqe(A: ArrayLike, G: ArrayLike, C: ArrayLike, QN: ArrayLike, RN: ArrayLike,
     >>> bool(np.all(np.abs(E) < 1.0))
     True
     """
-    a, c, qw, r, s, _ = _lqe_matrices(A, G, C, QN, RN, NN)
-    try:
-        P = scipy.linalg.solve_discrete_are(a.T, c.T, qw, r, s=s)
-    except (np.linalg.LinAlgError, ValueError) as exc:
-        raise ValueError(f"QN, RN: the Riccati equation has no stabilising solution ({exc})") from exc
+    a, c, r, s, P = _lqe_riccati(scipy.linalg.solve_discrete_are, A, G, C, QN, RN, NN)
     innovation = c @ P @ c.T + r
     gain = scipy.linalg.solve(innovation.T, (a @ P @ c.T + s).T).T
     return gain, P, scipy.linalg.eigvals(a - gain @ c)
@@ -404,13 +394,8 @@ def _kalman_design(model: RuntimeModel, Q: FloatArray, R: float, *, method: str,
     poles = scipy.linalg.eigvals(model.phi - predictor @ model.c)
     poles = match_poles(poles, np.sort_complex(poles))
     k = predictor if form == "predictor" else filter_gain
-    check_gain(k, model.dt)
-    check_realisable(model.dt, dob, rfob)
-    return ObserverDesign(
-        method=method, form=form, hold=model.hold, sample_time=model.dt, phi=model.phi, gamma0=model.gamma0,
-        gamma1=model.gamma1, c=model.c, d=model.d, k=k,
-        requested_poles=None, achieved_poles=poles, state_names=model.state_names, dob=dob, rfob=rfob,
-        output=output, covariance=P, chain=chain)
+    return model_design(model, k, method=method, form=form, requested_poles=None, achieved_poles=poles, dob=dob,
+                        rfob=rfob, chain=chain, output=output, covariance=P)
 
 
 def kalman_reaction(system: Any, dt: float, form: Form = "current", hold: Hold = "foh", *, lag: bool = False,

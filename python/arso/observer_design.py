@@ -20,6 +20,7 @@ from typing import Any, Literal
 import numpy as np
 
 from ._common import ComplexArray, FloatArray, Form, Hold
+from .design_model import RuntimeModel
 from .export import json_class, to_json, to_rust
 from .models import MassSpringChain
 from .placement import ObserverPlacement
@@ -200,6 +201,22 @@ class ObserverDesign:
         """
         # One place builds runtimes from matrices: the runtime configuration.
         return RuntimeConfig.from_design(self).build(dtype, bounds=bounds)
+
+
+def model_design(model: RuntimeModel, k: FloatArray, *, method: str, form: Form, requested_poles: ComplexArray | None,
+                 achieved_poles: ComplexArray, dob: DOBParams | None, rfob: RFOBParams | None,
+                 chain: MassSpringChain | None, **extra: Any) -> ObserverDesign:
+    """The design of gain ``k`` on the runtime model ``model``, its gain and filters checked.
+
+    ``extra`` holds the optional fields of :class:`ObserverDesign` (``placement``,
+    ``covariance``, ``output``, ...).
+    """
+    check_gain(k, model.dt)
+    check_realisable(model.dt, dob, rfob)
+    return ObserverDesign(
+        method=method, form=form, hold=model.hold, sample_time=model.dt, phi=model.phi, gamma0=model.gamma0,
+        gamma1=model.gamma1, c=model.c, d=model.d, k=k, requested_poles=requested_poles,
+        achieved_poles=achieved_poles, state_names=model.state_names, dob=dob, rfob=rfob, chain=chain, **extra)
 
 
 def check_realisable(dt: float, dob: DOBParams | None, rfob: RFOBParams | None) -> None:

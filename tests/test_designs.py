@@ -708,3 +708,32 @@ def test_objects_are_built_with_keywords() -> None:
     assert design.form == "current" and design.hold == "foh" and design.sample_time == TS
     assert design.placement is not None and design.requested_poles is not None
     np.testing.assert_array_equal(design.requested_poles, design.placement.requested)
+
+
+def test_the_default_form_is_current_in_every_design_function() -> None:
+    import inspect
+
+    ch = chain(2)
+    poles = [-300.0, -320.0, -340.0, -360.0]
+    made = {
+        "design_arso": design_arso(ch, poles, TS),
+        "design_lag_compensated": design_lag_compensated(ch, poles, TS),
+        "PaperFormDesign.discretize": design_paper_form(ch, poles).discretize(TS),
+        "kalman_reaction": kalman_reaction(ch, TS),
+        "kalman_encoder": kalman_encoder(ch, TS),
+        "design_setup": arso.design_setup(arso.Setup(TS, ch, 1e-6)),
+    }
+    assert {name: d.form for name, d in made.items()} == dict.fromkeys(made, "current")
+    # And every Python function or method of the public API that takes a form defaults to it.
+    found = {}
+    for name in arso.__all__:
+        obj = getattr(arso, name)
+        if not getattr(obj, "__module__", "").startswith("arso.") or obj.__module__ == "arso._core":
+            continue
+        members = [obj] if inspect.isfunction(obj) else [m for _, m in inspect.getmembers(obj, inspect.isfunction)]
+        for f in members:
+            p = inspect.signature(f).parameters.get("form")
+            if p is not None and p.default is not inspect.Parameter.empty:
+                found[f.__qualname__] = p.default
+    assert {"design_arso", "design_lag_compensated", "PaperFormDesign.discretize", "kalman_reaction"} <= set(found)
+    assert found == dict.fromkeys(found, "current")

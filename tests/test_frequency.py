@@ -34,10 +34,10 @@ RFOB = RFOBParams(bandwidth=500.0, mass_error=0.002, force_constant_error=0.1, v
 
 def designs() -> dict[str, object]:
     return {
-        "predictor-dob2": design_arso(CHAIN, POLES, DT),
+        "predictor-dob2": design_arso(CHAIN, POLES, DT, form="predictor"),
         "current-dob3-rfob": design_lag_compensated(CHAIN, POLES, DT, form="current",
                                                     dob=DOBParams(0.059, 6.43, 628.0, 3), rfob=RFOB),
-        "predictor-dob2-rfob-x0": dataclasses.replace(design_arso(CHAIN, POLES, DT, rfob=RFOB),
+        "predictor-dob2-rfob-x0": dataclasses.replace(design_arso(CHAIN, POLES, DT, form="predictor", rfob=RFOB),
                                                       x0=np.linspace(-1e-3, 1e-3, 6)),
         "encoder-kalman": kalman_encoder(CHAIN, DT),
     }

@@ -41,7 +41,7 @@ SMALL = {"k0": (270.0, 330.0), "m1": (0.017, 0.021), "k_f": (6.0, 6.8), "c1": (0
 
 def designs() -> dict[str, object]:
     return {
-        "plant-predictor": design_arso(NOMINAL, POLES, DT),
+        "plant-predictor": design_arso(NOMINAL, POLES, DT, form="predictor"),
         "plant-current-dob3-rfob-corrections": design_arso(
             NOMINAL, POLES, DT, form="current", dob=DOBParams(0.059, 6.43, 628.0, 3),
             rfob=RFOBParams(mass_error=0.002, force_constant_error=0.1, viscous=0.05)),

@@ -292,6 +292,8 @@ def estimators(
         return kalman_reaction(c, dt, form="current", hold="foh", lag=True, noise=noise, dob=_dob_for(c, dob), rfob=rfob)
 
     plain = design_arso(chain, poles, dt, form="current", hold="foh", dob=dob, rfob=rfob)
+    # Predictor on purpose: the paper's continuous observer sampled as it is, x_hat[k+1] from f_hat[k]
+    # (the replica of its design path); every other row uses the current form, arso's default.
     paper_form = design_paper_form(chain, poles, view="plant").discretize(dt, hold="zoh", form="predictor", dob=dob, rfob=rfob)
     out: list[Estimator] = [
         DesignEstimator("open-loop model", _open_loop(plain)),

@@ -112,7 +112,7 @@ def placed_design(model: RuntimeModel, poles: ArrayLike, *, method: str, form: F
         requested_poles_s=None if s_poles is None else match_poles(s_poles, np.log(placement.requested) / dt))
 
 
-def design_arso(system: Any, poles: ArrayLike, dt: float, form: Form = "predictor", hold: Hold = "foh", *,
+def design_arso(system: Any, poles: ArrayLike, dt: float, form: Form = "current", hold: Hold = "foh", *,
                 pole_domain: str = "s", view: str = "plant", dob: DOBParams | None = None,
                 rfob: RFOBParams | None = None) -> ObserverDesign:
     """Action-reaction state observer designed in discrete time for the runtime.
@@ -132,10 +132,11 @@ def design_arso(system: Any, poles: ArrayLike, dt: float, form: Form = "predicto
         default; repeated and complex poles are fine.
     dt : float
         Sample time ``Ts`` in s.
-    form : {"predictor", "current"}, optional
-        ``"predictor"`` (default): ``K`` is the predictor gain and ``step`` returns the
-        estimate of ``x[k]`` from data up to ``k-1``; ``"current"``: ``K = K_c`` is the
-        filter gain (predictor gain ``Phi K_c``) and ``step`` uses ``f_hat[k]``.
+    form : {"current", "predictor"}, optional
+        ``"current"`` (default, as in every design function): ``K = K_c`` is the filter
+        gain (predictor gain ``Phi K_c``) and ``step`` returns the estimate of ``x[k]``
+        using ``f_hat[k]``; ``"predictor"``: ``K`` is the predictor gain and ``step``
+        returns the estimate of ``x[k]`` from data up to ``k-1``.
     hold : {"zoh", "foh"}, optional
         Hold of the ``x_a, v_a`` inputs. Default ``"foh"`` (the input is the actuator's
         continuous motion).

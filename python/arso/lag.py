@@ -315,7 +315,7 @@ def lag_model(system: Any, dt: float, hold: Hold = "foh", dob: DOBParams | None 
                         names + ("xs_a", "vs_a") + sn + ("f_hat",), np.zeros((na, 0)), ())
 
 
-def design_lag_compensated(system: Any, poles: ArrayLike, dt: float, form: Form = "predictor", hold: Hold = "foh", *,
+def design_lag_compensated(system: Any, poles: ArrayLike, dt: float, form: Form = "current", hold: Hold = "foh", *,
                            pole_domain: str = "s", dob: DOBParams | None = None,
                            rfob: RFOBParams | None = None) -> ObserverDesign:
     """Lag-compensated ARSO: poles placed on the model augmented with the DOB + RFOB dynamics.
@@ -335,8 +335,8 @@ def design_lag_compensated(system: Any, poles: ArrayLike, dt: float, form: Form 
         rad/s unless ``pole_domain="z"``.
     dt : float
         Sample time in s.
-    form : {"predictor", "current"}, optional
-        Form of the gain (see :func:`arso.designs.design_arso`).
+    form : {"current", "predictor"}, optional
+        Form of the gain. Default ``"current"`` (see :func:`arso.designs.design_arso`).
     hold : {"zoh", "foh"}, optional
         Hold of the ``x_a, v_a`` inputs.
     pole_domain : {"s", "z"}, optional

@@ -76,7 +76,7 @@ class PaperFormDesign:
         """Always ``"arso-paper-form"``."""
         return "arso-paper-form"
 
-    def discretize(self, dt: float, hold: Hold = "zoh", form: Form = "predictor", *, dob: DOBParams | None = None,
+    def discretize(self, dt: float, hold: Hold = "zoh", form: Form = "current", *, dob: DOBParams | None = None,
                    rfob: RFOBParams | None = None) -> ObserverDesign:
         """Discretise the continuous observer into a runtime design (continuous design path).
 
@@ -92,8 +92,12 @@ class PaperFormDesign:
             Sample time in s.
         hold : {"zoh", "foh"}, optional
             Hold of ``x_a, v_a``.
-        form : {"predictor", "current"}, optional
-            Form of the runtime gain.
+        form : {"current", "predictor"}, optional
+            Form of the runtime gain. Default ``"current"``, as in every design
+            function. ``"predictor"`` is the continuous observer sampled as it is
+            (``x_hat[k+1]`` from ``f_hat[k]``, gain ``Gamma_y``); ``"current"`` gives
+            the same error poles with the filter gain ``Phi^-1 Gamma_y``, so that the
+            estimate of ``x[k]`` uses ``f_hat[k]``.
         dob : DOBParams, optional
             DOB (default from the chain).
         rfob : RFOBParams, optional

@@ -1,25 +1,10 @@
 """Export of a design: Rust source for a ``no_std`` firmware crate, and exact JSON.
 
-``to_rust`` writes ``pub const`` arrays (row-major) and parameter structs plus a ``build()``
-that constructs the estimator with the crate's public API, so the firmware carries no
-design code and no matrix exponential (nalgebra's is std-only). Literals are written with
-full round-trip precision in the chosen scalar: for ``f32`` the value is first rounded to
-the nearest ``f32`` (as the Python runtime's ``dtype="float32"`` does) and printed with the
-shortest decimal that reads back as that same ``f32``; for ``f64`` the shortest decimal
-that reads back as the same ``f64`` (Python's ``repr``). Rust parses float literals
-correctly rounded, so the firmware's constants are bit-identical to Python's.
-
-``to_json`` / ``from_json`` serialise an :class:`~arso.designs.ObserverDesign` (every field,
-including the placement report, the covariance and the chain), a
-:class:`~arso.designs.PaperFormDesign` or a :class:`RuntimeConfig` so that reading gives
-back bit-identical arrays and floats (floats via ``repr``; NaN and infinities, which JSON
-lacks, as tagged strings). The document is ``{"format": "arso-design", "version": 1,
-"kind": <class name>, "data": <fields>}``; values are JSON numbers, strings, booleans and
-null, lists for tuples, and tagged objects ``{"ndarray": {"dtype", "shape", "data"}}``
-(complex arrays with ``"real"``/``"imag"``), ``{"float": "nan" | "inf" | "-inf"}``,
-``{"complex": [re, im]}``, ``{"dict": {...}}`` and ``{"dataclass": name, "fields": {...}}``.
-Reading validates everything and raises a ``ValueError`` that names the missing or
-corrupted field by its path (e.g. ``ObserverDesign.dob.mass``).
+``to_rust`` writes ``const`` arrays and a ``build()`` that constructs the estimator with the
+crate's public API, with literals that read back bit-identical in the chosen scalar.
+``to_json`` / ``from_json`` serialise a design so that reading gives back bit-identical
+values, and name a corrupted field by its path. Both formats: docs/observer-design.md,
+"Export".
 """
 
 from __future__ import annotations
@@ -379,7 +364,7 @@ def _fields(obj: Any, where: str) -> dict[str, Any]:
 
 
 def to_json(design: Any, *, indent: int | None = None) -> str:
-    """Serialise a design exactly (see the module notes for the format).
+    """Serialise a design exactly (the format: docs/observer-design.md, "Export").
 
     Parameters
     ----------

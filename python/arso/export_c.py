@@ -1,17 +1,11 @@
 """Export of a design to C: a header and a source file for the firmware's C API.
 
-The firmware library (``examples/firmware``, ``include/arso.h``) keeps one static estimator
-whose state count is fixed when it is built (``ARSO_NX=n``). :func:`to_c` writes, for one
-design, ``NAME.h`` (the state count as ``ARSO_NX``, the declarations and the build line)
-and ``NAME.c`` (the matrices and parameters as ``const`` arrays, which a linker puts in
-flash, and ``NAME_init()``, which checks the library's size and calls ``arso_init``).
-Floats are rounded to ``f32`` and written with the shortest decimal that reads back as
-that same ``f32`` (C compilers parse literals correctly rounded), so the firmware's
-constants are bit-identical to the Python runtime's ``dtype="float32"``.
-
-:func:`feedback_to_c` writes a state-feedback law (:func:`arso.lqr_design`) the same way,
-as ``NAME_init()`` calling ``arso_feedback_init``, for the firmware's combined step
-``arso_control_step`` (encoder and reference in, current out).
+:func:`to_c` writes, for one design, ``NAME.h`` (the state count as ``ARSO_NX``, the
+declarations and the build line) and ``NAME.c`` (the matrices and parameters as ``const``
+arrays and ``NAME_init()``, which checks the library's size and calls ``arso_init``);
+:func:`feedback_to_c` writes a state-feedback law the same way, for ``arso_feedback_init``.
+Floats are rounded to ``f32`` and written so that they read back bit-identical
+(docs/observer-design.md, "Export").
 """
 
 from __future__ import annotations

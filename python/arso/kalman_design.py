@@ -1,27 +1,9 @@
 """Steady-state Kalman gains: reaction-force output (plain and lag-compensated) and encoder baselines.
 
-All gains come from the discrete algebraic Riccati equation (scipy
-``solve_discrete_are``) for the prior covariance ``P``:
-``K_pred = Phi P C^T S^{-1}`` and the filter gain ``K_c = P C^T S^{-1}`` with
-``S = C P C^T + R``, so ``K_pred = Phi K_c`` as the runtime's current form requires.
-
-Noise model (:class:`NoiseModel`, every number an explicit, documented default)
--------------------------------------------------------------------------------
-* encoder quantisation: a resolution ``q`` gives white position noise of variance
-  ``q^2 / 12`` (default ``q = 1 um``);
-* current noise: white, ``current_noise`` A rms per sample on the current actually
-  applied (default 10 mA, i.e. 64 mN at the paper's 6.43 N/A);
-* process noise: an unknown force of ``process_force`` N rms, constant over each sample,
-  on every plant mass (default 50 mN);
-* ``force_floor``: an extra white error on ``f_hat`` standing for what no model has (default
-  1 mN); on the lag-compensated model it is the only measurement noise, since the encoder
-  and current noise there enter the filter states exactly;
-* ``disturbance_step``: rms increment per sample of the random-walk actuator disturbance of
-  the augmented encoder baseline (default 10 mN).
-
-On the plain reaction-force model ``f_hat``'s noise is taken as white with the variance
-that encoder and current noise actually produce at the RFOB output (computed exactly from
-the DOB/RFOB recursion), plus ``force_floor^2``.
+Every gain comes from the discrete Riccati equation (scipy ``solve_discrete_are``) for the
+prior covariance ``P``, with ``K_pred = Phi K_c`` as the runtime's current form requires.
+The noise levels are physical, each a documented default of :class:`NoiseModel`; the
+noise model is described in docs/observer-design.md, "Kalman gains and their noise model".
 """
 
 from __future__ import annotations
@@ -49,7 +31,7 @@ __all__ = ["NoiseModel", "kalman_gain", "lqe", "dlqe", "kalman_reaction", "kalma
 
 @dataclass(frozen=True)
 class NoiseModel:
-    """Physical noise levels for the Kalman designs (see the module notes).
+    """Physical noise levels for the Kalman designs (docs/observer-design.md).
 
     Parameters
     ----------

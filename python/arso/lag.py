@@ -3,34 +3,8 @@
 ``f_hat`` is ``f_reac`` seen through the DOB and the RFOB (three poles near 628 rad/s,
 about 5 ms of lag). An ARSO that compares ``f_hat`` with the *unfiltered* model force
 injects that lag as an error. Both filters are linear and known, so the observer's model
-can carry them (docs/design.md, "Lag compensation").
-
-Derivation (nominal parameters: the actuator is ``m_n x_a'' = k_fn i - f_reac``)
--------------------------------------------------------------------------------------
-Over ``[t_k, t_{k+1}]`` the actuator obeys, with ``i = i_a[k]`` held,
-
-    x_a[k+1] = x_a[k] + Ts v_a[k] + (k_fn/m_n) Ts^2/2 i - q2/m_n,
-    v_a[k+1] = v_a[k] + (k_fn/m_n) Ts i - q1/m_n,
-
-where ``q1 = int f dt`` and ``q2 = int (t_{k+1} - t) f dt`` are integrals of the
-*continuous* reaction force over the interval (not its samples). The DOB predicts with the
-same model and the same held current, so the current cancels from its error
-``zeta = [x_a - x_hat, v_a - v_hat] (, d_hat)``:
-
-    zeta_prior[k+1] = F zeta[k] - W[k+1],   W = [q2, q1 (, 0)] / m_n,
-    e[k+1] = zeta_prior_0,   zeta[k+1] = (I - Lc' Cz) zeta_prior,
-    d_hat[k+1] = beta e (2nd order) or zeta[k+1]_2 (3rd order),
-
-(``F = Phi`` for the 2nd order; for the 3rd order ``F`` carries the ``d_hat`` column of the
-DOB model with the opposite sign and ``Lc' = [Lc_0, Lc_1, -Lc_2]``). The RFOB with nominal
-parameters is ``y[k+1] = a y[k] + (1 - a) d_hat[k+1]``, ``f_hat = y``. On the plant side
-``q1, q2`` are linear in ``x[k], u[k], u[k+1]`` under the chosen hold
-(:func:`arso.discretize.hold_integrals`), so the augmented state
-``[x, zeta, y]`` follows the runtime's form exactly, with output ``f_hat = y`` and
-``D = 0``. This realisation is minimal: written instead as the cascade
-plant -> actuator (double integrator) -> DOB -> RFOB, the actuator's two poles at
-``z = 1`` are cancelled by the DOB's double zero there (they are unobservable from
-``f_hat``); :func:`lag_model` with ``minimal=False`` returns that cascade for checking.
+carries them: the augmented state ``[x, zeta, y]`` (plant, DOB error, RFOB) follows the
+runtime's form exactly. Derivation: docs/design.md, "Lag compensation".
 """
 
 from __future__ import annotations
@@ -173,9 +147,9 @@ def lag_model(system: Any, dt: float, hold: Hold = "foh", dob: DOBParams | None 
         (zero-order hold, exact) -- the model in which the derivation can be checked
         against the runtime without any hold approximation.
     minimal : bool, optional
-        True (default): the minimal realisation of the module notes. False: the cascade
-        with the actuator's double integrator and the DOB state (two more states, at
-        ``z = 1`` and unobservable), for checking.
+        True (default): the minimal realisation (docs/design.md, "Lag compensation").
+        False: the cascade with the actuator's double integrator and the DOB state (two
+        more states, at ``z = 1`` and unobservable), for checking.
 
     Returns
     -------

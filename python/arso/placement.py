@@ -1,24 +1,10 @@
 """Single-output observer pole placement that accepts repeated poles.
 
 scipy's ``place_poles`` refuses to place a pole more often than ``rank(C)`` times, which
-for the single reaction-force output means no repeated poles at all; yet a repeated real
-pole (a "binomial" observer, all poles at ``-g``) is the usual first design. For a single
-output the gain is unique, so any correct method gives the same ``L``; what differs is the
-rounding. This module:
-
-1. balances ``A`` (diagonal similarity, scipy ``matrix_balance``) and scales time, so the
-   mixture of positions, velocities and stiff springs does not cost digits;
-2. reduces the dual pair ``(A^T, C^T)`` by orthogonal transformations to controller
-   Hessenberg form ``H`` with ``b = beta e_1``;
-3. applies Ackermann's formula there, where the controllability matrix is triangular and
-   the formula collapses to ``k = e_n^T p(H) / (beta prod h_{i+1,i})``. That needs only
-   products ``(H - lambda I)`` and works for any multiplicity.
-
-A note on checking repeated poles: a single-output closed loop is non-derogatory, so a pole
-of multiplicity ``m`` is one Jordan block, and its eigenvalues move by ``(eps ||A||)^{1/m}``
-under rounding. No gain computed in floating point can make ``eig(A - L C)`` return the
-repeated pole to 1e-8 for ``m >= 3``; the centroid of the cluster, however, is as accurate as
-a simple eigenvalue. :class:`ObserverPlacement` reports both.
+for the single reaction-force output means no repeated poles at all. This module balances
+``A``, reduces the dual pair to controller Hessenberg form and applies Ackermann's formula
+there, which works for any multiplicity (docs/observer-design.md, "Pole placement with
+repeated poles", also on how to check repeated poles).
 """
 
 from __future__ import annotations
@@ -56,7 +42,7 @@ class ObserverPlacement:
     spread : float
         Largest relative distance of an achieved eigenvalue from its requested pole; equal
         to ``pole_error`` for simple poles, of order ``eps^{1/m}`` for a pole of
-        multiplicity ``m`` (see the module notes).
+        multiplicity ``m`` (docs/observer-design.md, "Pole placement with repeated poles").
     cond_obsv : float
         Condition number of the scaled observability matrix (how well the output sees the
         states; the gain's sensitivity grows with it).

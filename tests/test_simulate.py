@@ -7,6 +7,7 @@ import math
 import numpy as np
 import pytest
 import scipy.integrate
+import scipy.linalg
 
 from arso.models import MassSpringChain
 from arso.simulate import PositionLoop, Scenario, chirp, metrics, multisine, perturb, simulate_plant, steps
@@ -28,8 +29,51 @@ def test_exact_discretisation_matches_an_ode_solver_on_the_sampled_loop() -> Non
 
 def test_rk4_path_equals_exact_path_when_friction_vanishes() -> None:
     exact = simulate_plant(CHAIN, Scenario(duration=0.5))
-    rk4 = simulate_plant(CHAIN, Scenario(duration=0.5, viscous_friction=1e-12))
+    rk4 = simulate_plant(CHAIN, Scenario(duration=0.5, coulomb_friction=1e-12))
     assert np.max(np.abs(rk4.x_true - exact.x_true)) < 1e-8 * np.max(np.abs(exact.x_true))
+
+
+def test_viscous_friction_alone_is_exact() -> None:
+    """Viscous friction is linear: the exact path on the plant with it in the actuator's row."""
+    rec = simulate_plant(CHAIN, Scenario(duration=0.3, viscous_friction=2.0))
+    a, b = CHAIN.full_model().A.copy(), CHAIN.full_model().B[:, 0]
+    a[1, 1] -= 2.0 / 0.059
+    block = np.zeros((9, 9))  # the plant has a free rigid-body mode: a is singular
+    block[:8, :8], block[:8, 8] = a * 1e-3, b * 1e-3
+    phi, gamma = scipy.linalg.expm(block)[:8, :8], scipy.linalg.expm(block)[:8, 8]
+    for k in range(len(rec.t) - 1):
+        np.testing.assert_allclose(rec.x_true[k + 1], phi @ rec.x_true[k] + gamma * rec.i_applied[k], rtol=0,
+                                   atol=1e-12 * np.abs(rec.x_true).max())
+
+
+def _plain_rk4(a: np.ndarray, b: np.ndarray, x: np.ndarray, current: float, coulomb: float, h: float, steps: int) -> np.ndarray:
+    def rhs(s: np.ndarray) -> np.ndarray:
+        ds = a @ s + b * current
+        ds[1] -= coulomb * math.tanh(s[1] / 1e-3) / 0.059
+        return ds
+
+    for _ in range(steps):
+        k1 = rhs(x)
+        k2 = rhs(x + 0.5 * h * k1)
+        k3 = rhs(x + 0.5 * h * k2)
+        k4 = rhs(x + h * k3)
+        x = x + h / 6 * (k1 + 2 * k2 + 2 * k3 + k4)
+    return x
+
+
+def test_coulomb_path_is_plain_rk4() -> None:
+    """Each sample of the Coulomb path is 20 textbook RK4 steps of the friction ODE, to rounding,
+    both while the actuator moves fast one way (friction saturated) and through reversals."""
+    scenario = Scenario(duration=0.6, encoder_resolution=0.0, viscous_friction=0.5, coulomb_friction=0.05)
+    rec = simulate_plant(CHAIN, scenario)
+    v = rec.x_true[:, 1]
+    assert np.mean(np.abs(v) > 0.05) > 0.3 and np.any(np.diff(np.sign(v)) != 0)  # both regimes occur
+    a, b = CHAIN.full_model().A.copy(), CHAIN.full_model().B[:, 0]
+    a[1, 1] -= 0.5 / 0.059
+    scale = np.abs(rec.x_true).max(axis=0)
+    for k in range(len(rec.t) - 1):
+        x = _plain_rk4(a, b, rec.x_true[k], rec.i_applied[k], 0.05, 1e-3 / 20, 20)
+        np.testing.assert_allclose(rec.x_true[k + 1] / scale, x / scale, rtol=0, atol=1e-12)
 
 
 def test_friction_path_matches_an_ode_solver() -> None:

@@ -1,6 +1,6 @@
 """Sampled-data simulation: the true flexible plant (possibly off nominal, with unmodelled
 friction) integrated exactly between samples with the held current (matrix exponential), or
-with a fine fixed-step RK4 when friction makes it nonlinear, driven by the position loop, an
+with a fine fixed-step RK4 when Coulomb friction makes it nonlinear, driven by the position loop, an
 open-loop current or a :class:`Controller`; then estimators run open loop on the recorded
 encoder and current command, so every estimator sees exactly the same data. The scenario,
 reference motions, controller interface and metrics live in their own modules and are
@@ -46,6 +46,96 @@ __all__ = [
 ]
 
 
+# Velocity over which the Coulomb friction force is smoothed (tanh(v / v_s)), m/s.
+_COULOMB_SMOOTHING = 1e-3
+# Beyond 20 v_s, tanh(v / v_s) is 1.0 in double precision (1 − 8.5e-18 rounds to 1).
+_SATURATED = 20.0
+
+
+@dataclass(frozen=True)
+class _CoulombRK4:
+    """Classic RK4 substeps of ``x' = a x + b i + e_1 f(x_1)``, with ``f(v) = −(F_c / m_a) tanh(v / v_s)``
+    the Coulomb friction on the actuator velocity ``x_1`` (everything linear is in ``a``).
+
+    A substep is linear in the state, the held current and the four stage values of ``f``,
+    and each stage's ``x_1`` is linear in the state, the current and the earlier stages'
+    ``f``. Those maps are computed once, so a substep costs one small matrix product and
+    four scalar ``tanh``. When every stage of a sample moves in one direction faster than
+    ``20 v_s``, ``f`` is the constant ``∓F_c / m_a`` to the last bit and the whole sample is
+    one linear map, tried first. Either way it is the same RK4, rounded differently.
+    """
+
+    bases: FloatArray  # (4, nx + 1): each stage's x_1 from [x, i], before the friction terms
+    coupling: tuple[tuple[float, ...], ...]  # coupling[j][m]: stage j's x_1 per unit f of stage m < j
+    substep: FloatArray  # (nx + 4, nx + 5): [new state, next substep's bases] from [x, i, f_1, ..., f_4]
+    saturated_stages: FloatArray  # (4 substeps, nx + 2): every stage's x_1 in a sample from [x, i, f] at constant f
+    saturated_sample: FloatArray  # (nx, nx + 2): the state after the sample from [x, i, f] at constant f
+    friction: float  # F_c / m_a, m/s²
+    substeps: int
+
+    @classmethod
+    def build(cls, a: FloatArray, b: FloatArray, sample_time: float, substeps: int, friction: float) -> _CoulombRK4:
+        nx, h = a.shape[0], sample_time / substeps
+        # Every stage as a linear map of z = [x, i, f_1, ..., f_4], a matrix (nx, nx + 5).
+        y = np.zeros((nx, nx + 5))
+        y[:, :nx] = np.eye(nx)
+        drive = np.zeros((nx, nx + 5))
+        drive[:, nx] = b
+        stages, slopes = [y], []
+        for j, weight in enumerate((0.5, 0.5, 1.0, None)):
+            slope = a @ stages[j] + drive
+            slope[1, nx + 1 + j] += 1.0  # f of stage j enters the actuator's acceleration
+            slopes.append(slope)
+            if weight is not None:
+                stages.append(y + weight * h * slope)
+        step = y + h / 6 * (slopes[0] + 2 * slopes[1] + 2 * slopes[2] + slopes[3])
+        rows = np.array([stage[1] for stage in stages])
+        bases = rows[:, :nx + 1]
+        coupling = tuple(tuple(float(c) for c in rows[j, nx + 1:nx + 1 + j]) for j in range(4))
+        substep = np.vstack([step, bases[:, :nx] @ step + np.pad(bases[:, nx:], ((0, 0), (nx, 4)))])
+        # At a constant f: maps of w = [x, i, f], composed over the sample.
+        fold = np.zeros((nx + 5, nx + 2))
+        fold[:nx + 1, :nx + 1] = np.eye(nx + 1)
+        fold[nx + 1:, nx + 1] = 1.0
+        advance = np.eye(nx + 2)
+        advance[:nx] = step @ fold
+        power, saturated = np.eye(nx + 2), []
+        for _ in range(substeps):
+            saturated.append(rows @ fold @ power)
+            power = advance @ power
+        return cls(np.ascontiguousarray(bases), coupling, substep, np.vstack(saturated), power[:nx].copy(), friction, substeps)
+
+    def advance(self, x: FloatArray, current: float) -> FloatArray:
+        """The state one sample after ``x``, with the current held."""
+        nx = x.shape[0]
+        v = float(x[1])
+        if v != 0.0:
+            direction = math.copysign(1.0, v)
+            w = np.empty(nx + 2)
+            w[:nx] = x
+            w[nx] = current
+            w[nx + 1] = -direction * self.friction
+            if float(np.min(direction * (self.saturated_stages @ w))) >= _SATURATED * _COULOMB_SMOOTHING:
+                out: FloatArray = self.saturated_sample @ w
+                return out
+        z = np.empty(nx + 5)
+        z[:nx] = x
+        z[nx] = current
+        gain, scale = -self.friction, 1.0 / _COULOMB_SMOOTHING
+        (_, c1, c2, c3) = self.coupling
+        s0, s1, s2, s3 = (self.bases @ z[:nx + 1]).tolist()
+        for _ in range(self.substeps):
+            f0 = gain * math.tanh(s0 * scale)
+            f1 = gain * math.tanh((s1 + c1[0] * f0) * scale)
+            f2 = gain * math.tanh((s2 + c2[0] * f0 + c2[1] * f1) * scale)
+            f3 = gain * math.tanh((s3 + c3[0] * f0 + c3[1] * f1 + c3[2] * f2) * scale)
+            z[nx + 1:] = (f0, f1, f2, f3)
+            out = self.substep @ z
+            z[:nx] = out[:nx]
+            s0, s1, s2, s3 = out[nx:].tolist()
+        return z[:nx].copy()
+
+
 def _open_loop_current(current: Any, n: int) -> FloatArray:
     sequence = np.asarray(current, dtype=np.float64)
     if sequence.shape != (n,):
@@ -71,7 +161,8 @@ def simulate_plant(chain: MassSpringChain, scenario: Scenario, loop: PositionLoo
     loop : PositionLoop, optional
         The actuator's position controller (default: ``PositionLoop.for_chain(chain)``).
     substeps : int, optional
-        RK4 steps per sample when friction makes the plant nonlinear.
+        RK4 steps per sample when Coulomb friction makes the plant nonlinear (viscous
+        friction alone keeps it linear, and exact).
     current : array_like, shape (n,), optional
         Open loop: the current commanded at each of the ``n = round(duration / Ts)``
         samples, A (held over each interval; the scenario's current noise is added).
@@ -118,30 +209,29 @@ def simulate_plant(chain: MassSpringChain, scenario: Scenario, loop: PositionLoo
     x = np.zeros(nx)
     for j in range(true.nmasses):
         x[2 + 2 * j] = scenario.initial_offset * (j + 1) / true.nmasses
-    nonlinear = scenario.viscous_friction > 0 or scenario.coulomb_friction > 0
-    if not nonlinear:
+    nonlinear = scenario.coulomb_friction > 0
+    if scenario.viscous_friction > 0:  # linear: part of the plant matrix
+        a = a.copy()
+        a[1, 1] -= scenario.viscous_friction / true.actuator_mass
+    if nonlinear:
+        rk4 = _CoulombRK4.build(a, b[:, 0], ts, substeps, scenario.coulomb_friction / true.actuator_mass)
+    else:
         phi, gamma = zoh(a, b, ts)
-    inv_ma = 1.0 / true.actuator_mass
-
-    def deriv(state: FloatArray, current: float) -> FloatArray:
-        dx = a @ state + b[:, 0] * current
-        v = state[1]
-        friction = scenario.viscous_friction * v + scenario.coulomb_friction * math.tanh(v / 1e-3)
-        dx[1] -= friction * inv_ma
-        return dx
-
+        gamma_column = gamma[:, 0]
     x_true = np.empty((n, nx))
     x_enc = np.empty(n)
     i_cmd = np.empty(n)
     i_app = np.empty(n)
     q = scenario.encoder_resolution
     alpha = math.exp(-loop.velocity_bandwidth * ts)
+    limit = loop.current_limit
     v_filt, x_prev = 0.0, None
     if controller is not None:
         controller.reset()
     for k in range(n):
         x_true[k] = x
-        enc = float(np.round(x[0] / q) * q) if q > 0 else float(x[0])
+        position = float(x[0])
+        enc = round(position / q) * q if q > 0 else position
         x_enc[k] = enc
         if open_loop is not None:
             command = float(open_loop[k])
@@ -154,21 +244,11 @@ def simulate_plant(chain: MassSpringChain, scenario: Scenario, loop: PositionLoo
             raw_v = 0.0 if x_prev is None else (enc - x_prev) / ts
             v_filt = alpha * v_filt + (1 - alpha) * raw_v
             x_prev = enc
-            command = loop.kp * (r[k] - enc) + loop.kd * (dr[k] - v_filt)
-            command = float(np.clip(command, -loop.current_limit, loop.current_limit))
+            command = min(max(float(loop.kp * (r[k] - enc) + loop.kd * (dr[k] - v_filt)), -limit), limit)
         i_cmd[k] = command
         applied = command + noise[k]
         i_app[k] = applied
-        if nonlinear:
-            h = ts / substeps
-            for _ in range(substeps):
-                k1 = deriv(x, applied)
-                k2 = deriv(x + 0.5 * h * k1, applied)
-                k3 = deriv(x + 0.5 * h * k2, applied)
-                k4 = deriv(x + h * k3, applied)
-                x = x + h / 6 * (k1 + 2 * k2 + 2 * k3 + k4)
-        else:
-            x = phi @ x + gamma[:, 0] * applied
+        x = rk4.advance(x, applied) if nonlinear else phi @ x + gamma_column * applied
     f_reac = x_true @ true.reaction_row()[0]
     return Record(t, x_true, x_enc, i_cmd, i_app, f_reac, r, true, scenario)
 

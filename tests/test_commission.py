@@ -165,39 +165,58 @@ def test_validate_reads_a_reference_declared_in_log_once_in_si(tmp_path: pathlib
         validate(design, read_log(path, renamed), {"laser2": "x2"}, setup=renamed)
 
 
-@pytest.fixture(scope="module")
-def identified(tmp_path_factory: pytest.TempPathFactory) -> tuple[rigsim.Rig, Setup, object]:
-    """A 2-mass rig at 2 kHz, every parameter started 20 % off, identified from a 2 s chirp logged in counts and mA."""
+# (masses, sample time, chirp length, log units): the issue's target case is the 4-mass rig at 1 kHz from a 3 s chirp.
+IDENTIFICATION_CASES = {
+    "2-mass-2kHz-counts": (2, 5e-4, 2.0, dict(counts=True, current_unit="mA")),
+    "4-mass-1kHz-um": (4, 1e-3, 3.0, dict(position_unit="um", current_unit="mA")),
+}
+
+
+@pytest.fixture(scope="module", params=list(IDENTIFICATION_CASES))
+def identified(request: pytest.FixtureRequest, tmp_path_factory: pytest.TempPathFactory) -> tuple:
+    """A rig with every parameter started 20 % off, identified from a chirp logged in the case's units."""
     from arso.excitation import excitation
 
-    rig = _rig(2, 5e-4)
-    units = dict(counts=True, current_unit="mA")
+    n, ts, duration, units = IDENTIFICATION_CASES[request.param]
+    rig = _rig(n, ts)
     start = _setup(rig, 1.2, _log_format(rig, **units))
-    ref = excitation(start, duration=2.0, amplitude=2e-3, band=(0.5, 60.0))
+    ref = excitation(start, duration=duration, amplitude=2e-3, band=(0.5, 60.0))
     path = rigsim.write_log(rigsim.run(rig, ref.position, seed=1), tmp_path_factory.mktemp("ident") / "ident.csv", **units)
-    return rig, start, identify_setup(start, read_log(path, start))
+    return rig, start, identify_setup(start, read_log(path, start)), units
 
 
 def test_identification_from_a_chirp(identified: tuple) -> None:
-    rig, start, ident = identified
+    """Target: masses and springs within 1 % (k_f fixed)."""
+    rig, start, ident, _ = identified
     c = ident.setup.chain
     assert c.force_constant == start.chain.force_constant  # k_f stays at the data sheet's value
     for got, true in [(c.actuator_mass, rig.actuator_mass), *zip(c.masses, rig.masses), *zip(c.stiffness, rig.stiffness)]:
         assert got == pytest.approx(true, rel=0.01)
     assert ident.validation_error_pct < 5.0 and len(ident.measured) == round(0.25 * ident.log.nsamples)
-    assert "Fitted: m_a, m1, m2, k0, k1, c0, c1" in ident.setup.comment and "ident.csv" in ident.setup.comment
+    n = len(rig.masses)
+    fitted = ", ".join(["m_a", *(f"m{j}" for j in range(1, n + 1)), *(f"k{j}" for j in range(n)), *(f"c{j}" for j in range(n))])
+    assert f"Fitted: {fitted}" in ident.setup.comment and "ident.csv" in ident.setup.comment
     assert ident.setup.log == start.log
 
 
-def test_estimator_on_the_identified_setup_meets_the_target_on_separate_runs(identified: tuple) -> None:
-    """Target: at most 0.3 % of peak-to-peak worst position error after 1 s."""
-    rig, _, ident = identified
-    design = design_setup(ident.setup)
+def test_estimator_on_the_identified_setup_meets_the_target_on_separate_runs(identified: tuple,
+                                                                             tmp_path: pathlib.Path) -> None:
+    """Target: at most 0.3 % of peak-to-peak worst position error after 1 s, every mass, on separate runs.
+
+    The runs are logged like the identification log, with a laser on every mass that the
+    set-up's [log] section declares, so the lasers are read in SI once.
+    """
+    rig, _, ident, units = identified
+    n = len(rig.masses)
+    lasers = list(range(1, n + 1))
+    sec = rigsim.log_section(rig, laser=lasers, **units)
+    fmt = dataclasses.replace(ident.setup.log, columns={f"laser{j}": LogColumn(f"laser{j}", sec[f"laser{j}"]["scale"])
+                                                        for j in lasers})
+    setup = dataclasses.replace(ident.setup, log=fmt)
+    design = design_setup(setup)
     for seed in (11, 12):
-        rr = _separate_run(rig, 1.5, seed)
-        log = Log("mem", rr.t, rr.x_enc, rr.i_cmd, {f"laser{j}": rr.positions[:, j] for j in (1, 2)}, rig.sample_time,
-                  0.0, np.zeros(len(rr.t), bool))
-        v = validate(design, log, {"laser1": "x1", "laser2": "x2"}, after=1.0, scale=1.0)
+        path = rigsim.write_log(_separate_run(rig, 1.5, seed), tmp_path / f"run{seed}.csv", laser=lasers, **units)
+        v = validate(design, read_log(path, setup), {f"laser{j}": f"x{j}" for j in lasers}, after=1.0, setup=setup)
         assert v.worst_error_pct <= 0.3
 
 

@@ -2,13 +2,16 @@
 
 from __future__ import annotations
 
+import dataclasses
+import pathlib
+
 import numpy as np
 import pytest
 
 from arso.compare import SCENARIOS, compare, estimators, scenario_levels, scenario_suite
 from arso.models import MassSpringChain
 from arso.paper import paper_chain
-from arso.simulate import Scenario
+from arso.simulate import Record, Scenario
 
 
 def test_results_are_bit_identical_for_any_number_of_jobs() -> None:
@@ -26,6 +29,29 @@ def test_results_are_bit_identical_for_any_number_of_jobs() -> None:
             np.testing.assert_array_equal(a.estimates[name].plant_states, b.estimates[name].plant_states)
     # Different seeds are different runs: the mismatch draws differ.
     assert one.results[0].record.true_chain != one.results[1].record.true_chain
+
+
+def test_each_identification_experiment_runs_once_and_the_result_does_not_depend_on_jobs(tmp_path: pathlib.Path) -> None:
+    """The identified methods share one fit per true set-up and conditions, done once before
+    the runs, whichever process runs them."""
+    chain = paper_chain()
+    runs = scenario_suite(Scenario(duration=0.6), seeds=(0, 1), names=["nominal", "mismatch"])
+    names = ["identified + ARSO lag/Kalman", "identified + Kalman on encoder + disturbance"]
+    results = []
+    for jobs in (1, 2):
+        log = tmp_path / f"fits-{jobs}.txt"
+
+        def identify(record: Record, nominal: MassSpringChain, log: pathlib.Path = log) -> MassSpringChain:
+            with log.open("a") as f:  # appended to by whichever process fits
+                f.write(f"{record.true_chain.actuator_mass!r}\n")
+            return dataclasses.replace(nominal, actuator_mass=record.true_chain.actuator_mass)
+
+        results.append(compare(chain, runs, estimators(chain, identify=identify, include=names), jobs=jobs))
+        fitted = sorted(float(line) for line in log.read_text().split())
+        # Nominal (both seeds share it) and one per mismatch draw.
+        assert fitted == sorted({r.record.true_chain.actuator_mass for r in results[-1].results})
+        assert len(fitted) == 3
+    assert results[0].rows == results[1].rows
 
 
 def test_jobs_must_be_a_positive_whole_number() -> None:

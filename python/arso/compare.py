@@ -11,6 +11,7 @@ from __future__ import annotations
 
 import csv
 import dataclasses
+import functools
 import io
 import math
 from collections.abc import Callable, Iterable, Sequence
@@ -24,8 +25,9 @@ from arso.designs import DOBParams, ObserverDesign, RFOBParams, design_arso, des
 from arso.kalman_design import NoiseModel, kalman_encoder, kalman_reaction
 from arso.lag import design_lag_compensated
 from arso.models import MassSpringChain
-from arso.parallel import check_jobs, parallel_map
+from arso.parallel import check_jobs, parallel_calls, parallel_map
 from arso.simulate import EstimateTrace, Estimator, PositionLoop, Record, Scenario, SimulationResult, simulate
+from arso.scenario import _seeded_plant
 
 
 __all__ = [
@@ -209,27 +211,59 @@ class IdentifiedEstimator:
 _IDENTIFIED: dict[tuple[Any, ...], MassSpringChain] = {}
 
 
-def _identified(
+def _identification_key(identify: Callable[[Record, MassSpringChain], MassSpringChain], nominal: MassSpringChain,
+                        true: MassSpringChain, scenario: Scenario) -> tuple[Any, ...]:
+    """What an identification depends on: the fit, its start, the true set-up and the conditions."""
+    return (identify, nominal, true, scenario.viscous_friction, scenario.coulomb_friction, scenario.current_noise,
+            scenario.encoder_resolution, scenario.sample_time)
+
+
+def _identification_run(
     identify: Callable[[Record, MassSpringChain], MassSpringChain], nominal: MassSpringChain, true: MassSpringChain, scenario: Scenario
 ) -> MassSpringChain:
     """The identification experiment: a 2 s chirp on the true set-up under the scenario's
     friction and noise, with its own fixed seed, from 0.5 Hz to 60 Hz or 1.5 times the
-    nominal chain's highest mode if that is higher (at most a quarter of the sampling rate).
-    Cached per set-up and conditions, since repeating the same experiment would give the
-    same fit."""
+    nominal chain's highest mode if that is higher (at most a quarter of the sampling rate),
+    and the fit on its record."""
     from arso.simulate import chirp, simulate_plant
 
-    key = (identify, nominal, true, scenario.viscous_friction, scenario.coulomb_friction, scenario.current_noise,
-           scenario.encoder_resolution, scenario.sample_time)
+    top = min(max(60.0, 1.5 * float(np.max(nominal.natural_frequencies("full"))) / (2 * math.pi)), 0.25 / scenario.sample_time)
+    experiment = Scenario(name="identification", reference=chirp(0.003, 0.5, top, 2.0), duration=2.0,
+                          sample_time=scenario.sample_time, viscous_friction=scenario.viscous_friction,
+                          coulomb_friction=scenario.coulomb_friction, current_noise=scenario.current_noise,
+                          encoder_resolution=scenario.encoder_resolution, seed=1000)
+    return identify(simulate_plant(true, experiment), nominal)
+
+
+def _identified(
+    identify: Callable[[Record, MassSpringChain], MassSpringChain], nominal: MassSpringChain, true: MassSpringChain, scenario: Scenario
+) -> MassSpringChain:
+    """The identified chain (:func:`_identification_run`), cached per set-up and conditions,
+    since repeating the same experiment would give the same fit."""
+    key = _identification_key(identify, nominal, true, scenario)
     if key not in _IDENTIFIED:
-        top = min(max(60.0, 1.5 * float(np.max(nominal.natural_frequencies("full"))) / (2 * math.pi)),
-                  0.25 / scenario.sample_time)
-        experiment = Scenario(name="identification", reference=chirp(0.003, 0.5, top, 2.0), duration=2.0,
-                              sample_time=scenario.sample_time, viscous_friction=scenario.viscous_friction,
-                              coulomb_friction=scenario.coulomb_friction, current_noise=scenario.current_noise,
-                              encoder_resolution=scenario.encoder_resolution, seed=1000)
-        _IDENTIFIED[key] = identify(simulate_plant(true, experiment), nominal)
+        _IDENTIFIED[key] = _identification_run(identify, nominal, true, scenario)
     return _IDENTIFIED[key]
+
+
+def _pending_identifications(chain: MassSpringChain, scenarios: Sequence[Scenario],
+                             methods: Sequence[Estimator]) -> list[tuple[tuple[Any, ...], Callable[[], MassSpringChain]]]:
+    """The distinct identifications the methods will ask for on these scenarios and that are
+    not cached yet, as (key, call); those with Coulomb friction (the slowest) first."""
+    pending: dict[tuple[Any, ...], Callable[[], MassSpringChain]] = {}
+    for method in methods:
+        if not isinstance(method, IdentifiedEstimator):
+            continue
+        for sc in scenarios:
+            true = _seeded_plant(chain, sc)[0]
+            key = _identification_key(method.identify, method.nominal, true, sc)
+            if key not in _IDENTIFIED and key not in pending:
+                pending[key] = functools.partial(_identification_run, method.identify, method.nominal, true, sc)
+    return sorted(pending.items(), key=lambda item: item[0][4] == 0)  # item[0][4]: Coulomb friction
+
+
+def _store_identifications(fits: Iterable[tuple[tuple[Any, ...], MassSpringChain]]) -> None:
+    _IDENTIFIED.update(fits)
 
 
 def _dob_for(chain: MassSpringChain, dob: DOBParams) -> DOBParams:
@@ -595,6 +629,9 @@ def compare(
     Comparison
     """
     check_jobs(jobs)
+    # The identifications first, each once (the runs in the workers then find them cached).
+    pending = _pending_identifications(chain, scenarios, methods)
+    _store_identifications(zip([key for key, _ in pending], parallel_calls([call for _, call in pending], jobs)))
     runs = parallel_map(_run_scenario, range(len(scenarios)), jobs, initializer=_share_runs,
                         initargs=(chain, methods, scenarios, loop, t_eval, band))
     if progress:

@@ -10,6 +10,7 @@ when those guesses are halved or doubled.
 from __future__ import annotations
 
 import dataclasses
+import functools
 import json
 import math
 import pathlib
@@ -20,11 +21,12 @@ from typing import Any
 
 import numpy as np
 
-from arso.compare import SCENARIOS, Comparison, compare, estimators, scenario_suite
+from arso.compare import (SCENARIOS, Comparison, DesignEstimator, _pending_identifications, _store_identifications, compare,
+                          estimators, scenario_suite)
 from arso.designs import PAPER_M, paper_error_matrix
 from arso.models import MassSpringChain
-from arso.parallel import check_jobs, parallel_map
-from arso.simulate import Record, Scenario, SimulationResult, chirp, multisine, simulate, steps
+from arso.parallel import check_jobs, parallel_calls
+from arso.simulate import Estimator, Record, Scenario, SimulationResult, chirp, multisine, simulate, steps
 
 __all__ = [
     "TABLE_I",
@@ -245,9 +247,9 @@ def replicate(
     figures : bool, optional
         Draw the figures (needs matplotlib) when ``out`` is given.
     jobs : int, optional
-        Worker processes for the sensitivity study and the comparison (default: the
-        number of cores, :func:`arso.parallel.default_jobs`); the result does not depend
-        on it.
+        Worker processes for the figures, the identifications, the sensitivity study and
+        the comparison (default: the number of cores, :func:`arso.parallel.default_jobs`);
+        the result does not depend on it.
 
     Returns
     -------
@@ -257,21 +259,40 @@ def replicate(
     start = time.perf_counter()
     chain = paper_chain()
     methods = estimators(chain, TABLE_I["sample_time"], identify=identified_chain if identify else None)
-    steps_total = 3 + len(scenarios) * len(seeds)
-    bar = _progress(progress, steps_total)
-    replica = simulate(chain, methods, replica_scenario(duration=duration))
-    bar(1)
+    bar = _progress(progress, 3 + len(scenarios) * len(seeds))
     best_only = [m for m in methods if m.name == BEST_ARSO]
+    scenario = replica_scenario(duration=duration)
+    suite = scenario_suite(Scenario(duration=duration), seeds, scenarios)
     experiments = tuple((label, simulate(chain, best_only, sc)) for label, sc in _experiments(duration))
+    directory = None if out is None else pathlib.Path(out)
+    # One pool for the work that needs no comparison: the figures of the best variant alone,
+    # every identification once, the sensitivity study; the longest first.
+    figure_work: list[tuple[str, Any, Callable[[], Any]]] = []
+    if figures and directory is not None:
+        drawn = _early_figures(simulate(chain, best_only, scenario), experiments, best_only[0])
+        figure_work = [("figure", key, functools.partial(_draw, key, make, directory)) for key, make in drawn.items()]
+    work: list[tuple[str, Any, Callable[[], Any]]] = [
+        *figure_work[:2],
+        *[("identification", key, call) for key, call in _pending_identifications(chain, [scenario, *suite], methods)],
+        *figure_work[2:],
+        *[("sensitivity", scales, functools.partial(_sensitivity_row, (*scales, duration))) for scales in SENSITIVITY_SCALES],
+    ]
+    done: list[tuple[tuple[str, Any, Callable[[], Any]], Any]] = list(zip(work, parallel_calls([call for _, _, call in work], jobs)))
+    files = {key: path for (kind, key, _), path in done if kind == "figure"}
+    _store_identifications((key, fit) for (kind, key, _), fit in done if kind == "identification")
+    sensitivity = tuple(row for (kind, _, _), row in done if kind == "sensitivity")
     bar(1)
-    sensitivity = tuple(parallel_map(_sensitivity_row, [(ks, cs, duration) for ks, cs in SENSITIVITY_SCALES], jobs))
+    replica = simulate(chain, methods, scenario)
     bar(1)
-    comparison = compare(chain, scenario_suite(Scenario(duration=duration), seeds, scenarios), methods, progress=False,
-                         on_run=lambda: bar(1), jobs=jobs)
-    bar(0, close=True)
+    comparison = compare(chain, suite, methods, progress=False, on_run=lambda: bar(1), jobs=jobs)
     result = Replica(chain, replica, experiments, sensitivity, tuple(paper_m_eigenvalues(chain)), comparison)
-    if out is not None:
-        result = dataclasses.replace(result, files=_write(result, pathlib.Path(out), figures))
+    if directory is not None:
+        if figures:
+            from arso.plotting import plot_summary
+
+            files["summary_plot"] = _draw("summary_plot", lambda: plot_summary(comparison), directory)
+        result = dataclasses.replace(result, files=_write(result, directory) | files)
+    bar(1, close=True)
     return dataclasses.replace(result, seconds=time.perf_counter() - start)
 
 
@@ -364,28 +385,37 @@ def _summary_json(r: Replica) -> dict[str, Any]:
     }
 
 
-def _write(r: Replica, out: pathlib.Path, figures: bool) -> dict[str, pathlib.Path]:
+def _write(r: Replica, out: pathlib.Path) -> dict[str, pathlib.Path]:
     out.mkdir(parents=True, exist_ok=True)
     files = {"report": out / "report.md", "table_md": out / "table.md", "table_csv": out / "table.csv", "summary": out / "summary.json"}
     files["table_md"].write_text(r.comparison.to_markdown())
     files["table_csv"].write_text(r.comparison.to_csv())
     files["summary"].write_text(json.dumps(_summary_json(r), indent=2, default=lambda v: None if isinstance(v, float) and not math.isfinite(v) else str(v)))
     files["report"].write_text(_report(r))
-    if figures:
-        import matplotlib.pyplot as plt
-
-        from arso.compare import DesignEstimator
-        from arso.plotting import plot_estimates, plot_experiments, plot_reaction_force, plot_summary
-
-        best = estimators(r.chain, include=[BEST_ARSO])[0]
-        dob, rfob = (best.design.dob, best.design.rfob) if isinstance(best, DesignEstimator) else (None, None)
-        for key, fig in (
-            ("fig4", plot_estimates(r.replica, BEST_ARSO)),
-            ("fig5", plot_experiments(r.experiments, BEST_ARSO)),
-            ("reaction_force", plot_reaction_force(r.replica, BEST_ARSO, dob, rfob)),
-            ("summary_plot", plot_summary(r.comparison)),
-        ):
-            files[key] = out / f"{key}.png"
-            fig.savefig(files[key], dpi=110)
-            plt.close(fig)
     return files
+
+
+def _early_figures(replica: SimulationResult, experiments: Sequence[tuple[str, SimulationResult]],
+                   best: Estimator) -> dict[str, Callable[[], Any]]:
+    """The figures that show the best variant alone (its run on the replica and the other
+    experiments), as calls that draw them, the two slowest first."""
+    from arso.plotting import plot_estimates, plot_experiments, plot_reaction_force
+
+    dob, rfob = (best.design.dob, best.design.rfob) if isinstance(best, DesignEstimator) else (None, None)
+    return {
+        "fig5": lambda: plot_experiments(experiments, BEST_ARSO),
+        "fig4": lambda: plot_estimates(replica, BEST_ARSO),
+        "reaction_force": lambda: plot_reaction_force(replica, BEST_ARSO, dob, rfob),
+    }
+
+
+def _draw(key: str, make: Callable[[], Any], out: pathlib.Path) -> pathlib.Path:
+    """Draws a figure and saves it as ``out/key.png``."""
+    import matplotlib.pyplot as plt
+
+    out.mkdir(parents=True, exist_ok=True)
+    path = out / f"{key}.png"
+    fig = make()
+    fig.savefig(path, dpi=110)
+    plt.close(fig)
+    return path

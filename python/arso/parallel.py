@@ -16,7 +16,7 @@ from collections.abc import Callable, Iterable, Iterator, Sequence
 from concurrent.futures import ProcessPoolExecutor
 from typing import Any, TypeVar
 
-__all__ = ["default_jobs", "check_jobs", "parallel_map"]
+__all__ = ["default_jobs", "check_jobs", "parallel_map", "parallel_calls"]
 
 T = TypeVar("T")
 R = TypeVar("R")
@@ -128,3 +128,50 @@ def parallel_map(function: Callable[[T], R], tasks: Iterable[T], jobs: int | Non
     with ProcessPoolExecutor(max_workers=min(workers, len(items)), mp_context=context, initializer=_limit_blas,
                              initargs=(initializer, initargs)) as pool:
         yield from pool.map(function, items)
+
+
+_CALLS: list[Callable[[], Any]] = []
+
+
+def _share_calls(calls: list[Callable[[], Any]]) -> None:
+    _CALLS[:] = calls
+
+
+def _call(index: int) -> Any:
+    return _CALLS[index]()
+
+
+def parallel_calls(calls: Sequence[Callable[[], R]], jobs: int | None = None) -> list[R]:
+    """Runs unlike pieces of work (each a call without arguments) over ``jobs`` processes.
+
+    The calls reach the forked workers by inheritance, so they may be closures over
+    anything (designs, records, figures to draw); only their results are pickled. The
+    workers take the calls in the order given: put the longest first, so that they finish
+    together.
+
+    Parameters
+    ----------
+    calls : sequence of callable
+        ``call() -> result``, each a complete piece of work.
+    jobs : int, optional
+        Worker processes (default :func:`default_jobs`).
+
+    Returns
+    -------
+    list
+        ``call()`` for each call, in order.
+
+    Raises
+    ------
+    ValueError
+        If ``jobs`` is not a positive whole number.
+
+    Examples
+    --------
+    >>> parallel_calls([lambda: 1 + 1, lambda: "two"], jobs=1)
+    [2, 'two']
+    """
+    try:
+        return list(parallel_map(_call, range(len(calls)), jobs, initializer=_share_calls, initargs=(list(calls),)))
+    finally:
+        _CALLS.clear()

@@ -167,3 +167,10 @@ def perturb(chain: MassSpringChain, mismatch: float, rng: np.random.Generator) -
         ma, kf, draw(chain.masses), draw(chain.stiffness), draw(chain.damping),
         ground_stiffness=draw([chain.ground_stiffness])[0], ground_damping=draw([chain.ground_damping])[0],
     )
+
+
+def _seeded_plant(chain: MassSpringChain, scenario: Scenario) -> tuple[MassSpringChain, np.random.Generator]:
+    """The scenario's true plant (its mismatch drawn first from its seed) and the generator,
+    which goes on to draw the scenario's noise."""
+    rng = np.random.default_rng(scenario.seed)
+    return perturb(chain, scenario.mismatch, rng), rng

@@ -28,7 +28,7 @@ from arso.kalman_design import kalman_encoder
 from arso.lag import design_lag_compensated
 from arso.models import MassSpringChain
 from arso.plot_robustness import plot_eigenvalue_cloud, plot_histogram
-from arso.robustness import (CHUNK, MAX_FULL_VERTICES, VERTEX_SUBSET, _full_models, _vertices, augmented_system,
+from arso.robustness import (CHUNK, MAX_FULL_VERTICES, VERTEX_SUBSET, _full_models, interval_vertices, augmented_system,
                              pd_loop,
                              relative_intervals, robustness)
 
@@ -201,10 +201,10 @@ def test_lag_compensation_removes_the_error_at_the_nominal_parameters():
 
 def test_vertex_subset_beyond_twelve_parameters():
     rng = np.random.default_rng(0)
-    full = _vertices(MAX_FULL_VERTICES, rng)
+    full = interval_vertices(MAX_FULL_VERTICES, rng)
     assert full.shape == (2**MAX_FULL_VERTICES, MAX_FULL_VERTICES)
     p = MAX_FULL_VERTICES + 1
-    sub = _vertices(p, rng)
+    sub = interval_vertices(p, rng)
     assert sub.shape == (VERTEX_SUBSET, p)
     assert len({r.tobytes() for r in sub}) == VERTEX_SUBSET
     assert not sub[0].any() and sub[1].all()

@@ -10,7 +10,7 @@ import scipy.signal
 
 from ._common import FloatArray
 from .models import MassSpringChain
-from .reaction_forces import _plant_integrator_model
+from .reaction_forces import plant_integrator_model
 
 
 def _taps(x: FloatArray) -> FloatArray:
@@ -36,7 +36,7 @@ def _prediction_error_parts(chain: MassSpringChain, x: FloatArray, i: FloatArray
     on ``m_a`` or ``k_f``, so the errors are ``k_f e_i - m_a e_x + e_t``; returns
     ``(e_i, e_x, e_t)`` (the chain's own ``m_a``, ``k_f`` are not used).
     """
-    phi, G, z1 = _plant_integrator_model(chain, dt)
+    phi, G, z1 = plant_integrator_model(chain, dt)
     nz = phi.shape[0]
     n = nz - 2
     Pp, Gp = phi[:n, :n], G[:, :n]

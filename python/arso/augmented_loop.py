@@ -130,28 +130,13 @@ class AugmentedSystem:
         return np.asarray(G_err, dtype=np.complex128), np.asarray(G_true, dtype=np.complex128)
 
 
-def _attr(design: Any, name: str) -> Any:
+def design_attribute(design: Any, name: str) -> Any:
     if not hasattr(design, name):
         raise TypeError(f"design must have attribute {name!r} (an ObserverDesign or RuntimeConfig), "
                         f"got {type(design).__name__}")
     return getattr(design, name)
 
 
-def _dob_matrices(mass: float, force_constant: float, bandwidth: float, order: int,
-                  dt: float) -> dict[str, Any]:
-    """The runtime's DOB (docs/runtime.md): model, filter gain and output weights."""
-    g = force_constant / mass
-    if order == 2:
-        gains = DOBParams(mass, force_constant, bandwidth, 2).gains(dt)
-        phi = np.array([[1.0, dt], [0.0, 1.0]])
-        gam = g * np.array([dt * dt / 2.0, dt])
-        return {"phi": phi, "gamma": gam, "lc": gains.filter_gain, "beta": gains.beta, "gamma_v": gains.gamma}
-    if order == 3:
-        gains = DOBParams(mass, force_constant, bandwidth, 3).gains(dt)
-        phi = np.array([[1.0, dt, -dt * dt / (2.0 * mass)], [0.0, 1.0, -dt / mass], [0.0, 0.0, 1.0]])
-        gam = g * np.array([dt * dt / 2.0, dt, 0.0])
-        return {"phi": phi, "gamma": gam, "lc": gains.filter_gain}
-    raise ValueError(f"design.dob.order must be 2 or 3, got {order!r}")
 
 
 def pd_loop(chain: MassSpringChain, bandwidth_hz: float = 15.0, damping_ratio: float = 0.7) -> tuple[float, float]:
@@ -222,10 +207,10 @@ def augmented_system(design: Any, chain: MassSpringChain, *,
         encoder-output design uses the velocity input column, or the loop through the
         estimate is algebraic and singular.
     """
-    return _augmented(design, chain, loop, feedback)[0]
+    return augmented_system_and_current(design, chain, loop, feedback)[0]
 
 
-def _augmented(design: Any, chain: MassSpringChain, loop: tuple[float, float] | None | Literal["auto"],
+def augmented_system_and_current(design: Any, chain: MassSpringChain, loop: tuple[float, float] | None | Literal["auto"],
                feedback: ArrayLike | None) -> tuple[AugmentedSystem, FloatArray]:
     """:func:`augmented_system`, and the current's linear form over ``[Z, r]``.
 
@@ -235,20 +220,20 @@ def _augmented(design: Any, chain: MassSpringChain, loop: tuple[float, float] | 
     """
     if not isinstance(chain, MassSpringChain):
         raise TypeError(f"chain must be a MassSpringChain, got {type(chain).__name__}")
-    dt = float(_attr(design, "sample_time"))
-    phi = np.asarray(_attr(design, "phi"), dtype=np.float64)
+    dt = float(design_attribute(design, "sample_time"))
+    phi = np.asarray(design_attribute(design, "phi"), dtype=np.float64)
     nx = phi.shape[0]
-    g0 = np.asarray(_attr(design, "gamma0"), dtype=np.float64).reshape(nx, 3)
-    g1 = np.asarray(_attr(design, "gamma1"), dtype=np.float64).reshape(nx, 3)
-    c = np.asarray(_attr(design, "c"), dtype=np.float64).reshape(1, nx)
-    d = np.asarray(_attr(design, "d"), dtype=np.float64).reshape(1, 3)
-    k = np.asarray(_attr(design, "k"), dtype=np.float64).reshape(nx, 1)
-    form = str(_attr(design, "form"))
+    g0 = np.asarray(design_attribute(design, "gamma0"), dtype=np.float64).reshape(nx, 3)
+    g1 = np.asarray(design_attribute(design, "gamma1"), dtype=np.float64).reshape(nx, 3)
+    c = np.asarray(design_attribute(design, "c"), dtype=np.float64).reshape(1, nx)
+    d = np.asarray(design_attribute(design, "d"), dtype=np.float64).reshape(1, 3)
+    k = np.asarray(design_attribute(design, "k"), dtype=np.float64).reshape(nx, 1)
+    form = str(design_attribute(design, "form"))
     if form not in ("predictor", "current"):
         raise ValueError(f"design.form must be 'predictor' or 'current', got {form!r}")
-    dob = _attr(design, "dob")
-    rfob = _attr(design, "rfob")
-    names = tuple(_attr(design, "state_names") or ())
+    dob = design_attribute(design, "dob")
+    rfob = design_attribute(design, "rfob")
+    names = tuple(design_attribute(design, "state_names") or ())
     if len(names) != nx:
         raise ValueError(f"design.state_names must have {nx} entries to name the observer states, got {len(names)}")
     true_names = chain.full_state_names()
@@ -272,9 +257,11 @@ def _augmented(design: Any, chain: MassSpringChain, loop: tuple[float, float] | 
     # Layout of Z.
     ns = 2 * chain.nmasses + 2
     sizes = [("physics", ns), ("loop", 1 if loop is not None else 0), ("current", 1 if dob is not None else 0)]
-    dm: dict[str, Any] | None = None
     if dob is not None:
-        dm = _dob_matrices(float(dob.mass), float(dob.force_constant), float(dob.bandwidth), int(dob.order), dt)
+        # The runtime's DOB (docs/runtime.md): its nominal model and gains.
+        nominal_dob = DOBParams(float(dob.mass), float(dob.force_constant), float(dob.bandwidth), int(dob.order))
+        dob_phi, dob_gamma = nominal_dob.model(dt)
+        dob_gains = nominal_dob.gains(dt)
         sizes += [("dob", int(dob.order)), ("rfob", 1)]
     else:
         sizes += [("dob", 0), ("rfob", 0)]
@@ -295,15 +282,15 @@ def _augmented(design: Any, chain: MassSpringChain, loop: tuple[float, float] | 
 
     s = rows("physics")
     xa = s[0]
-    if dob is not None and rfob is not None and dm is not None:
+    if dob is not None and rfob is not None:
         iota = rows("current")[0]
         sigma = rows("dob")
-        prior = dm["phi"] @ sigma + np.outer(dm["gamma"], iota)
+        prior = dob_phi @ sigma + np.outer(dob_gamma, iota)
         e = xa - prior[0]
-        post = prior + np.outer(dm["lc"], e)
+        post = prior + np.outer(dob_gains.filter_gain, e)
         if int(dob.order) == 2:
-            dhat = dm["beta"] * e
-            vhat = post[1] + dm["gamma_v"] * e
+            dhat = dob_gains.beta * e
+            vhat = post[1] + dob_gains.gamma * e
         else:
             dhat = post[2]
             vhat = post[1]

@@ -18,7 +18,6 @@ from numpy.typing import ArrayLike
 
 from arso._common import FloatArray, ComplexArray
 from arso.runtime import RuntimeConfig
-from arso.lag import dob_error_model
 from arso.models import LinearModel
 
 __all__ = ["estimator_system", "frequency_response", "plot_estimator_bode"]
@@ -50,17 +49,9 @@ class _Affine:
 def _dob_matrices(cfg: RuntimeConfig) -> tuple[FloatArray, FloatArray, FloatArray, float, float]:
     """The runtime DOB's nominal model and gains: ``Phi, Gamma_i, Lc, beta, gamma``."""
     assert cfg.dob is not None
-    dob, ts = cfg.dob, cfg.sample_time
-    m, kf = dob.mass, dob.force_constant
-    gains = dob_error_model(dob, ts).gains
-    lc = np.asarray(gains["Lc"], dtype=np.float64)
-    if dob.order == 2:
-        phi = np.array([[1.0, ts], [0.0, 1.0]])
-        gam = np.array([kf / m * ts * ts / 2.0, kf / m * ts])
-        return phi, gam, lc, float(gains["beta"]), float(gains["gamma"])
-    phi = np.array([[1.0, ts, -ts * ts / (2.0 * m)], [0.0, 1.0, -ts / m], [0.0, 0.0, 1.0]])
-    gam = np.array([kf / m * ts * ts / 2.0, kf / m * ts, 0.0])
-    return phi, gam, lc, 0.0, 0.0
+    phi, gam = cfg.dob.model(cfg.sample_time)
+    gains = cfg.dob.gains(cfg.sample_time)
+    return phi, gam, np.array(gains.filter_gain, dtype=np.float64), gains.beta, gains.gamma
 
 
 def estimator_system(design: Any) -> LinearModel:

@@ -9,9 +9,9 @@ from typing import Literal
 import numpy as np
 from numpy.typing import ArrayLike
 
-from ._common import FloatArray
+from ._common import FloatArray, positive_number
 from .models import MassSpringChain
-from .reaction_forces import Source, _positive, _signals, predicted_reaction_force, reaction_force
+from .reaction_forces import Source, check_signals, predicted_reaction_force, reaction_force
 
 __all__ = ["IdentificationValidation", "validate_identification"]
 
@@ -118,13 +118,13 @@ def validate_identification(chain: MassSpringChain, x_a: ArrayLike, i_a: ArrayLi
     """
     if not isinstance(chain, MassSpringChain):
         raise TypeError(f"chain must be a MassSpringChain, got {type(chain).__name__}")
-    x, i = _signals(x_a, i_a)
-    dt = _positive(dt, "dt")
+    x, i = check_signals(x_a, i_a)
+    dt = positive_number(dt, "dt")
     start = int(start)
     if not 0 <= start <= x.size - 2:
         raise ValueError(f"start must be a sample index leaving at least 2 samples of {x.size}, got {start}")
-    f_mass = chain.actuator_mass if mass is None else _positive(mass, "mass")
-    f_kf = chain.force_constant if force_constant is None else _positive(force_constant, "force_constant")
+    f_mass = chain.actuator_mass if mass is None else positive_number(mass, "mass")
+    f_kf = chain.force_constant if force_constant is None else positive_number(force_constant, "force_constant")
     measured = reaction_force(x, i, dt, f_mass, f_kf, source=source, bandwidth=bandwidth,
                               rfob_bandwidth=rfob_bandwidth, order=order)[start:]
     predicted = predicted_reaction_force(chain, x, i, dt, mass=f_mass, force_constant=f_kf, source=source,

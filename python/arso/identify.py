@@ -21,12 +21,12 @@ import numpy as np
 import scipy.optimize
 from numpy.typing import ArrayLike
 
-from ._common import FloatArray
+from ._common import FloatArray, positive_number
 from ._prediction_error import _prediction_error_parts
 from .identification_validation import IdentificationValidation, validate_identification
 from .models import MassSpringChain
 from .parameter_names import chain_parameters, with_parameters
-from .reaction_forces import Source, _check_source, _positive, _signals, predicted_reaction_force, reaction_force
+from .reaction_forces import Source, check_source, check_signals, predicted_reaction_force, reaction_force
 
 _P = ParamSpec("_P")
 _R = TypeVar("_R")
@@ -320,9 +320,9 @@ def identify(x_a: ArrayLike, i_a: ArrayLike, dt: float, initial: MassSpringChain
     """
     if not isinstance(initial, MassSpringChain):
         raise TypeError(f"initial must be a MassSpringChain, got {type(initial).__name__}")
-    x, i = _signals(x_a, i_a)
-    dt = _positive(dt, "dt")
-    _check_source(source)
+    x, i = check_signals(x_a, i_a)
+    dt = positive_number(dt, "dt")
+    check_source(source)
     _check_excited(x, i)
     values0 = chain_parameters(initial)
     names = _default_free(initial) if free is None else tuple(str(n) for n in free)
@@ -339,7 +339,7 @@ def identify(x_a: ArrayLike, i_a: ArrayLike, dt: float, initial: MassSpringChain
         raise ValueError("free: m_a and k_f cannot both be fitted: scaling them and every plant parameter by one "
                          "factor leaves x_a(i_a) unchanged; fix one of them")
     if max_relative_std is not None:
-        max_relative_std = _positive(max_relative_std, "max_relative_std")
+        max_relative_std = positive_number(max_relative_std, "max_relative_std")
     n_fit = x.size - int(round(_fraction(holdout, "holdout") * x.size))
     skip = int(skip)
     if skip < 0 or n_fit - skip < 2 * len(names):
@@ -350,15 +350,15 @@ def identify(x_a: ArrayLike, i_a: ArrayLike, dt: float, initial: MassSpringChain
     x_all, i_all = x, i
     x, i = x[:n_fit], i[:n_fit]
     _check_excited(x, i)
-    f_mass = initial.actuator_mass if mass is None else _positive(mass, "mass")
-    f_kf = initial.force_constant if force_constant is None else _positive(force_constant, "force_constant")
+    f_mass = initial.actuator_mass if mass is None else positive_number(mass, "mass")
+    f_kf = initial.force_constant if force_constant is None else positive_number(force_constant, "force_constant")
     data = reaction_force(x, i, dt, f_mass, f_kf, source=source, bandwidth=bandwidth,
                           rfob_bandwidth=rfob_bandwidth, order=order)[skip:]
     theta0 = np.log(np.array([values0[n] for n in names]))
     start = theta0
     stage_note = ""
     if prediction_gain is not None and any(n not in _ACTUATOR for n in names):
-        gain = _positive(prediction_gain, "prediction_gain")
+        gain = positive_number(prediction_gain, "prediction_gain")
         start, stage_note = _prediction_stage(initial, names, x, i, dt, gain, bandwidth, max(skip, 1), max_nfev)
 
     def residual(theta: FloatArray) -> FloatArray:

@@ -208,9 +208,8 @@ def lag_model(system: Any, dt: float, hold: Hold = "foh", dob: DOBParams | None 
     W1 = wrow(l21, l11)
     Ww = wrow(hi["lw2"], hi["lw1"])
     # Current noise on the true actuator: the prior error gains +Gamma_i n_i.
-    gam_i = np.zeros((nz, 1))
-    gam_i[0, 0] = dob.force_constant / m * dt * dt / 2.0
-    gam_i[1, 0] = dob.force_constant / m * dt
+    dob_phi, dob_gamma = dob.model(dt)
+    gam_i = dob_gamma.reshape(nz, 1)
     Ww[:, -1:] -= gam_i  # zeta_prior = F zeta - W, so subtract
     a = rfob.pole(dt)
     names = tuple(cont.state_names or ())
@@ -245,14 +244,9 @@ def lag_model(system: Any, dt: float, hold: Hold = "foh", dob: DOBParams | None 
     na = n + 2 + nz + 1
     ia, isl, iy = slice(n, n + 2), slice(n + 2, n + 2 + nz), n + 2 + nz
     Fa = np.array([[1.0, dt], [0.0, 1.0]])
-    if nz == 2:
-        Fs = Fa
-        lc_run = dm.gains["Lc"]
-        dsel = None
-    else:
-        Fs = np.array([[1.0, dt, -dt * dt / (2.0 * m)], [0.0, 1.0, -dt / m], [0.0, 0.0, 1.0]])
-        lc_run = dm.gains["Lc"]
-        dsel = np.array([0.0, 0.0, 1.0])
+    Fs = dob_phi  # the DOB's own model
+    lc_run = dm.gains["Lc"]
+    dsel = None if nz == 2 else np.array([0.0, 0.0, 1.0])
     phi = np.zeros((na, na))
     gam0 = np.zeros((na, NU))
     gam1 = np.zeros((na, NU))

@@ -33,7 +33,7 @@ __all__ = ["paper_error_matrix", "paper_gain_to_state_gain", "state_gain_to_pape
 PAPER_M: FloatArray = np.array([0.3, 0.1, 0.3, 0.3, 0.1, 0.2, 3.0, 3.0])
 
 
-def _unit_row(L: ArrayLike | int, n: int) -> FloatArray:
+def unit_row(L: ArrayLike | int, n: int) -> FloatArray:
     if isinstance(L, (int, np.integer)):
         if not 0 <= int(L) < n:
             raise ValueError(f"L as an index must be in [0, {n}), got {L}")
@@ -71,7 +71,7 @@ def paper_gain_to_state_gain(M: ArrayLike, c: float, L: ArrayLike | int = 0) -> 
         If ``1 - c L M = 0`` (the paper form is then not defined).
     """
     m = np.asarray(M, dtype=np.float64).ravel()
-    row = _unit_row(L, m.size)
+    row = unit_row(L, m.size)
     den = 1.0 - float(c) * float(row @ m)
     if abs(den) <= 1e-14:
         raise ValueError("M: 1 - c L M is zero, so (I - c M L) is singular")
@@ -101,14 +101,14 @@ def state_gain_to_paper_gain(M_state: ArrayLike, c: float, L: ArrayLike | int = 
         If ``1 + c L M' = 0`` (no paper-form gain gives this state gain).
     """
     m = np.asarray(M_state, dtype=np.float64).ravel()
-    row = _unit_row(L, m.size)
+    row = unit_row(L, m.size)
     den = 1.0 + float(c) * float(row @ m)
     if abs(den) <= 1e-14:
         raise ValueError("M_state: 1 + c L M' is zero; no paper-form gain maps to it")
     return (m / den).reshape(-1, 1)
 
 
-def _paper_setup(system: Any, n: int, stiffness: float | None, damping: float | None,
+def paper_setup(system: Any, n: int, stiffness: float | None, damping: float | None,
                  observed: int | None) -> tuple[FloatArray, float, float, int, tuple[str, ...] | None]:
     if isinstance(system, MassSpringChain):
         nn = system.nmasses
@@ -140,7 +140,7 @@ def _paper_setup(system: Any, n: int, stiffness: float | None, damping: float | 
     return A, k, c, obs, names
 
 
-def _signed(k: float, c: float, convention: str) -> tuple[float, float]:
+def signed_coefficients(k: float, c: float, convention: str) -> tuple[float, float]:
     if convention == "paper":
         return k, c
     if convention == "opposite":
@@ -186,10 +186,10 @@ def paper_error_matrix(system: Any, M: ArrayLike, *, stiffness: float | None = N
         If sizes do not match, an option is unknown, or ``I - c M L`` is singular.
     """
     m = np.asarray(M, dtype=np.float64).ravel()
-    A, k, c, obs, _ = _paper_setup(system, m.size, stiffness, damping, observed)
-    ks, cs = _signed(k, c, convention)
+    A, k, c, obs, _ = paper_setup(system, m.size, stiffness, damping, observed)
+    ks, cs = signed_coefficients(k, c, convention)
     n = m.size
-    row = _unit_row(obs, n)
+    row = unit_row(obs, n)
     left = np.eye(n) - cs * np.outer(m, row)
     if abs(1.0 - cs * float(row @ m)) <= 1e-14:
         raise ValueError("M: I - c M L is singular (c L M = 1)")

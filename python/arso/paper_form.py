@@ -15,7 +15,7 @@ from .discretize import c2d_hold
 from .export import json_class
 from .models import LinearModel, MassSpringChain, as_model
 from .observer_design import ObserverDesign, default_dob
-from .paper_error_dynamics import (_paper_setup, _signed, _unit_row, paper_error_matrix, state_gain_to_paper_gain)
+from .paper_error_dynamics import (paper_setup, signed_coefficients, unit_row, paper_error_matrix, state_gain_to_paper_gain)
 from .placement import ObserverPlacement, match_poles, place_observer
 from .runtime import DOBParams, RFOBParams
 
@@ -204,9 +204,9 @@ def design_paper_form(system: Any, poles: ArrayLike, *, view: str = "plant", sti
         n = 2 * system.nmasses + (2 if view == "full" else 0)
     else:
         n = as_model(system).nstates
-    A, k, c, obs, names = _paper_setup(system, n, stiffness, damping, observed)
-    ks, cs = _signed(k, c, convention)
-    row = _unit_row(obs, n)
+    A, k, c, obs, names = paper_setup(system, n, stiffness, damping, observed)
+    ks, cs = signed_coefficients(k, c, convention)
+    row = unit_row(obs, n)
     la = row @ A
     j = int(np.argmax(np.abs(la)))
     if not (np.isclose(la[j], 1.0, rtol=1e-12, atol=0.0) and np.count_nonzero(la) == 1):

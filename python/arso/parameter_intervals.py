@@ -64,7 +64,7 @@ def relative_intervals(chain: MassSpringChain, fraction: float = 0.1,
     return out
 
 
-def _vertices(p: int, rng: np.random.Generator) -> NDArray[np.bool_]:
+def interval_vertices(p: int, rng: np.random.Generator) -> NDArray[np.bool_]:
     """Corners as booleans (True = high end); see ``docs/robustness.md``, "Sampling", for p > MAX_FULL_VERTICES."""
     if p <= MAX_FULL_VERTICES:
         return np.array(list(itertools.product([False, True], repeat=p)), dtype=bool).reshape(-1, p)

@@ -11,7 +11,7 @@ import scipy.linalg
 import scipy.signal
 from numpy.typing import ArrayLike
 
-from ._common import FloatArray
+from ._common import FloatArray, positive_number
 from .models import MassSpringChain
 
 __all__ = ["reaction_force", "predicted_reaction_force"]
@@ -25,14 +25,7 @@ _SOURCES = ("dob", "actuator")
 # data checks
 
 
-def _positive(value: float, name: str) -> float:
-    v = float(value)
-    if not (math.isfinite(v) and v > 0.0):
-        raise ValueError(f"{name} must be finite and positive, got {value!r}")
-    return v
-
-
-def _signals(x_a: ArrayLike, i_a: ArrayLike) -> tuple[FloatArray, FloatArray]:
+def check_signals(x_a: ArrayLike, i_a: ArrayLike) -> tuple[FloatArray, FloatArray]:
     x = np.ascontiguousarray(x_a, dtype=np.float64)
     i = np.ascontiguousarray(i_a, dtype=np.float64)
     if x.ndim != 1 or x.size < 4:
@@ -46,7 +39,7 @@ def _signals(x_a: ArrayLike, i_a: ArrayLike) -> tuple[FloatArray, FloatArray]:
     return x, i
 
 
-def _check_source(source: str) -> None:
+def check_source(source: str) -> None:
     if source not in _SOURCES:
         raise ValueError(f"source must be 'dob' or 'actuator', got {source!r}")
 
@@ -102,18 +95,18 @@ def reaction_force(x_a: ArrayLike, i_a: ArrayLike, dt: float, mass: float, force
         If the signals are not finite 1-D arrays of equal length, a parameter is not
         positive, or ``source`` is unknown.
     """
-    x, i = _signals(x_a, i_a)
-    dt = _positive(dt, "dt")
-    mass = _positive(mass, "mass")
-    force_constant = _positive(force_constant, "force_constant")
-    bandwidth = _positive(bandwidth, "bandwidth")
-    _check_source(source)
+    x, i = check_signals(x_a, i_a)
+    dt = positive_number(dt, "dt")
+    mass = positive_number(mass, "mass")
+    force_constant = positive_number(force_constant, "force_constant")
+    bandwidth = positive_number(bandwidth, "bandwidth")
+    check_source(source)
     if source == "dob":
         import arso._core as core
 
         dob = core.DisturbanceObserver(mass, force_constant, bandwidth, dt, order=order)
         v, d = dob.run(x, i)
-        rfob = core.ReactionForceObserver(_positive(rfob_bandwidth, "rfob_bandwidth"), dt, mass_error=mass_error,
+        rfob = core.ReactionForceObserver(positive_number(rfob_bandwidth, "rfob_bandwidth"), dt, mass_error=mass_error,
                                           force_constant_error=force_constant_error)
         i_prev = np.concatenate([[0.0], i[:-1]])
         return np.asarray(rfob.run(d, v, i_prev), dtype=np.float64)
@@ -143,7 +136,7 @@ def _lagrange_taps() -> FloatArray:
 _TAPS = _lagrange_taps()
 
 
-def _plant_integrator_model(chain: MassSpringChain, dt: float) -> tuple[FloatArray, FloatArray, FloatArray]:
+def plant_integrator_model(chain: MassSpringChain, dt: float) -> tuple[FloatArray, FloatArray, FloatArray]:
     """Exact map ``z[k+1] = Phi z[k] + sum_j G[j] x_a[k+j-1]`` of ``z = [x_p, Q, P]``.
 
     ``Q = int f``, ``P = int Q`` with ``f = C_f x_p + D_f [x_a, v_a]``; the plant is driven by
@@ -220,7 +213,7 @@ def _double_integral(i: FloatArray, dt: float) -> FloatArray:
 
 def _model_position(chain: MassSpringChain, x: FloatArray, i: FloatArray, dt: float) -> FloatArray:
     """Encoder trace of the candidate set-up: actuator under the current and the model force."""
-    phi, G, z1 = _plant_integrator_model(chain, dt)
+    phi, G, z1 = plant_integrator_model(chain, dt)
     z = _simulate_taps(phi, G, z1 * x[0], x)
     P = z[:, -1]
     m = chain.actuator_mass
@@ -281,9 +274,9 @@ def predicted_reaction_force(chain: MassSpringChain, x_a: ArrayLike, i_a: ArrayL
     """
     if not isinstance(chain, MassSpringChain):
         raise TypeError(f"chain must be a MassSpringChain, got {type(chain).__name__}")
-    x, i = _signals(x_a, i_a)
-    dt = _positive(dt, "dt")
-    _check_source(source)
+    x, i = check_signals(x_a, i_a)
+    dt = positive_number(dt, "dt")
+    check_source(source)
     xm = _model_position(chain, x, i, dt)
     return reaction_force(xm, i, dt, chain.actuator_mass if mass is None else mass,
                           chain.force_constant if force_constant is None else force_constant, source=source,

@@ -19,11 +19,11 @@ import scipy.linalg
 from numpy.typing import ArrayLike, NDArray
 
 from ._common import ComplexArray, FloatArray
-from .augmented_loop import AugmentedSystem, _attr, _augmented, augmented_system, pd_loop
+from .augmented_loop import AugmentedSystem, augmented_system, augmented_system_and_current, design_attribute, pd_loop
 from .identify import chain_parameters
 from .models import MassSpringChain
 from .parallel import check_jobs, parallel_map
-from .parameter_intervals import MAX_FULL_VERTICES, VERTEX_SUBSET, _vertices, relative_intervals  # noqa: F401 - kept importable from here
+from .parameter_intervals import MAX_FULL_VERTICES, VERTEX_SUBSET, interval_vertices, relative_intervals  # noqa: F401 - kept importable from here
 from .robustness_result import RobustnessResult
 
 __all__ = [
@@ -46,7 +46,7 @@ _MAX_EIGENVECTOR_CONDITION = 1e8
 class _Template:
     """What every case of a sweep shares: the loop with the nominal chain, and its frequency grid.
 
-    Only the physics rows of ``A``/``B`` change from case to case (:func:`_augmented`). In a
+    Only the physics rows of ``A``/``B`` change from case to case (:func:`augmented_system_and_current`). In a
     cascade the estimator block is downstream of the physical side, so with
     ``P = physical.stop`` the error response is ``H(z) x_p(z) + g0(z)``, where ``x_p`` is the
     physical side's response and ``H = C_p + C_e (zI - A_ee)^-1 A_ep``,
@@ -280,7 +280,7 @@ def robustness(design: Any, intervals: Mapping[str, tuple[float, float]] | float
     if samples == 0 and not vertices:
         raise ValueError("nothing to evaluate: samples is 0 and vertices is False")
     jobs = check_jobs(jobs)
-    dt = float(_attr(design, "sample_time"))
+    dt = float(design_attribute(design, "sample_time"))
     freqs = (np.geomspace(0.5, 0.25 / dt, 200) if frequencies is None
              else np.atleast_1d(np.asarray(frequencies, dtype=np.float64)).ravel())
     names = tuple(bounds)
@@ -289,7 +289,7 @@ def robustness(design: Any, intervals: Mapping[str, tuple[float, float]] | float
     rng = np.random.default_rng(seed)
     draws = low + (high - low) * rng.random((samples, len(names)))
     if vertices:
-        corners = _vertices(len(names), rng)
+        corners = interval_vertices(len(names), rng)
         vals = np.where(corners, high, low)
         table = np.vstack([draws, vals])
     else:
@@ -298,7 +298,7 @@ def robustness(design: Any, intervals: Mapping[str, tuple[float, float]] | float
     if loop == "auto":
         loop = pd_loop(chain)
 
-    system, i_form = _augmented(design, chain, loop, feedback)
+    system, i_form = augmented_system_and_current(design, chain, loop, feedback)
     order = list(known)
     template = _template(system, i_form, freqs, np.array([known[n] for n in order]), [order.index(n) for n in names],
                          chain.nmasses)

@@ -210,6 +210,46 @@ class DOBParams:
             raise ValueError(f"order must be 2 or 3, got {self.order!r}")
         object.__setattr__(self, "order", int(self.order))  # 3.0 -> 3: the runtime takes an int
 
+    def model(self, dt: float) -> tuple[FloatArray, FloatArray]:
+        """The DOB's nominal actuator model in discrete time, ``s[k+1] = Phi s[k] + Gamma i[k]``.
+
+        The model the runtime's DOB predicts with (docs/runtime.md): state ``[x, v]``
+        (order 2) or ``[x, v, d]`` (order 3, ``d`` a constant force against the actuator),
+        the current held over the sample. The one Python source of these matrices.
+
+        Parameters
+        ----------
+        dt : float
+            Sample time ``Ts`` in s.
+
+        Returns
+        -------
+        Phi : ndarray, shape (order, order)
+            Transition matrix.
+        Gamma : ndarray, shape (order,)
+            Weight of the held current.
+
+        Raises
+        ------
+        ValueError
+            If ``dt`` is not finite and positive.
+        TypeError
+            If ``dt`` is not a real number.
+
+        Examples
+        --------
+        >>> import arso
+        >>> phi, gamma = arso.DOBParams(mass=0.05, force_constant=5.0).model(1e-3)
+        >>> phi.tolist(), gamma.round(9).tolist()
+        ([[1.0, 0.001], [0.0, 1.0]], [5e-05, 0.1])
+        """
+        ts = sample_time(dt)
+        m, accel = self.mass, self.force_constant / self.mass
+        if self.order == 2:
+            return np.array([[1.0, ts], [0.0, 1.0]]), accel * np.array([ts * ts / 2.0, ts])
+        phi = np.array([[1.0, ts, -ts * ts / (2.0 * m)], [0.0, 1.0, -ts / m], [0.0, 0.0, 1.0]])
+        return phi, accel * np.array([ts * ts / 2.0, ts, 0.0])
+
     def gains(self, dt: float) -> DOBGains:
         """The runtime's DOB coefficients at sample time ``dt`` (docs/design.md, "DOB in discrete time").
 

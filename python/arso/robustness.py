@@ -53,17 +53,10 @@ class _Template:
     ``g0 = C_e (zI - A_ee)^-1 B_e + D`` do not depend on the case.
     """
 
-    A: FloatArray
-    B: FloatArray
-    C_err: FloatArray
-    D_err: FloatArray
-    C_true: FloatArray
-    D_true: FloatArray
+    system: AugmentedSystem
     i_form: FloatArray
     nphysics: int
     nphysical: int
-    cascade: bool
-    dt: float
     z: ComplexArray
     estimator_eigenvalues: ComplexArray
     H: NDArray[Any] | None
@@ -86,10 +79,7 @@ def _template(system: AugmentedSystem, i_form: FloatArray, frequencies: FloatArr
         W = system.C_err[None, :, est] @ M
         H = system.C_err[None, :, :P] + W @ system.A[None, est, :P]
         g0 = (W @ system.B[None, est])[..., 0] + system.D_err[:, 0][None, :]
-    return _Template(A=system.A, B=system.B[:, 0], C_err=system.C_err, D_err=system.D_err[:, 0],
-                     C_true=system.C_true, D_true=system.D_true[:, 0], i_form=i_form,
-                     nphysics=system.blocks["physics"].stop, nphysical=P, cascade=system.cascade, dt=system.dt,
-                     z=z, estimator_eigenvalues=eig_e, H=H, g0=g0, nominal=nominal, columns=tuple(columns),
+    return _Template(system=system, i_form=i_form, nphysics=system.blocks["physics"].stop, nphysical=P, z=z, estimator_eigenvalues=eig_e, H=H, g0=g0, nominal=nominal, columns=tuple(columns),
                      nmasses=nmasses)
 
 
@@ -132,12 +122,12 @@ def _loop_matrices(t: _Template, samples: FloatArray, size: int) -> tuple[FloatA
     Ac, Bc = _full_models(values, t.nmasses)
     ns = t.nphysics
     big = np.zeros((samples.shape[0], ns + 1, ns + 1))
-    big[:, :ns, :ns] = Ac * t.dt
-    big[:, :ns, ns] = Bc * t.dt
+    big[:, :ns, :ns] = Ac * t.system.dt
+    big[:, :ns, ns] = Bc * t.system.dt
     ex = scipy.linalg.expm(big)
     phi, gam = ex[:, :ns, :ns], ex[:, :ns, ns]
-    A = np.repeat(t.A[None, :size, :size], samples.shape[0], axis=0)
-    B = np.repeat(t.B[None, :size], samples.shape[0], axis=0)
+    A = np.repeat(t.system.A[None, :size, :size], samples.shape[0], axis=0)
+    B = np.repeat(t.system.B[None, :size, 0], samples.shape[0], axis=0)
     A[:, :ns, :] = 0.0
     A[:, :ns, :ns] = phi
     A[:, :ns, :] += gam[:, :, None] * t.i_form[None, None, :size]
@@ -162,10 +152,12 @@ def _share(template: _Template) -> None:
 def _evaluate(samples: FloatArray) -> tuple[FloatArray, FloatArray, FloatArray, ComplexArray]:
     """Radius, estimator radius, error gain and eigenvalues of a stack of cases (one task)."""
     t = _SHARED["template"]
+    loop = t.system
+    d_err, d_true = loop.D_err[:, 0], loop.D_true[:, 0]
     nc = samples.shape[0]
     rho_e = float(np.max(np.abs(t.estimator_eigenvalues))) if t.estimator_eigenvalues.size else 0.0
     gain = np.full(nc, math.inf)
-    if t.cascade:
+    if loop.cascade:
         assert t.H is not None and t.g0 is not None
         P = t.nphysical
         A, B = _loop_matrices(t, samples, P)
@@ -184,15 +176,15 @@ def _evaluate(samples: FloatArray) -> tuple[FloatArray, FloatArray, FloatArray, 
             xp = R @ np.swapaxes(U, 1, 2)  # (case, frequency, state)
             # Frequency-major products: one (cases x P) @ (P x ne) matmul per frequency.
             G_err = np.swapaxes(np.swapaxes(xp, 0, 1) @ np.swapaxes(t.H, 1, 2) + t.g0[:, None, :], 0, 1)
-            G_true = xp @ t.C_true[:, :P].T + t.D_true[None, None, :]
+            G_true = xp @ loop.C_true[:, :P].T + d_true[None, None, :]
             gain[modal] = _gain(G_err, G_true)
         for c in np.flatnonzero(stable & ~modal):
             M = t.z[:, None, None] * np.eye(P)[None] - A[c][None]
             xp = np.linalg.solve(M, np.broadcast_to(B[c].astype(np.complex128), (t.z.size, P))[..., None])[..., 0]
             G_err = (t.H @ xp[..., None])[..., 0] + t.g0
-            gain[c] = _gain(G_err, xp @ t.C_true[:, :P].T + t.D_true[None, :])
+            gain[c] = _gain(G_err, xp @ loop.C_true[:, :P].T + d_true[None, :])
         return radius, np.full(nc, rho_e), gain, eigs
-    nz = t.A.shape[0]
+    nz = loop.A.shape[0]
     A, B = _loop_matrices(t, samples, nz)
     eigs = np.linalg.eigvals(A)
     radius = np.max(np.abs(eigs), axis=1)
@@ -202,7 +194,7 @@ def _evaluate(samples: FloatArray) -> tuple[FloatArray, FloatArray, FloatArray, 
     for c in np.flatnonzero(radius < 1.0):
         M = t.z[:, None, None] * np.eye(nz)[None] - A[c][None]
         X = np.linalg.solve(M, np.broadcast_to(B[c].astype(np.complex128), (t.z.size, nz))[..., None])[..., 0]
-        gain[c] = _gain(X @ t.C_err.T + t.D_err[None, :], X @ t.C_true.T + t.D_true[None, :])
+        gain[c] = _gain(X @ loop.C_err.T + d_err[None, :], X @ loop.C_true.T + d_true[None, :])
     return (np.asarray(radius, dtype=np.float64), np.asarray(est_radius, dtype=np.float64), gain,
             np.asarray(eigs, dtype=np.complex128))
 

@@ -1,11 +1,16 @@
 //! The action-reaction estimator: DOB → RFOB → linear observer, one sample at a time.
 
-use crate::dob::{Dob, DobState};
+use crate::dob::Dob;
 use crate::error::Error;
-use crate::fault::{Bounds, RecoveryPolicy, Status};
-use crate::observer::{all_finite, LinearObserver, ObserverState};
-use crate::rfob::{Rfob, RfobState};
-use nalgebra::{RealField, SVector, Vector1, Vector3};
+use crate::fault::{Bounds, RecoveryPolicy};
+use crate::observer::LinearObserver;
+use crate::rfob::Rfob;
+use nalgebra::{RealField, SVector};
+
+mod state;
+mod step;
+
+pub use state::EstimatorState;
 
 /// The observer inside the estimator: `NX` states, input `u = [x_a, v̂_a, i_a]`, output `f̂_reac`.
 pub type ArsoObserver<T, const NX: usize> = LinearObserver<T, NX, 3, 1>;
@@ -30,144 +35,6 @@ pub struct EstimatorGains<T: RealField + Copy, const NX: usize> {
     observer: ArsoObserver<T, NX>,
     bounds: Option<Bounds<T>>,
     recovery: RecoveryPolicy,
-}
-
-/// Everything that changes from sample to sample; a few dozen bytes of RAM.
-///
-/// ```
-/// use arso::EstimatorState;
-/// let s = EstimatorState::<f32, 8>::default();
-/// assert_eq!(s.rejected(), 0);
-/// ```
-#[derive(Debug, Clone, Copy, PartialEq)]
-pub struct EstimatorState<T: RealField + Copy, const NX: usize> {
-    dob: DobState<T>,
-    rfob: RfobState<T>,
-    observer: ObserverState<T, NX>,
-    previous_current: T,
-    reaction_force: T,
-    status: Status,
-    rejected: u32,
-    clamped: u32,
-    /// Consecutive `RejectedState` samples, for the recovery policy.
-    state_rejections: u32,
-    recoveries: u32,
-}
-
-impl<T: RealField + Copy, const NX: usize> Default for EstimatorState<T, NX> {
-    fn default() -> Self {
-        Self::new(SVector::zeros())
-    }
-}
-
-impl<T: RealField + Copy, const NX: usize> EstimatorState<T, NX> {
-    /// A fresh state whose observer starts from `initial` (the DOB starts from the first encoder sample).
-    ///
-    /// ```
-    /// use arso::EstimatorState;
-    /// use nalgebra::Vector2;
-    /// let s = EstimatorState::new(Vector2::new(0.01, 0.0));
-    /// assert_eq!(s.estimate()[0], 0.01);
-    /// ```
-    pub fn new(initial: SVector<T, NX>) -> Self {
-        Self {
-            dob: DobState::default(),
-            rfob: RfobState::default(),
-            observer: ObserverState::new(initial),
-            previous_current: T::zero(),
-            reaction_force: T::zero(),
-            status: Status::Idle,
-            rejected: 0,
-            clamped: 0,
-            state_rejections: 0,
-            recoveries: 0,
-        }
-    }
-
-    /// The latest state estimate (all observer states; the plant states come first in arso's designs).
-    ///
-    /// ```
-    /// use arso::EstimatorState;
-    /// assert_eq!(EstimatorState::<f64, 4>::default().estimate().len(), 4);
-    /// ```
-    pub fn estimate(&self) -> SVector<T, NX> {
-        self.observer.estimate()
-    }
-
-    /// The latest actuator velocity estimate `v̂_a` (m/s).
-    ///
-    /// ```
-    /// use arso::EstimatorState;
-    /// assert_eq!(EstimatorState::<f64, 2>::default().velocity(), 0.0);
-    /// ```
-    pub fn velocity(&self) -> T {
-        self.dob.output().velocity
-    }
-
-    /// The latest disturbance estimate `d̂` (N).
-    ///
-    /// ```
-    /// use arso::EstimatorState;
-    /// assert_eq!(EstimatorState::<f64, 2>::default().disturbance(), 0.0);
-    /// ```
-    pub fn disturbance(&self) -> T {
-        self.dob.output().disturbance
-    }
-
-    /// The latest reaction force estimate `f̂_reac` (N).
-    ///
-    /// ```
-    /// use arso::EstimatorState;
-    /// assert_eq!(EstimatorState::<f64, 2>::default().reaction_force(), 0.0);
-    /// ```
-    pub fn reaction_force(&self) -> T {
-        self.reaction_force
-    }
-
-    /// What the last step did with its sample.
-    ///
-    /// ```
-    /// use arso::{EstimatorState, Status};
-    /// assert_eq!(EstimatorState::<f64, 2>::default().status(), Status::Idle);
-    /// ```
-    pub fn status(&self) -> Status {
-        self.status
-    }
-
-    /// How many samples were rejected since construction (saturates at `u32::MAX`).
-    ///
-    /// ```
-    /// use arso::EstimatorState;
-    /// assert_eq!(EstimatorState::<f64, 2>::default().rejected(), 0);
-    /// ```
-    pub fn rejected(&self) -> u32 {
-        self.rejected
-    }
-
-    /// How many samples were clamped to the bounds since construction (saturates).
-    ///
-    /// ```
-    /// use arso::EstimatorState;
-    /// assert_eq!(EstimatorState::<f64, 2>::default().clamped(), 0);
-    /// ```
-    pub fn clamped(&self) -> u32 {
-        self.clamped
-    }
-
-    /// How many times the [`RecoveryPolicy`] re-primed the estimator (saturates).
-    ///
-    /// ```
-    /// use arso::EstimatorState;
-    /// assert_eq!(EstimatorState::<f64, 2>::default().recoveries(), 0);
-    /// ```
-    pub fn recoveries(&self) -> u32 {
-        self.recoveries
-    }
-
-    #[cfg(feature = "python")]
-    pub(crate) fn estimate_slice(&self) -> &[T] {
-        self.observer.estimate_slice()
-    }
 }
 
 impl<T: RealField + Copy, const NX: usize> EstimatorGains<T, NX> {
@@ -299,105 +166,6 @@ impl<T: RealField + Copy, const NX: usize> EstimatorGains<T, NX> {
     /// ```
     pub fn observer(&self) -> &ArsoObserver<T, NX> {
         &self.observer
-    }
-
-    /// One sample.
-    ///
-    /// **Timing contract.** At sample `k` pass the encoder position `x_a[k]` (m, read at
-    /// `t_k`) and the current `i_a[k]` (A) commanded at `t_k` and held until `t_{k+1}`. The
-    /// DOB and RFOB use the current applied over the interval that just ended, `i_a[k−1]`,
-    /// which the state keeps; the observer gets `u[k] = [x_a[k], v̂_a[k], i_a[k]]` and
-    /// `y[k] = f̂_reac[k]`. The returned status says whether the sample was used; the
-    /// estimate of `x[k]` (predictor or current form, as designed) is in
-    /// [`EstimatorState::estimate`].
-    ///
-    /// **Faults.** A non-finite `x_a` or `i_a`, or a sample that would make the state
-    /// non-finite, leaves the state exactly as it was (including the stored current) and
-    /// is counted in [`EstimatorState::rejected`]; a run of state rejections may re-prime
-    /// the estimator, as its [`RecoveryPolicy`] says. Never panics, never allocates.
-    ///
-    /// ```
-    /// # use arso::*;
-    /// # use nalgebra::{Matrix1, Vector1};
-    /// # let m = ObserverMatrices { phi: Matrix1::new(0.5), c: Matrix1::new(1.0), k: Vector1::new(0.1), ..ObserverMatrices::zeros() };
-    /// # let observer = ArsoObserver::<f64, 1>::new(&m, Form::Current).unwrap();
-    /// # let dob = Dob::new(&DobParams::new(0.059, 6.43, 628.0, 1e-3, DobOrder::Second)).unwrap();
-    /// # let rfob = Rfob::new(&RfobParams::new(628.0, 1e-3)).unwrap();
-    /// # let gains = EstimatorGains::new(dob, rfob, observer).unwrap();
-    /// let mut s = EstimatorState::default();
-    /// gains.step(&mut s, 0.0, 0.1);
-    /// let before = s;
-    /// assert_eq!(gains.step(&mut s, f64::NAN, 0.1), Status::RejectedInput);
-    /// assert_eq!(s.estimate(), before.estimate());
-    /// assert_eq!(s.rejected(), 1);
-    /// ```
-    pub fn step(&self, state: &mut EstimatorState<T, NX>, x_a: T, i_a: T) -> Status {
-        self.update(state, x_a, i_a);
-        state.status
-    }
-
-    /// [`step`](Self::step), returning the estimate it computed in registers. Reading it
-    /// back from the state just after storing it costs a store-forwarding stall when its
-    /// size is not a multiple of the vector width: 6 `f32` states took 37 ns a step that
-    /// way, 23 ns this way (`examples/step_count.rs`, user CPU time).
-    #[inline]
-    fn update(&self, state: &mut EstimatorState<T, NX>, x_a: T, i_a: T) -> SVector<T, NX> {
-        if !(x_a.is_finite() && i_a.is_finite()) {
-            state.rejected = state.rejected.saturating_add(1);
-            state.status = Status::RejectedInput;
-            return state.estimate();
-        }
-        let (x_a, i_a, clamped) = match &self.bounds {
-            Some(bounds) => bounds.clamp(x_a, i_a),
-            None => (x_a, i_a, false),
-        };
-        // Work on copies of the block states and commit only a finite result, so nothing
-        // bad reaches the state (copying the whole state instead costs ~40 ns a step).
-        let (mut dob_state, mut rfob_state) = (state.dob, state.rfob);
-        let i_prev = state.previous_current;
-        let dob = self.dob.advance(&mut dob_state, x_a, i_prev);
-        let force = self.rfob.step(&mut rfob_state, dob.disturbance, dob.velocity, i_prev);
-        let u = Vector3::new(x_a, dob.velocity, i_a);
-        let (estimate, next) = self.observer.advance(&state.observer, &u, &Vector1::new(force));
-        // The DOB state holds its outputs; the RFOB state is the force plus a finite term.
-        let finite = dob_state.is_finite()
-            && rfob_state.is_finite()
-            && all_finite(&next)
-            && all_finite(&estimate)
-            && force.is_finite();
-        if !finite {
-            self.reject_state(state);
-            return state.estimate();
-        }
-        state.dob = dob_state;
-        state.rfob = rfob_state;
-        state.observer.commit(estimate, next);
-        state.reaction_force = force;
-        state.previous_current = i_a;
-        state.state_rejections = 0;
-        state.status = if clamped {
-            state.clamped = state.clamped.saturating_add(1);
-            Status::Clamped
-        } else {
-            Status::Accepted
-        };
-        estimate
-    }
-
-    /// Counts a state rejection and re-primes the blocks if the policy says so.
-    fn reject_state(&self, state: &mut EstimatorState<T, NX>) {
-        state.rejected = state.rejected.saturating_add(1);
-        state.status = Status::RejectedState;
-        state.state_rejections = state.state_rejections.saturating_add(1);
-        if self.recovery.limit().is_some_and(|n| state.state_rejections >= n) {
-            // The next sample starts every block afresh; until then the outputs are held.
-            state.dob.restart();
-            state.rfob = RfobState::default();
-            state.observer.restart();
-            state.previous_current = T::zero();
-            state.state_rejections = 0;
-            state.recoveries = state.recoveries.saturating_add(1);
-        }
     }
 }
 

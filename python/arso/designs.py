@@ -15,7 +15,7 @@ from .discrete_design import placed_design as placed_design
 from .observer_design import ObserverDesign
 from .observer_design import check_gain as check_gain
 from .observer_design import check_realisable as check_realisable
-from .observer_design import default_dob as default_dob
+from .observer_design import default_filters as default_filters
 from .paper_error_dynamics import PAPER_M, paper_error_matrix, paper_gain_to_state_gain, state_gain_to_paper_gain
 from .paper_form import PaperFormDesign, design_paper_form
 # Re-exported for the modules and scripts that import the runtime parameters from here.

@@ -12,7 +12,7 @@ from ._common import ComplexArray, Form, Hold, check_form
 from .design_model import RuntimeModel, runtime_model
 from .models import LinearModel, MassSpringChain
 from .observability import observability
-from .observer_design import ObserverDesign, check_realisable, default_dob, model_design
+from .observer_design import ObserverDesign, check_realisable, default_filters, model_design
 from .placement import check_stable, format_poles, match_poles, paired_poles, place_observer, pole_array
 from .runtime import DOBParams, RFOBParams
 
@@ -177,7 +177,7 @@ def design_arso(system: Any, poles: ArrayLike, dt: float, form: Form = "current"
     >>> np.abs(design.achieved_poles).round(4)  # exp(-300 Ts), exp(-320 Ts)
     array([0.7261, 0.7408])
     """
-    dob, rfob = default_dob(system, dob), rfob or RFOBParams()
+    dob, rfob = default_filters(system, dob, rfob)
     check_realisable(dt, dob, rfob)  # first: a dt in ms would otherwise fail far from its cause
     model = runtime_model(system, dt, hold, view)
     return placed_design(model, poles, method="arso" if view == "plant" else "arso-full", form=form,

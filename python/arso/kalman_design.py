@@ -22,7 +22,7 @@ from .discretize import c2d_hold
 from .lag import chain_force_inputs, lag_model
 from .models import LinearModel, MassSpringChain
 from .observability import observability
-from .observer_design import ObserverDesign, default_dob, model_design
+from .observer_design import ObserverDesign, default_filters, model_design
 from .placement import match_poles
 from .runtime import DOBParams, RFOBParams
 
@@ -430,8 +430,7 @@ def kalman_reaction(system: Any, dt: float, form: Form = "current", hold: Hold =
     if not isinstance(system, MassSpringChain):
         raise TypeError(f"system must be a MassSpringChain (the noise model needs its masses), got {type(system).__name__}")
     noise = noise or NoiseModel()
-    dob = default_dob(system, dob)
-    rfob = rfob or RFOBParams()
+    dob, rfob = default_filters(system, dob, rfob)
     lagm = lag_model(system, dt, hold, dob, rfob)
     nf = system.nmasses
     wf = np.eye(nf) * noise.process_force**2

@@ -18,7 +18,7 @@ from numpy.typing import ArrayLike
 from ._common import NU, FloatArray, Form, Hold
 from .design_model import RuntimeModel, full_system_model, plant_side_model
 from .discrete_design import placed_design
-from .observer_design import ObserverDesign, default_dob
+from .observer_design import ObserverDesign, default_filters
 from .runtime import DOBParams, RFOBParams
 from .discretize import hold_integrals
 from .models import LinearModel, MassSpringChain
@@ -166,8 +166,7 @@ def lag_model(system: Any, dt: float, hold: Hold = "foh", dob: DOBParams | None 
         ``dob`` is missing for a plain model.
     """
     chain = system if isinstance(system, MassSpringChain) else None
-    dob = default_dob(system, dob)
-    rfob = rfob or RFOBParams()
+    dob, rfob = default_filters(system, dob, rfob)
     if view == "plant":
         cont = plant_side_model(system)
         f_c, f_d = cont.C, cont.D  # f_reac = C_f x + D_f u
@@ -337,8 +336,7 @@ def design_lag_compensated(system: Any, poles: ArrayLike, dt: float, form: Form 
     >>> design.method, design.nstates  # 2 plant states, 2 DOB and 1 RFOB state
     ('arso-lag-compensated', 5)
     """
-    dob = default_dob(system, dob)
-    rfob = rfob or RFOBParams()
+    dob, rfob = default_filters(system, dob, rfob)
     model = lag_model(system, dt, hold, dob, rfob)
     p = pole_array(poles)
     nplant = model.nstates - dob.order - 1

@@ -29,12 +29,14 @@ from .runtime import Bounds, DOBParams, Dtype, RFOBParams, Runtime, RuntimeConfi
 __all__ = ["ObserverDesign"]
 
 
-def default_dob(system: Any, dob: DOBParams | None) -> DOBParams:
-    if dob is not None:
-        return dob
-    if isinstance(system, MassSpringChain):
-        return DOBParams(system.actuator_mass, system.force_constant)
-    raise ValueError("dob must be given when system is not a MassSpringChain (its mass and force constant are unknown)")
+def default_filters(system: Any, dob: DOBParams | None, rfob: RFOBParams | None) -> tuple[DOBParams, RFOBParams]:
+    """``dob`` and ``rfob``, or the defaults: the chain's actuator in the DOB, a 628 rad/s RFOB."""
+    if dob is None:
+        if not isinstance(system, MassSpringChain):
+            raise ValueError("dob must be given when system is not a MassSpringChain (its mass and force constant "
+                             "are unknown)")
+        dob = DOBParams(system.actuator_mass, system.force_constant)
+    return dob, rfob or RFOBParams()
 
 
 @json_class

@@ -14,7 +14,7 @@ from .design_model import full_system_model, plant_side_model
 from .discretize import c2d_hold
 from .export import json_class
 from .models import LinearModel, MassSpringChain, as_model
-from .observer_design import ObserverDesign, default_dob
+from .observer_design import ObserverDesign, default_filters
 from .paper_error_dynamics import (paper_setup, signed_coefficients, unit_row, paper_error_matrix, state_gain_to_paper_gain)
 from .placement import ObserverPlacement, match_poles, place_observer
 from .runtime import DOBParams, RFOBParams
@@ -127,6 +127,7 @@ class PaperFormDesign:
             raise ValueError("discretize needs x_1 as the observed position")
         if self.convention != "paper":
             raise ValueError("discretize needs convention 'paper' (the runtime's innovation is f_hat - f_model)")
+        dob, rfob = default_filters(ch, dob, rfob)
         mp = self.state_gain
         # Observer as a system with inputs [u (3), y]; y is sampled, hence held.
         a_obs = cont.A - mp @ cont.C
@@ -146,7 +147,7 @@ class PaperFormDesign:
         return ObserverDesign(
             method="arso-paper-form-discretized", form=form, hold=hold, sample_time=float(dt), phi=phi,
             gamma0=gamma0, gamma1=gamma1, c=cont.C.copy(), d=cont.D.copy(), k=k, requested_poles=requested,
-            achieved_poles=achieved, state_names=names, dob=default_dob(ch, dob), rfob=rfob or RFOBParams(),
+            achieved_poles=achieved, state_names=names, dob=dob, rfob=rfob,
             chain=ch, requested_poles_s=self.requested_poles)
 
 

@@ -271,6 +271,10 @@ def _dob_for(chain: MassSpringChain, dob: DOBParams) -> DOBParams:
     return dataclasses.replace(dob, mass=chain.actuator_mass, force_constant=chain.force_constant)
 
 
+def _designed(name: str, make: Callable[[], ObserverDesign]) -> Estimator:
+    return DesignEstimator(name, make())
+
+
 def _open_loop(design: ObserverDesign) -> ObserverDesign:
     return dataclasses.replace(design, method="open-loop", k=np.zeros_like(design.k), requested_poles=None,
                                achieved_poles=np.linalg.eigvals(design.phi).astype(np.complex128), placement=None)
@@ -325,35 +329,42 @@ def estimators(
     def kalman_lag(c: MassSpringChain) -> ObserverDesign:
         return kalman_reaction(c, dt, form="current", hold="foh", lag=True, noise=noise, dob=_dob_for(c, dob), rfob=rfob)
 
-    plain = design_arso(chain, poles, dt, form="current", hold="foh", dob=dob, rfob=rfob)
-    # Predictor on purpose: the paper's continuous observer sampled as it is, x_hat[k+1] from f_hat[k]
-    # (the replica of its design path); every other row uses the current form, arso's default.
-    paper_form = design_paper_form(chain, poles, view="plant").discretize(dt, hold="zoh", form="predictor", dob=dob, rfob=rfob)
-    out: list[Estimator] = [
-        DesignEstimator("open-loop model", _open_loop(plain)),
-        DesignEstimator("ARSO paper form (zoh)", paper_form),
-        DesignEstimator("ARSO discrete (foh)", plain),
-        DesignEstimator("ARSO lag-compensated", lagged(chain, poles)),
-        DesignEstimator("ARSO lag, paper's slowest poles", lagged(chain, paper_poles(chain))),
-        DesignEstimator("ARSO lag + Kalman gain", kalman_lag(chain)),
-        DesignEstimator("Kalman on encoder", kalman_encoder(chain, dt, form="current", noise=noise)),
-        DesignEstimator("Kalman on encoder + disturbance", kalman_encoder(chain, dt, form="current", disturbance=True, noise=noise)),
+    @functools.cache
+    def plain() -> ObserverDesign:
+        return design_arso(chain, poles, dt, form="current", hold="foh", dob=dob, rfob=rfob)
+
+    def paper_form() -> ObserverDesign:
+        # Predictor on purpose: the paper's continuous observer sampled as it is, x_hat[k+1] from f_hat[k]
+        # (the replica of its design path); every other row uses the current form, arso's default.
+        return design_paper_form(chain, poles, view="plant").discretize(dt, hold="zoh", form="predictor", dob=dob, rfob=rfob)
+
+    def kalman_disturbance(c: MassSpringChain) -> ObserverDesign:
+        return kalman_encoder(c, dt, form="current", disturbance=True, noise=noise)
+
+    # Designed only when asked for (the Kalman designs solve Riccati equations).
+    makers: list[tuple[str, Callable[[], ObserverDesign]]] = [
+        ("open-loop model", lambda: _open_loop(plain())),
+        ("ARSO paper form (zoh)", paper_form),
+        ("ARSO discrete (foh)", plain),
+        ("ARSO lag-compensated", lambda: lagged(chain, poles)),
+        ("ARSO lag, paper's slowest poles", lambda: lagged(chain, paper_poles(chain))),
+        ("ARSO lag + Kalman gain", lambda: kalman_lag(chain)),
+        ("Kalman on encoder", lambda: kalman_encoder(chain, dt, form="current", noise=noise)),
+        ("Kalman on encoder + disturbance", lambda: kalman_disturbance(chain)),
     ]
+    entries: list[tuple[str, Callable[[], Estimator]]] = [(name, functools.partial(_designed, name, make)) for name, make in makers]
     if identify is not None:
-        out.insert(6, IdentifiedEstimator("identified + ARSO lag/Kalman", chain, kalman_lag, identify))
-
-        def kalman_disturbance(c: MassSpringChain) -> ObserverDesign:
-            return kalman_encoder(c, dt, form="current", disturbance=True, noise=noise)
-
+        identified = functools.partial(IdentifiedEstimator, nominal=chain, identify=identify)
+        entries.insert(6, ("identified + ARSO lag/Kalman", functools.partial(identified, "identified + ARSO lag/Kalman", design=kalman_lag)))
         # The fair counterpart: the best encoder filter on the same identified model.
-        out.append(IdentifiedEstimator("identified + Kalman on encoder + disturbance", chain, kalman_disturbance, identify))
-    if include is not None:
-        wanted = list(include)
-        unknown = [w for w in wanted if w not in {e.name for e in out}]
-        if unknown:
-            raise ValueError(f"unknown estimator names {unknown}; choose from {[e.name for e in out]}")
-        out = [e for e in out if e.name in wanted]
-    return out
+        name = "identified + Kalman on encoder + disturbance"
+        entries.append((name, functools.partial(identified, name, design=kalman_disturbance)))
+    names = [name for name, _ in entries]
+    wanted = names if include is None else list(include)
+    unknown = [w for w in wanted if w not in names]
+    if unknown:
+        raise ValueError(f"unknown estimator names {unknown}; choose from {names}")
+    return [make() for name, make in entries if name in wanted]
 
 
 #: Scenario names of :func:`scenario_suite`, in table order.

@@ -269,6 +269,8 @@ def replicate(
     # every identification once, the sensitivity study; the longest first.
     figure_work: list[tuple[str, Any, Callable[[], Any]]] = []
     if figures and directory is not None:
+        import matplotlib.pyplot  # noqa: F401  (once, here: the workers inherit it)
+
         drawn = _early_figures(simulate(chain, best_only, scenario), experiments, best_only[0])
         figure_work = [("figure", key, functools.partial(_draw, key, make, directory)) for key, make in drawn.items()]
     work: list[tuple[str, Any, Callable[[], Any]]] = [

@@ -41,14 +41,29 @@ fn check_case<T: RealField + Copy + From<f32> + Into<f64>, const NX: usize>(
     .unwrap()
     .with_current_limit(cast(num(&law["current_limit"])))
     .unwrap();
+    let feedback = if law.get("integral_gain").is_some() {
+        let c = list(&law["integral_output"]);
+        let limit = law["integral_limit"].as_f64().map(cast);
+        feedback
+            .with_integral(
+                SVector::<T, NX>::from_fn(|r, _| cast(c[r])),
+                cast(num(&law["integral_gain"])),
+                cast(num(&law["sample_time"])),
+                limit,
+            )
+            .unwrap()
+    } else {
+        feedback
+    };
     let mut axis = ControlledEstimator::new(est, feedback);
     let (x, r) = (list(&case["inputs"]["x_a"]), list(&case["inputs"]["reference"]));
-    let (mut applied, mut pending) = (Vec::new(), Vec::new());
+    let (mut applied, mut pending, mut integral) = (Vec::new(), Vec::new(), Vec::new());
     for k in 0..x.len() {
         applied.push(axis.step(cast(x[k]), cast(r[k])).into());
         pending.push(axis.pending().into());
+        integral.push(axis.integral().into());
     }
-    for (signal, got) in [("i_a", &applied), ("pending", &pending)] {
+    for (signal, got) in [("i_a", &applied), ("pending", &pending), ("integral", &integral)] {
         let want = list(&case["outputs"][signal]);
         let peak = want.iter().fold(0.0f64, |m, v| m.max(v.abs())).max(1e-300);
         let worst = got.iter().zip(&want).map(|(g, w)| (g - w).abs()).fold(0.0, f64::max);
@@ -61,7 +76,11 @@ fn check_case<T: RealField + Copy + From<f32> + Into<f64>, const NX: usize>(
 
 fn check_all<T: RealField + Copy + From<f32> + Into<f64>>(cast: fn(f64) -> T, tolerance: f64) {
     let all = cases();
-    assert_eq!(all.len(), 2, "one plant-side and one full-system case");
+    assert_eq!(
+        all.len(),
+        4,
+        "a plant-side and a full-system case, each without and with integral action"
+    );
     for case in &all {
         match case["nx"].as_u64().unwrap() {
             6 => check_case::<T, 6>(case, cast, tolerance),

@@ -161,7 +161,8 @@ fn f64_estimator_8_states_does_not_allocate() {
 }
 
 /// The estimator and the state feedback as one step (`ControlledEstimator`): building the
-/// law and 100 000 controlled steps (saturated, and holding on NaN readings) allocate nothing.
+/// law and 100 000 controlled steps (saturated, integrating, and holding on NaN readings)
+/// allocate nothing.
 fn run_controlled<T: RealField + Copy>() {
     use arso::nalgebra::{SVector, Vector2};
     use arso::{ControlledEstimator, StateFeedback};
@@ -180,6 +181,14 @@ fn run_controlled<T: RealField + Copy>() {
         )
         .and_then(|law| law.with_delay_gain(c(0.1)))
         .and_then(|law| law.with_current_limit(c(0.5)))
+        .and_then(|law| {
+            law.with_integral(
+                SVector::<T, 8>::from_fn(|r, _| c(f64::from(u8::from(r == 6)))),
+                c(50.0),
+                c(1e-3),
+                Some(c(0.2)),
+            )
+        })
         .expect("finite gains");
         ControlledEstimator::new(estimator, law)
     });
@@ -191,7 +200,7 @@ fn run_controlled<T: RealField + Copy>() {
         for k in 0..STEPS {
             let x_a = if k % 1000 == 999 { nan } else { inputs[k & mask].0 };
             let i = black_box(axis.step(black_box(x_a), black_box(c(if k % 2000 < 1000 { 0.0 } else { 0.01 }))));
-            assert!(i.is_finite());
+            assert!(i.is_finite() && axis.integral().is_finite());
             saturated += usize::from(i.abs() >= c(0.5));
         }
         saturated

@@ -19,7 +19,7 @@ import scipy.linalg
 import scipy.signal
 from numpy.typing import NDArray
 
-from ._common import FloatArray, positive_value
+from ._common import FloatArray, check_hold, positive_value
 from .models import LinearModel, as_model
 
 __all__ = ["c2d", "c2d_hold", "hold_integrals"]
@@ -92,8 +92,7 @@ def c2d_hold(model: Any, dt: float, hold: Hold = "foh") -> tuple[FloatArray, Flo
     """
     m = _continuous(model)
     dt = _check_dt(dt)
-    if hold not in ("zoh", "foh"):
-        raise ValueError(f"hold must be 'zoh' or 'foh', got {hold!r}")
+    check_hold(hold)
     n, nu = m.nstates, m.ninputs
     big = np.zeros((n + 2 * nu, n + 2 * nu))
     big[:n, :n] = m.A * dt
@@ -151,8 +150,7 @@ def hold_integrals(model: Any, dt: float, hold: Hold = "foh", zoh_inputs: Any = 
     """
     m = _continuous(model)
     dt = _check_dt(dt)
-    if hold not in ("zoh", "foh"):
-        raise ValueError(f"hold must be 'zoh' or 'foh', got {hold!r}")
+    check_hold(hold)
     n, nu, p = m.nstates, m.ninputs, m.noutputs
     try:
         G = np.zeros((n, 0)) if zoh_inputs is None else np.atleast_2d(np.asarray(zoh_inputs, dtype=np.float64))

@@ -11,7 +11,7 @@ from numpy.typing import ArrayLike
 
 from ._common import FloatArray, positive_number
 from .models import MassSpringChain
-from .reaction_forces import Source, check_signals, predicted_reaction_force, reaction_force
+from .reaction_forces import Source, check_experiment, predicted_reaction_force, reaction_force
 
 __all__ = ["IdentificationValidation", "validate_identification"]
 
@@ -116,10 +116,7 @@ def validate_identification(chain: MassSpringChain, x_a: ArrayLike, i_a: ArrayLi
     >>> v.measured.shape, bool(v.error_rms < 0.01)  # N: encoder quantisation, nothing else
     ((250,), True)
     """
-    if not isinstance(chain, MassSpringChain):
-        raise TypeError(f"chain must be a MassSpringChain, got {type(chain).__name__}")
-    x, i = check_signals(x_a, i_a)
-    dt = positive_number(dt, "dt")
+    x, i, dt = check_experiment(chain, "chain", x_a, i_a, dt)
     start = int(start)
     if not 0 <= start <= x.size - 2:
         raise ValueError(f"start must be a sample index leaving at least 2 samples of {x.size}, got {start}")

@@ -26,7 +26,7 @@ from ._prediction_error import _prediction_error_parts
 from .identification_validation import IdentificationValidation, validate_identification
 from .models import MassSpringChain
 from .parameter_names import chain_parameters, with_parameters
-from .reaction_forces import Source, check_source, check_signals, predicted_reaction_force, reaction_force
+from .reaction_forces import Source, check_experiment, check_source, predicted_reaction_force, reaction_force
 
 _P = ParamSpec("_P")
 _R = TypeVar("_R")
@@ -318,10 +318,7 @@ def identify(x_a: ArrayLike, i_a: ArrayLike, dt: float, initial: MassSpringChain
     >>> bool(res.validation.error_rms < 1.5 * res.residual_rms)  # held out: at the fit's noise floor
     True
     """
-    if not isinstance(initial, MassSpringChain):
-        raise TypeError(f"initial must be a MassSpringChain, got {type(initial).__name__}")
-    x, i = check_signals(x_a, i_a)
-    dt = positive_number(dt, "dt")
+    x, i, dt = check_experiment(initial, "initial", x_a, i_a, dt)
     check_source(source)
     _check_excited(x, i)
     values0 = chain_parameters(initial)

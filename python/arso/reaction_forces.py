@@ -39,6 +39,16 @@ def check_signals(x_a: ArrayLike, i_a: ArrayLike) -> tuple[FloatArray, FloatArra
     return x, i
 
 
+def check_experiment(chain: object, name: str, x_a: ArrayLike, i_a: ArrayLike,
+                     dt: float) -> tuple[FloatArray, FloatArray, float]:
+    """The checks every fit to a record starts with: ``chain`` (named ``name``) a chain, the
+    signals (:func:`check_signals`) and a positive ``dt``."""
+    if not isinstance(chain, MassSpringChain):
+        raise TypeError(f"{name} must be a MassSpringChain, got {type(chain).__name__}")
+    x, i = check_signals(x_a, i_a)
+    return x, i, positive_number(dt, "dt")
+
+
 def check_source(source: str) -> None:
     if source not in _SOURCES:
         raise ValueError(f"source must be 'dob' or 'actuator', got {source!r}")
@@ -272,10 +282,7 @@ def predicted_reaction_force(chain: MassSpringChain, x_a: ArrayLike, i_a: ArrayL
     ValueError
         If the signals or parameters are invalid.
     """
-    if not isinstance(chain, MassSpringChain):
-        raise TypeError(f"chain must be a MassSpringChain, got {type(chain).__name__}")
-    x, i = check_signals(x_a, i_a)
-    dt = positive_number(dt, "dt")
+    x, i, dt = check_experiment(chain, "chain", x_a, i_a, dt)
     check_source(source)
     xm = _model_position(chain, x, i, dt)
     return reaction_force(xm, i, dt, chain.actuator_mass if mass is None else mass,

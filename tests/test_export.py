@@ -359,6 +359,23 @@ def test_json_round_trip_is_exact(name):
     assert doc["format"] == FORMAT and doc["version"] == VERSION and doc["kind"] == type(d).__name__
 
 
+def test_json_classes_are_registered_dataclasses():
+    """The serialiser does not import the designs: they register with json_class, which takes dataclasses only."""
+    from arso.export import json_class
+    from arso.paper_form import PaperFormDesign
+
+    with pytest.raises(TypeError, match="not a dataclass"):
+        json_class(int)
+
+    @dataclasses.dataclass(frozen=True)
+    class Unregistered:
+        x: float = 1.0
+
+    with pytest.raises(TypeError, match="design must be an ObserverDesign, PaperFormDesign or RuntimeConfig"):
+        to_json(Unregistered())
+    assert json_class(PaperFormDesign) is PaperFormDesign  # registering twice changes nothing
+
+
 def corrupt(text: str, edit) -> str:
     doc = json.loads(text)
     edit(doc)

@@ -27,7 +27,7 @@ from arso.lag import design_lag_compensated
 from arso.models import MassSpringChain
 from arso.parallel import check_jobs, parallel_calls, parallel_map
 from arso.simulate import EstimateTrace, Estimator, PositionLoop, Record, Scenario, SimulationResult, simulate
-from arso.scenario import _seeded_plant
+from arso.scenario import seeded_plant
 
 
 __all__ = [
@@ -246,7 +246,7 @@ def _identified(
     return _IDENTIFIED[key]
 
 
-def _pending_identifications(chain: MassSpringChain, scenarios: Sequence[Scenario],
+def pending_identifications(chain: MassSpringChain, scenarios: Sequence[Scenario],
                              methods: Sequence[Estimator]) -> list[tuple[tuple[Any, ...], Callable[[], MassSpringChain]]]:
     """The distinct identifications the methods will ask for on these scenarios and that are
     not cached yet, as (key, call); those with Coulomb friction (the slowest) first."""
@@ -255,14 +255,14 @@ def _pending_identifications(chain: MassSpringChain, scenarios: Sequence[Scenari
         if not isinstance(method, IdentifiedEstimator):
             continue
         for sc in scenarios:
-            true = _seeded_plant(chain, sc)[0]
+            true = seeded_plant(chain, sc)[0]
             key = _identification_key(method.identify, method.nominal, true, sc)
             if key not in _IDENTIFIED and key not in pending:
                 pending[key] = functools.partial(_identification_run, method.identify, method.nominal, true, sc)
     return sorted(pending.items(), key=lambda item: item[0][4] == 0)  # item[0][4]: Coulomb friction
 
 
-def _store_identifications(fits: Iterable[tuple[tuple[Any, ...], MassSpringChain]]) -> None:
+def store_identifications(fits: Iterable[tuple[tuple[Any, ...], MassSpringChain]]) -> None:
     _IDENTIFIED.update(fits)
 
 
@@ -641,8 +641,8 @@ def compare(
     """
     check_jobs(jobs)
     # The identifications first, each once (the runs in the workers then find them cached).
-    pending = _pending_identifications(chain, scenarios, methods)
-    _store_identifications(zip([key for key, _ in pending], parallel_calls([call for _, call in pending], jobs)))
+    pending = pending_identifications(chain, scenarios, methods)
+    store_identifications(zip([key for key, _ in pending], parallel_calls([call for _, call in pending], jobs)))
     runs = parallel_map(_run_scenario, range(len(scenarios)), jobs, initializer=_share_runs,
                         initargs=(chain, methods, scenarios, loop, t_eval, band))
     if progress:

@@ -21,8 +21,8 @@ from typing import Any
 
 import numpy as np
 
-from arso.compare import (SCENARIOS, Comparison, DesignEstimator, _pending_identifications, _store_identifications, compare,
-                          estimators, scenario_suite)
+from arso.compare import (SCENARIOS, Comparison, DesignEstimator, compare, estimators, pending_identifications, scenario_suite,
+                          store_identifications)
 from arso.designs import PAPER_M, paper_error_matrix
 from arso.models import MassSpringChain
 from arso.parallel import check_jobs, parallel_calls
@@ -275,13 +275,13 @@ def replicate(
         figure_work = [("figure", key, functools.partial(_draw, key, make, directory)) for key, make in drawn.items()]
     work: list[tuple[str, Any, Callable[[], Any]]] = [
         *figure_work[:2],
-        *[("identification", key, call) for key, call in _pending_identifications(chain, [scenario, *suite], methods)],
+        *[("identification", key, call) for key, call in pending_identifications(chain, [scenario, *suite], methods)],
         *figure_work[2:],
         *[("sensitivity", scales, functools.partial(_sensitivity_row, (*scales, duration))) for scales in SENSITIVITY_SCALES],
     ]
     done: list[tuple[tuple[str, Any, Callable[[], Any]], Any]] = list(zip(work, parallel_calls([call for _, _, call in work], jobs)))
     files = {key: path for (kind, key, _), path in done if kind == "figure"}
-    _store_identifications((key, fit) for (kind, key, _), fit in done if kind == "identification")
+    store_identifications((key, fit) for (kind, key, _), fit in done if kind == "identification")
     sensitivity = tuple(row for (kind, _, _), row in done if kind == "sensitivity")
     bar(1)
     replica = simulate(chain, methods, scenario)

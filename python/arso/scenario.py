@@ -169,7 +169,7 @@ def perturb(chain: MassSpringChain, mismatch: float, rng: np.random.Generator) -
     )
 
 
-def _seeded_plant(chain: MassSpringChain, scenario: Scenario) -> tuple[MassSpringChain, np.random.Generator]:
+def seeded_plant(chain: MassSpringChain, scenario: Scenario) -> tuple[MassSpringChain, np.random.Generator]:
     """The scenario's true plant (its mismatch drawn first from its seed) and the generator,
     which goes on to draw the scenario's noise."""
     rng = np.random.default_rng(scenario.seed)

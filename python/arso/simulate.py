@@ -23,7 +23,7 @@ from arso.controller_interface import Controller, Sample
 from arso.models import MassSpringChain
 from arso.position_loop import PositionLoop
 from arso.reference_motion import Reference, chirp, multisine, steps
-from arso.scenario import Record, Scenario, _seeded_plant, perturb
+from arso.scenario import Record, Scenario, perturb, seeded_plant
 
 __all__ = [
     "Reference",
@@ -189,7 +189,7 @@ def simulate_plant(chain: MassSpringChain, scenario: Scenario, loop: PositionLoo
     drivers = [name for name, value in (("loop", loop), ("current", current), ("controller", controller)) if value is not None]
     if len(drivers) > 1:
         raise ValueError(f"give at most one of loop, current and controller, got {', '.join(drivers)}")
-    true, rng = _seeded_plant(chain, scenario)
+    true, rng = seeded_plant(chain, scenario)
     loop = PositionLoop.for_chain(chain) if loop is None else loop
     ts = scenario.sample_time
     n = int(round(scenario.duration / ts))

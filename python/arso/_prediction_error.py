@@ -10,15 +10,13 @@ import scipy.signal
 
 from ._common import FloatArray
 from .models import MassSpringChain
-from .reaction_forces import plant_integrator_model
+from .reaction_forces import padded_encoder, plant_integrator_model
 
 
 def _taps(x: FloatArray) -> FloatArray:
     """Rows ``[x[k-1], x[k], x[k+1], x[k+2]]`` for ``k = 0 .. n-2`` (at rest before ``t_0``; ``x[n]`` extrapolated)."""
-    n = x.size
-    ext = 4.0 * x[-1] - 6.0 * x[-2] + 4.0 * x[-3] - x[-4]
-    xp = np.concatenate([[x[0]], x, [ext]])  # xp[k + 1] = x[k]
-    m = n - 1
+    xp = padded_encoder(x)
+    m = x.size - 1
     return np.column_stack([xp[0:m], xp[1:m + 1], xp[2:m + 2], xp[3:m + 3]])
 
 

@@ -187,13 +187,17 @@ def plant_integrator_model(chain: MassSpringChain, dt: float) -> tuple[FloatArra
     return phi, G, z1
 
 
+def padded_encoder(x: FloatArray) -> FloatArray:
+    """``xp`` with ``xp[k + 1] = x[k]``: at rest at ``x[0]`` before the record, and one sample
+    past its end by cubic extrapolation (only the last interval uses it)."""
+    ext = 4.0 * x[-1] - 6.0 * x[-2] + 4.0 * x[-3] - x[-4]
+    return np.concatenate([[x[0]], x, [ext]])
+
+
 def _simulate_taps(phi: FloatArray, G: FloatArray, z0: FloatArray, x: FloatArray) -> FloatArray:
     """States ``z[0..n-1]`` of ``z[k+1] = Phi z[k] + sum_j G[j] x[k+j-1]``."""
     n = x.size
-    # Before the record the actuator was at rest at x[0]; one sample past the end by cubic
-    # extrapolation (only the last interval uses it, and z[n] is not returned).
-    ext = 4.0 * x[-1] - 6.0 * x[-2] + 4.0 * x[-3] - x[-4]
-    xp = np.concatenate([[x[0]], x, [ext]])  # xp[k + 1] = x[k]
+    xp = padded_encoder(x)  # z[n] is not returned
     nz = phi.shape[0]
     if nz <= 16:
         import arso._core as core

@@ -420,8 +420,16 @@ def test_build_estimator_matches_reference() -> None:
         est = design.build()
         out = est.run(X[:, 0], i_a)
         ref = reference_estimator(design, X[:, 0], i_a)
+        # The rounding floor of this comparison: the reference's own change when its inputs
+        # move by one ulp. The repeated-pole lag design amplifies rounding to a few 1e-12 of
+        # the peak, so a fixed 1e-12 passes or fails with the BLAS kernel numpy picks for the
+        # CPU; ten times the floor still catches any real discrepancy (those are O(1)).
+        one_ulp = float(np.finfo(float).eps)
+        nudged = reference_estimator(design, X[:, 0] * (1 + one_ulp), i_a * (1 + one_ulp))
         for key in ("x_hat", "v_a", "d", "f_reac"):
-            np.testing.assert_allclose(out[key], ref[key], rtol=1e-9, atol=1e-12 * np.abs(ref[key]).max())
+            floor = float(np.abs(nudged[key] - ref[key]).max())
+            atol = max(1e-12 * np.abs(ref[key]).max(), 10 * floor)
+            np.testing.assert_allclose(out[key], ref[key], rtol=1e-9, atol=atol)
 
 
 def test_build_encoder_baseline_is_linear_observer() -> None:

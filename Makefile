@@ -105,15 +105,21 @@ nostd:
 
 # The #![no_std] staticlib (debug: proves no std is linked, since the crate defines its own
 # panic handler; release: what firmware links), then the C host test against the release
-# archive. (The debug archive is not linked: on a host target the prebuilt `core` carries
-# unwinding references to `rust_eh_personality` that only the optimised LTO build drops;
-# embedded targets' `core` is built with panic=abort and has none.)
+# archive, built without and with the `stability-check` feature (ARSO_INIT_REQUIRE_STABLE
+# refused, then honoured). (The debug archive is not linked: on a host target the prebuilt
+# `core` carries unwinding references to `rust_eh_personality` that only the optimised LTO
+# build drops; embedded targets' `core` is built with panic=abort and has none.)
 firmware:
 	$(CARGO) build --manifest-path $(FIRMWARE_MANIFEST) --locked
 	$(CARGO) build --manifest-path $(FIRMWARE_MANIFEST) --locked --release
-	$(CC) $(CFLAGS) -I$(FIRMWARE_DIR)/include $(FIRMWARE_DIR)/c/test_firmware.c $(FIRMWARE_LIB) $(LDLIBS) \
-		-o $(FIRMWARE_TEST)
+	$(CC) $(CFLAGS) -DARSO_TEST_STABILITY_CHECK=0 -I$(FIRMWARE_DIR)/include $(FIRMWARE_DIR)/c/test_firmware.c \
+		$(FIRMWARE_LIB) $(LDLIBS) -o $(FIRMWARE_TEST)
 	./$(FIRMWARE_TEST)
+	$(CARGO) build --manifest-path $(FIRMWARE_MANIFEST) --locked --release --features stability-check \
+		--target-dir $(FIRMWARE_DIR)/target/stability-check
+	$(CC) $(CFLAGS) -DARSO_TEST_STABILITY_CHECK=1 -I$(FIRMWARE_DIR)/include $(FIRMWARE_DIR)/c/test_firmware.c \
+		$(FIRMWARE_DIR)/target/stability-check/release/libarso_firmware.a $(LDLIBS) -o $(FIRMWARE_TEST)-stability-check
+	./$(FIRMWARE_TEST)-stability-check
 
 # The firmware on a Cortex-M4F in QEMU: bit-exact against the host, instructions per step
 # (two methods), flash/RAM/stack, no panic path (examples/firmware/arm/run.sh; installs

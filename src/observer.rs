@@ -256,27 +256,22 @@ impl<T: RealField + Copy, const NX: usize, const NU: usize, const NY: usize> Lin
                 Err(Error::NonFinite(what))
             }
         }
-        let ObserverMatrices {
-            phi,
-            gamma0,
-            gamma1,
-            c,
-            d,
-            k,
-        } = *matrices;
-        check(&phi, "phi")?;
-        check(&gamma0, "gamma0")?;
-        check(&gamma1, "gamma1")?;
-        check(&c, "c")?;
-        check(&d, "d")?;
-        check(&k, "k")?;
+        // Checked in place and copied once, into the result (a destructured copy of the
+        // matrices would cost firmware another 524 B of stack at 8 states).
+        let m = matrices;
+        check(&m.phi, "phi")?;
+        check(&m.gamma0, "gamma0")?;
+        check(&m.gamma1, "gamma1")?;
+        check(&m.c, "c")?;
+        check(&m.d, "d")?;
+        check(&m.k, "k")?;
         Ok(Self {
-            phi,
-            gamma0,
-            gamma1,
-            c,
-            d,
-            k,
+            phi: m.phi,
+            gamma0: m.gamma0,
+            gamma1: m.gamma1,
+            c: m.c,
+            d: m.d,
+            k: m.k,
             form,
         })
     }

@@ -61,7 +61,7 @@ def test_literals_are_the_f32_design_bit_for_bit_row_major(tmp_path: Path, desig
     assert np.float32(float(values[0].rstrip("f"))) == np.float32(design.dob.mass)
     assert np.float32(float(values[3].rstrip("f"))) == np.float32(DT)
     assert values[4] == str(design.dob.order)
-    assert "NULL," in text and "ARSO_INIT_REQUIRE_STABLE" in text  # no bounds given; stability checked
+    assert "NULL, 0u);" in text  # no bounds given; stability checked here, not again on the target
 
 
 def test_bounds_and_flags_reach_the_init_call(tmp_path: Path, design: arso.ObserverDesign) -> None:
@@ -71,6 +71,8 @@ def test_bounds_and_flags_reach_the_init_call(tmp_path: Path, design: arso.Obser
     assert "static const arso_bounds_t axis2_bounds = {-0.25f, 0.5f, -3.0f, 3.0f};" in text
     assert "&axis2_bounds, 0u);" in text
     assert (tmp_path / "axis2.h").exists()
+    _, source = arso.to_c(design, tmp_path, check_on_target=True)
+    assert "NULL, ARSO_INIT_REQUIRE_STABLE);" in source.read_text()
 
 
 def test_generated_code_compiles_against_the_c_api(tmp_path: Path, design: arso.ObserverDesign) -> None:

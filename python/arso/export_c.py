@@ -136,7 +136,8 @@ def _write(out: Path, p: str, header: str, parts: list[str]) -> tuple[Path, Path
 
 
 def to_c(design: object, directory: str | os.PathLike[str], *, name: str = "arso_design",
-         bounds: Sequence[Sequence[float]] | None = None, require_stable: bool = True) -> tuple[Path, Path]:
+         bounds: Sequence[Sequence[float]] | None = None, require_stable: bool = True,
+         check_on_target: bool = False) -> tuple[Path, Path]:
     """Write the C header and source that configure the firmware's estimator for a design.
 
     ``NAME.h`` defines ``ARSO_NX`` (the design's state count), includes ``arso.h`` and
@@ -163,8 +164,11 @@ def to_c(design: object, directory: str | os.PathLike[str], *, name: str = "arso
         samples outside are clamped and counted. Default: no bounds.
     require_stable : bool, optional
         Refuse here a design whose error matrix (``phi - k c``, or ``phi (I - k c)`` in
-        current form, in f32) has spectral radius >= 1, and pass
-        ``ARSO_INIT_REQUIRE_STABLE`` so that ``NAME_init`` checks it again (default True).
+        current form, in f32) has spectral radius >= 1 (default True).
+    check_on_target : bool, optional
+        Pass ``ARSO_INIT_REQUIRE_STABLE`` so that ``NAME_init`` checks it again on the
+        target (default False). Needs the library built with the cargo feature
+        ``stability-check``; the default build returns ``ARSO_ERR_UNSUPPORTED`` for it.
 
     Returns
     -------
@@ -210,7 +214,7 @@ def to_c(design: object, directory: str | os.PathLike[str], *, name: str = "arso
         rho = _spectral_radius(cfg)
         if not rho < 1.0:
             raise ValueError(f"design is unstable: the error matrix, in f32, has spectral radius {rho:.6g} >= 1 "
-                             f"(arso_init would refuse it; pass require_stable=False to export it anyway)")
+                             f"(its estimate would diverge; pass require_stable=False to export it anyway)")
     n, p = cfg.nstates, name
     dob, rfob, ts = cfg.dob, cfg.rfob, cfg.sample_time
     form = "ARSO_FORM_PREDICTOR" if cfg.form == "predictor" else "ARSO_FORM_CURRENT"
@@ -254,7 +258,7 @@ def to_c(design: object, directory: str | os.PathLike[str], *, name: str = "arso
         parts.append(f"/* Position range (m), then current range (A). */\nstatic const arso_bounds_t {p}_bounds = {{"
                      + ", ".join(f(v, "bounds") for v in limits) + "};\n")
     bounds_arg = f"&{p}_bounds" if limits is not None else "NULL"
-    flags = "ARSO_INIT_REQUIRE_STABLE" if require_stable else "0u"
+    flags = "ARSO_INIT_REQUIRE_STABLE" if check_on_target else "0u"
     parts.append(_init_function(p, f"arso_init({p}_phi, {p}_gamma0, {p}_gamma1, {p}_c, {p}_d, {p}_k, {form}, &{p}_dob, "
                                    f"&{p}_rfob,\n                     {bounds_arg}, {flags})"))
     if limits is None:

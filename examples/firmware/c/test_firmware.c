@@ -7,6 +7,10 @@
  * Checks the error codes, the row-major matrix layout (against an open-loop reference
  * computed here), the rejection of NaN/infinite samples with the state left exactly as it
  * was, clamping, the intermediate signals and reset. Exits non-zero on any failure.
+ *
+ * Build with -DARSO_TEST_STABILITY_CHECK=1 against a library built with the cargo feature
+ * `stability-check` (ARSO_INIT_REQUIRE_STABLE then refuses unstable designs), or with 0
+ * (the default build, which refuses the flag itself with ARSO_ERR_UNSUPPORTED).
  */
 #include <math.h>
 #include <stdio.h>
@@ -26,6 +30,10 @@ static int failed = 0;
             fprintf(stderr, "%s:%d: check failed: %s\n", __FILE__, __LINE__, #cond);                                   \
         }                                                                                                              \
     } while (0)
+
+#ifndef ARSO_TEST_STABILITY_CHECK
+#error "define ARSO_TEST_STABILITY_CHECK to 1 or 0: was the library built with --features stability-check?"
+#endif
 
 #define NX ARSO_NX
 #define NU ARSO_NU
@@ -136,8 +144,16 @@ static void test_init_errors(void) {
     /* An unstable error matrix: refused only when asked (phi scaled past the unit circle). */
     float unstable_phi[NX * NX];
     for (int i = 0; i < NX * NX; i++) unstable_phi[i] = 1.5f * phi[i];
+#if ARSO_TEST_STABILITY_CHECK
     CHECK(arso_init(unstable_phi, gamma0, gamma1, c_row, d_row, k_open, 1, &dob, &rfob, NULL,
                     ARSO_INIT_REQUIRE_STABLE) == ARSO_ERR_UNSTABLE);
+#else
+    /* Without the feature the flag itself is refused, whatever the design. */
+    CHECK(arso_init(unstable_phi, gamma0, gamma1, c_row, d_row, k_open, 1, &dob, &rfob, NULL,
+                    ARSO_INIT_REQUIRE_STABLE) == ARSO_ERR_UNSUPPORTED);
+    CHECK(arso_init(phi, gamma0, gamma1, c_row, d_row, k_closed, 1, &dob, &rfob, NULL, ARSO_INIT_REQUIRE_STABLE) ==
+          ARSO_ERR_UNSUPPORTED);
+#endif
     CHECK(arso_set_bounds(&bad_bounds) == ARSO_ERR_INVALID_BOUNDS);
     CHECK(arso_set_bounds(NULL) == ARSO_ERR_NULL);
     arso_bounds_t ok_bounds = {-1.0f, 1.0f, -1.0f, 1.0f};
@@ -236,6 +252,32 @@ static void test_rejection(void) {
     CHECK(memcmp(after, reference, sizeof after) == 0); /* reset is a fresh start */
 }
 
+/* A refused reconfiguration leaves the running estimator exactly as it was: the steps after
+ * it equal, bit for bit, those of a run that never saw it. */
+static void test_refused_reconfiguration_keeps_the_estimator(void) {
+    float want[NX], got[NX];
+    CHECK(init_closed(NULL) == ARSO_OK);
+    CHECK(run(0, 100, want) == ARSO_STATUS_ACCEPTED);
+
+    CHECK(init_closed(NULL) == ARSO_OK);
+    CHECK(run(0, 50, got) == ARSO_STATUS_ACCEPTED);
+    float saved = k_closed[NX - 1];
+    k_closed[NX - 1] = INFINITY; /* the last entry of the last matrix read */
+    CHECK(init_closed(NULL) == ARSO_ERR_NON_FINITE);
+    k_closed[NX - 1] = saved;
+    CHECK(arso_init(phi, gamma0, gamma1, c_row, NULL, k_closed, 1, &dob, &rfob, NULL, 0) == ARSO_ERR_NULL);
+    arso_dob_params_t slower = dob;
+    slower.sample_time = 2.0f * TS;
+    CHECK(arso_init(phi, gamma0, gamma1, c_row, d_row, k_closed, 1, &slower, &rfob, NULL, 0) ==
+          ARSO_ERR_SAMPLE_TIME_MISMATCH);
+    float unstable_phi[NX * NX];
+    for (int i = 0; i < NX * NX; i++) unstable_phi[i] = 1.5f * phi[i];
+    CHECK(arso_init(unstable_phi, gamma0, gamma1, c_row, d_row, k_open, 1, &dob, &rfob, NULL,
+                    ARSO_INIT_REQUIRE_STABLE) == (ARSO_TEST_STABILITY_CHECK ? ARSO_ERR_UNSTABLE : ARSO_ERR_UNSUPPORTED));
+    CHECK(run(50, 50, got) == ARSO_STATUS_ACCEPTED);
+    CHECK(memcmp(want, got, sizeof want) == 0);
+}
+
 static void test_bounds(void) {
     arso_bounds_t bounds = {-2e-3f, 2e-3f, -1.0f, 1.0f};
     float x[NX];
@@ -247,9 +289,13 @@ static void test_bounds(void) {
     CHECK(arso_rejected() == 0);
     CHECK(all_finite(x));
 
+#if ARSO_TEST_STABILITY_CHECK
     /* The stable design passes the optional check. */
     CHECK(arso_init(phi, gamma0, gamma1, c_row, d_row, k_closed, 1, &dob, &rfob, NULL, ARSO_INIT_REQUIRE_STABLE) ==
           ARSO_OK);
+#else
+    CHECK(init_closed(NULL) == ARSO_OK);
+#endif
     CHECK(arso_step(5e-3f, 0.0f, x) == ARSO_STATUS_ACCEPTED); /* no bounds yet */
     /* Bounds set on the running estimator: state and counters kept, samples now clamped. */
     float v0, d0, f0, v1, d1, f1;
@@ -346,6 +392,7 @@ int main(void) {
     test_init_errors();
     test_open_loop_layout();
     test_rejection();
+    test_refused_reconfiguration_keeps_the_estimator();
     test_bounds();
     test_feedback();
     printf("static estimator: %u bytes\n", arso_footprint());

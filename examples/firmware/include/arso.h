@@ -62,9 +62,11 @@ extern "C" {
 #define ARSO_ERR_SAMPLE_TIME_MISMATCH (-10) /* DOB and RFOB sample times differ */
 #define ARSO_ERR_SIZE_MISMATCH (-11)   /* generated design's state count != arso_nx() */
 #define ARSO_ERR_NO_FEEDBACK (-12)     /* arso_control_step before arso_feedback_init succeeded */
+#define ARSO_ERR_UNSUPPORTED (-13)     /* ARSO_INIT_REQUIRE_STABLE, library built without stability-check */
 
 /* Flags of arso_init. */
-#define ARSO_INIT_REQUIRE_STABLE 1u /* refuse a design whose error matrix has spectral radius >= 1 */
+#define ARSO_INIT_REQUIRE_STABLE 1u /* refuse a design whose error matrix has spectral radius >= 1
+                                     * (library built with the cargo feature stability-check) */
 
 /* Observer form (the `form` argument of arso_init). */
 #define ARSO_FORM_PREDICTOR 0 /* x_hat[k|k-1]; k is the predictor gain */
@@ -108,9 +110,16 @@ typedef struct {
  * dob->sample_time must equal rfob->sample_time (ARSO_ERR_SAMPLE_TIME_MISMATCH).
  * flags: 0, or ARSO_INIT_REQUIRE_STABLE to refuse (ARSO_ERR_UNSTABLE) a design whose error
  * matrix phi - k c (predictor) or phi (I - k c) (current) has spectral radius >= 1; the
- * check squares an NX x NX matrix 48 times, once, at init.
- * Every input is validated; on error the previous configuration and state (if any) stay
- * as they were. Returns ARSO_OK or a negative ARSO_ERR_* code.
+ * check squares an NX x NX matrix 48 times, once, at init. It is compiled in only with the
+ * cargo feature `stability-check` (about 7 KB of flash and 2 KB more stack at init on a
+ * Cortex-M4F); the default build returns ARSO_ERR_UNSUPPORTED for the flag and configures
+ * nothing, and does not check stability at all with flags 0: an unstable design is then
+ * accepted and its estimate diverges. arso.to_c checks stability when it writes a design, so generated code
+ * passes 0 unless asked to check again on the target.
+ * Every input is validated before anything changes; on error the previous configuration
+ * and state (if any) stay as they were. The new gains are then built in the estimator's own
+ * memory: an arso_step from an interrupt meanwhile returns ARSO_ERR_BUSY.
+ * Returns ARSO_OK or a negative ARSO_ERR_* code.
  */
 int32_t arso_init(const float *phi, const float *gamma0, const float *gamma1, const float *c, const float *d,
                   const float *k, int32_t form, const arso_dob_params_t *dob, const arso_rfob_params_t *rfob,

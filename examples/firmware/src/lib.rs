@@ -33,8 +33,20 @@
 //!
 //! The gains and the state are `MaybeUninit` behind a `ready` flag rather than an `Option`:
 //! an all-zero initialiser puts the slot in `.bss`, so it costs no flash and no start-up
-//! copy (`None` of an `Option` is not all zeros, which put 768 bytes in `.data`). The other
-//! `unsafe` is reading the C caller's pointers, each checked for null and alignment first.
+//! copy (`None` of an `Option` is not all zeros, which put 768 bytes in `.data`). The gains
+//! share their memory with the observer matrices they are built from (a `union`), so that
+//! `arso_init` needs no stack for a copy of the matrices: it validates everything first,
+//! reading the caller's arrays where they are, and only then takes the slot and builds the
+//! new gains there. The other `unsafe` is reading the C caller's pointers, each checked for
+//! null and alignment first.
+//!
+//! # Features
+//!
+//! `stability-check` (off by default) compiles in `ARSO_INIT_REQUIRE_STABLE`: `arso_init`
+//! then computes the spectral radius of the error matrix and refuses an unstable design.
+//! It costs about 7 KB of flash and 2 KB of stack at init on a Cortex-M4F; without it the
+//! flag is refused with `ARSO_ERR_UNSUPPORTED` and stability is the designer's job
+//! (`arso.to_c` checks it when it writes a design).
 //!
 //! The core crate itself stays `#![forbid(unsafe_code)]`; all of this is in this example.
 #![no_std]
@@ -80,6 +92,7 @@ const fn parse_nx(text: &str) -> usize {
 }
 
 type Gains = EstimatorGains<f32, NX>;
+type Matrices = ObserverMatrices<f32, NX, 3, 1>;
 type State = EstimatorState<f32, NX>;
 type Law = StateFeedback<f32, NX>;
 
@@ -119,8 +132,12 @@ pub mod codes {
     pub const ARSO_ERR_SIZE_MISMATCH: i32 = -11;
     /// `arso_control_step`: `arso_feedback_init` has not succeeded yet.
     pub const ARSO_ERR_NO_FEEDBACK: i32 = -12;
+    /// `arso_init`: `ARSO_INIT_REQUIRE_STABLE` was given to a library built without the
+    /// `stability-check` feature; nothing was done.
+    pub const ARSO_ERR_UNSUPPORTED: i32 = -13;
     /// `arso_init` flag: refuse a design whose error matrix (`Φ − K C`, or `Φ (I − K C)` in
-    /// current form) has spectral radius >= 1.
+    /// current form) has spectral radius >= 1. Needs the `stability-check` feature (without
+    /// it, `arso_init` returns [`ARSO_ERR_UNSUPPORTED`]).
     pub const ARSO_INIT_REQUIRE_STABLE: u32 = 1;
 }
 use codes::*;
@@ -175,12 +192,21 @@ pub struct ArsoBounds {
     pub current_max: f32,
 }
 
-/// What the slot holds: `gains` and `state` are initialised exactly when `ready` is true,
-/// `law` exactly when `law_ready` is; `pending` is the command computed at the last
+/// The memory of the configuration: the gains while the estimator runs, and the observer
+/// matrices while `arso_init` builds new gains from them (so that the 524 B of an 8-state
+/// design's matrices need no room on the stack).
+#[derive(Clone, Copy)]
+union Configuration {
+    gains: Gains,
+    matrices: Matrices,
+}
+
+/// What the slot holds: `config.gains` and `state` are initialised exactly when `ready` is
+/// true, `law` exactly when `law_ready` is; `pending` is the command computed at the last
 /// `arso_control_step`, applied at the next (0.0, all zero bits, until then).
 struct Contents {
     ready: bool,
-    gains: MaybeUninit<Gains>,
+    config: MaybeUninit<Configuration>,
     state: MaybeUninit<State>,
     law_ready: bool,
     law: MaybeUninit<Law>,
@@ -210,7 +236,7 @@ static SLOT: Slot = Slot {
     busy: AtomicBool::new(false),
     contents: UnsafeCell::new(Contents {
         ready: false,
-        gains: MaybeUninit::uninit(),
+        config: MaybeUninit::uninit(),
         state: MaybeUninit::uninit(),
         law_ready: false,
         law: MaybeUninit::uninit(),
@@ -260,10 +286,11 @@ impl Slot {
             if !contents.ready {
                 return Err(ARSO_ERR_NOT_INITIALISED);
             }
-            // SAFETY: `ready` is set only after both fields were written (`arso_init`).
+            // SAFETY: `ready` is set only after `config.gains` and `state` were written
+            // (`arso_init`).
             let estimator = unsafe {
                 Estimator {
-                    gains: contents.gains.assume_init_mut(),
+                    gains: &mut contents.config.assume_init_mut().gains,
                     state: contents.state.assume_init_mut(),
                 }
             };
@@ -283,12 +310,12 @@ impl Slot {
             if !contents.law_ready {
                 return Err(ARSO_ERR_NO_FEEDBACK);
             }
-            // SAFETY: `ready` is set only after `gains` and `state` were written (`arso_init`),
-            // `law_ready` only after `law` was (`arso_feedback_init`).
+            // SAFETY: `ready` is set only after `config.gains` and `state` were written
+            // (`arso_init`), `law_ready` only after `law` was (`arso_feedback_init`).
             let (estimator, law) = unsafe {
                 (
                     Estimator {
-                        gains: contents.gains.assume_init_mut(),
+                        gains: &mut contents.config.assume_init_mut().gains,
                         state: contents.state.assume_init_mut(),
                     },
                     contents.law.assume_init_ref(),
@@ -352,39 +379,93 @@ fn bounds_from(b: &ArsoBounds) -> Result<Bounds<f32>, i32> {
     Bounds::new((b.position_min, b.position_max), (b.current_min, b.current_max)).map_err(error_code)
 }
 
-/// The observer from the C arrays. Not inlined, so that its temporaries are gone before
-/// the caller's are made (this keeps the stack of `arso_init` small).
-///
-/// # Safety
-/// As for [`arso_init`].
-#[inline(never)]
-unsafe fn observer(
+/// The caller's observer matrices, row-major, as `arso_init` receives them.
+#[derive(Clone, Copy)]
+struct Arrays {
     phi: *const f32,
     gamma0: *const f32,
     gamma1: *const f32,
     c: *const f32,
     d: *const f32,
     k: *const f32,
-    form: Form,
-) -> Result<ArsoObserver<f32, NX>, i32> {
-    // Filled in place (one copy of the matrices in this frame, not one per matrix too).
-    let mut matrices = ObserverMatrices::zeros();
-    // SAFETY: forwarded from the caller's contract.
-    unsafe {
-        fill(&mut matrices.phi, phi)?;
-        fill(&mut matrices.gamma0, gamma0)?;
-        fill(&mut matrices.gamma1, gamma1)?;
-        fill(&mut matrices.c, c)?;
-        fill(&mut matrices.d, d)?;
-        fill(&mut matrices.k, k)?;
+}
+
+impl Arrays {
+    /// Each array with its length in floats, in the order of the arguments.
+    fn each(&self) -> [(*const f32, usize); 6] {
+        [
+            (self.phi, NX * NX),
+            (self.gamma0, NX * 3),
+            (self.gamma1, NX * 3),
+            (self.c, NX),
+            (self.d, 3),
+            (self.k, NX),
+        ]
     }
-    ArsoObserver::<f32, NX>::new(&matrices, form).map_err(error_code)
+
+    /// The pointers (NULL, alignment), then every entry (finite), read where they are: what
+    /// `ArsoObserver::new` will check again, without a copy of the matrices on the stack.
+    ///
+    /// # Safety
+    /// As for [`arso_init`].
+    unsafe fn check(&self) -> Result<(), i32> {
+        let arrays = self.each();
+        if arrays.iter().any(|(ptr, _)| ptr.is_null()) {
+            return Err(ARSO_ERR_NULL);
+        }
+        if !arrays.iter().all(|(ptr, _)| ptr.is_aligned()) {
+            return Err(ARSO_ERR_INVALID_ARGUMENT);
+        }
+        for (ptr, len) in arrays {
+            // SAFETY: non-null and aligned (checked), `len` floats readable (the caller's contract).
+            if !unsafe { core::slice::from_raw_parts(ptr, len) }
+                .iter()
+                .all(|v| v.is_finite())
+            {
+                return Err(ARSO_ERR_NON_FINITE);
+            }
+        }
+        Ok(())
+    }
+
+    /// Copies the arrays into `m` (column-major).
+    ///
+    /// # Safety
+    /// As for [`arso_init`].
+    unsafe fn fill(&self, m: &mut Matrices) -> Result<(), i32> {
+        // SAFETY: forwarded from the caller's contract.
+        unsafe {
+            fill(&mut m.phi, self.phi)?;
+            fill(&mut m.gamma0, self.gamma0)?;
+            fill(&mut m.gamma1, self.gamma1)?;
+            fill(&mut m.c, self.c)?;
+            fill(&mut m.d, self.d)?;
+            fill(&mut m.k, self.k)
+        }
+    }
+}
+
+/// Everything of a configuration but the matrices, validated.
+struct Checked {
+    dob: Dob<f32>,
+    rfob: Rfob<f32>,
+    bounds: Option<Bounds<f32>>,
+    form: Form,
 }
 
 /// `ARSO_ERR_UNSTABLE` unless the error matrix has spectral radius below one (NaN fails).
-/// Not inlined: its matrix temporaries live only in its own frame.
+/// Not inlined: its matrices (a copy of the design and the squaring's temporaries) live only
+/// in its own frame, once, at init.
+///
+/// # Safety
+/// As for [`arso_init`].
+#[cfg(feature = "stability-check")]
 #[inline(never)]
-fn check_stable(observer: &ArsoObserver<f32, NX>) -> Result<(), i32> {
+unsafe fn check_stable(arrays: &Arrays, form: Form) -> Result<(), i32> {
+    let mut matrices = Matrices::zeros();
+    // SAFETY: forwarded from the caller's contract.
+    unsafe { arrays.fill(&mut matrices)? };
+    let observer = ArsoObserver::<f32, NX>::new(&matrices, form).map_err(error_code)?;
     if observer.spectral_radius() < 1.0 {
         Ok(())
     } else {
@@ -392,26 +473,24 @@ fn check_stable(observer: &ArsoObserver<f32, NX>) -> Result<(), i32> {
     }
 }
 
-/// Validates everything and builds the gains.
+/// Validates everything `arso_init` can refuse, without touching the slot and without
+/// building NX-sized gains (the matrices are checked where the caller keeps them).
 ///
 /// # Safety
 /// As for [`arso_init`].
-#[allow(clippy::too_many_arguments)]
-unsafe fn build(
-    phi: *const f32,
-    gamma0: *const f32,
-    gamma1: *const f32,
-    c: *const f32,
-    d: *const f32,
-    k: *const f32,
+unsafe fn check(
+    arrays: &Arrays,
     form: i32,
     dob: *const ArsoDobParams,
     rfob: *const ArsoRfobParams,
     bounds: *const ArsoBounds,
     flags: u32,
-) -> Result<Gains, i32> {
+) -> Result<Checked, i32> {
     if flags & !ARSO_INIT_REQUIRE_STABLE != 0 {
         return Err(ARSO_ERR_INVALID_ARGUMENT);
+    }
+    if flags & ARSO_INIT_REQUIRE_STABLE != 0 && cfg!(not(feature = "stability-check")) {
+        return Err(ARSO_ERR_UNSUPPORTED);
     }
     // SAFETY (all reads): forwarded from the caller's contract.
     let (dob, rfob) = unsafe { (read(dob)?, read(rfob)?) };
@@ -430,7 +509,7 @@ unsafe fn build(
         3 => DobOrder::Third,
         _ => return Err(ARSO_ERR_INVALID_ARGUMENT),
     };
-    let dob_block = Dob::new(&DobParams::new(
+    let dob = Dob::new(&DobParams::new(
         dob.mass,
         dob.force_constant,
         dob.bandwidth,
@@ -438,7 +517,7 @@ unsafe fn build(
         order,
     ))
     .map_err(error_code)?;
-    let rfob_block = Rfob::new(&RfobParams {
+    let rfob = Rfob::new(&RfobParams {
         bandwidth: rfob.bandwidth,
         sample_time: rfob.sample_time,
         mass_error: rfob.mass_error,
@@ -449,16 +528,60 @@ unsafe fn build(
     })
     .map_err(error_code)?;
     // SAFETY: forwarded from the caller's contract.
-    let observer = unsafe { observer(phi, gamma0, gamma1, c, d, k, form)? };
+    unsafe { arrays.check()? };
+    #[cfg(feature = "stability-check")]
     if flags & ARSO_INIT_REQUIRE_STABLE != 0 {
-        check_stable(&observer)?;
+        // SAFETY: forwarded from the caller's contract.
+        unsafe { check_stable(arrays, form)? };
     }
-    // Refuses DOB and RFOB sample times that differ (both blocks run once per arso_step).
-    let gains = EstimatorGains::new(dob_block, rfob_block, observer).map_err(error_code)?;
-    Ok(match bounds {
-        Some(bounds) => gains.with_bounds(bounds),
-        None => gains,
+    // The core's rule for the DOB and RFOB sample times (both blocks run once per arso_step),
+    // applied to a 1-state observer so that no NX-sized gains are built here.
+    let probe = ArsoObserver::<f32, 1>::new(&ObserverMatrices::zeros(), form).map_err(error_code)?;
+    EstimatorGains::new(dob, rfob, probe).map_err(error_code)?;
+    Ok(Checked {
+        dob,
+        rfob,
+        bounds,
+        form,
     })
+}
+
+/// Builds the gains in the slot: the matrices are copied into the configuration's memory,
+/// and the gains built from them replace them there. Everything was validated by [`check`],
+/// so this does not fail; if a constructor did refuse, the slot is left unconfigured
+/// (`ready` false) and its code returned.
+///
+/// # Safety
+/// As for [`arso_init`].
+unsafe fn install(contents: &mut Contents, arrays: &Arrays, checked: Checked) -> i32 {
+    contents.ready = false;
+    // Zeroed in place (a `Matrices::zeros()` written here would be built on the stack first).
+    // SAFETY: all-zero bytes are a valid `Matrices` (every entry 0.0), so `matrices` is then
+    // initialised.
+    let config = unsafe {
+        contents.config.as_mut_ptr().write_bytes(0, 1);
+        contents.config.assume_init_mut()
+    };
+    // SAFETY: `matrices` is initialised (above); forwarded from the caller's contract.
+    let gains = unsafe { arrays.fill(&mut config.matrices) }.and_then(|()| {
+        // SAFETY: `matrices` is initialised and filled.
+        let matrices = unsafe { &config.matrices };
+        let observer = ArsoObserver::<f32, NX>::new(matrices, checked.form).map_err(error_code)?;
+        EstimatorGains::new(checked.dob, checked.rfob, observer).map_err(error_code)
+    });
+    match gains {
+        Ok(gains) => {
+            config.gains = match checked.bounds {
+                Some(bounds) => gains.with_bounds(bounds),
+                None => gains,
+            };
+            contents.state.write(State::default());
+            contents.pending = 0.0;
+            contents.ready = true;
+            ARSO_OK
+        }
+        Err(code) => code,
+    }
 }
 
 /// Configures (or reconfigures) the estimator and starts it from a zero state.
@@ -467,9 +590,11 @@ unsafe fn build(
 /// `d` 1×3, `k` NX×1, for `x̂[k+1] = Φ x̂ + Γ₀ u[k] + Γ₁ u[k+1] + K (y − C x̂ − D u)` with
 /// `u = [x_a, v̂_a, i_a]` and `y = f̂_reac`. `form` is 0 (predictor) or 1 (current, `K` the
 /// filter gain). `bounds` may be NULL (no clamping). `flags` is 0 or
-/// `ARSO_INIT_REQUIRE_STABLE`. The DOB and RFOB sample times must be equal. Returns
-/// `ARSO_OK` or a negative code; on error the previous configuration and state (if any) are
-/// kept unchanged.
+/// `ARSO_INIT_REQUIRE_STABLE` (only with the `stability-check` feature, else
+/// `ARSO_ERR_UNSUPPORTED`). The DOB and RFOB sample times must be equal. Returns `ARSO_OK` or
+/// a negative code; on error the previous configuration and state (if any) are kept
+/// unchanged. Everything is validated before the slot is taken; then the new gains are built
+/// in place (a call from an interrupt meanwhile gets `ARSO_ERR_BUSY`).
 ///
 /// # Safety
 /// Each non-NULL pointer points to readable memory of the stated size and type.
@@ -488,18 +613,22 @@ pub unsafe extern "C" fn arso_init(
     bounds: *const ArsoBounds,
     flags: u32,
 ) -> i32 {
+    let arrays = Arrays {
+        phi,
+        gamma0,
+        gamma1,
+        c,
+        d,
+        k,
+    };
     // SAFETY: forwarded from this function's contract.
-    let gains = match unsafe { build(phi, gamma0, gamma1, c, d, k, form, dob, rfob, bounds, flags) } {
-        Ok(gains) => gains,
+    let checked = match unsafe { check(&arrays, form, dob, rfob, bounds, flags) } {
+        Ok(checked) => checked,
         Err(code) => return code,
     };
-    SLOT.with_contents(|contents| {
-        contents.gains.write(gains);
-        contents.state.write(State::default());
-        contents.pending = 0.0;
-        contents.ready = true;
-    })
-    .map_or_else(|busy| busy, |()| ARSO_OK)
+    // SAFETY: forwarded from this function's contract.
+    SLOT.with_contents(|contents| unsafe { install(contents, &arrays, checked) })
+        .unwrap_or_else(|busy| busy)
 }
 
 /// Replaces the bounds of the configured estimator, keeping its state and counters.

@@ -191,7 +191,11 @@ class ActionReactionEstimator:
 
 @final
 class StateFeedback:
-    """i = −(k_a·[x_a, v_a] + K x̂) − k_p·pending + N·reference, clipped to ±current_limit; 1..16 states."""
+    """i = −(k_a·[x_a, v_a] + K x̂) − k_p·pending + N·reference + K_i·z, clipped to ±current_limit; 1..16 states.
+
+    With integral action z[k+1] = z[k] + sample_time·(reference − integral_output·x̂), held while
+    the command is saturated and the error pushes further (conditional integration), and
+    clamped to |K_i z| ≤ integral_limit if given."""
 
     def __new__(
         cls,
@@ -201,11 +205,23 @@ class StateFeedback:
         delay_gain: float = 0.0,
         current_limit: float | None = None,
         dtype: _Dtype = "float64",
+        *,
+        integral_output: _ArrayLike | None = None,
+        integral_gain: float = 0.0,
+        sample_time: float | None = None,
+        integral_limit: float | None = None,
     ) -> Self:
-        """Raises ValueError naming the argument on a bad shape or a non-finite gain, and on a
-        current_limit that is not a positive current (A)."""
+        """Raises ValueError naming the argument on a bad shape or a non-finite gain, on a
+        current_limit, sample_time or integral_limit that is not positive, and on integral
+        arguments given without integral_output and sample_time."""
     def command(self, x_a: float, v_a: float, x_hat: _ArrayLike, pending: float = 0.0, reference: float = 0.0) -> float:
-        """The command in A; the pending command when the result would not be finite."""
+        """The command in A at zero integral; the pending command when the result would not be finite."""
+    def update(
+        self, x_a: float, v_a: float, x_hat: _ArrayLike, pending: float = 0.0, reference: float = 0.0, integral: float = 0.0
+    ) -> tuple[float, float]:
+        """(command in A, next integral in m s); a non-finite sample holds both."""
+    @property
+    def integral_gain(self) -> float: ...
     @property
     def nstates(self) -> int: ...
     @property

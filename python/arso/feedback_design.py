@@ -8,6 +8,15 @@ until ``t_{k+1}``, a zero-order hold), optionally with the one-sample computatio
 (the command computed at ``t_k`` is applied at ``t_{k+1}``) as a state of the design model.
 ``N`` puts the last mass at ``r`` in steady state.
 
+Optional integral action (``lqr_design(integral=True)``) adds the state
+``z[k+1] = z[k] + T_s (r[k] − x̂_N[k])``, the integral of the last mass's estimated position
+error, to the design model and the law: ``i[k] = −K x̂[k] − k_delay p[k] + N r[k] + K_i z[k]``
+(sign convention: ``K_i > 0`` pushes the current up while the last mass is short of its
+target). It removes the steady error a constant disturbance (friction, a load) leaves. In
+the runtime ``z`` is held while the command is saturated and the error would drive it
+further into saturation (conditional integration), and optionally clamped to
+``|K_i z| ≤ integral_limit``.
+
 Separation does not hold exactly for this estimator (the reaction force reaches the
 observer through the DOB and RFOB filters, and the plant may differ from the model), so
 :func:`closed_loop` assembles plant, DOB, RFOB, observer (and lag filter states) and
@@ -30,7 +39,7 @@ from arso.frequency import _dob_matrices, estimator_system
 from arso.models import MassSpringChain
 from arso.simulate import Sample
 
-__all__ = ["StateFeedbackDesign", "lqr_design", "ClosedLoop", "closed_loop", "EstimateFeedback"]
+__all__ = ["StateFeedbackDesign", "INTEGRAL_WEIGHT", "lqr_design", "ClosedLoop", "closed_loop", "EstimateFeedback"]
 
 
 def _plant_zoh(chain: MassSpringChain, dt: float) -> tuple[FloatArray, FloatArray]:
@@ -41,7 +50,7 @@ def _plant_zoh(chain: MassSpringChain, dt: float) -> tuple[FloatArray, FloatArra
 
 @dataclass(frozen=True)
 class StateFeedbackDesign:
-    """A discrete state-feedback law ``i[k] = −K x̂[k] − k_delay p[k] + N r[k]``.
+    """A discrete state-feedback law ``i[k] = −K x̂[k] − k_delay p[k] + N r[k] + K_i z[k]``.
 
     Parameters
     ----------
@@ -51,7 +60,9 @@ class StateFeedbackDesign:
         Gain on the command ``p[k]`` being applied during this interval (computed at the
         last sample); 0 without the computation delay.
     N : float
-        Reference gain, A/m: the last mass settles at ``r`` on the design model.
+        Reference gain, A/m: the last mass settles at ``r`` on the design model (with
+        integral action: with ``z`` held at 0, so the integral only takes up what the model
+        does not predict).
     sample_time : float
         Sample time, s.
     delay : bool
@@ -62,6 +73,11 @@ class StateFeedbackDesign:
         Closed-loop poles of the design model with the true state fed back (z-plane).
     state_names : tuple of str
         Names of the state ``K`` multiplies.
+    K_i : float, optional
+        Gain on the integral ``z`` of the last mass's estimated position error, A/(m s)
+        (0: no integral action).
+    integral_limit : float or None, optional
+        Clamp of the integral term ``|K_i z|``, A (``None``: none).
     """
 
     K: FloatArray
@@ -72,9 +88,21 @@ class StateFeedbackDesign:
     current_limit: float | None
     poles: ComplexArray
     state_names: tuple[str, ...]
+    K_i: float = 0.0
+    integral_limit: float | None = None
+
+    @property
+    def integral(self) -> bool:
+        """Whether the law has integral action."""
+        return self.K_i != 0.0
+
+    @property
+    def integral_index(self) -> int:
+        """Index of the integrated state (the last mass's position) in the full state."""
+        return len(self.state_names) - 2
 
     def command(self, x_hat: ArrayLike, reference: float, pending: float = 0.0) -> float:
-        """The (saturated) command ``−K x̂ − k_delay p + N r``, A.
+        """The (saturated) command ``−K x̂ − k_delay p + N r`` at zero integral, A.
 
         Parameters
         ----------
@@ -89,11 +117,49 @@ class StateFeedbackDesign:
         -------
         float
         """
-        u = float(-self.K @ np.asarray(x_hat, dtype=np.float64) - self.k_delay * pending + self.N * reference)
-        if self.current_limit is not None:
-            u = min(max(u, -self.current_limit), self.current_limit)
-        return u
+        return self.update(x_hat, reference, pending)[0]
 
+    def update(self, x_hat: ArrayLike, reference: float, pending: float = 0.0, integral: float = 0.0
+               ) -> tuple[float, float]:
+        """One sample of the law: the (saturated) command from ``integral`` and the next integral.
+
+        The command uses ``z[k]`` = ``integral``; then ``z[k+1] = z[k] + T_s (r − x̂_N)``,
+        except that ``z`` is held while the unclipped command is beyond the current limit and
+        the error pushes it further (conditional integration), and clamped to
+        ``|K_i z| ≤ integral_limit``.
+
+        Parameters
+        ----------
+        x_hat : array_like, shape (2N+2,)
+            Full-state estimate.
+        reference : float
+            Last-mass position wanted, m.
+        pending : float, optional
+            The command being applied this interval (delay only), A.
+        integral : float, optional
+            ``z[k]``, m s.
+
+        Returns
+        -------
+        command : float
+            A.
+        integral : float
+            ``z[k+1]``, m s.
+        """
+        x = np.asarray(x_hat, dtype=np.float64)
+        u = float(-self.K @ x - self.k_delay * pending + self.N * reference + self.K_i * integral)
+        limit = self.current_limit
+        if self.integral:
+            error = reference - float(x[self.integral_index])
+            push = self.K_i * error
+            if limit is None or not ((u > limit and push > 0) or (u < -limit and push < 0)):
+                integral += self.sample_time * error
+            if self.integral_limit is not None:
+                bound = self.integral_limit / abs(self.K_i)
+                integral = min(max(integral, -bound), bound)
+        if limit is not None:
+            u = min(max(u, -limit), limit)
+        return u, integral
 
     def runtime_gains(self, design: Any) -> tuple[FloatArray, FloatArray]:
         """The law's gains as the runtime takes them for this estimator design.
@@ -160,7 +226,36 @@ class StateFeedbackDesign:
         from arso._core import StateFeedback
 
         actuator, gain = self.runtime_gains(design)
-        return StateFeedback(actuator, gain, self.N, self.k_delay, self.current_limit, dtype)
+        if not self.integral:
+            return StateFeedback(actuator, gain, self.N, self.k_delay, self.current_limit, dtype)
+        return StateFeedback(actuator, gain, self.N, self.k_delay, self.current_limit, dtype,
+                             integral_output=self.runtime_integral_output(design), integral_gain=self.K_i,
+                             sample_time=self.sample_time, integral_limit=self.integral_limit)
+
+    def runtime_integral_output(self, design: Any) -> FloatArray:
+        """The row that picks the integrated state (the last mass's position) out of the observer's estimate.
+
+        Parameters
+        ----------
+        design : ObserverDesign, RuntimeConfig or mapping
+            The estimator the law runs with.
+
+        Returns
+        -------
+        ndarray, shape (nx,)
+            One-hot on the observer state of that name.
+
+        Raises
+        ------
+        ValueError
+            If the design does not name its states or does not estimate that state.
+        """
+        cfg = RuntimeConfig.from_design(design)
+        names = tuple(cfg.state_names or ())
+        wanted = self.state_names[self.integral_index]
+        if len(names) != cfg.nstates or wanted not in names:
+            raise ValueError(f"design must estimate the integrated state {wanted!r} under that name")
+        return (np.array(names) == wanted).astype(np.float64)
 
 
 def _weights(chain: MassSpringChain, Q: ArrayLike | None, R: float | None) -> tuple[FloatArray, float]:
@@ -182,8 +277,38 @@ def _weights(chain: MassSpringChain, Q: ArrayLike | None, R: float | None) -> tu
     return q, r
 
 
+def _design_model(phi: FloatArray, gam: FloatArray, dt: float, delay: bool, integral: bool
+                  ) -> tuple[FloatArray, FloatArray, FloatArray]:
+    """The design model ``[x, p (delay), z (integral)]⁺ = A [x, p, z] + B i + E r``: ``A, B, E``.
+
+    ``p`` is the command applied this interval (computed at the last sample) and ``z`` the
+    integral ``z⁺ = z + dt (r − x_N)`` of the last mass's position error (``x_N`` is the
+    second-to-last plant state).
+    """
+    nx = phi.shape[0]
+    n = nx + int(delay) + int(integral)
+    a, b, e = np.zeros((n, n)), np.zeros((n, 1)), np.zeros(n)
+    a[:nx, :nx] = phi
+    if delay:
+        a[:nx, nx] = gam[:, 0]
+        b[nx, 0] = 1.0
+    else:
+        b[:nx, 0] = gam[:, 0]
+    if integral:
+        a[n - 1, nx - 2] = -dt
+        a[n - 1, n - 1] = 1.0
+        e[n - 1] = dt
+    return a, b, e
+
+
+#: Default weight on the integral of the last mass's position error, 1/(m s)²: the weight of its
+#: position (10⁷ in the default Q) over an integral time of about 60 ms, sqrt(10⁷ / 3·10⁹) s.
+INTEGRAL_WEIGHT = 3e9
+
+
 def lqr_design(chain: MassSpringChain, dt: float, Q: ArrayLike | None = None, R: float | None = None, *,
-               delay: bool = False, current_limit: float | None = None) -> StateFeedbackDesign:
+               delay: bool = False, current_limit: float | None = None, integral: bool = False,
+               integral_weight: float | None = None, integral_limit: float | None = None) -> StateFeedbackDesign:
     """Discrete LQR state feedback on the full state, with the reference gain for the last mass.
 
     Parameters
@@ -202,6 +327,13 @@ def lqr_design(chain: MassSpringChain, dt: float, Q: ArrayLike | None = None, R:
         Include the one-sample computation delay in the design model.
     current_limit : float, optional
         Saturation of the command, A.
+    integral : bool, optional
+        Add integral action on the last mass's position error: the design model gets the
+        state ``z[k+1] = z[k] + dt (r[k] − x_N[k])`` and the law the term ``+K_i z``.
+    integral_weight : float, optional
+        LQR weight on ``z``, 1/(m s)² (default :data:`INTEGRAL_WEIGHT`); only with ``integral``.
+    integral_limit : float, optional
+        Clamp of the integral term ``|K_i z|`` in the runtime, A; only with ``integral``.
 
     Returns
     -------
@@ -210,7 +342,7 @@ def lqr_design(chain: MassSpringChain, dt: float, Q: ArrayLike | None = None, R:
     Raises
     ------
     ValueError
-        If a weight or the sample time is invalid, or the Riccati equation has no
+        If a weight, a limit or the sample time is invalid, or the Riccati equation has no
         stabilising solution.
 
     Examples
@@ -220,35 +352,42 @@ def lqr_design(chain: MassSpringChain, dt: float, Q: ArrayLike | None = None, R:
     >>> fb = lqr_design(chain, 1e-3)
     >>> bool(np.max(np.abs(fb.poles)) < 1.0), fb.K.shape
     (True, (8,))
+    >>> pi = lqr_design(chain, 1e-3, delay=True, integral=True)
+    >>> bool(pi.K_i > 0), pi.poles.size
+    (True, 10)
     """
     if not (math.isfinite(dt) and dt > 0):
         raise ValueError(f"dt must be a positive sample time in s, got {dt}")
-    if current_limit is not None and not (math.isfinite(current_limit) and current_limit > 0):
-        raise ValueError(f"current_limit must be a positive current in A, got {current_limit}")
+    for value, what in ((current_limit, "current_limit"), (integral_limit, "integral_limit")):
+        if value is not None and not (math.isfinite(value) and value > 0):
+            raise ValueError(f"{what} must be a positive current in A, got {value}")
+    if not integral and (integral_weight is not None or integral_limit is not None):
+        raise ValueError("integral_weight and integral_limit need integral=True")
+    w_z = INTEGRAL_WEIGHT if integral_weight is None else float(integral_weight)
+    if integral and not (math.isfinite(w_z) and w_z > 0):
+        raise ValueError(f"integral_weight must be a positive weight in 1/(m s)², got {integral_weight}")
     q, r = _weights(chain, Q, R)
     phi, gam = _plant_zoh(chain, dt)
     nx = phi.shape[0]
-    if delay:
-        a = np.block([[phi, gam], [np.zeros((1, nx + 1))]])
-        b = np.zeros((nx + 1, 1))
-        b[nx, 0] = 1.0
-        q = scipy.linalg.block_diag(q, 0.0)
-    else:
-        a, b = phi, gam
+    a, b, _ = _design_model(phi, gam, dt, delay, integral)
+    q = scipy.linalg.block_diag(q, *([0.0] if delay else []), *([w_z] if integral else []))
     try:
         p = scipy.linalg.solve_discrete_are(a, b, q, np.array([[r]]))
     except (np.linalg.LinAlgError, ValueError) as exc:
         raise ValueError(f"the LQR Riccati equation has no stabilising solution for these Q and R ({exc})") from None
     gain = np.linalg.solve(r + b.T @ p @ b, b.T @ p @ a)[0]
     a_cl = a - np.outer(b[:, 0], gain)
-    c_last = np.zeros(a.shape[0])
+    # N with z held at 0: drop the integral's row and column.
+    m = a.shape[0] - int(integral)
+    c_last = np.zeros(m)
     c_last[nx - 2] = 1.0
-    dc = float(c_last @ np.linalg.solve(np.eye(a.shape[0]) - a_cl, b[:, 0]))
+    dc = float(c_last @ np.linalg.solve(np.eye(m) - a_cl[:m, :m], b[:m, 0]))
     if not (math.isfinite(dc) and abs(dc) > 0):
         raise ValueError("the closed loop has no DC gain to the last mass; no reference gain exists")
     names = chain.full_state_names()
     return StateFeedbackDesign(gain[:nx].copy(), float(gain[nx]) if delay else 0.0, 1.0 / dc, float(dt), bool(delay),
-                               current_limit, np.linalg.eigvals(a_cl).astype(np.complex128), tuple(names))
+                               current_limit, np.linalg.eigvals(a_cl).astype(np.complex128), tuple(names),
+                               float(-gain[-1]) if integral else 0.0, integral_limit)
 
 
 # ---------------------------------------------------------------- the estimator as full-state rows
@@ -299,7 +438,8 @@ class ClosedLoop:
     Parameters
     ----------
     A : ndarray
-        Closed-loop matrix over ``[x (plant), z (estimator), p (pending command, delay only)]``.
+        Closed-loop matrix over ``[x (plant), z_est (estimator), p (pending command, delay
+        only), z (integral of the last mass's estimated position error, integral action only)]``.
     B : ndarray, shape (n,)
         Input column of the reference ``r``, m.
     poles : ndarray of complex
@@ -334,29 +474,48 @@ class ClosedLoop:
 
 
 def _controller(feedback: StateFeedbackDesign, est: _FullEstimate) -> tuple[FloatArray, FloatArray, FloatArray, FloatArray]:
-    """The controller from ``[x_a, r]`` to the applied current: ``Ac, Bc, Cc, Dc``."""
-    k = feedback.K
+    """The controller from ``[x_a, r]`` to the applied current: ``Ac, Bc, Cc, Dc``.
+
+    Its state is ``[z_est (estimator), p (pending command, delay only), z (integral only)]``.
+    The estimate is ``x̂ = C z_est + D [x_a, i]`` with ``i`` the applied current.
+    """
+    k, ts = feedback.K, feedback.sample_time
     nz = est.A.shape[0]
-    if not feedback.delay:
-        if np.any(np.abs(k @ est.D[:, 1]) > 1e-12 * (1.0 + np.abs(k).max())):
+    c_int = np.eye(est.C.shape[0])[feedback.integral_index] if feedback.integral else np.zeros(est.C.shape[0])
+    n = nz + int(feedback.delay) + int(feedback.integral)
+    ac, bc = np.zeros((n, n)), np.zeros((n, 2))
+    ac[:nz, :nz] = est.A
+    bc[:nz, 0] = est.B[:, 0]
+    # The command computed at this sample, as a row over [controller state, x_a, r] (the
+    # current applied now enters through the pending state p, or not at all without delay).
+    command = np.zeros(n + 2)
+    command[:nz] = -k @ est.C
+    command[n] = -k @ est.D[:, 0]
+    command[n + 1] = feedback.N
+    error = np.zeros(n + 2)  # r − x̂_N over the same columns
+    error[:nz] = -c_int @ est.C
+    error[n] = -c_int @ est.D[:, 0]
+    error[n + 1] = 1.0
+    if feedback.integral:
+        command[n - 1] = feedback.K_i
+    if feedback.delay:
+        command[nz] = -k @ est.D[:, 1] - feedback.k_delay
+        error[nz] = -c_int @ est.D[:, 1]
+        ac[:nz, nz] = est.B[:, 1]
+        ac[nz], bc[nz] = command[:n], command[n:]
+        cc, dc = np.eye(n)[[nz]], np.zeros((1, 2))
+    else:
+        if max(abs(k @ est.D[:, 1]), abs(c_int @ est.D[:, 1])) > 1e-12 * (1.0 + np.abs(k).max()):
             raise ValueError("without the computation delay the estimate at sample k must not depend on the current of "
                              "sample k (it does here, through a first-order hold); use delay=True")
-        cc = -k @ est.C
-        dc = np.array([-k @ est.D[:, 0], feedback.N])
-        ac = est.A + np.outer(est.B[:, 1], cc)
-        bc = np.column_stack([est.B[:, 0] + est.B[:, 1] * dc[0], est.B[:, 1] * dc[1]])
-        return ac, bc, cc.reshape(1, -1), dc.reshape(1, -1)
-    ac = np.zeros((nz + 1, nz + 1))
-    ac[:nz, :nz] = est.A
-    ac[:nz, nz] = est.B[:, 1]
-    ac[nz, :nz] = -k @ est.C
-    ac[nz, nz] = -k @ est.D[:, 1] - feedback.k_delay
-    bc = np.zeros((nz + 1, 2))
-    bc[:nz, 0] = est.B[:, 0]
-    bc[nz, 0], bc[nz, 1] = -float(k @ est.D[:, 0]), feedback.N
-    cc = np.zeros((1, nz + 1))
-    cc[0, nz] = 1.0
-    return ac, bc, cc, np.zeros((1, 2))
+        cc, dc = command[:n].reshape(1, -1), command[n:].reshape(1, -1)
+        ac[:nz] += np.outer(est.B[:, 1], cc[0])
+        bc[:nz] += np.outer(est.B[:, 1], dc[0])
+    if feedback.integral:
+        ac[n - 1] = ts * error[:n]
+        ac[n - 1, n - 1] += 1.0
+        bc[n - 1] = ts * error[n:]
+    return ac, bc, cc, dc
 
 
 def _margins(phi: FloatArray, gam: FloatArray, ac: FloatArray, bc: FloatArray, cc: FloatArray, dc: FloatArray,
@@ -393,7 +552,9 @@ def closed_loop(feedback: StateFeedbackDesign, design: Any, chain: MassSpringCha
     design : ObserverDesign, RuntimeConfig or mapping
         The estimator (see :func:`arso.frequency.estimator_system`): its DOB, RFOB,
         observer and, for lag-compensated designs, the lag filter states are all states of
-        the closed loop. Its Coulomb friction term must be zero (the loop must be linear).
+        the closed loop. Its Coulomb friction term must be zero (the loop must be linear;
+        for the same reason the current limit and the anti-windup are not modelled: the
+        matrix is the loop while the command stays unsaturated).
     chain : MassSpringChain
         The nominal set-up the designs were made for.
     plant : MassSpringChain, optional
@@ -433,12 +594,10 @@ def closed_loop(feedback: StateFeedbackDesign, design: Any, chain: MassSpringCha
     a[nx:, nx:] = ac
     b = np.concatenate([gam[:, 0] * dc[0, 1], bc[:, 1]])
     poles = np.linalg.eigvals(a).astype(np.complex128)
-    nominal_phi, nominal_gam = _plant_zoh(chain, feedback.sample_time)
-    if feedback.delay:
-        nominal_phi = np.block([[nominal_phi, nominal_gam], [np.zeros((1, nx + 1))]])
-        nominal_gam = np.eye(nx + 1)[:, [nx]]
-    gain = np.concatenate([feedback.K, [feedback.k_delay]]) if feedback.delay else feedback.K
-    separated = np.concatenate([np.linalg.eigvals(nominal_phi - np.outer(nominal_gam[:, 0], gain)), np.linalg.eigvals(est.A)])
+    nominal_a, nominal_b, _ = _design_model(*_plant_zoh(chain, feedback.sample_time), feedback.sample_time,
+                                            feedback.delay, feedback.integral)
+    gain = np.concatenate([feedback.K, [feedback.k_delay] if feedback.delay else [], [-feedback.K_i] if feedback.integral else []])
+    separated = np.concatenate([np.linalg.eigvals(nominal_a - np.outer(nominal_b[:, 0], gain)), np.linalg.eigvals(est.A)])
     modulus, gm, pm = _margins(phi, gam, ac, bc, cc, dc, feedback.sample_time)
     return ClosedLoop(a, b, poles, separated.astype(np.complex128), float(np.max(np.abs(poles))), modulus, gm, pm)
 
@@ -475,15 +634,18 @@ class EstimateFeedback:
             raise ValueError("design and chain are required to feed back an estimate")
         self.feedback, self.source = feedback, source
         self._est = _full_estimate(design, chain) if chain is not None and source == "estimate" else None
-        if self._est is not None and not feedback.delay and np.any(np.abs(feedback.K @ self._est.D[:, 1]) > 0):
+        if self._est is not None and not feedback.delay and (
+                np.any(np.abs(feedback.K @ self._est.D[:, 1]) > 0)
+                or (feedback.integral and self._est.D[feedback.integral_index, 1] != 0)):
             raise ValueError("without the computation delay the estimate at sample k must not depend on the current of "
                              "sample k (it does here, through a first-order hold); use delay=True")
         self.reset()
 
     def reset(self) -> None:
-        """Zero estimator state and no pending command."""
+        """Zero estimator state and integral, no pending command."""
         self._z = None if self._est is None else np.zeros(self._est.A.shape[0])
         self._pending = 0.0
+        self._integral = 0.0
 
     def _estimate(self, sample: Sample, current: float) -> FloatArray:
         if self._est is None:
@@ -509,12 +671,14 @@ class EstimateFeedback:
         fb = self.feedback
         if fb.delay:
             applied = self._pending
-            self._pending = fb.command(self._estimate(sample, applied), sample.reference, applied)
+            self._pending, self._integral = fb.update(self._estimate(sample, applied), sample.reference, applied,
+                                                      self._integral)
             return applied
         if self._est is None:
-            return fb.command(sample.true_state, sample.reference)
+            command, self._integral = fb.update(sample.true_state, sample.reference, 0.0, self._integral)
+            return command
         assert self._z is not None
         x_hat = self._est.C @ self._z + self._est.D[:, 0] * sample.encoder
-        command = fb.command(x_hat, sample.reference)
+        command, self._integral = fb.update(x_hat, sample.reference, 0.0, self._integral)
         self._z = self._est.A @ self._z + self._est.B @ np.array([sample.encoder, command])
         return command

@@ -9,7 +9,7 @@ use pyo3::prelude::*;
 
 /// Object-safe face of `StateFeedback<T, NX>` for any T and NX (f64 in and out).
 trait FeedbackRuntime: Send + Sync {
-    fn command(&self, x_a: f64, v_a: f64, x_hat: &[f64], pending: f64, reference: f64) -> f64;
+    fn update(&self, x_a: f64, v_a: f64, x_hat: &[f64], pending: f64, reference: f64, integral: f64) -> (f64, f64);
 }
 
 struct SizedFeedback<T: Scalar, const NX: usize> {
@@ -17,17 +17,17 @@ struct SizedFeedback<T: Scalar, const NX: usize> {
 }
 
 impl<T: Scalar, const NX: usize> FeedbackRuntime for SizedFeedback<T, NX> {
-    fn command(&self, x_a: f64, v_a: f64, x_hat: &[f64], pending: f64, reference: f64) -> f64 {
+    fn update(&self, x_a: f64, v_a: f64, x_hat: &[f64], pending: f64, reference: f64, integral: f64) -> (f64, f64) {
         let x_hat = SVector::<T, NX>::from_fn(|r, _| T::of_f64(x_hat[r]));
-        self.law
-            .command(
-                T::of_f64(x_a),
-                T::of_f64(v_a),
-                &x_hat,
-                T::of_f64(pending),
-                T::of_f64(reference),
-            )
-            .to_f64()
+        let (command, next) = self.law.update(
+            T::of_f64(x_a),
+            T::of_f64(v_a),
+            &x_hat,
+            T::of_f64(pending),
+            T::of_f64(reference),
+            T::of_f64(integral),
+        );
+        (command.to_f64(), next.to_f64())
     }
 }
 
@@ -40,6 +40,12 @@ fn arg_pending(obj: &Bound<'_, PyAny>) -> PyResult<f64> {
 fn arg_reference(obj: &Bound<'_, PyAny>) -> PyResult<f64> {
     number(obj, "reference")
 }
+fn arg_integral(obj: &Bound<'_, PyAny>) -> PyResult<f64> {
+    number(obj, "integral")
+}
+fn arg_integral_gain(obj: &Bound<'_, PyAny>) -> PyResult<f64> {
+    number(obj, "integral_gain")
+}
 
 /// The gains as given from Python, in f64.
 #[derive(Clone)]
@@ -49,6 +55,9 @@ struct Gains {
     reference_gain: f64,
     delay_gain: f64,
     current_limit: Option<f64>,
+    /// `(integral_output, sample_time, integral_limit)` with `integral_gain`, when given.
+    integral: Option<(Vec<f64>, f64, Option<f64>)>,
+    integral_gain: f64,
 }
 
 fn sized_feedback<T: Scalar, const NX: usize>(g: &Gains) -> Result<Box<dyn FeedbackRuntime>, crate::Error> {
@@ -60,6 +69,15 @@ fn sized_feedback<T: Scalar, const NX: usize>(g: &Gains) -> Result<Box<dyn Feedb
     .with_delay_gain(T::of_f64(g.delay_gain))?;
     let law = match g.current_limit {
         Some(limit) => law.with_current_limit(T::of_f64(limit))?,
+        None => law,
+    };
+    let law = match &g.integral {
+        Some((output, sample_time, limit)) => law.with_integral(
+            SVector::<T, NX>::from_fn(|r, _| T::of_f64(output[r])),
+            T::of_f64(g.integral_gain),
+            T::of_f64(*sample_time),
+            limit.map(T::of_f64),
+        )?,
         None => law,
     };
     Ok(Box::new(SizedFeedback { law }))
@@ -75,7 +93,9 @@ pub struct PyStateFeedback {
 #[pymethods]
 impl PyStateFeedback {
     #[new]
-    #[pyo3(signature = (actuator_gain, gain, reference_gain, delay_gain = 0.0, current_limit = None, dtype = "float64"))]
+    #[pyo3(signature = (actuator_gain, gain, reference_gain, delay_gain = 0.0, current_limit = None, dtype = "float64",
+                        *, integral_output = None, integral_gain = 0.0, sample_time = None, integral_limit = None))]
+    #[allow(clippy::too_many_arguments)]
     fn new(
         actuator_gain: &Bound<'_, PyAny>,
         gain: &Bound<'_, PyAny>,
@@ -83,6 +103,10 @@ impl PyStateFeedback {
         #[pyo3(from_py_with = arg_delay_gain)] delay_gain: f64,
         current_limit: Option<&Bound<'_, PyAny>>,
         dtype: &str,
+        integral_output: Option<&Bound<'_, PyAny>>,
+        #[pyo3(from_py_with = arg_integral_gain)] integral_gain: f64,
+        sample_time: Option<&Bound<'_, PyAny>>,
+        integral_limit: Option<&Bound<'_, PyAny>>,
     ) -> PyResult<Self> {
         let precision = Precision::parse(dtype)?;
         let nx = match real_array(gain, "gain")?.shape() {
@@ -101,6 +125,20 @@ impl PyStateFeedback {
             reference_gain: number(reference_gain, "reference_gain")?,
             delay_gain,
             current_limit: current_limit.map(|c| number(c, "current_limit")).transpose()?,
+            integral: match (integral_output, sample_time) {
+                (Some(output), Some(ts)) => Some((
+                    matrix(output, "integral_output", nx, 1)?,
+                    number(ts, "sample_time")?,
+                    integral_limit.map(|l| number(l, "integral_limit")).transpose()?,
+                )),
+                (None, None) if integral_gain == 0.0 && integral_limit.is_none() => None,
+                _ => {
+                    return Err(PyValueError::new_err(
+                        "integral action needs integral_output, integral_gain and sample_time together",
+                    ))
+                }
+            },
+            integral_gain,
         };
         // Validated in f64 first so the message does not depend on the precision.
         by_size!(nx, sized_feedback::<f64>, &gains).map_err(to_py_err)?;
@@ -116,8 +154,8 @@ impl PyStateFeedback {
         })
     }
 
-    /// The command −(k_a·[x_a, v_a] + K x̂) − k_p pending + N reference, clipped; the pending
-    /// command when the result is not finite.
+    /// The command −(k_a·[x_a, v_a] + K x̂) − k_p pending + N reference at zero integral,
+    /// clipped; the pending command when the result is not finite.
     #[pyo3(signature = (x_a, v_a, x_hat, pending = 0.0, reference = 0.0))]
     fn command(
         &self,
@@ -127,10 +165,36 @@ impl PyStateFeedback {
         #[pyo3(from_py_with = arg_pending)] pending: f64,
         #[pyo3(from_py_with = arg_reference)] reference: f64,
     ) -> PyResult<f64> {
+        Ok(self.update(x_a, v_a, x_hat, pending, reference, 0.0)?.0)
+    }
+
+    /// One sample of the law with the integral: (command, next integral), with
+    /// conditional integration and the clamp; a non-finite sample holds both.
+    #[pyo3(signature = (x_a, v_a, x_hat, pending = 0.0, reference = 0.0, integral = 0.0))]
+    fn update(
+        &self,
+        x_a: &Bound<'_, PyAny>,
+        v_a: &Bound<'_, PyAny>,
+        x_hat: &Bound<'_, PyAny>,
+        #[pyo3(from_py_with = arg_pending)] pending: f64,
+        #[pyo3(from_py_with = arg_reference)] reference: f64,
+        #[pyo3(from_py_with = arg_integral)] integral: f64,
+    ) -> PyResult<(f64, f64)> {
         let x_hat = matrix(x_hat, "x_hat", self.gains.gain.len(), 1)?;
-        Ok(self
-            .runtime
-            .command(number(x_a, "x_a")?, number(v_a, "v_a")?, &x_hat, pending, reference))
+        Ok(self.runtime.update(
+            number(x_a, "x_a")?,
+            number(v_a, "v_a")?,
+            &x_hat,
+            pending,
+            reference,
+            integral,
+        ))
+    }
+
+    /// The gain on the integral in A/(m s); 0 without integral action.
+    #[getter]
+    fn integral_gain(&self) -> f64 {
+        self.gains.integral_gain
     }
 
     /// Number of observer states the gain multiplies.
@@ -153,11 +217,12 @@ impl PyStateFeedback {
 
     fn __repr__(&self) -> String {
         format!(
-            "StateFeedback(nstates={}, reference_gain={}, delay_gain={}, current_limit={:?}, dtype='{}')",
+            "StateFeedback(nstates={}, reference_gain={}, delay_gain={}, current_limit={:?}, integral_gain={}, dtype='{}')",
             self.gains.gain.len(),
             self.gains.reference_gain,
             self.gains.delay_gain,
             self.gains.current_limit,
+            self.gains.integral_gain,
             self.precision.name()
         )
     }

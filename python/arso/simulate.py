@@ -218,12 +218,13 @@ def simulate_plant(chain: MassSpringChain, scenario: Scenario, loop: PositionLoo
         phi, gamma = zoh(a, b, ts)
         gamma_column = gamma[:, 0]
     x_true = np.empty((n, nx))
-    x_enc = np.empty(n)
-    i_cmd = np.empty(n)
-    i_app = np.empty(n)
+    x_enc, i_cmd, i_app = [0.0] * n, [0.0] * n, [0.0] * n
+    # Python floats in the loop: indexing NumPy arrays per sample costs more than the arithmetic.
+    r_k, dr_k, noise_k, t_k = r.tolist(), dr.tolist(), noise.tolist(), t.tolist()
+    drive = None if open_loop is None else open_loop.tolist()
     q = scenario.encoder_resolution
     alpha = math.exp(-loop.velocity_bandwidth * ts)
-    limit = loop.current_limit
+    kp, kd, limit = loop.kp, loop.kd, loop.current_limit
     v_filt, x_prev = 0.0, None
     if controller is not None:
         controller.reset()
@@ -232,24 +233,24 @@ def simulate_plant(chain: MassSpringChain, scenario: Scenario, loop: PositionLoo
         position = float(x[0])
         enc = round(position / q) * q if q > 0 else position
         x_enc[k] = enc
-        if open_loop is not None:
-            command = float(open_loop[k])
+        if drive is not None:
+            command = drive[k]
         elif controller is not None:
-            previous = float(i_cmd[k - 1]) if k > 0 else 0.0
-            command = float(controller.step(Sample(k, float(t[k]), enc, float(r[k]), float(dr[k]), previous, x.copy())))
+            previous = i_cmd[k - 1] if k > 0 else 0.0
+            command = float(controller.step(Sample(k, t_k[k], enc, r_k[k], dr_k[k], previous, x.copy())))
             if not math.isfinite(command):
                 raise ValueError(f"controller returned a non-finite current ({command}) at sample {k}")
         else:
             raw_v = 0.0 if x_prev is None else (enc - x_prev) / ts
             v_filt = alpha * v_filt + (1 - alpha) * raw_v
             x_prev = enc
-            command = min(max(float(loop.kp * (r[k] - enc) + loop.kd * (dr[k] - v_filt)), -limit), limit)
+            command = min(max(kp * (r_k[k] - enc) + kd * (dr_k[k] - v_filt), -limit), limit)
         i_cmd[k] = command
-        applied = command + noise[k]
+        applied = command + noise_k[k]
         i_app[k] = applied
         x = rk4.advance(x, applied) if nonlinear else phi @ x + gamma_column * applied
     f_reac = x_true @ true.reaction_row()[0]
-    return Record(t, x_true, x_enc, i_cmd, i_app, f_reac, r, true, scenario)
+    return Record(t, x_true, np.array(x_enc), np.array(i_cmd), np.array(i_app), f_reac, r, true, scenario)
 
 
 # ---------------------------------------------------------------- estimators on a record

@@ -418,10 +418,7 @@ impl Arrays {
         }
         for (ptr, len) in arrays {
             // SAFETY: non-null and aligned (checked), `len` floats readable (the caller's contract).
-            if !unsafe { core::slice::from_raw_parts(ptr, len) }
-                .iter()
-                .all(|v| v.is_finite())
-            {
+            if !all_finite(unsafe { core::slice::from_raw_parts(ptr, len) }) {
                 return Err(ARSO_ERR_NON_FINITE);
             }
         }
@@ -443,6 +440,13 @@ impl Arrays {
             fill(&mut m.k, self.k)
         }
     }
+}
+
+/// Whether every entry is finite. One loop for all six arrays, not inlined: at opt-level 3
+/// each inlined copy was unrolled, 1.2 KB of flash for a check that runs once, at init.
+#[inline(never)]
+fn all_finite(values: &[f32]) -> bool {
+    values.iter().all(|v| v.is_finite())
 }
 
 /// Everything of a configuration but the matrices, validated.

@@ -58,6 +58,30 @@ impl<T: RealField + Copy, const NX: usize> EstimatorGains<T, NX> {
     /// );
     /// ```
     pub fn new(dob: Dob<T>, rfob: Rfob<T>, observer: ArsoObserver<T, NX>) -> Result<Self, Error> {
+        Self::check_sample_times(&dob, &rfob)?;
+        Ok(Self {
+            dob,
+            rfob,
+            observer,
+            bounds: None,
+            recovery: RecoveryPolicy::default(),
+        })
+    }
+
+    /// The sample-time check of [`new`](Self::new) on its own, for a caller that validates a
+    /// configuration before it builds the observer (the firmware does, to build the gains in
+    /// place).
+    ///
+    /// # Errors
+    /// [`Error::SampleTimeMismatch`], as [`new`](Self::new).
+    ///
+    /// ```
+    /// # use arso::*;
+    /// let dob = Dob::new(&DobParams::new(0.059_f32, 6.43, 628.0, 1e-3, DobOrder::Second)).unwrap();
+    /// let rfob = Rfob::new(&RfobParams::new(628.0, 2e-3)).unwrap();
+    /// assert!(EstimatorGains::<f32, 8>::check_sample_times(&dob, &rfob).is_err());
+    /// ```
+    pub fn check_sample_times(dob: &Dob<T>, rfob: &Rfob<T>) -> Result<(), Error> {
         let (dob_ts, rfob_ts) = (dob.sample_time(), rfob.sample_time());
         let tolerance: T = nalgebra::convert(1e-6);
         if (dob_ts - rfob_ts).abs() > tolerance * dob_ts.max(rfob_ts) {
@@ -66,13 +90,7 @@ impl<T: RealField + Copy, const NX: usize> EstimatorGains<T, NX> {
                 rfob: rfob_ts.to_subset().unwrap_or(f64::NAN),
             });
         }
-        Ok(Self {
-            dob,
-            rfob,
-            observer,
-            bounds: None,
-            recovery: RecoveryPolicy::default(),
-        })
+        Ok(())
     }
 
     /// The same gains with samples clamped to `bounds` before use.

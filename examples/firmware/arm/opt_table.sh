@@ -1,7 +1,8 @@
 #!/usr/bin/env bash
 # The opt-level table of the README ("Firmware"): builds the 8-state test at each
 # opt-level (overriding the release profile's) and prints instructions per step, estimated
-# cycles, the estimator's flash and whether arso_step can reach a panic. Not part of
+# cycles, the library's flash (as linked, and without the state-feedback functions), the
+# stack of arso_step and arso_init, and whether arso_step can reach a panic. Not part of
 # `make test` (about a minute and a half per level on 2 cores): `make firmware-arm-table`.
 #
 # Usage: opt_table.sh PYTHON [LEVEL ...]   (default levels: 1 2 3 s z)
@@ -11,8 +12,8 @@ shift
 LEVELS=${*:-1 2 3 s z}
 HERE=$(cd "$(dirname "$0")" && pwd)
 OUT=$(dirname "$HERE")/target/arm
-echo "| opt-level | instructions per step | estimated cycles | estimator flash (B) | arso_step stack (B) | panic path from arso_step |"
-echo "|---|---|---|---|---|---|"
+echo "| opt-level | instructions per step | estimated cycles | library flash (B) | estimator alone (B) | arso_step / arso_init stack (B) | panic path from arso_step |"
+echo "|---|---|---|---|---|---|---|"
 for level in $LEVELS; do
     log=$OUT/opt-$level.log
     CARGO_PROFILE_RELEASE_OPT_LEVEL=$level ARSO_ARM_REPORT_PANICS=1 ARSO_ARM_PROFILES=release \
@@ -20,12 +21,14 @@ for level in $LEVELS; do
     instructions=$(sed -n 's/^instructions per step (execution trace[^:]*: //p' "$log")
     cycles=$(sed -n 's/^estimated cycles per step[^:]*: //p' "$log")
     flash=$(sed -n 's/^estimator: flash \([0-9]*\) B.*/\1/p' "$log")
+    alone=$(sed -n 's/^estimator alone ([^)]*): flash \([0-9]*\) B.*/\1/p' "$log")
     stack=$(sed -n 's/^stack of arso_step: \([0-9]*\) bytes/\1/p' "$log")
+    init_stack=$(sed -n 's/^stack of arso_init[^:]*: \([0-9]*\) bytes/\1/p' "$log")
     panics=$(grep -c '^FAIL: arso_step can reach' "$log" || true)
     if [ "$panics" = 0 ]; then
         panics="none"
     else
         panics="yes: $(sed -n 's/^FAIL: arso_step can reach \([^ ]*\): .*/\1/p' "$log" | tr '\n' ' ')"
     fi
-    echo "| $level | $instructions | $cycles | $flash | $stack | $panics |"
+    echo "| $level | $instructions | $cycles | $flash | $alone | $stack / $init_stack | $panics |"
 done

@@ -538,10 +538,8 @@ unsafe fn check(
         // SAFETY: forwarded from the caller's contract.
         unsafe { check_stable(arrays, form)? };
     }
-    // The core's rule for the DOB and RFOB sample times (both blocks run once per arso_step),
-    // applied to a 1-state observer so that no NX-sized gains are built here.
-    let probe = ArsoObserver::<f32, 1>::new(&ObserverMatrices::zeros(), form).map_err(error_code)?;
-    EstimatorGains::new(dob, rfob, probe).map_err(error_code)?;
+    // Both blocks run once per arso_step, at one sample time.
+    Gains::check_sample_times(&dob, &rfob).map_err(error_code)?;
     Ok(Checked {
         dob,
         rfob,

@@ -413,9 +413,23 @@ def test_observer_forms_satisfy_definitions(seed: int) -> None:
     assert np.array_equal(xp3[0], x0)
 
 
+def case_gains(golden: dict[str, Any]) -> dict[str, np.ndarray]:
+    """Case name → observer gain (observer cases: params.k; estimators: params.observer.k)."""
+    gains: dict[str, np.ndarray] = {}
+    for case in golden["cases"]:
+        params = case["params"]
+        if case["kind"] == "observer":
+            gains[case["name"]] = np.asarray(params["k"], dtype=float)
+        elif case["kind"] == "estimator":
+            gains[case["name"]] = np.asarray(params["observer"]["k"], dtype=float)
+    return gains
+
+
 @pytest.fixture(scope="module")
-def fresh_golden() -> dict[str, Any]:
-    return load_make_golden().build_golden()
+def fresh_golden(golden_on_disk: dict[str, Any]) -> dict[str, Any]:
+    """make_golden.py's document, with the checked-in observer gains pinned (the solver
+    part that differs between LAPACK builds; the designs are checked on their own below)."""
+    return load_make_golden().build_golden(pinned_gains=case_gains(golden_on_disk))
 
 
 def test_estimator_is_the_chain_of_blocks(fresh_golden: dict[str, Any]) -> None:
@@ -514,6 +528,20 @@ def compare(a: Any, b: Any, path: str = "") -> None:
         assert np.max(np.abs(xa - xb), initial=0.0) <= 1e-10 * scale, path
     else:
         assert a == b, path
+
+
+def test_golden_gains_are_the_designs(golden_on_disk: dict[str, Any]) -> None:
+    """The checked-in gains are what the generator's designs give here. Loose on purpose:
+    the baseline DARE (noise regularised at 1e-16) moves by ~1e-5 relative between LAPACK
+    builds; a changed design recipe (poles, noise model, form) moves them by far more."""
+    generator = load_make_golden()
+    generator.build_cases()
+    designed = dict(generator.DESIGNED_GAINS)
+    on_disk = case_gains(golden_on_disk)
+    assert set(designed) == set(on_disk)
+    for name, k in on_disk.items():
+        np.testing.assert_allclose(designed[name], k, rtol=1e-3, atol=1e-3 * np.abs(k).max(),
+                                   err_msg=name)
 
 
 def test_golden_file_is_up_to_date(

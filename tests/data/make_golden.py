@@ -289,6 +289,23 @@ def spectral_radius(m: FloatArray) -> float:
     return float(np.max(np.abs(np.linalg.eigvals(m))))
 
 
+# The observer gains are the one part of a case that a solver computes, and one of them
+# (the encoder baseline's DARE, its noise regularised at 1e-16) is so
+# ill-conditioned that LAPACK builds on different CPUs agree on it to only ~1e-5 relative.
+# The vectors downstream only need *a* gain, used consistently: the freshness test pins the
+# checked-in gains (``build_golden(pinned_gains=...)``) and checks everything computed from
+# them to 1e-10, and checks the freshly designed gains (``DESIGNED_GAINS``) apart, to a
+# tolerance a changed design recipe would still break.
+DESIGNED_GAINS: dict[str, FloatArray] = {}
+_PINNED_GAINS: dict[str, FloatArray] = {}
+
+
+def designed_gain(case_name: str, k: FloatArray) -> FloatArray:
+    """Record the freshly designed gain of a case; return the pinned one when there is one."""
+    DESIGNED_GAINS[case_name] = k
+    return _PINNED_GAINS.get(case_name, k)
+
+
 def design_place(phi: FloatArray, c: FloatArray, a_cont: FloatArray, form: str) -> FloatArray:
     """Pole placement: each continuous mode ``w_n`` moved to damping 0.6 at ``1.3 w_n``.
 
@@ -497,6 +514,7 @@ def observer_case(
         q, r = kalman_noise(mats, view)
         k = design_kalman(phi, c, q, r, form)
         design_text = KALMAN_TEXT
+    k = designed_gain(name, k)
     rho = check_design(phi, c, k, form)
     z = plant["z"]
     # u = [x_a, v_a, i_a]: quantised encoder, true actuator velocity, measured current
@@ -540,6 +558,9 @@ def observer_case(
     }
 
 
+BASELINE_NAME = "observer_baseline_encoder_nx8_nu1_current_zoh"
+
+
 def baseline_case(n: int, rng: np.random.Generator) -> dict[str, Any]:
     """Encoder-output baseline: full 8-state system, u = [i_a], y = x_a, current form."""
     plant = run_plant(n, CHAIN, 1.0, rng)
@@ -550,7 +571,7 @@ def baseline_case(n: int, rng: np.random.Generator) -> dict[str, Any]:
     q = gi @ gi.T * (2e-3) ** 2 + 1e-16 * np.eye(phi.shape[0])
     r = np.array([[ENCODER_RESOLUTION**2 / 12.0]])
     form = "current"
-    k = design_kalman(phi, c, q, r, form)
+    k = designed_gain(BASELINE_NAME, design_kalman(phi, c, q, r, form))
     rho = check_design(phi, c, k, form)
     params: dict[str, Any] = {
         "phi": phi,
@@ -567,7 +588,7 @@ def baseline_case(n: int, rng: np.random.Generator) -> dict[str, Any]:
     x_hat = ref.run_observer(u, y, **params)
     z = plant["z"]
     return {
-        "name": "observer_baseline_encoder_nx8_nu1_current_zoh",
+        "name": BASELINE_NAME,
         "kind": "observer",
         "description": "encoder-output baseline: full system, u = [i_a], y = x_a (quantised), "
         "steady-state Kalman filter, current form",
@@ -675,6 +696,7 @@ def build_cases() -> list[dict[str, Any]]:
             q, r = kalman_noise(mats, view)
             k = design_kalman(phi, c, q, r, form)
             design_text = KALMAN_TEXT
+        k = designed_gain(name, k)
         rho = check_design(phi, c, k, form)
         obs: dict[str, Any] = {
             "phi": phi,
@@ -727,9 +749,21 @@ def build_cases() -> list[dict[str, Any]]:
     return cases
 
 
-def build_golden(cases: list[dict[str, Any]] | None = None) -> dict[str, Any]:
-    """The whole golden document as plain Python (what is written to disk)."""
-    cases = build_cases() if cases is None else [dict(c) for c in cases]
+def build_golden(
+    cases: list[dict[str, Any]] | None = None,
+    pinned_gains: dict[str, FloatArray] | None = None,
+) -> dict[str, Any]:
+    """The whole golden document as plain Python (what is written to disk).
+
+    ``pinned_gains`` (case name → observer gain) replaces the designed gains of those cases,
+    so that everything else can be compared exactly across machines (see ``designed_gain``).
+    """
+    _PINNED_GAINS.clear()
+    _PINNED_GAINS.update({name: np.asarray(k, dtype=float) for name, k in (pinned_gains or {}).items()})
+    try:
+        cases = build_cases() if cases is None else [dict(c) for c in cases]
+    finally:
+        _PINNED_GAINS.clear()
     for case in cases:
         for key in [k for k in case if k.startswith("_")]:
             del case[key]

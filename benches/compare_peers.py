@@ -3,15 +3,18 @@
 The observer is the 8-state encoder-output steady-state Kalman filter of the paper's set-up
 (predictor form, so every peer computes exactly the same recursion). Each peer runs it over
 the same samples in this one process; the script checks that they agree, then prints the
-median ns/sample over repeats (wall and CPU time) and the ratios to arso.
+median ns/sample over repeats (wall and user-CPU time) and the ratios to arso writing into a
+preallocated array (``run(..., out=...)``), with the machine's load average before and after.
 
-    .venv/bin/python benches/compare_peers.py [--samples 1000000] [--repeats 3]
+    .venv/bin/python benches/compare_peers.py [--samples 1000000] [--repeats 5]
 """
 
 from __future__ import annotations
 
 import argparse
+import os
 import platform
+import resource
 import statistics
 import time
 from collections.abc import Callable
@@ -27,7 +30,7 @@ from arso.paper import paper_chain
 def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--samples", type=int, default=1_000_000)
-    parser.add_argument("--repeats", type=int, default=3)
+    parser.add_argument("--repeats", type=int, default=5)
     parser.add_argument("--slow-samples", type=int, default=200_000, help="samples for the per-step Python peers (their ns/sample does not depend on it)")
     args = parser.parse_args()
 
@@ -49,6 +52,14 @@ def main() -> None:
     def run_arso(m: int) -> np.ndarray:
         obs = arso.LinearObserver(phi, b, np.zeros_like(b), c, np.zeros((1, 1)), k, form="predictor")
         return obs.run(current[:m].reshape(-1, 1), encoder[:m])
+
+    # The same run writing into one preallocated, reused output (numpy's out= style): no page
+    # faults on fresh memory, which the kernel would zero first.
+    estimates = np.empty((n, nx))
+
+    def run_arso_out(m: int) -> np.ndarray:
+        obs = arso.LinearObserver(phi, b, np.zeros_like(b), c, np.zeros((1, 1)), k, form="predictor")
+        return obs.run(current[:m].reshape(-1, 1), encoder[:m], out=estimates[:m])
 
     def run_dlsim(m: int) -> np.ndarray:
         _, y, _ = scipy.signal.dlsim((a_obs, b_obs, c_obs, d_obs, 1e-3), np.column_stack([current[:m], encoder[:m]]))
@@ -84,6 +95,7 @@ def main() -> None:
         return out
 
     peers: dict[str, tuple[Callable[[int], np.ndarray], int]] = {
+        "arso LinearObserver.run(out=) (Rust)": (run_arso_out, n),
         "arso LinearObserver.run (Rust)": (run_arso, n),
         "scipy.signal.dlsim": (run_dlsim, n),
         "NumPy per-step loop": (run_numpy, args.slow_samples),
@@ -96,22 +108,28 @@ def main() -> None:
         err = np.max(np.abs(got - reference)) / np.max(np.abs(reference))
         assert err < 1e-9, f"{name} disagrees with arso: relative error {err:.2e}"
 
-    # Wall time is what a user waits for; CPU time (this process, every thread) is what the
-    # work costs and stays meaningful on a shared, loaded machine.
+    # Wall time is what a user waits for; user-CPU time (this process, every thread) is what
+    # the computation costs and stays meaningful on a shared, loaded machine. It leaves out the
+    # kernel's time, such as zeroing fresh pages of a new output, which wall time includes.
+    def user_cpu() -> float:
+        return resource.getrusage(resource.RUSAGE_SELF).ru_utime
+
+    load_before = os.getloadavg()[0]
     medians: dict[str, tuple[float, float]] = {}
     for name, (fn, m) in peers.items():
         wall, cpu = [], []
         for _ in range(args.repeats):
-            t0, c0 = time.perf_counter(), time.process_time()
+            t0, c0 = time.perf_counter(), user_cpu()
             fn(m)
             wall.append((time.perf_counter() - t0) / m * 1e9)
-            cpu.append((time.process_time() - c0) / m * 1e9)
+            cpu.append((user_cpu() - c0) / m * 1e9)
         medians[name] = (statistics.median(wall), statistics.median(cpu))
 
     print(f"{platform.processor() or platform.machine()}, Python {platform.python_version()}, numpy {np.__version__}, scipy {scipy.__version__}")
     print(f"8-state observer, {n} samples (per-step Python peers: {args.slow_samples}), median of {args.repeats} repeats")
-    base_wall, base_cpu = medians["arso LinearObserver.run (Rust)"]
-    print(f"{'peer':40s} {'wall ns/sample':>15s} {'x arso':>8s} {'CPU ns/sample':>15s} {'x arso':>8s}")
+    print(f"load average (1 min) {load_before:.1f} before, {os.getloadavg()[0]:.1f} after, {os.cpu_count()} CPUs")
+    base_wall, base_cpu = medians["arso LinearObserver.run(out=) (Rust)"]
+    print(f"{'peer':40s} {'wall ns/sample':>15s} {'x arso':>8s} {'user ns/sample':>15s} {'x arso':>8s}")
     for name, (wall_ns, cpu_ns) in medians.items():
         print(f"{name:40s} {wall_ns:15.1f} {wall_ns / base_wall:8.1f} {cpu_ns:15.1f} {cpu_ns / base_cpu:8.1f}")
 

@@ -3,7 +3,11 @@
 Array arguments take anything numpy can turn into real numbers. ``run`` reads aligned,
 C-contiguous inputs in the runtime's dtype (and float64 inputs of a float32 runtime) in
 place, converts anything else once, and writes into an output allocated by numpy
-(``MemoryError`` if it does not fit). A numpy masked array is refused with ``TypeError``,
+(``MemoryError`` if it does not fit), or, given ``out=`` (numpy's style), into the caller's
+arrays: each a writeable, aligned, C-contiguous ``numpy.ndarray`` of the result's shape and
+dtype that shares no memory with an input or another result (``TypeError`` for a wrong type
+or dtype, ``ValueError`` for a wrong shape or layout, before any sample is processed). The
+result is then bit for bit what the allocating call returns, and ``run`` returns those arrays. A numpy masked array is refused with ``TypeError``,
 because its mask would be lost: ``arr.filled(np.nan)`` turns the masked samples into
 samples the runtime rejects (status ``RejectedInput``, previous output held).
 """
@@ -64,8 +68,11 @@ class DisturbanceObserver:
     ) -> Self: ...
     def step(self, x_a: float, i_a: float) -> tuple[float, float]:
         """One sample; returns (velocity, disturbance). Keeps i_a for the next sample."""
-    def run(self, x_a: _ArrayLike, i_a: _ArrayLike) -> tuple[_FloatArray, _FloatArray]:
-        """Runs over arrays (GIL released); returns (velocity, disturbance). Ctrl-C raises
+    def run(
+        self, x_a: _ArrayLike, i_a: _ArrayLike, *, out: tuple[_FloatArray, _FloatArray] | None = None
+    ) -> tuple[_FloatArray, _FloatArray]:
+        """Runs over arrays (GIL released); returns (velocity, disturbance), each (n,) in the
+        observer's dtype, written into ``out=(velocity, disturbance)`` when given. Ctrl-C raises
         KeyboardInterrupt and leaves the state after the last processed sample."""
     def reset(self) -> None: ...
     @property
@@ -101,7 +108,11 @@ class ReactionForceObserver:
         dtype: _Dtype = "float64",
     ) -> Self: ...
     def step(self, disturbance: float, velocity: float, i_prev: float) -> float: ...
-    def run(self, disturbance: _ArrayLike, velocity: _ArrayLike, i_prev: _ArrayLike) -> _FloatArray: ...
+    def run(
+        self, disturbance: _ArrayLike, velocity: _ArrayLike, i_prev: _ArrayLike, *, out: _FloatArray | None = None
+    ) -> _FloatArray:
+        """Runs over arrays (GIL released); returns the reaction force (n,) in the observer's
+        dtype, written into ``out`` when given."""
     def reset(self) -> None: ...
     @property
     def dtype(self) -> str: ...
@@ -134,9 +145,10 @@ class LinearObserver:
         """Spectral radius of :meth:`error_matrix` (Gelfand's formula, computed by the runtime)."""
     def step(self, u: _ArrayLike, y: _ArrayLike) -> _FloatArray:
         """One sample; returns the estimate of x[k] (predictor: from y up to k-1; current: up to k)."""
-    def run(self, u: _ArrayLike, y: _ArrayLike) -> _FloatArray:
-        """Runs over u (n, nu) and y (n, ny) with the GIL released; returns (n, nx). Ctrl-C raises
-        KeyboardInterrupt and leaves the state after the last processed sample."""
+    def run(self, u: _ArrayLike, y: _ArrayLike, *, out: _FloatArray | None = None) -> _FloatArray:
+        """Runs over u (n, nu) and y (n, ny) with the GIL released; returns (n, nx) in the
+        observer's dtype, written into ``out`` when given. Ctrl-C raises KeyboardInterrupt and
+        leaves the state after the last processed sample."""
     def reset(self) -> None: ...
     def error_matrix(self) -> _FloatArray: ...
     @property
@@ -173,9 +185,10 @@ class ActionReactionEstimator:
         state non-finite (None: never)."""
     def step(self, x_a: float, i_a: float) -> _FloatArray:
         """One sample: x_a[k] read at t_k, i_a[k] commanded at t_k and held; returns the estimate."""
-    def run(self, x_a: _ArrayLike, i_a: _ArrayLike) -> _RunResult:
-        """Runs over arrays with the GIL released. Ctrl-C raises KeyboardInterrupt and leaves the
-        state (estimate, signals, counters) after the last processed sample."""
+    def run(self, x_a: _ArrayLike, i_a: _ArrayLike, *, out: _RunResult | None = None) -> _RunResult:
+        """Runs over arrays with the GIL released; written into ``out`` (a dict with the five
+        keys of the result) when given. Ctrl-C raises KeyboardInterrupt and leaves the state
+        (estimate, signals, counters) after the last processed sample."""
     def reset(self) -> None: ...
     def signals(self) -> Signals:
         """Signals(velocity, disturbance, reaction_force, rejected, clamped, status) of the last step."""

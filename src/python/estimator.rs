@@ -1,39 +1,31 @@
 //! `ActionReactionEstimator`: DOB → RFOB → observer, the runtime firmware runs.
 
-use super::by_size;
 use super::convert::{
-    arg_i_a, arg_reprime_after, arg_x_a, cast, empty, filled, inputs, run_chunked, runtime_arg, signal, to_py_err,
-    with_inputs, Array, Precision, Scalar,
+    arg_i_a, arg_reprime_after, arg_x_a, cast, filled, inputs, out_array, out_arrays, run_chunked, runtime_arg,
+    to_py_err, with_inputs, Array, Out, OutLayout, Precision, Scalar,
 };
 use super::dob::{dob_in, DisturbanceObserver};
 use super::observer::{linear_observer, Matrices, PyLinearObserver};
 use super::rfob::{rfob_in, ReactionForceObserver};
+use super::{build_runtime, runtime_methods};
 use crate::{ActionReactionEstimator, Bounds, DobParams, EstimatorGains, RecoveryPolicy, RfobParams};
-use numpy::PyArrayMethods;
 use pyo3::exceptions::PyValueError;
 use pyo3::prelude::*;
 use pyo3::sync::PyOnceLock;
 use pyo3::types::{PyDict, PyType};
 
-/// The fields of `signals()`, a named tuple.
-const SIGNAL_FIELDS: [&str; 6] = [
-    "velocity",
-    "disturbance",
-    "reaction_force",
-    "rejected",
-    "clamped",
-    "status",
-];
+/// The results of `run`, the keys of its dict.
+const RUN_RESULTS: [&str; 5] = ["x_hat", "v_a", "d", "f_reac", "status"];
 
 /// Adds the `Signals` named tuple type to the module.
 pub(crate) fn add_signals_type(m: &Bound<'_, PyModule>) -> PyResult<()> {
     let py = m.py();
     let kwargs = PyDict::new(py);
     kwargs.set_item("module", "arso._core")?;
-    let signals = py
-        .import("collections")?
-        .getattr("namedtuple")?
-        .call(("Signals", SIGNAL_FIELDS), Some(&kwargs))?;
+    let signals = py.import("collections")?.getattr("namedtuple")?.call(
+        ("Signals", "velocity disturbance reaction_force rejected clamped status"),
+        Some(&kwargs),
+    )?;
     signals.setattr(
         "__doc__",
         "What the last step produced: velocity (m/s), disturbance (N), reaction_force (N), the \
@@ -42,22 +34,18 @@ pub(crate) fn add_signals_type(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add("Signals", signals)
 }
 
-/// The last step's intermediate signals and counters, in f64.
-struct Signals {
-    velocity: f64,
-    disturbance: f64,
-    reaction_force: f64,
-    rejected: u32,
-    clamped: u32,
-    status: u8,
-}
-
 /// Object-safe face of `ActionReactionEstimator<T, NX>` for any T and NX.
 trait EstimatorRuntime: Send + Sync {
     fn step(&mut self, x_a: f64, i_a: f64);
-    fn run<'py>(&mut self, py: Python<'py>, x_a: &Array<'py>, i_a: &Array<'py>) -> PyResult<Bound<'py, PyDict>>;
+    fn run<'py>(
+        &mut self,
+        py: Python<'py>,
+        signals: [&Array<'py>; 2],
+        out: [Out<'py>; 5],
+    ) -> PyResult<Bound<'py, PyAny>>;
     fn estimate<'py>(&self, py: Python<'py>) -> Bound<'py, PyAny>;
-    fn signals(&self) -> Signals;
+    /// The last step's `Signals` (the named tuple type given).
+    fn signals<'py>(&self, signals: &Bound<'py, PyType>) -> PyResult<Bound<'py, PyAny>>;
     fn recoveries(&self) -> u32;
     fn reset(&mut self);
 }
@@ -67,55 +55,54 @@ impl<T: Scalar, const NX: usize> EstimatorRuntime for ActionReactionEstimator<T,
         ActionReactionEstimator::step(self, T::of_f64(x_a), T::of_f64(i_a));
     }
 
-    fn run<'py>(&mut self, py: Python<'py>, x_a: &Array<'py>, i_a: &Array<'py>) -> PyResult<Bound<'py, PyDict>> {
-        let n = x_a.shape()[0];
-        let x_hat = empty::<T>(py, &[n, NX], T::DTYPE)?;
-        let [v_a, d, f_reac] = [(); 3].map(|_| empty::<T>(py, &[n], T::DTYPE));
-        let (v_a, d, f_reac) = (v_a?, d?, f_reac?);
-        let status = empty::<u8>(py, &[n], "uint8")?;
-        {
-            let (mut x_w, mut v_w, mut d_w, mut f_w, mut s_w) = (
-                x_hat.readwrite(),
-                v_a.readwrite(),
-                d.readwrite(),
-                f_reac.readwrite(),
-                status.readwrite(),
-            );
-            let (x_out, v_out, d_out) = (x_w.as_slice_mut()?, v_w.as_slice_mut()?, d_w.as_slice_mut()?);
-            let (f_out, s_out) = (f_w.as_slice_mut()?, s_w.as_slice_mut()?);
-            with_inputs!(inputs::<T>(&[x_a, i_a])?, |cols| run_chunked(py, n, |range| {
-                for k in range {
-                    let estimate = ActionReactionEstimator::step(self, cast(cols[0][k]), cast(cols[1][k]));
-                    let s = self.state();
-                    x_out[k * NX..(k + 1) * NX].copy_from_slice(estimate.as_slice());
-                    (v_out[k], d_out[k], f_out[k]) = (s.velocity(), s.disturbance(), s.reaction_force());
-                    s_out[k] = s.status() as u8;
-                }
-            }))?;
+    fn run<'py>(
+        &mut self,
+        py: Python<'py>,
+        signals: [&Array<'py>; 2],
+        out: [Out<'py>; 5],
+    ) -> PyResult<Bound<'py, PyAny>> {
+        let n = signals[0].shape()[0];
+        let inputs = inputs::<T>(&signals)?;
+        let [x_hat, v_a, d, f_reac, status] = out;
+        let mut x_hat = out_array::<T>(py, x_hat, &[n, NX])?;
+        let [mut v_a, mut d, mut f_reac] = out_arrays::<T, 3>(py, [v_a, d, f_reac], &[n])?;
+        let mut status = out_array::<u8>(py, status, &[n])?;
+        let (x_out, v_out, d_out) = (x_hat.as_slice_mut()?, v_a.as_slice_mut()?, d.as_slice_mut()?);
+        let (f_out, s_out) = (f_reac.as_slice_mut()?, status.as_slice_mut()?);
+        with_inputs!(&inputs, |cols| run_chunked(py, n, |range| {
+            for k in range {
+                let estimate = ActionReactionEstimator::step(self, cast(cols[0][k]), cast(cols[1][k]));
+                let s = self.state();
+                x_out[k * NX..(k + 1) * NX].copy_from_slice(estimate.as_slice());
+                (v_out[k], d_out[k], f_out[k]) = (s.velocity(), s.disturbance(), s.reaction_force());
+                s_out[k] = s.status() as u8;
+            }
+        }))?;
+        let results = PyDict::new(py);
+        for (name, array) in RUN_RESULTS.iter().zip([
+            x_hat.as_any(),
+            v_a.as_any(),
+            d.as_any(),
+            f_reac.as_any(),
+            status.as_any(),
+        ]) {
+            results.set_item(name, array)?;
         }
-        let out = PyDict::new(py);
-        out.set_item("x_hat", x_hat)?;
-        out.set_item("v_a", v_a)?;
-        out.set_item("d", d)?;
-        out.set_item("f_reac", f_reac)?;
-        out.set_item("status", status)?;
-        Ok(out)
+        Ok(results.into_any())
     }
 
     fn estimate<'py>(&self, py: Python<'py>) -> Bound<'py, PyAny> {
         filled(py, &[NX], self.state().estimate_slice().iter().copied())
     }
 
-    fn signals(&self) -> Signals {
+    fn signals<'py>(&self, signals: &Bound<'py, PyType>) -> PyResult<Bound<'py, PyAny>> {
         let s = self.state();
-        Signals {
-            velocity: s.velocity().to_f64(),
-            disturbance: s.disturbance().to_f64(),
-            reaction_force: s.reaction_force().to_f64(),
-            rejected: s.rejected(),
-            clamped: s.clamped(),
-            status: s.status() as u8,
-        }
+        let (v, d, f) = (
+            s.velocity().to_f64(),
+            s.disturbance().to_f64(),
+            s.reaction_force().to_f64(),
+        );
+        signals.call1((v, d, f, s.rejected(), s.clamped(), s.status() as u8))
     }
 
     fn recoveries(&self) -> u32 {
@@ -157,14 +144,28 @@ fn sized_estimator<T: Scalar, const NX: usize>(p: &EstimatorParts) -> Result<Box
 #[pyclass(name = "ActionReactionEstimator", module = "arso._core")]
 pub struct PyActionReactionEstimator {
     precision: Precision,
-    nx: usize,
     runtime: Box<dyn EstimatorRuntime>,
+    /// Number of observer states.
+    #[pyo3(get)]
+    nx: usize,
 }
 
 static SIGNALS_TYPE: PyOnceLock<Py<PyType>> = PyOnceLock::new();
 
-#[pymethods]
-impl PyActionReactionEstimator {
+runtime_methods! {
+    PyActionReactionEstimator,
+    reset = "Starts over from x0 (counters restart).",
+    encoder_run = (
+        "Runs over x_a and i_a (n,) with the GIL released; returns a dict of arrays: x_hat \
+         (n, nx), v_a, d, f_reac (n,) in the estimator's dtype and status (n,) uint8, written \
+         into ``out`` when given (a dict with those five keys and C-contiguous arrays of those \
+         shapes and dtypes). Ctrl-C stops it within a few thousand samples with \
+         KeyboardInterrupt; the state (estimate, signals, counters) is then the one after the \
+         last processed sample, and the results are discarded.",
+        OutLayout::Dict,
+        RUN_RESULTS
+    );
+
     #[new]
     #[pyo3(signature = (dob, rfob, observer, position_bounds = None, current_bounds = None, reprime_after = 10))]
     fn new(
@@ -215,12 +216,8 @@ impl PyActionReactionEstimator {
             },
         };
         let nx = m.nx;
-        let runtime = match precision {
-            Precision::F64 => by_size!(nx, sized_estimator::<f64>, &parts),
-            Precision::F32 => by_size!(nx, sized_estimator::<f32>, &parts),
-        }
-        .map_err(to_py_err)?;
-        Ok(Self { precision, nx, runtime })
+        let runtime = build_runtime!(precision, nx => sized_estimator(&parts));
+        Ok(Self { precision, runtime, nx })
     }
 
     /// One sample (timing contract: x_a[k] read at t_k, i_a[k] commanded at t_k); returns the estimate (nx,).
@@ -234,26 +231,6 @@ impl PyActionReactionEstimator {
         self.runtime.estimate(py)
     }
 
-    /// Runs over x_a and i_a (n,) with the GIL released; returns a dict of arrays: x_hat
-    /// (n, nx), v_a, d, f_reac, status. Ctrl-C stops it within a few thousand samples with
-    /// KeyboardInterrupt; the state (estimate, signals, counters) is then the one after the
-    /// last processed sample, and the outputs are discarded.
-    fn run<'py>(
-        &mut self,
-        py: Python<'py>,
-        x_a: &Bound<'py, PyAny>,
-        i_a: &Bound<'py, PyAny>,
-    ) -> PyResult<Bound<'py, PyDict>> {
-        let x = signal(x_a, "x_a", None)?;
-        let i = signal(i_a, "i_a", Some(x.shape()[0]))?;
-        self.runtime.run(py, &x, &i)
-    }
-
-    /// Starts over from x0 (counters restart).
-    fn reset(&mut self) {
-        self.runtime.reset();
-    }
-
     #[getter]
     fn estimate<'py>(&self, py: Python<'py>) -> Bound<'py, PyAny> {
         self.runtime.estimate(py)
@@ -261,16 +238,7 @@ impl PyActionReactionEstimator {
 
     /// Signals(velocity, disturbance, reaction_force, rejected, clamped, status) of the last step.
     fn signals<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyAny>> {
-        let s = self.runtime.signals();
-        let signals = SIGNALS_TYPE.import(py, "arso._core", "Signals")?;
-        signals.call1((
-            s.velocity,
-            s.disturbance,
-            s.reaction_force,
-            s.rejected,
-            s.clamped,
-            s.status,
-        ))
+        self.runtime.signals(SIGNALS_TYPE.import(py, "arso._core", "Signals")?)
     }
 
     /// How many times the estimator re-primed itself after `reprime_after` consecutive
@@ -280,21 +248,7 @@ impl PyActionReactionEstimator {
         self.runtime.recoveries()
     }
 
-    #[getter]
-    fn nx(&self) -> usize {
-        self.nx
-    }
-
-    #[getter]
-    fn dtype(&self) -> &'static str {
-        self.precision.name()
-    }
-
     fn __repr__(&self) -> String {
-        format!(
-            "ActionReactionEstimator(nx={}, dtype='{}')",
-            self.nx,
-            self.precision.name()
-        )
+        format!("ActionReactionEstimator(nx={}, dtype='{}')", self.nx, self.precision.name())
     }
 }

@@ -34,6 +34,97 @@ macro_rules! by_size {
 }
 pub(crate) use by_size;
 
+/// A runtime built by `$build::<T>(args)`, or `$build::<T, N>(args)` for `$n` states, in the
+/// chosen precision; built in f64 first, so that a refusal's message does not depend on it.
+macro_rules! build_runtime {
+    ($precision:expr, $build:ident ($($arg:expr),*)) => {
+        $crate::python::build_runtime!(@pick $precision, $build::<f64>($($arg),*), $build::<f32>($($arg),*))
+    };
+    ($precision:expr, $n:expr => $build:ident ($($arg:expr),*)) => {
+        $crate::python::build_runtime!(
+            @pick $precision,
+            $crate::python::by_size!($n, $build::<f64>, $($arg),*),
+            $crate::python::by_size!($n, $build::<f32>, $($arg),*)
+        )
+    };
+    (@pick $precision:expr, $wide:expr, $narrow:expr) => {{
+        let wide = $wide.map_err($crate::python::convert::to_py_err)?;
+        match $precision {
+            $crate::python::convert::Precision::F64 => wide,
+            $crate::python::convert::Precision::F32 => $narrow.map_err($crate::python::convert::to_py_err)?,
+        }
+    }};
+}
+pub(crate) use build_runtime;
+
+/// A class's whole `#[pymethods]` block: its own methods, passed in as tokens, and the ones
+/// the runtime classes share, written once here. (`#[pymethods]` cannot expand a macro inside
+/// its block, but it sees this one's expansion.) Each class holds `precision: Precision` and
+/// `runtime: Box<dyn …>`. `reset = "doc"` adds `reset()` for a runtime with `reset(&mut self)`;
+/// `health = (status, rejected)` the two getters of a runtime with `health() -> (u8, u32)`;
+/// `encoder_run = ("doc", layout, names)` the `run(x_a, i_a, *, out=None)` of a runtime fed
+/// the encoder position and the current, whose `run` takes the two signals and the results'
+/// [`convert::Out`]s.
+macro_rules! runtime_methods {
+    (
+        $class:ident
+        $(, reset = $reset_doc:literal)?
+        $(, health = ($status:ident, $rejected:ident))?
+        $(, encoder_run = ($run_doc:literal, $layout:expr, $names:expr))?;
+        $($own:tt)*
+    ) => {
+        #[pyo3::pymethods]
+        impl $class {
+            $($own)*
+
+            /// The runtime's scalar type, 'float64' or 'float32'.
+            #[getter]
+            fn dtype(&self) -> &'static str {
+                self.precision.name()
+            }
+
+            $(
+                #[doc = $reset_doc]
+                fn reset(&mut self) {
+                    self.runtime.reset();
+                }
+            )?
+
+            $(
+                /// Status code of the last step (see status_codes()): a NaN or infinite sample, or one
+                /// that would make the state non-finite, is rejected and the previous output held.
+                #[getter]
+                fn $status(&self) -> u8 {
+                    self.runtime.health().0
+                }
+
+                /// How many samples were rejected since construction or the last reset.
+                #[getter]
+                fn $rejected(&self) -> u32 {
+                    self.runtime.health().1
+                }
+            )?
+
+            $(
+                #[doc = $run_doc]
+                #[pyo3(signature = (x_a, i_a, *, out = None))]
+                fn run<'py>(
+                    &mut self,
+                    py: pyo3::Python<'py>,
+                    x_a: &pyo3::Bound<'py, pyo3::PyAny>,
+                    i_a: &pyo3::Bound<'py, pyo3::PyAny>,
+                    out: Option<&pyo3::Bound<'py, pyo3::PyAny>>,
+                ) -> pyo3::PyResult<pyo3::Bound<'py, pyo3::PyAny>> {
+                    let [x, i] = $crate::python::convert::signals([(x_a, "x_a"), (i_a, "i_a")])?;
+                    let out = $crate::python::convert::split_out(out, $layout, $names)?;
+                    self.runtime.run(py, [&x, &i], out)
+                }
+            )?
+        }
+    };
+}
+pub(crate) use runtime_methods;
+
 /// Status codes of `run(...)["status"]`, as a dict name -> code.
 #[pyfunction]
 fn status_codes(py: Python<'_>) -> PyResult<Bound<'_, PyDict>> {

@@ -1,13 +1,12 @@
 //! `LinearObserver`: the generic discrete observer, 1 to 16 states, 1 to 3 inputs, 1 or 2 outputs.
 
 use super::convert::{
-    batch, cast, empty, filled, inputs, matrix, padded, real_array, run_chunked, shape_str, signal, to_py_err,
-    with_inputs, Array, Precision, Scalar,
+    batch, cast, filled, inputs, matrix, out_array, padded, real_array, run_chunked, shape_str, signal, split_out,
+    with_inputs, Array, Out, OutLayout, Precision, Scalar,
 };
-use super::{by_size, MAX_STATES};
+use super::{build_runtime, runtime_methods, MAX_STATES};
 use crate::{Form, LinearObserver, ObserverState};
 use nalgebra::SVector;
-use numpy::PyArrayMethods;
 use pyo3::exceptions::PyValueError;
 use pyo3::prelude::*;
 
@@ -56,7 +55,7 @@ pub(crate) fn linear_observer<T: Scalar, const NX: usize, const NU: usize, const
 /// Object-safe face of `LinearObserver<T, NX, PAD_INPUTS, PAD_OUTPUTS>` for any T and NX.
 trait ObserverRuntime: Send + Sync {
     fn step<'py>(&mut self, py: Python<'py>, u: &[f64], y: &[f64]) -> Bound<'py, PyAny>;
-    fn run<'py>(&mut self, py: Python<'py>, n: usize, u: &Array<'py>, y: &Array<'py>) -> PyResult<Bound<'py, PyAny>>;
+    fn run<'py>(&mut self, py: Python<'py>, signals: [&Array<'py>; 2], out: Out<'py>) -> PyResult<Bound<'py, PyAny>>;
     fn reset(&mut self);
     fn error_matrix<'py>(&self, py: Python<'py>) -> Bound<'py, PyAny>;
     fn spectral_radius(&self) -> f64;
@@ -84,28 +83,27 @@ impl<T: Scalar, const NX: usize> ObserverRuntime for SizedObserver<T, NX> {
         filled(py, &[NX], x.iter().copied())
     }
 
-    fn run<'py>(&mut self, py: Python<'py>, n: usize, u: &Array<'py>, y: &Array<'py>) -> PyResult<Bound<'py, PyAny>> {
-        let estimates = empty::<T>(py, &[n, NX], T::DTYPE)?;
-        {
-            let mut out = estimates.readwrite();
-            let out = out.as_slice_mut()?;
-            let Self {
-                observer,
-                state,
-                nu,
-                ny,
-            } = self;
-            let (nu, ny) = (*nu, *ny);
-            with_inputs!(inputs::<T>(&[u, y])?, |cols| run_chunked(py, n, |range| {
-                for k in range {
-                    let uk = padded_row(&cols[0][k * nu..], nu);
-                    let yk = padded_row(&cols[1][k * ny..], ny);
-                    let x = observer.step(state, &uk, &yk);
-                    out[k * NX..(k + 1) * NX].copy_from_slice(x.as_slice());
-                }
-            }))?;
-        }
-        Ok(estimates.into_any())
+    fn run<'py>(&mut self, py: Python<'py>, signals: [&Array<'py>; 2], out: Out<'py>) -> PyResult<Bound<'py, PyAny>> {
+        let n = signals[0].shape()[0];
+        let inputs = inputs::<T>(&signals)?;
+        let mut estimates = out_array::<T>(py, out, &[n, NX])?;
+        let x_out = estimates.as_slice_mut()?;
+        let Self {
+            observer,
+            state,
+            nu,
+            ny,
+        } = self;
+        let (nu, ny) = (*nu, *ny);
+        with_inputs!(&inputs, |cols| run_chunked(py, n, |range| {
+            for k in range {
+                let uk = padded_row(&cols[0][k * nu..], nu);
+                let yk = padded_row(&cols[1][k * ny..], ny);
+                let x = observer.step(state, &uk, &yk);
+                x_out[k * NX..(k + 1) * NX].copy_from_slice(x.as_slice());
+            }
+        }))?;
+        Ok(estimates.as_any().clone())
     }
 
     fn reset(&mut self) {
@@ -202,10 +200,25 @@ pub struct PyLinearObserver {
     pub(crate) matrices: Matrices,
     pub(crate) precision: Precision,
     runtime: Box<dyn ObserverRuntime>,
+    /// Number of states.
+    #[pyo3(get)]
+    nx: usize,
+    /// Number of inputs.
+    #[pyo3(get)]
+    nu: usize,
+    /// Number of outputs.
+    #[pyo3(get)]
+    ny: usize,
+    /// 'predictor' or 'current'.
+    #[pyo3(get)]
+    form: &'static str,
 }
 
-#[pymethods]
-impl PyLinearObserver {
+runtime_methods! {
+    PyLinearObserver,
+    reset = "Forgets the history: the next step starts again from x0.",
+    health = (status, rejected);
+
     #[new]
     #[pyo3(signature = (phi, gamma0, gamma1, c, d, k, form = "predictor", x0 = None, dtype = "float64", require_stable = false))]
     #[allow(clippy::too_many_arguments)]
@@ -276,16 +289,9 @@ impl PyLinearObserver {
         ] {
             finite_in(values, name, precision)?;
         }
-        let runtime = match precision {
-            Precision::F64 => by_size!(nx, sized_observer::<f64>, &matrices),
-            Precision::F32 => by_size!(nx, sized_observer::<f32>, &matrices),
-        }
-        .map_err(to_py_err)?;
-        Ok(Self {
-            matrices,
-            precision,
-            runtime,
-        })
+        let runtime = build_runtime!(precision, nx => sized_observer(&matrices));
+        let form = form_name(matrices.form);
+        Ok(Self { matrices, precision, runtime, nx, nu, ny, form })
     }
 
     /// One sample: u[k] (nu,) and y[k] (ny,); returns the estimate of x[k] (nx,).
@@ -295,33 +301,32 @@ impl PyLinearObserver {
         u: &Bound<'py, PyAny>,
         y: &Bound<'py, PyAny>,
     ) -> PyResult<Bound<'py, PyAny>> {
-        let u = matrix(u, "u", self.matrices.nu, 1)?;
-        let y = matrix(y, "y", self.matrices.ny, 1)?;
+        let u = matrix(u, "u", self.nu, 1)?;
+        let y = matrix(y, "y", self.ny, 1)?;
         Ok(self.runtime.step(py, &u, &y))
     }
 
     /// Runs over u (n, nu) and y (n, ny) with the GIL released; returns the estimates (n, nx)
-    /// in the observer's dtype. Ctrl-C stops it with KeyboardInterrupt, leaving the state
-    /// after the last processed sample.
+    /// in the observer's dtype, written into ``out`` when given (a C-contiguous array of that
+    /// shape and dtype). Ctrl-C stops it with KeyboardInterrupt, leaving the state after the
+    /// last processed sample.
+    #[pyo3(signature = (u, y, *, out = None))]
     fn run<'py>(
         &mut self,
         py: Python<'py>,
         u: &Bound<'py, PyAny>,
         y: &Bound<'py, PyAny>,
+        out: Option<&Bound<'py, PyAny>>,
     ) -> PyResult<Bound<'py, PyAny>> {
-        let (u, n) = batch(u, "u", self.matrices.nu)?;
-        let (y, ny_rows) = batch(y, "y", self.matrices.ny)?;
+        let (u, n) = batch(u, "u", self.nu)?;
+        let (y, ny_rows) = batch(y, "y", self.ny)?;
         if ny_rows != n {
             return Err(PyValueError::new_err(format!(
                 "y must have {n} rows like u, got {ny_rows}"
             )));
         }
-        self.runtime.run(py, n, &u, &y)
-    }
-
-    /// Forgets the history: the next step starts again from x0.
-    fn reset(&mut self) {
-        self.runtime.reset();
+        let [out] = split_out(out, OutLayout::Array, ["x_hat"])?;
+        self.runtime.run(py, [&u, &y], out)
     }
 
     /// Φ − KC (predictor) or Φ(I − KC) (current), computed by the runtime in its dtype.
@@ -334,49 +339,10 @@ impl PyLinearObserver {
         self.runtime.spectral_radius()
     }
 
-    /// Status code of the last step (see status_codes()): a NaN or infinite sample, or one
-    /// that would make the state non-finite, is rejected and the previous estimate held.
-    #[getter]
-    fn status(&self) -> u8 {
-        self.runtime.health().0
-    }
-
-    /// How many samples were rejected since construction or the last reset.
-    #[getter]
-    fn rejected(&self) -> u32 {
-        self.runtime.health().1
-    }
-
-    #[getter]
-    fn nx(&self) -> usize {
-        self.matrices.nx
-    }
-    #[getter]
-    fn nu(&self) -> usize {
-        self.matrices.nu
-    }
-    #[getter]
-    fn ny(&self) -> usize {
-        self.matrices.ny
-    }
-    #[getter]
-    fn form(&self) -> &'static str {
-        form_name(self.matrices.form)
-    }
-    #[getter]
-    fn dtype(&self) -> &'static str {
-        self.precision.name()
-    }
-
     fn __repr__(&self) -> String {
-        let m = &self.matrices;
         format!(
             "LinearObserver(nx={}, nu={}, ny={}, form='{}', dtype='{}')",
-            m.nx,
-            m.nu,
-            m.ny,
-            form_name(m.form),
-            self.precision.name()
+            self.nx, self.nu, self.ny, self.form, self.precision.name()
         )
     }
 }

@@ -2,17 +2,17 @@
 
 use super::convert::{
     arg_bandwidth, arg_coulomb, arg_coulomb_velocity, arg_disturbance, arg_force_constant_error, arg_i_prev,
-    arg_mass_error, arg_sample_time, arg_velocity, arg_viscous, cast, empty, inputs, run_chunked, signal, to_py_err,
-    with_inputs, Array, Precision, Scalar,
+    arg_mass_error, arg_sample_time, arg_velocity, arg_viscous, cast, inputs, out_array, run_chunked, signals,
+    split_out, with_inputs, Array, Out, OutLayout, Precision, Scalar,
 };
+use super::{build_runtime, runtime_methods};
 use crate::{Rfob, RfobParams, RfobState};
-use numpy::PyArrayMethods;
 use pyo3::prelude::*;
 
 /// Object-safe face of the RFOB in either scalar type.
 trait RfobRuntime: Send + Sync {
     fn step(&mut self, disturbance: f64, velocity: f64, i_prev: f64) -> f64;
-    fn run<'py>(&mut self, py: Python<'py>, signals: [&Array<'py>; 3]) -> PyResult<Bound<'py, PyAny>>;
+    fn run<'py>(&mut self, py: Python<'py>, signals: [&Array<'py>; 3], out: Out<'py>) -> PyResult<Bound<'py, PyAny>>;
     fn reset(&mut self);
     /// (pole, pseudo-derivative gain) as the runtime holds them.
     fn coefficients(&self) -> (f64, f64);
@@ -36,31 +36,31 @@ struct RfobRunner<T: Scalar> {
     state: RfobState<T>,
 }
 
+fn rfob_runtime<T: Scalar>(p: &RfobParams<f64>) -> Result<Box<dyn RfobRuntime>, crate::Error> {
+    Ok(Box::new(RfobRunner::<T> {
+        rfob: rfob_in(p)?,
+        state: RfobState::default(),
+    }))
+}
+
 impl<T: Scalar> RfobRuntime for RfobRunner<T> {
     fn step(&mut self, disturbance: f64, velocity: f64, i_prev: f64) -> f64 {
-        let f = self.rfob.step(
-            &mut self.state,
-            T::of_f64(disturbance),
-            T::of_f64(velocity),
-            T::of_f64(i_prev),
-        );
-        f.to_f64()
+        let [d, v, i] = [disturbance, velocity, i_prev].map(T::of_f64);
+        self.rfob.step(&mut self.state, d, v, i).to_f64()
     }
 
-    fn run<'py>(&mut self, py: Python<'py>, signals: [&Array<'py>; 3]) -> PyResult<Bound<'py, PyAny>> {
+    fn run<'py>(&mut self, py: Python<'py>, signals: [&Array<'py>; 3], out: Out<'py>) -> PyResult<Bound<'py, PyAny>> {
         let n = signals[0].shape()[0];
-        let force = empty::<T>(py, &[n], T::DTYPE)?;
-        {
-            let mut f_out = force.readwrite();
-            let f_out = f_out.as_slice_mut()?;
-            let Self { rfob, state } = self;
-            with_inputs!(inputs::<T>(&signals)?, |cols| run_chunked(py, n, |range| {
-                for k in range {
-                    f_out[k] = rfob.step(state, cast(cols[0][k]), cast(cols[1][k]), cast(cols[2][k]));
-                }
-            }))?;
-        }
-        Ok(force.into_any())
+        let inputs = inputs::<T>(&signals)?;
+        let mut force = out_array::<T>(py, out, &[n])?;
+        let f_out = force.as_slice_mut()?;
+        let Self { rfob, state } = self;
+        with_inputs!(&inputs, |cols| run_chunked(py, n, |range| {
+            for k in range {
+                f_out[k] = rfob.step(state, cast(cols[0][k]), cast(cols[1][k]), cast(cols[2][k]));
+            }
+        }))?;
+        Ok(force.as_any().clone())
     }
 
     fn reset(&mut self) {
@@ -78,10 +78,17 @@ pub struct ReactionForceObserver {
     pub(crate) params: RfobParams<f64>,
     pub(crate) precision: Precision,
     runtime: Box<dyn RfobRuntime>,
+    /// The discrete low-pass pole exp(-g Ts), as the runtime holds it.
+    #[pyo3(get)]
+    pole: f64,
+    /// The pseudo-derivative gain G Δm with G = (1 − a)/(a Ts) (kg/s), as the runtime holds it.
+    #[pyo3(get)]
+    pseudo_derivative: f64,
 }
 
-#[pymethods]
-impl ReactionForceObserver {
+runtime_methods! {
+    ReactionForceObserver, reset = "Resets the filter state to zero.";
+
     #[new]
     #[pyo3(signature = (bandwidth, sample_time, mass_error = 0.0, force_constant_error = 0.0, viscous = 0.0, coulomb = 0.0, coulomb_velocity = 0.0, dtype = "float64"))]
     #[allow(clippy::too_many_arguments)]
@@ -105,23 +112,9 @@ impl ReactionForceObserver {
             coulomb_velocity,
         };
         let precision = Precision::parse(dtype)?;
-        // Validated in f64 first so the message does not depend on the precision.
-        let checked = rfob_in::<f64>(&params).map_err(to_py_err)?;
-        let runtime: Box<dyn RfobRuntime> = match precision {
-            Precision::F64 => Box::new(RfobRunner {
-                rfob: checked,
-                state: RfobState::default(),
-            }),
-            Precision::F32 => Box::new(RfobRunner {
-                rfob: rfob_in::<f32>(&params).map_err(to_py_err)?,
-                state: RfobState::default(),
-            }),
-        };
-        Ok(Self {
-            params,
-            precision,
-            runtime,
-        })
+        let runtime = build_runtime!(precision, rfob_runtime(&params));
+        let (pole, pseudo_derivative) = runtime.coefficients();
+        Ok(Self { params, precision, runtime, pole, pseudo_derivative })
     }
 
     /// One sample: disturbance, velocity and the current of the last interval; returns the reaction force.
@@ -135,42 +128,21 @@ impl ReactionForceObserver {
     }
 
     /// Runs over arrays (`i_prev[k]` is the current of the interval ending at sample k) with
-    /// the GIL released. Ctrl-C stops it with KeyboardInterrupt, leaving the state after the
-    /// last processed sample.
+    /// the GIL released; returns the reaction force (n,) in the observer's dtype, written into
+    /// ``out`` when given (a C-contiguous array of that shape and dtype). Ctrl-C stops it with
+    /// KeyboardInterrupt, leaving the state after the last processed sample.
+    #[pyo3(signature = (disturbance, velocity, i_prev, *, out = None))]
     fn run<'py>(
         &mut self,
         py: Python<'py>,
         disturbance: &Bound<'py, PyAny>,
         velocity: &Bound<'py, PyAny>,
         i_prev: &Bound<'py, PyAny>,
+        out: Option<&Bound<'py, PyAny>>,
     ) -> PyResult<Bound<'py, PyAny>> {
-        let d = signal(disturbance, "disturbance", None)?;
-        let n = Some(d.shape()[0]);
-        let v = signal(velocity, "velocity", n)?;
-        let i = signal(i_prev, "i_prev", n)?;
-        self.runtime.run(py, [&d, &v, &i])
-    }
-
-    /// Resets the filter state to zero.
-    fn reset(&mut self) {
-        self.runtime.reset();
-    }
-
-    #[getter]
-    fn dtype(&self) -> &'static str {
-        self.precision.name()
-    }
-
-    /// The discrete low-pass pole exp(-g Ts), as the runtime holds it.
-    #[getter]
-    fn pole(&self) -> f64 {
-        self.runtime.coefficients().0
-    }
-
-    /// The pseudo-derivative gain G Δm with G = (1 − a)/(a Ts) (kg/s), as the runtime holds it.
-    #[getter]
-    fn pseudo_derivative(&self) -> f64 {
-        self.runtime.coefficients().1
+        let [d, v, i] = signals([(disturbance, "disturbance"), (velocity, "velocity"), (i_prev, "i_prev")])?;
+        let [out] = split_out(out, OutLayout::Array, ["reaction_force"])?;
+        self.runtime.run(py, [&d, &v, &i], out)
     }
 
     fn __repr__(&self) -> String {

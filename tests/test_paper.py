@@ -18,6 +18,7 @@ from arso.paper import (
     paper_chain,
     paper_m_eigenvalues,
     replica_scenario,
+    replicate,
 )
 from arso.simulate import Scenario, simulate
 
@@ -66,6 +67,25 @@ def test_comparison_is_reproducible_per_seed() -> None:
     assert first.rows == second.rows
     other = compare(CHAIN, scenario_suite(Scenario(duration=0.8), seeds=(5,), names=("combined",)), methods)
     assert [r.worst_position_pct for r in other.rows] != [r.worst_position_pct for r in first.rows]
+
+
+def test_replicate_is_bit_identical_for_any_number_of_jobs(tmp_path: pathlib.Path) -> None:
+    """The replica, the experiments, the sensitivity study and the comparison, over one or two
+    processes (the figures drawn in the workers too)."""
+    runs = [replicate(tmp_path / str(jobs), seeds=(0,), scenarios=("nominal", "friction"), duration=0.6, identify=False,
+                      jobs=jobs) for jobs in (1, 2)]
+    one, two = runs
+    assert one.comparison.rows == two.comparison.rows and one.sensitivity == two.sensitivity
+    for (label_a, a), (label_b, b) in zip([("replica", one.replica), *one.experiments], [("replica", two.replica), *two.experiments]):
+        assert label_a == label_b and a.metrics.keys() == b.metrics.keys()
+        np.testing.assert_array_equal(a.record.x_true, b.record.x_true)
+        for name in a.estimates:
+            np.testing.assert_array_equal(a.estimates[name].plant_states, b.estimates[name].plant_states)
+    assert one.replica.record.scenario.name == "paper replica" and one.replica.record.scenario.duration == 0.6
+    for r in runs:
+        assert sorted(r.files) == ["fig4", "fig5", "reaction_force", "report", "summary", "summary_plot", "table_csv", "table_md"]
+        assert all(path.stat().st_size > 0 for path in r.files.values())
+    assert (tmp_path / "1" / "report.md").read_text() == (tmp_path / "2" / "report.md").read_text()
 
 
 def test_paper_m_is_unstable_under_every_reading_on_the_assumed_setup() -> None:

@@ -205,10 +205,14 @@ class IdentifiedEstimator:
         EstimateTrace
         """
         chain = _identified(self.identify, self.nominal, record.true_chain, record.scenario)
-        return DesignEstimator(self.name, self.design(chain)).estimate(record)
+        key = (self.design, chain)
+        if key not in _DESIGNED:  # the runs that share a set-up and conditions share the fit and its design
+            _DESIGNED[key] = self.design(chain)
+        return DesignEstimator(self.name, _DESIGNED[key]).estimate(record)
 
 
 _IDENTIFIED: dict[tuple[Any, ...], MassSpringChain] = {}
+_DESIGNED: dict[tuple[Callable[[MassSpringChain], ObserverDesign], MassSpringChain], ObserverDesign] = {}
 
 
 def _identification_key(identify: Callable[[Record, MassSpringChain], MassSpringChain], nominal: MassSpringChain,

@@ -284,9 +284,10 @@ def replicate(
     store_identifications((key, fit) for (kind, key, _), fit in done if kind == "identification")
     sensitivity = tuple(row for (kind, _, _), row in done if kind == "sensitivity")
     bar(1)
-    replica = simulate(chain, methods, scenario)
-    bar(1)
-    comparison = compare(chain, suite, methods, progress=False, on_run=lambda: bar(1), jobs=jobs)
+    # The replica run goes with the comparison's runs, as one more scenario.
+    runs = compare(chain, [scenario, *suite], methods, progress=False, on_run=lambda: bar(1), jobs=jobs)
+    replica = runs.results[0]
+    comparison = Comparison(runs.rows[len(replica.metrics):], runs.results[1:])
     result = Replica(chain, replica, experiments, sensitivity, tuple(paper_m_eigenvalues(chain)), comparison)
     if directory is not None:
         if figures:

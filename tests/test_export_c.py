@@ -176,9 +176,11 @@ def lag_design() -> arso.ObserverDesign:
     return arso.design_lag_compensated(chain, arso.modal_poles(chain), DT, form="current")
 
 
-@pytest.fixture(scope="module")
-def law() -> arso.StateFeedbackDesign:
-    return arso.lqr_design(arso.paper_chain(), DT, delay=True, current_limit=LIMIT)
+@pytest.fixture(scope="module", params=["plain", "integral"])
+def law(request: pytest.FixtureRequest) -> arso.StateFeedbackDesign:
+    # The integral law (default weight): conditional integration while saturated, a clamp at 0.05 A.
+    extra = {"integral": True, "integral_limit": 0.05} if request.param == "integral" else {}
+    return arso.lqr_design(arso.paper_chain(), DT, delay=True, current_limit=LIMIT, **extra)
 
 
 class Recorder:
@@ -188,17 +190,17 @@ class Recorder:
         self.est = RuntimeConfig.from_design(design).build("float64")  # type: ignore[arg-type]
         self.fb = law.build(design)  # type: ignore[arg-type]
         self.encoder: list[float] = []
-        self.pending = 0.0
+        self.pending, self.integral = 0.0, 0.0
 
     def reset(self) -> None:
         self.est.reset()
-        self.encoder, self.pending = [], 0.0
+        self.encoder, self.pending, self.integral = [], 0.0, 0.0
 
     def step(self, sample: Sample) -> float:
         applied = self.pending
         self.est.step(sample.encoder, applied)
-        self.pending = self.fb.command(sample.encoder, self.est.signals().velocity, self.est.estimate, applied,
-                                       MOVE if sample.k >= 5 else 0.0)
+        self.pending, self.integral = self.fb.update(sample.encoder, self.est.signals().velocity, self.est.estimate,
+                                                     applied, MOVE if sample.k >= 5 else 0.0, self.integral)
         self.encoder.append(sample.encoder)
         return applied
 
@@ -218,11 +220,11 @@ def python_currents(design: object, law: arso.StateFeedbackDesign, dtype: str, x
     """The Python runtime's controlled step: apply the pending command, step, compute the next."""
     est = RuntimeConfig.from_design(design).build(dtype)  # type: ignore[arg-type]
     fb = law.build(design, dtype=dtype)  # type: ignore[arg-type]
-    pending, out = 0.0, []
+    pending, z, out = 0.0, 0.0, []
     for x, ref in zip(x_a, r):
         applied = pending
         est.step(float(x), applied)
-        pending = fb.command(float(x), est.signals().velocity, est.estimate, applied, float(ref))
+        pending, z = fb.update(float(x), est.signals().velocity, est.estimate, applied, float(ref), z)
         out.append(applied)
     return np.array(out)
 

@@ -38,11 +38,13 @@ def _inputs() -> tuple[np.ndarray, np.ndarray]:
     return x, np.where(t > 0.05, 0.002, 0.0)
 
 
-def test_exported_controlled_step_matches_the_python_runtime(tmp_path: Path) -> None:
+@pytest.mark.parametrize("integral", [False, True])
+def test_exported_controlled_step_matches_the_python_runtime(tmp_path: Path, integral: bool) -> None:
     cargo = shutil.which("cargo")
     assert cargo is not None, "cargo is needed to compile the exported Rust"
     design = arso.design_lag_compensated(CHAIN, POLES, 1e-3)
-    fb = lqr_design(CHAIN, 1e-3, delay=True, current_limit=0.05)
+    fb = lqr_design(CHAIN, 1e-3, delay=True, current_limit=0.05,
+                    **({"integral": True, "integral_weight": 1e11, "integral_limit": 0.02} if integral else {}))
     src = tmp_path / "src"
     src.mkdir()
     (tmp_path / "Cargo.toml").write_text(
@@ -63,13 +65,16 @@ def test_exported_controlled_step_matches_the_python_runtime(tmp_path: Path) -> 
     rust = np.array([float(line.split()[1]) for line in proc.stdout.splitlines()])
 
     est, law = design.build(), fb.build(design)
-    pending, python = 0.0, []
+    pending, z, python, integrals = 0.0, 0.0, [], []
     for k in range(STEPS):
         python.append(pending)
         x_hat = est.step(x[k], pending)
-        pending = law.command(x[k], est.signals().velocity, x_hat, pending, r[k])
+        pending, z = law.update(x[k], est.signals().velocity, x_hat, pending, r[k], z)
+        integrals.append(z)
     np.testing.assert_allclose(rust, python, rtol=1e-12, atol=1e-15)
     assert np.max(np.abs(rust)) == pytest.approx(0.05)  # the saturation was reached
+    if integral:  # the integral acted, and reached its clamp
+        assert np.max(np.abs(fb.K_i * np.array(integrals))) == pytest.approx(0.02)
 
 
 def test_feedback_to_rust_refuses_a_law_without_the_delay(tmp_path: Path) -> None:

@@ -29,8 +29,19 @@ def test_readme_bounds_hold(study: dict) -> None:  # type: ignore[type-arg]
         assert _row(study, "PD", scenario)["settling_time"] > 0.9
     assert _row(study, "SF on ARSO", "friction")["settling_time"] > _row(study, "PD + ZVD", "friction")["settling_time"]
     assert _row(study, "SF on ARSO", "noise")["residual_vibration"] > _row(study, "PD", "noise")["residual_vibration"]
-    for controller in ("SF on ARSO", "SF on Kalman"):
+    for controller in ("SF on ARSO", "SF on Kalman", "SF + I on ARSO"):
         assert study["robust"][controller]["stable_fraction"] == 1.0
+
+
+def test_readme_bounds_on_integral_action_hold(study: dict) -> None:  # type: ignore[type-arg]
+    """Integral action does not pay on this chain: slower when linear, no gain under friction."""
+    for scenario in ("nominal", "mismatch"):
+        with_i, without = _row(study, "SF + I on ARSO", scenario), _row(study, "SF on ARSO", scenario)
+        assert 1.5 * without["settling_time"] < with_i["settling_time"] < 0.5
+    friction_i = _row(study, "SF + I on ARSO", "friction")
+    assert friction_i["settling_time"] > 0.9 > _row(study, "PD + ZVD", "friction")["settling_time"]
+    assert friction_i["settling_time"] > 0.95 * _row(study, "SF on ARSO", "friction")["settling_time"]
+    assert study["integral_feedback"].K_i > 0
 
 
 def test_runs_are_reproducible_per_seed() -> None:

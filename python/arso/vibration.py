@@ -1,9 +1,11 @@
 """Point-to-point moves of the last mass: does feeding back the estimate stop the ringing?
 
-Five controllers move the last mass of a chain by ``move`` metres along the same smooth
+Six controllers move the last mass of a chain by ``move`` metres along the same smooth
 reference: (a) the actuator's PD loop alone, (b) the PD loop with a ZVD input shaper on the
 mode of that loop that rings longest, (c) LQR state feedback on the ARSO estimate, (d) the same law on
-an encoder Kalman estimate, (e) the same law on the true state (the bound). Each runs in
+an encoder Kalman estimate, (e) the same law on the true state (the bound), (f) LQR state
+feedback with integral action on the last mass's estimated position error (anti-windup by
+conditional integration) on the ARSO estimate. Each runs in
 the exact sampled-data simulator (:func:`arso.simulate.simulate_plant`) under the
 scenarios nominal, mismatch, friction and noise.
 """
@@ -28,7 +30,7 @@ __all__ = ["CONTROLLERS", "MoveMetrics", "move_reference", "zvd_shaper", "move_m
 
 
 #: The controllers compared, in table order.
-CONTROLLERS = ("PD", "PD + ZVD", "SF on ARSO", "SF on Kalman", "SF on true state")
+CONTROLLERS = ("PD", "PD + ZVD", "SF on ARSO", "SF on Kalman", "SF on true state", "SF + I on ARSO")
 
 
 def move_reference(move: float, duration: float) -> Reference:
@@ -171,8 +173,9 @@ def _scenarios(chain: MassSpringChain, duration: float, sample_time: float, seed
 
 def vibration_study(chain: MassSpringChain, arso_design: Any, *, move: float = 0.002, move_time: float = 0.15,
                     duration: float = 1.5, sample_time: float = 1e-3, seed: int = 0, mismatch_set: int = 20,
-                    feedback: StateFeedbackDesign | None = None) -> dict[str, Any]:
-    """Runs the five controllers through the four scenarios and checks robust stability.
+                    feedback: StateFeedbackDesign | None = None,
+                    integral_feedback: StateFeedbackDesign | None = None) -> dict[str, Any]:
+    """Runs the six controllers through the four scenarios and checks robust stability.
 
     Parameters
     ----------
@@ -194,18 +197,24 @@ def vibration_study(chain: MassSpringChain, arso_design: Any, *, move: float = 0
         Number of ±10 % plants (seeds ``seed .. seed + mismatch_set − 1``) for the
         robust-stability check of the state-feedback loops.
     feedback : StateFeedbackDesign, optional
-        The law (default ``lqr_design(chain, sample_time, delay=True, current_limit=5)``).
+        The law of (c)-(e) (default ``lqr_design(chain, sample_time, delay=True,
+        current_limit=...)`` with the PD loop's current limit).
+    integral_feedback : StateFeedbackDesign, optional
+        The law of (f) (default: the same with ``integral=True``).
 
     Returns
     -------
     dict
         ``"table"``: rows (controller, scenario, settling_time, residual_vibration,
         peak_current); ``"records"``: the records by (controller, scenario);
-        ``"robust"``: per state-feedback controller, the fraction of the mismatch set whose
-        true closed loop is stable and the largest spectral radius found.
+        ``"robust"``: per estimate-feedback controller, the fraction of the mismatch set
+        whose true closed loop is stable and the largest spectral radius found;
+        ``"feedback"`` and ``"integral_feedback"``: the two laws.
     """
     loop = PositionLoop.for_chain(chain)
     fb = feedback if feedback is not None else lqr_design(chain, sample_time, delay=True, current_limit=loop.current_limit)
+    fb_i = integral_feedback if integral_feedback is not None else lqr_design(
+        chain, sample_time, delay=True, current_limit=loop.current_limit, integral=True)
     kalman = kalman_encoder(chain, sample_time)
     reference = move_reference(move, move_time)
     frequency, damping = _first_mode_of_pd(chain, loop)
@@ -220,8 +229,9 @@ def vibration_study(chain: MassSpringChain, arso_design: Any, *, move: float = 0
             if controller.startswith("PD"):
                 record = simulate_plant(chain, run, loop)
             else:
-                source = {"SF on ARSO": arso_design, "SF on Kalman": kalman}.get(controller)
-                law = EstimateFeedback(fb, source=("true" if source is None else "estimate"), design=source, chain=chain)
+                source = {"SF on ARSO": arso_design, "SF on Kalman": kalman, "SF + I on ARSO": arso_design}.get(controller)
+                law = EstimateFeedback(fb_i if controller == "SF + I on ARSO" else fb,
+                                       source=("true" if source is None else "estimate"), design=source, chain=chain)
                 record = simulate_plant(chain, run, controller=law)
             records[(controller, name)] = record
             m = move_metrics(record, move)
@@ -229,10 +239,11 @@ def vibration_study(chain: MassSpringChain, arso_design: Any, *, move: float = 0
                           "residual_vibration": m.residual_vibration, "peak_current": m.peak_current})
     plants = [perturb(chain, 0.1, np.random.default_rng(seed + j)) for j in range(mismatch_set)]
     robust: dict[str, dict[str, float]] = {}
-    for controller, design in (("SF on ARSO", arso_design), ("SF on Kalman", kalman)):
-        radii = [closed_loop(fb, design, chain, plant=p).spectral_radius for p in plants]
+    for controller, sf, design in (("SF on ARSO", fb, arso_design), ("SF on Kalman", fb, kalman),
+                                    ("SF + I on ARSO", fb_i, arso_design)):
+        radii = [closed_loop(sf, design, chain, plant=p).spectral_radius for p in plants]
         robust[controller] = {"stable_fraction": float(np.mean(np.array(radii) < 1)), "worst_spectral_radius": float(max(radii))}
-    return {"table": table, "records": records, "robust": robust, "feedback": fb,
+    return {"table": table, "records": records, "robust": robust, "feedback": fb, "integral_feedback": fb_i,
             "shaper": {"frequency_hz": frequency / (2 * math.pi), "damping": damping}}
 
 

@@ -323,6 +323,7 @@ static void test_feedback(void) {
     /* Before the law: the combined step refuses; bad laws are refused with their code. */
     CHECK(init_closed(NULL) == ARSO_OK);
     CHECK(arso_control_step(0.0f, 0.0f, &i_now, x) == ARSO_ERR_NO_FEEDBACK);
+    CHECK(arso_feedback_integral(gain, 1.0f, 1e-3f, NULL) == ARSO_ERR_NO_FEEDBACK);
     CHECK(arso_feedback_init(NULL, gain, ref_gain, delay_gain, NULL) == ARSO_ERR_NULL);
     CHECK(arso_feedback_init(act, NULL, ref_gain, delay_gain, NULL) == ARSO_ERR_NULL);
     CHECK(arso_feedback_init(act, gain, NAN, delay_gain, NULL) == ARSO_ERR_NON_FINITE);
@@ -386,6 +387,43 @@ static void test_feedback(void) {
     CHECK(arso_control_step(0.0f, 0.0f, &i_now, x) == ARSO_STATUS_ACCEPTED);
 }
 
+/* Integral action: error codes, then z[k+1] = z[k] + Ts (r - x_hat[NX-2]) and its clamp
+ * against a double-precision prediction (zero gains on the estimate: the command is K_i z). */
+static void test_feedback_integral(void) {
+    float act[2] = {0.0f, 0.0f}, gain[NX], out[NX], x[NX], i_now;
+    for (int r = 0; r < NX; r++) {
+        gain[r] = 0.0f;
+        out[r] = (r == NX - 2) ? 1.0f : 0.0f;
+    }
+    float limit = 1.0f, clamp = 0.5f, zero = 0.0f;
+    const float ki = 1e5f, ts = 1e-3f, r = 2e-3f;
+    CHECK(arso_feedback_init(act, gain, 0.0f, 0.0f, &limit) == ARSO_OK);
+    CHECK(arso_feedback_integral(NULL, ki, ts, NULL) == ARSO_ERR_NULL);
+    CHECK(arso_feedback_integral(out, NAN, ts, NULL) == ARSO_ERR_NON_FINITE);
+    CHECK(arso_feedback_integral(out, ki, 0.0f, NULL) == ARSO_ERR_NOT_POSITIVE);
+    CHECK(arso_feedback_integral(out, ki, ts, &zero) == ARSO_ERR_NOT_POSITIVE);
+    CHECK(arso_feedback_integral(out, ki, ts, &clamp) == ARSO_OK);
+    CHECK(arso_reset() == ARSO_OK);
+    double z = 0.0, expected = 0.0;
+    int clamped = 0;
+    for (int k = 0; k < 50; k++) {
+        CHECK(arso_control_step(0.0f, r, &i_now, x) == ARSO_STATUS_ACCEPTED);
+        CHECK(fabs((double)i_now - expected) <= 1e-5 * (1.0 + fabs(expected)));
+        expected = (double)ki * z; /* this call's command uses z before its update */
+        z += (double)ts * ((double)r - (double)x[NX - 2]);
+        if (fabs((double)ki * z) > (double)clamp) {
+            z = copysign((double)clamp / (double)ki, z);
+            clamped++;
+        }
+    }
+    CHECK(clamped > 0 && clamped < 50); /* integrated, then clamped */
+    /* arso_feedback_init removes the integral action again. */
+    CHECK(arso_feedback_init(act, gain, 0.0f, 0.0f, &limit) == ARSO_OK);
+    CHECK(arso_control_step(0.0f, r, &i_now, x) == ARSO_STATUS_ACCEPTED);
+    CHECK(arso_control_step(0.0f, r, &i_now, x) == ARSO_STATUS_ACCEPTED);
+    CHECK(i_now == 0.0f);
+}
+
 int main(void) {
     make_design();
     test_before_init();
@@ -395,6 +433,7 @@ int main(void) {
     test_refused_reconfiguration_keeps_the_estimator();
     test_bounds();
     test_feedback();
+    test_feedback_integral();
     printf("static estimator: %u bytes\n", arso_footprint());
     printf("%d passed, %d failed\n", passed, failed);
     return failed == 0 ? 0 : 1;

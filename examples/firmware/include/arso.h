@@ -158,17 +158,33 @@ int32_t arso_signals(float *velocity, float *disturbance, float *reaction_force)
  * Configures (or reconfigures) the state-feedback law
  *     i = -(actuator_gain . [x_a, v_hat_a] + gain . x_hat) - delay_gain * p + reference_gain * r,
  * clipped to +-*current_limit, where p is the command being applied during this interval
- * (computed at the last sample) and r the reference (m). actuator_gain: 2 floats (A/m,
- * A s/m; zero for an observer that estimates x_a and v_a itself); gain: ARSO_NX floats;
- * current_limit: NULL for no saturation, else a pointer to the limit (A, > 0). Needs no
- * arso_init first, and arso_init / arso_reset keep it (they clear the pending command).
+ * (computed at the last sample) and r the reference (m); no integral action (add it with
+ * arso_feedback_integral). actuator_gain: 2 floats (A/m, A s/m; zero for an observer that
+ * estimates x_a and v_a itself); gain: ARSO_NX floats; current_limit: NULL for no
+ * saturation, else a pointer to the limit (A, > 0). Needs no arso_init first, and
+ * arso_init / arso_reset keep it (they clear the pending command and the integral).
  * Every input is validated; returns ARSO_OK or ARSO_ERR_NULL / ARSO_ERR_INVALID_ARGUMENT
  * (misaligned) / ARSO_ERR_NON_FINITE / ARSO_ERR_NOT_POSITIVE (limit) / ARSO_ERR_BUSY, in
  * which case the previous law and pending command stay as they were. Clears the pending
- * command on success.
+ * command and the integral on success.
  */
 int32_t arso_feedback_init(const float *actuator_gain, const float *gain, float reference_gain, float delay_gain,
                            const float *current_limit);
+
+/*
+ * Adds integral action to the law configured by arso_feedback_init (which removes it again):
+ *     z[k+1] = z[k] + sample_time * (r - integral_output . x_hat)   (m s),
+ * added to the command as + integral_gain * z (A/(m s); > 0 pushes the current up while the
+ * last mass is short of r). z is held while the unclipped command is beyond the current
+ * limit and the error pushes it further (conditional integration: no windup), and, unless
+ * integral_limit is NULL, clamped to |integral_gain * z| <= *integral_limit (A, > 0).
+ * integral_output: ARSO_NX floats (one-hot on the last mass's position). Clears z, keeps the
+ * pending command. Returns ARSO_OK or ARSO_ERR_NULL / ARSO_ERR_INVALID_ARGUMENT /
+ * ARSO_ERR_NON_FINITE / ARSO_ERR_NOT_POSITIVE (sample_time, limit) / ARSO_ERR_NO_FEEDBACK /
+ * ARSO_ERR_BUSY, in which case nothing changes.
+ */
+int32_t arso_feedback_integral(const float *integral_output, float integral_gain, float sample_time,
+                               const float *integral_limit);
 
 /*
  * One sample of the controlled axis. x_a: encoder position (m) read now; reference: wanted
@@ -184,7 +200,8 @@ int32_t arso_feedback_init(const float *actuator_gain, const float *gain, float 
  */
 int32_t arso_control_step(float x_a, float reference, float *current_out, float *x_hat_out);
 
-/* Starts over from the zero state with the same gains; counters restart; no command pending. */
+/* Starts over from the zero state with the same gains; counters restart; no command pending,
+ * integral zero. */
 int32_t arso_reset(void);
 
 /* Number of states the library was built for (its ARSO_NX). */

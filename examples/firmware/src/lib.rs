@@ -203,7 +203,8 @@ union Configuration {
 
 /// What the slot holds: `config.gains` and `state` are initialised exactly when `ready` is
 /// true, `law` exactly when `law_ready` is; `pending` is the command computed at the last
-/// `arso_control_step`, applied at the next (0.0, all zero bits, until then).
+/// `arso_control_step`, applied at the next, and `integral` the law's integral the next
+/// command uses (both 0.0, all zero bits, until then).
 struct Contents {
     ready: bool,
     config: MaybeUninit<Configuration>,
@@ -211,6 +212,7 @@ struct Contents {
     law_ready: bool,
     law: MaybeUninit<Law>,
     pending: f32,
+    integral: f32,
 }
 
 /// The estimator in use: gains and state, both initialised (the `ready` half of [`Contents`]).
@@ -241,6 +243,7 @@ static SLOT: Slot = Slot {
         law_ready: false,
         law: MaybeUninit::uninit(),
         pending: 0.0,
+        integral: 0.0,
     }),
 };
 
@@ -302,7 +305,7 @@ impl Slot {
     /// and `Err(ARSO_ERR_NO_FEEDBACK)` before a successful `arso_feedback_init`. (A function
     /// of its own, so that `arso_step` does not pay for the law.)
     #[inline(always)]
-    fn with_law<R>(&self, f: impl FnOnce(Estimator<'_>, &Law, &mut f32) -> R) -> Result<R, i32> {
+    fn with_law<R>(&self, f: impl FnOnce(Estimator<'_>, &Law, &mut f32, &mut f32) -> R) -> Result<R, i32> {
         self.with_contents(|contents| {
             if !contents.ready {
                 return Err(ARSO_ERR_NOT_INITIALISED);
@@ -321,7 +324,7 @@ impl Slot {
                     contents.law.assume_init_ref(),
                 )
             };
-            Ok(f(estimator, law, &mut contents.pending))
+            Ok(f(estimator, law, &mut contents.pending, &mut contents.integral))
         })?
     }
 }
@@ -579,6 +582,7 @@ unsafe fn install(contents: &mut Contents, arrays: &Arrays, checked: Checked) ->
             };
             contents.state.write(State::default());
             contents.pending = 0.0;
+            contents.integral = 0.0;
             contents.ready = true;
             ARSO_OK
         }
@@ -728,7 +732,8 @@ pub unsafe extern "C" fn arso_signals(velocity: *mut f32, disturbance: *mut f32,
 }
 
 /// Starts over from the zero state with the same gains (counters restart) and no command
-/// pending (the law, if configured, is kept). Returns `ARSO_OK` or a negative code.
+/// pending and a zero integral (the law, if configured, is kept). Returns `ARSO_OK` or a
+/// negative code.
 #[unsafe(no_mangle)]
 pub extern "C" fn arso_reset() -> i32 {
     SLOT.with_contents(|contents| {
@@ -737,6 +742,7 @@ pub extern "C" fn arso_reset() -> i32 {
         }
         contents.state.write(State::default());
         contents.pending = 0.0;
+        contents.integral = 0.0;
         ARSO_OK
     })
     .unwrap_or_else(|busy| busy)
@@ -773,8 +779,8 @@ unsafe fn build_law(
 }
 
 /// Configures (or reconfigures) the state-feedback law
-/// `i = −(k_a · [x_a, v̂_a] + K x̂) − k_p p + N r` (see `arso::StateFeedback`) and clears the
-/// pending command. `actuator_gain` is 2 floats (A/m, A s/m), `gain` NX floats (on the
+/// `i = −(k_a · [x_a, v̂_a] + K x̂) − k_p p + N r` (see `arso::StateFeedback`; no integral
+/// action, see [`arso_feedback_integral`]) and clears the pending command and the integral. `actuator_gain` is 2 floats (A/m, A s/m), `gain` NX floats (on the
 /// estimate), `reference_gain` `N` (A/m), `delay_gain` `k_p`; `current_limit` points to the
 /// saturation (A, > 0) or is NULL for none. It does not need `arso_init` first, and
 /// `arso_init` keeps it. Returns `ARSO_OK` or a negative code (`ARSO_ERR_NULL`,
@@ -800,9 +806,60 @@ pub unsafe extern "C" fn arso_feedback_init(
     SLOT.with_contents(|contents| {
         contents.law.write(law);
         contents.pending = 0.0;
+        contents.integral = 0.0;
         contents.law_ready = true;
     })
     .map_or_else(|busy| busy, |()| ARSO_OK)
+}
+
+/// Adds integral action to the configured law (see `arso::StateFeedback::with_integral`):
+/// `z[k+1] = z[k] + sample_time · (r − integral_output · x̂)` enters the command as
+/// `+integral_gain · z`, held while the command is saturated and the error pushes it further,
+/// and clamped to `|integral_gain · z| ≤ *integral_limit` unless `integral_limit` is NULL.
+/// `integral_output` is NX floats. Clears the integral (the pending command is kept); a new
+/// `arso_feedback_init` removes the integral action again. Returns `ARSO_OK` or a negative
+/// code (`ARSO_ERR_NULL`, `ARSO_ERR_INVALID_ARGUMENT`, `ARSO_ERR_NON_FINITE`,
+/// `ARSO_ERR_NOT_POSITIVE`, `ARSO_ERR_NO_FEEDBACK`, `ARSO_ERR_BUSY`; then nothing changes).
+///
+/// # Safety
+/// `integral_output` is NULL or points to NX readable `float`s, and `integral_limit` is NULL
+/// or points to a readable `float`.
+#[unsafe(no_mangle)]
+pub unsafe extern "C" fn arso_feedback_integral(
+    integral_output: *const f32,
+    integral_gain: f32,
+    sample_time: f32,
+    integral_limit: *const f32,
+) -> i32 {
+    let mut output = SMatrix::<f32, NX, 1>::zeros();
+    // SAFETY (both reads): forwarded from this function's contract.
+    if let Err(code) = unsafe { fill(&mut output, integral_output) } {
+        return code;
+    }
+    let limit = if integral_limit.is_null() {
+        None
+    } else {
+        match unsafe { read(integral_limit) } {
+            Ok(limit) => Some(limit),
+            Err(code) => return code,
+        }
+    };
+    SLOT.with_contents(|contents| {
+        if !contents.law_ready {
+            return ARSO_ERR_NO_FEEDBACK;
+        }
+        // SAFETY: `law_ready` is set only after `law` was written (`arso_feedback_init`).
+        let law = unsafe { contents.law.assume_init_ref() };
+        match law.with_integral(output, integral_gain, sample_time, limit) {
+            Ok(law) => {
+                contents.law.write(law);
+                contents.integral = 0.0;
+                ARSO_OK
+            }
+            Err(error) => error_code(error),
+        }
+    })
+    .unwrap_or_else(|busy| busy)
 }
 
 /// One sample of the controlled axis (the estimator and the law, as
@@ -832,11 +889,11 @@ pub unsafe extern "C" fn arso_control_step(
     if !current_out.is_aligned() || !out.is_aligned() {
         return ARSO_ERR_INVALID_ARGUMENT;
     }
-    let stepped = SLOT.with_law(|est, law, pending| {
+    let stepped = SLOT.with_law(|est, law, pending, integral| {
         let applied = *pending;
         let status = est.gains.step(est.state, x_a, applied);
         let x_hat = est.state.estimate();
-        *pending = law.command(x_a, est.state.velocity(), &x_hat, applied, reference);
+        (*pending, *integral) = law.update(x_a, est.state.velocity(), &x_hat, applied, reference, *integral);
         (applied, <[f32; NX]>::from(x_hat), status)
     });
     match stepped {

@@ -1,5 +1,6 @@
-"""``arso control``: a point-to-point move of the last mass under PD, PD + input shaping and
-state feedback on the ARSO estimate, the encoder Kalman estimate and the true state."""
+"""``arso control``: a point-to-point move of the last mass under PD, PD + input shaping,
+state feedback on the ARSO estimate, the encoder Kalman estimate and the true state, and
+state feedback with integral action on the ARSO estimate."""
 
 from __future__ import annotations
 
@@ -45,6 +46,9 @@ def run(args: argparse.Namespace) -> int:
     study = vibration_study(chain, design, move=args.move, move_time=args.move_time, duration=args.duration,
                             sample_time=ts, seed=args.seed, mismatch_set=args.mismatch_set)
     print(format_table(study["table"]))
+    fb_i = study["integral_feedback"]
+    print(f"SF + I: integral gain K_i = {fb_i.K_i:.4g} A/(m s) on the last mass's estimated position error, "
+          "conditional integration while saturated")
     shaper = study["shaper"]
     print(f"ZVD shaper on the PD loop's longest-ringing mode: {shaper['frequency_hz']:.3g} Hz, damping {shaper['damping']:.3g}")
     for controller, r in study["robust"].items():

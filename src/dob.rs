@@ -2,7 +2,7 @@
 //! disturbance force out, designed in discrete time (see `docs/runtime.md`).
 
 use crate::error::{positive, Error};
-use crate::fault::Status;
+use crate::fault::{all_finite, Status};
 use nalgebra::RealField;
 
 /// Structure of the disturbance observer.
@@ -192,13 +192,21 @@ impl<T: RealField + Copy> DobState<T> {
         self.rejected
     }
 
+    /// Every stored value (for the finiteness screen).
+    #[inline]
+    pub(crate) fn values(&self) -> [T; 5] {
+        [
+            self.position,
+            self.velocity,
+            self.disturbance,
+            self.output.velocity,
+            self.output.disturbance,
+        ]
+    }
+
     /// Whether every stored value is finite.
     pub(crate) fn is_finite(&self) -> bool {
-        self.position.is_finite()
-            && self.velocity.is_finite()
-            && self.disturbance.is_finite()
-            && self.output.velocity.is_finite()
-            && self.output.disturbance.is_finite()
+        all_finite(&self.values())
     }
 
     /// Makes the next sample a first sample again (the output is held until then).

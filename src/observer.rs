@@ -5,8 +5,10 @@
 //! runtime with other matrices.
 
 use crate::error::Error;
-use crate::fault::Status;
-use nalgebra::{RealField, SMatrix, SVector};
+use crate::fault::{all_finite, Status};
+use nalgebra::{ArrayStorage, RealField, SMatrix, SVector};
+
+mod kernel;
 
 /// Which estimate of `x[k]` a step returns.
 ///
@@ -92,6 +94,17 @@ pub struct LinearObserver<T: RealField + Copy, const NX: usize, const NU: usize,
     d: SMatrix<T, NY, NU>,
     k: SMatrix<T, NX, NY>,
     form: Form,
+    /// Which input columns of `Γ₀`, `Γ₁` and `D` are non-zero: a step skips the zero ones
+    /// (a zero-order hold has `Γ₁ = 0`; the full-system design feeds only the current).
+    used: InputColumns<NU>,
+}
+
+/// The non-zero input columns of `Γ₀`, `Γ₁` and `D`, found at construction.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+struct InputColumns<const NU: usize> {
+    gamma0: [bool; NU],
+    gamma1: [bool; NU],
+    d: [bool; NU],
 }
 
 /// Mutable state of a [`LinearObserver`].
@@ -265,6 +278,11 @@ impl<T: RealField + Copy, const NX: usize, const NU: usize, const NY: usize> Lin
         check(&m.c, "c")?;
         check(&m.d, "d")?;
         check(&m.k, "k")?;
+        let used = InputColumns {
+            gamma0: kernel::used_columns(&m.gamma0.data.0),
+            gamma1: kernel::used_columns(&m.gamma1.data.0),
+            d: kernel::used_columns(&m.d.data.0),
+        };
         Ok(Self {
             phi: m.phi,
             gamma0: m.gamma0,
@@ -273,6 +291,7 @@ impl<T: RealField + Copy, const NX: usize, const NU: usize, const NY: usize> Lin
             d: m.d,
             k: m.k,
             form,
+            used,
         })
     }
 
@@ -409,11 +428,12 @@ impl<T: RealField + Copy, const NX: usize, const NU: usize, const NY: usize> Lin
     /// assert_eq!((s.status(), s.rejected()), (Status::RejectedInput, 1));
     /// ```
     pub fn step(&self, state: &mut ObserverState<T, NX>, u: &SVector<T, NU>, y: &SVector<T, NY>) -> SVector<T, NX> {
-        if !(all_finite(u) && all_finite(y)) {
+        if !(all_finite(u.as_slice()) && all_finite(y.as_slice())) {
             return state.reject(Status::RejectedInput);
         }
         let (estimate, next) = self.advance(state, u, y);
-        if !(all_finite(&estimate) && all_finite(&next)) {
+        // A non-finite estimate makes every entry of `ξ` non-finite (see `advance`).
+        if !all_finite(next.as_slice()) {
             return state.reject(Status::RejectedState);
         }
         state.commit(estimate, next);
@@ -423,6 +443,10 @@ impl<T: RealField + Copy, const NX: usize, const NU: usize, const NY: usize> Lin
 
     /// The estimate of `x[k]` and the next `ξ`, without touching the state (so a caller can
     /// check them before committing with [`ObserverState::commit`]).
+    ///
+    /// `ξ` gets `Φ x̂` with every column of `Φ`, so a non-finite entry anywhere in the estimate
+    /// (or in `y`, through `K`) makes every entry of `ξ` non-finite (`0 · ∞` is NaN):
+    /// checking `ξ` checks both.
     #[inline]
     pub(crate) fn advance(
         &self,
@@ -430,48 +454,46 @@ impl<T: RealField + Copy, const NX: usize, const NU: usize, const NY: usize> Lin
         u: &SVector<T, NU>,
         y: &SVector<T, NY>,
     ) -> (SVector<T, NX>, SVector<T, NX>) {
+        let [u] = &u.data.0;
+        let [y] = &y.data.0;
+        let used = &self.used;
         let prior = if state.primed {
-            state.next + mul(&self.gamma1, u)
+            let [mut prior] = state.next.data.0;
+            kernel::mul_add_used(&mut prior, &self.gamma1.data.0, u, &used.gamma1);
+            prior
         } else {
-            state.initial
+            let [initial] = state.initial.data.0;
+            initial
         };
-        let residual = y - mul(&self.c, &prior) - mul(&self.d, u);
-        match self.form {
-            Form::Predictor => (
-                prior,
-                mul(&self.phi, &prior) + mul(&self.gamma0, u) + mul(&self.k, &residual),
-            ),
-            Form::Current => {
-                let posterior = prior + mul(&self.k, &residual);
-                (posterior, mul(&self.phi, &posterior) + mul(&self.gamma0, u))
+        // The terms in `u` first: they do not depend on the state, so they stay off the
+        // chain from one sample's state to the next. Sums start from −0, which adding `x`
+        // leaves exactly `x` (the compiler drops that addition; it cannot drop `0 + x`).
+        let mut residual = *y;
+        kernel::mul_sub_used(&mut residual, &self.d.data.0, u, &used.d);
+        kernel::mul_sub_split(&mut residual, &self.c.data.0, &prior);
+        let mut correction = [-T::zero(); NX];
+        kernel::mul_add(&mut correction, &self.k.data.0, &residual);
+        let mut next = [-T::zero(); NX];
+        kernel::mul_add_used(&mut next, &self.gamma0.data.0, u, &used.gamma0);
+        // One `Φ` product for both forms, after the branch.
+        let estimate = match self.form {
+            Form::Predictor => {
+                kernel::add(&mut next, &correction);
+                prior
             }
-        }
+            Form::Current => {
+                let mut posterior = prior;
+                kernel::add(&mut posterior, &correction);
+                posterior
+            }
+        };
+        kernel::mul_add(&mut next, &self.phi.data.0, &estimate);
+        (vector(estimate), vector(next))
     }
 }
 
-/// Whether every entry is finite.
-#[inline]
-pub(crate) fn all_finite<T: RealField + Copy, const R: usize>(v: &SVector<T, R>) -> bool {
-    if cfg!(target_arch = "arm") {
-        // `x · 0` is 0 for a finite `x` and NaN for ±∞ or NaN, and NaN survives the sum: one
-        // compare for the whole vector, two FP instructions an entry, where a per-entry
-        // `is_finite` costs seven on a Cortex-M4F (841 → 727 instructions a step, `make
-        // firmware-arm`). Not elsewhere: on x86-64 the per-entry test vectorises and the
-        // sum's chain of dependent additions costs more (callgrind: 361 → 381 a step).
-        v.iter().fold(T::zero(), |sum, &x| sum + x * T::zero()) == T::zero()
-    } else {
-        v.iter().all(|x| x.is_finite())
-    }
-}
-
-/// `m · v` as a sum of scaled columns, in the same order of additions as nalgebra's own
-/// product. Written out because nalgebra's generic fixed-size product stalls at some sizes
-/// (measured: an 8×8 product took 40 ns against 22 ns for this loop, slower than 12×12).
+/// The vector of an array, without a copy through nalgebra's generic constructors.
 #[inline(always)]
-fn mul<T: RealField + Copy, const R: usize, const C: usize>(m: &SMatrix<T, R, C>, v: &SVector<T, C>) -> SVector<T, R> {
-    let mut acc = SVector::<T, R>::zeros();
-    for j in 0..C {
-        acc += m.column(j) * v[j];
-    }
-    acc
+fn vector<T: RealField + Copy, const R: usize>(entries: [T; R]) -> SVector<T, R> {
+    SVector::from_array_storage(ArrayStorage([entries]))
 }

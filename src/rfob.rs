@@ -92,12 +92,6 @@ impl<T: RealField + Copy> Default for RfobState<T> {
     }
 }
 
-impl<T: RealField + Copy> RfobState<T> {
-    pub(crate) fn is_finite(&self) -> bool {
-        self.filtered.is_finite()
-    }
-}
-
 impl<T: RealField + Copy> Rfob<T> {
     /// Validates the parameters and builds the filter.
     ///

@@ -2,8 +2,7 @@
 //! finite result.
 
 use super::{EstimatorGains, EstimatorState};
-use crate::fault::Status;
-use crate::observer::all_finite;
+use crate::fault::{all_finite, Status};
 use crate::rfob::RfobState;
 use nalgebra::{RealField, SVector, Vector1, Vector3};
 
@@ -66,12 +65,12 @@ impl<T: RealField + Copy, const NX: usize> EstimatorGains<T, NX> {
         let force = self.rfob.step(&mut rfob_state, dob.disturbance, dob.velocity, i_prev);
         let u = Vector3::new(x_a, dob.velocity, i_a);
         let (estimate, next) = self.observer.advance(&state.observer, &u, &Vector1::new(force));
-        // The DOB state holds its outputs; the RFOB state is the force plus a finite term.
-        let finite = dob_state.is_finite()
-            && rfob_state.is_finite()
-            && all_finite(&next)
-            && all_finite(&estimate)
-            && force.is_finite();
+        // What this checks covers the rest: the RFOB state is the force plus a finite term,
+        // and a non-finite estimate or force leaves no entry of `ξ` finite
+        // (`LinearObserver::advance`).
+        let [position, velocity, disturbance, velocity_out, disturbance_out] = dob_state.values();
+        let finite = all_finite(&[position, velocity, disturbance, velocity_out, disturbance_out, force])
+            && all_finite(next.as_slice());
         if !finite {
             self.reject_state(state);
             return state.estimate();

@@ -1,0 +1,106 @@
+//! The arithmetic of one observer step, on the column arrays of nalgebra's fixed-size
+//! matrices.
+//!
+//! Every loop here walks fixed-size arrays with iterators (`zip`), so there is no index for
+//! the compiler to prove in range and no length check left at any opt-level: the step has
+//! no panic path even at opt-level `"s"` or 1, where nalgebra's own product and indexing
+//! keep their checks. Products accumulate into a vector that is needed anyway (the
+//! prior, `Γ₀ u`), instead of into a fresh zero vector that is added afterwards.
+
+use nalgebra::RealField;
+
+/// `acc += Σ_j m[:, j] · v[j]` over the columns `m` (column-major, as nalgebra stores it).
+#[inline(always)]
+pub(super) fn mul_add<T: RealField + Copy, const R: usize, const C: usize>(
+    acc: &mut [T; R],
+    m: &[[T; R]; C],
+    v: &[T; C],
+) {
+    for (column, &x) in m.iter().zip(v) {
+        for (a, &mij) in acc.iter_mut().zip(column) {
+            *a += mij * x;
+        }
+    }
+}
+
+/// `acc += v`.
+#[inline(always)]
+pub(super) fn add<T: RealField + Copy, const R: usize>(acc: &mut [T; R], v: &[T; R]) {
+    for (a, &x) in acc.iter_mut().zip(v) {
+        *a += x;
+    }
+}
+
+/// [`mul_add`] over the columns that `used` marks: a column of zeros adds nothing, so it is
+/// skipped (this differs from adding `0 · v[j]` only in the sign of a zero sum).
+#[inline(always)]
+pub(super) fn mul_add_used<T: RealField + Copy, const R: usize, const C: usize>(
+    acc: &mut [T; R],
+    m: &[[T; R]; C],
+    v: &[T; C],
+    used: &[bool; C],
+) {
+    for ((column, &x), &used) in m.iter().zip(v).zip(used) {
+        if used {
+            for (a, &mij) in acc.iter_mut().zip(column) {
+                *a += mij * x;
+            }
+        }
+    }
+}
+
+/// `acc −= Σ_j m[:, j] · v[j]` over the columns `used` marks.
+#[inline(always)]
+pub(super) fn mul_sub_used<T: RealField + Copy, const R: usize, const C: usize>(
+    acc: &mut [T; R],
+    m: &[[T; R]; C],
+    v: &[T; C],
+    used: &[bool; C],
+) {
+    for ((column, &x), &used) in m.iter().zip(v).zip(used) {
+        if used {
+            for (a, &mij) in acc.iter_mut().zip(column) {
+                *a -= mij * x;
+            }
+        }
+    }
+}
+
+/// `acc −= Σ_j m[:, j] · v[j]` summed in four interleaved partial sums (columns `j mod 4`).
+/// For `C x̂`, the observer's output: the state's path from one sample to the next runs
+/// through this sum, and four chains of `C/4` additions are shorter than one of `C`.
+#[inline(always)]
+pub(super) fn mul_sub_split<T: RealField + Copy, const R: usize, const C: usize>(
+    acc: &mut [T; R],
+    m: &[[T; R]; C],
+    v: &[T; C],
+) {
+    let mut partial = [[-T::zero(); R]; 4];
+    let (columns, values) = (m.chunks_exact(4), v.chunks_exact(4));
+    let tail = columns.remainder().iter().zip(values.remainder());
+    for (columns, values) in columns.zip(values) {
+        for ((p, column), &x) in partial.iter_mut().zip(columns).zip(values) {
+            for (s, &mij) in p.iter_mut().zip(column) {
+                *s += mij * x;
+            }
+        }
+    }
+    for (p, (column, &x)) in partial.iter_mut().zip(tail) {
+        for (s, &mij) in p.iter_mut().zip(column) {
+            *s += mij * x;
+        }
+    }
+    let [p0, p1, p2, p3] = partial;
+    for ((((a, s0), s1), s2), s3) in acc.iter_mut().zip(p0).zip(p1).zip(p2).zip(p3) {
+        *a -= (s0 + s1) + (s2 + s3);
+    }
+}
+
+/// Which columns of `m` have a non-zero entry.
+pub(super) fn used_columns<T: RealField + Copy, const R: usize, const C: usize>(m: &[[T; R]; C]) -> [bool; C] {
+    let mut used = [false; C];
+    for (u, column) in used.iter_mut().zip(m) {
+        *u = column.iter().any(|x| *x != T::zero());
+    }
+    used
+}

@@ -7,6 +7,9 @@
 //! cargo run --release --example step_count -- 100000 plant-f32
 //! ```
 //!
+//! It also prints the multiply-adds of one step: the observer's products over the non-zero
+//! input columns (the step skips zero ones) plus the 13 of the second-order DOB and the RFOB.
+//!
 //! Everything but the steps (building the design, the input table) is the same for every
 //! `N`, so `(I(N2) − I(N1)) / (N2 − N1)` is the cost of one step plus one indexed load of
 //! the next sample from a cyclic table.
@@ -27,6 +30,15 @@ fn step<T: arso::nalgebra::RealField + Copy, const NX: usize>(
     est.step(x_a, i_a)
 }
 
+/// Multiply-adds of one estimator step of `design`.
+fn multiply_adds(design: &common::Design) -> usize {
+    let n = design.n();
+    let used = |m: &arso::nalgebra::DMatrix<f64>| m.column_iter().filter(|c| c.iter().any(|v| *v != 0.0)).count();
+    // Φ x̂, C x̂, K r, then Γ₀ u, Γ₁ u and D u over their non-zero columns.
+    let observer = n * n + 2 * n + n * used(&design.gamma0) + n * used(&design.gamma1) + used(&design.d);
+    observer + 13
+}
+
 fn run<T: arso::nalgebra::RealField + Copy + core::fmt::LowerExp, const NX: usize>(
     steps: usize,
     design: &common::Design,
@@ -40,7 +52,8 @@ fn run<T: arso::nalgebra::RealField + Copy + core::fmt::LowerExp, const NX: usiz
     }
     let state = est.state();
     println!(
-        "steps {steps}  rejected {}  status {:?}  x_hat[2] {:.6e}  f_reac {:.6e}",
+        "multiply-adds per step {}  steps {steps}  rejected {}  status {:?}  x_hat[2] {:.6e}  f_reac {:.6e}",
+        multiply_adds(design),
         state.rejected(),
         state.status(),
         state.estimate()[2],

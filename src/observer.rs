@@ -447,7 +447,10 @@ impl<T: RealField + Copy, const NX: usize, const NU: usize, const NY: usize> Lin
     /// `ξ` gets `Φ x̂` with every column of `Φ`, so a non-finite entry anywhere in the estimate
     /// (or in `y`, through `K`) makes every entry of `ξ` non-finite (`0 · ∞` is NaN):
     /// checking `ξ` checks both.
-    #[inline]
+    ///
+    /// Always inlined: called out of line, it returns its two vectors through memory, and
+    /// the caller's reads of them right after the stores can stall (below).
+    #[inline(always)]
     pub(crate) fn advance(
         &self,
         state: &ObserverState<T, NX>,

@@ -42,10 +42,14 @@ impl<T: RealField + Copy, const NX: usize> EstimatorGains<T, NX> {
         state.status
     }
 
-    /// [`step`](Self::step), returning the estimate it computed in registers. Reading it
-    /// back from the state just after storing it costs a store-forwarding stall when its
-    /// size is not a multiple of the vector width: 6 `f32` states took 37 ns a step that
-    /// way, 23 ns this way (`examples/step_count.rs`, user CPU time).
+    /// [`step`](Self::step), returning the estimate it computed in registers. Reading a
+    /// vector back from memory just after storing it costs a store-forwarding stall when the
+    /// load does not match one store: a 6-state `f32` vector (24 bytes) is stored as pieces
+    /// of 16 + 4 or 4 + 16 + 4 bytes and read as 16 + 8. Returning the estimate from the
+    /// state took the 6-state `f32` step from 23 to 37 ns out of line; inside criterion's
+    /// loop LLVM also kept the observer's update out of line, returning both vectors
+    /// through memory (three stalls a step), hence `LinearObserver::advance` is always
+    /// inlined.
     #[inline]
     pub(super) fn update(&self, state: &mut EstimatorState<T, NX>, x_a: T, i_a: T) -> SVector<T, NX> {
         if !(x_a.is_finite() && i_a.is_finite()) {

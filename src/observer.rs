@@ -9,6 +9,7 @@ use crate::fault::{all_finite, Status};
 use nalgebra::{ArrayStorage, RealField, SMatrix, SVector};
 
 mod kernel;
+use kernel::InputColumns;
 
 /// Which estimate of `x[k]` a step returns.
 ///
@@ -97,14 +98,6 @@ pub struct LinearObserver<T: RealField + Copy, const NX: usize, const NU: usize,
     /// Which input columns of `Γ₀`, `Γ₁` and `D` are non-zero: a step skips the zero ones
     /// (a zero-order hold has `Γ₁ = 0`; the full-system design feeds only the current).
     used: InputColumns<NU>,
-}
-
-/// The non-zero input columns of `Γ₀`, `Γ₁` and `D`, found at construction.
-#[derive(Debug, Clone, Copy, PartialEq, Eq)]
-struct InputColumns<const NU: usize> {
-    gamma0: [bool; NU],
-    gamma1: [bool; NU],
-    d: [bool; NU],
 }
 
 /// Mutable state of a [`LinearObserver`].
@@ -278,11 +271,7 @@ impl<T: RealField + Copy, const NX: usize, const NU: usize, const NY: usize> Lin
         check(&m.c, "c")?;
         check(&m.d, "d")?;
         check(&m.k, "k")?;
-        let used = InputColumns {
-            gamma0: kernel::used_columns(&m.gamma0.data.0),
-            gamma1: kernel::used_columns(&m.gamma1.data.0),
-            d: kernel::used_columns(&m.d.data.0),
-        };
+        let used = InputColumns::of(&m.gamma0, &m.gamma1, &m.d);
         Ok(Self {
             phi: m.phi,
             gamma0: m.gamma0,

@@ -7,7 +7,7 @@
 //! keep their checks. Products accumulate into a vector that is needed anyway (the
 //! prior, `Γ₀ u`), instead of into a fresh zero vector that is added afterwards.
 
-use nalgebra::RealField;
+use nalgebra::{RealField, SMatrix};
 
 /// `acc += Σ_j m[:, j] · v[j]` over the columns `m` (column-major, as nalgebra stores it).
 #[inline(always)]
@@ -93,6 +93,28 @@ pub(super) fn mul_sub_split<T: RealField + Copy, const R: usize, const C: usize>
     let [p0, p1, p2, p3] = partial;
     for ((((a, s0), s1), s2), s3) in acc.iter_mut().zip(p0).zip(p1).zip(p2).zip(p3) {
         *a -= (s0 + s1) + (s2 + s3);
+    }
+}
+
+/// The non-zero input columns of `Γ₀`, `Γ₁` and `D`, found at construction.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub(super) struct InputColumns<const NU: usize> {
+    pub(super) gamma0: [bool; NU],
+    pub(super) gamma1: [bool; NU],
+    pub(super) d: [bool; NU],
+}
+
+impl<const NU: usize> InputColumns<NU> {
+    pub(super) fn of<T: RealField + Copy, const NX: usize, const NY: usize>(
+        gamma0: &SMatrix<T, NX, NU>,
+        gamma1: &SMatrix<T, NX, NU>,
+        d: &SMatrix<T, NY, NU>,
+    ) -> Self {
+        Self {
+            gamma0: used_columns(&gamma0.data.0),
+            gamma1: used_columns(&gamma1.data.0),
+            d: used_columns(&d.data.0),
+        }
     }
 }
 

@@ -13,7 +13,7 @@
 //! integral is `z[k+1] = z[k] + T_s e[k]` (m s) and it enters the command with `+K_i`, so a
 //! stabilising design has `K_i > 0` (A/(m s)): a last mass short of its target pushes the
 //! current up. The command at sample `k` uses `z[k]`, the value before this sample's error
-//! is added (the discrete model `arso.lqr_design(integral=...)` designs for).
+//! is added (the discrete model `arso.lqr_design(integral=True)` designs for).
 //!
 //! **Anti-windup** by conditional integration: when the unclipped command is beyond the
 //! current limit and this sample's error would drive it further beyond (`K_i e` of the same

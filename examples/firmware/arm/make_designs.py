@@ -6,11 +6,14 @@
   2 DOB error states, 1 RFOB state), current form.
 * ``nx7``: the lag-compensated design of a 2-mass chain (4 + 2 + 1 states), current form.
 
-Usage: ``python make_designs.py OUT_DIR [SIZE ...]`` (default sizes: 8 9 7).
+Usage: ``python make_designs.py OUT_DIR [SIZE ...]`` (default sizes: 8 9 7). With
+``ARSO_CHECK_ON_TARGET=1`` in the environment the designs pass ``ARSO_INIT_REQUIRE_STABLE``
+(for a library built with the ``stability-check`` feature).
 """
 
 from __future__ import annotations
 
+import os
 import sys
 from pathlib import Path
 
@@ -43,7 +46,7 @@ def main(argv: list[str]) -> None:
             raise SystemExit(f"design for {nx} states has {d.nstates}")  # type: ignore[attr-defined]
         folder = out / f"nx{nx}"
         folder.mkdir(parents=True, exist_ok=True)
-        arso.to_c(d, folder, bounds=BOUNDS)
+        arso.to_c(d, folder, bounds=BOUNDS, check_on_target=os.environ.get("ARSO_CHECK_ON_TARGET") == "1")
         print(f"nx{nx}: {d.method} design, {nx} states, {d.form} form")  # type: ignore[attr-defined]
 
 

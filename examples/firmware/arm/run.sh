@@ -5,11 +5,13 @@
 #   - the ARM output equals the host f32 run bit for bit (diff of the two texts);
 #   - the instructions per step from SysTick under -icount and from QEMU's execution trace
 #     over two run lengths agree within 1 %;
-#   - arso_step, arso_control_step and arso_feedback_init cannot reach a panic symbol in
-#     the linked image, at every shipped profile.
+#   - arso_step, arso_control_step, arso_feedback_init, arso_init and arso_reset cannot
+#     reach a panic symbol in the linked image, at every shipped profile.
 # It prints flash, RAM and stack use, and the estimated cycles per step.
 #
 # Usage: run.sh PYTHON [SIZE ...]   (PYTHON: an interpreter with arso installed)
+# ARSO_ARM_FEATURES=stability-check builds the library with that feature and the designs
+# with ARSO_INIT_REQUIRE_STABLE (not part of `make test`; for the README's figures of it).
 set -euo pipefail
 
 PYTHON=${1:?usage: run.sh PYTHON [SIZE ...]}
@@ -23,6 +25,7 @@ TARGET=thumbv7em-none-eabihf
 # The profiles shipped in examples/firmware/Cargo.toml: each is built, run and checked for
 # panics with the first size; the other sizes run with the first profile only.
 PROFILES=${ARSO_ARM_PROFILES:-release}
+FEATURES=${ARSO_ARM_FEATURES:-}
 TRACE_FIRST=100
 TRACE_LAST=300
 
@@ -47,7 +50,8 @@ DEB_CARGO=/usr/bin/cargo
 QEMU_VERSION=$(qemu-system-arm --version | head -n 1)
 
 mkdir -p "$OUT"
-"$PYTHON" "$HERE/make_designs.py" "$OUT/designs" $SIZES
+ARSO_CHECK_ON_TARGET=$([ "$FEATURES" = stability-check ] && echo 1 || echo 0) \
+    "$PYTHON" "$HERE/make_designs.py" "$OUT/designs" $SIZES
 
 # Builds the ARM library for ARSO_NX=$1 at profile $2 into $OUT/lib/; prints its path.
 build_arm() {
@@ -58,7 +62,7 @@ build_arm() {
     (cd "$FW" && env RUSTC=$DEB_RUSTC RUSTC_BOOTSTRAP=1 ARSO_NX="$nx" \
         $DEB_CARGO build --quiet --profile "$profile" --target $TARGET \
         -Z build-std=core,compiler_builtins -Z build-std-features=compiler-builtins-mem \
-        --target-dir "$OUT/cargo-arm" >&2)
+        --target-dir "$OUT/cargo-arm" ${FEATURES:+--features "$FEATURES"} >&2)
     mkdir -p "$OUT/lib"
     cp "$OUT/cargo-arm/$TARGET/$profile/libarso_firmware.a" "$OUT/lib/libarso_firmware-nx$nx-$profile.a"
     echo "$OUT/lib/libarso_firmware-nx$nx-$profile.a"
@@ -96,7 +100,8 @@ for nx in $SIZES; do
     echo "=== $nx states ($(grep -o 'method: [^;]*' "$design/arso_design.h" | head -n 1))"
 
     # Host reference: the same run on x86-64 with the host build of the library.
-    ARSO_NX=$nx cargo build --quiet --release --locked --manifest-path "$FW/Cargo.toml" --target-dir "$OUT/cargo-host"
+    ARSO_NX=$nx cargo build --quiet --release --locked --manifest-path "$FW/Cargo.toml" --target-dir "$OUT/cargo-host" \
+        ${FEATURES:+--features "$FEATURES"}
     $HOST_CC -std=c11 -O2 -Wall -Wextra -Werror -ffp-contract=off -I"$FW/include" -I"$FW/c" -I"$design" \
         -DDESIGN_HEADER='"arso_design.h"' -DDESIGN_INIT=arso_design_init \
         "$FW/c/host_golden.c" "$design/arso_design.c" "$OUT/cargo-host/release/libarso_firmware.a" \
@@ -119,7 +124,7 @@ for nx in $SIZES; do
         echo "--- profile $profile"
         # No path from arso_step to a panic, in the image as linked (opt_table.sh reports
         # other opt-levels' panic paths instead of failing on them).
-        "$PYTHON" "$HERE/check_panic.py" "$elf" arso_step arso_control_step arso_feedback_init ||
+        "$PYTHON" "$HERE/check_panic.py" "$elf" arso_step arso_control_step arso_feedback_init arso_init arso_reset ||
             [ -n "${ARSO_ARM_REPORT_PANICS:-}" ]
         run_qemu "$elf" > "$OUT/arm-nx$nx-$profile.txt"
         sed '/^--- measurements/,$d' "$OUT/arm-nx$nx-$profile.txt" > "$OUT/arm-nx$nx-$profile.compare.txt"

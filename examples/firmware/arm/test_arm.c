@@ -131,9 +131,11 @@ int main(void) {
     run_steps(BENCH_FIRST, BENCH_LAST);
     uint32_t ticks = ticks_between(start, SYST_CVR);
     uint32_t steps = BENCH_LAST - BENCH_FIRST;
-    /* instructions per step = ticks / steps * (2 * loops / calibration), in tenths. */
-    uint64_t tenths = ((uint64_t)ticks * 2u * CALIBRATION_LOOPS * 10u + (uint64_t)calibration * steps / 2u) /
-                      ((uint64_t)calibration * steps);
+    /* instructions per step = ticks / steps * (2 * loops / calibration), in tenths. In f32
+     * (exact to far below a tenth at these magnitudes), so that the harness pulls in no 64-bit
+     * division from compiler_builtins, which would count as the library's flash. */
+    float per_step = (float)ticks * (2.0f * (float)CALIBRATION_LOOPS) / ((float)calibration * (float)steps);
+    uint32_t tenths = (uint32_t)(per_step * 10.0f + 0.5f);
     emit_value("systick ticks per 2000000 loop instructions: ", calibration, "");
     emit_value("systick ticks over the measured steps: ", ticks, "");
     char line[120];

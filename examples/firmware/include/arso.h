@@ -111,11 +111,11 @@ typedef struct {
  * flags: 0, or ARSO_INIT_REQUIRE_STABLE to refuse (ARSO_ERR_UNSTABLE) a design whose error
  * matrix phi - k c (predictor) or phi (I - k c) (current) has spectral radius >= 1; the
  * check squares an NX x NX matrix 48 times, once, at init. It is compiled in only with the
- * cargo feature `stability-check` (about 7 KB of flash and 2 KB more stack at init on a
+ * cargo feature `stability-check` (about 10 KB of flash and 2.5 KB more stack at init on a
  * Cortex-M4F); the default build returns ARSO_ERR_UNSUPPORTED for the flag and configures
  * nothing, and does not check stability at all with flags 0: an unstable design is then
- * accepted and its estimate diverges. arso.to_c checks stability when it writes a design, so generated code
- * passes 0 unless asked to check again on the target.
+ * accepted and its estimate diverges. arso.to_c checks stability when it writes a design,
+ * so generated code passes 0 unless asked to check again on the target.
  * Every input is validated before anything changes; on error the previous configuration
  * and state (if any) stay as they were. The new gains are then built in the estimator's own
  * memory: an arso_step from an interrupt meanwhile returns ARSO_ERR_BUSY.

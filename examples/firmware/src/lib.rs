@@ -44,9 +44,10 @@
 //!
 //! `stability-check` (off by default) compiles in `ARSO_INIT_REQUIRE_STABLE`: `arso_init`
 //! then computes the spectral radius of the error matrix and refuses an unstable design.
-//! It costs about 7 KB of flash and 2 KB of stack at init on a Cortex-M4F; without it the
-//! flag is refused with `ARSO_ERR_UNSUPPORTED` and stability is the designer's job
-//! (`arso.to_c` checks it when it writes a design).
+//! It costs about 10 KB of flash and 2.5 KB more stack at init on a Cortex-M4F (8 states,
+//! opt-level 3: 4.1 instead of 1.5 KB); without it the flag is refused with
+//! `ARSO_ERR_UNSUPPORTED` and stability is the designer's job (`arso.to_c` checks it when
+//! it writes a design).
 //!
 //! The core crate itself stays `#![forbid(unsafe_code)]`; all of this is in this example.
 #![no_std]

@@ -6,7 +6,7 @@ Sums the input sections of the linker map by origin: the firmware library
 (``libarso_firmware*.a``: the estimator), the generated design (``arso_design.o``: its
 constant matrices) and the rest (start-up and test harness). Flash is code, read-only
 data and the load image of ``.data``; RAM is ``.data`` and ``.bss``. The library's flash is
-also split into the state-feedback functions (``arso_feedback_init``, ``arso_control_step``
+also split into the state-feedback functions (``arso_feedback_*``, ``arso_control_step``
 and anything of ``StateFeedback`` kept out of line), which an image that never calls them
 does not link, and the rest: the estimator alone. The stack figures are the painted
 high-water marks the image printed. Also prints ``arm-none-eabi-size``.
@@ -22,7 +22,7 @@ import sys
 OUTPUT = re.compile(r"^(\.\S+)")
 INPUT = re.compile(r"^ (\S+)?\s+0x([0-9a-f]+)\s+0x([0-9a-f]+)\s+(\S+)$")
 STACK = re.compile(r"^stack of (\S+).*: (\d+) bytes$", re.MULTILINE)
-FEEDBACK = re.compile(r"arso_feedback_init|arso_control_step|StateFeedback")
+FEEDBACK = re.compile(r"arso_feedback_|arso_control_step|StateFeedback")
 
 
 def origin(path: str) -> str:

@@ -45,7 +45,7 @@
 //! `stability-check` (off by default) compiles in `ARSO_INIT_REQUIRE_STABLE`: `arso_init`
 //! then computes the spectral radius of the error matrix and refuses an unstable design.
 //! It costs about 10 KB of flash and 2.5 KB more stack at init on a Cortex-M4F (8 states,
-//! opt-level 3: 4.1 instead of 1.5 KB); without it the flag is refused with
+//! opt-level 2: 4.1 instead of 1.5 KB); without it the flag is refused with
 //! `ARSO_ERR_UNSUPPORTED` and stability is the designer's job (`arso.to_c` checks it when
 //! it writes a design).
 //!
@@ -447,7 +447,7 @@ impl Arrays {
 }
 
 /// Whether every entry is finite. One loop for all six arrays, not inlined: at opt-level 3
-/// each inlined copy was unrolled, 1.2 KB of flash for a check that runs once, at init.
+/// each inlined copy was unrolled, 0.7 KB more flash for a check that runs once, at init.
 #[inline(never)]
 fn all_finite(values: &[f32]) -> bool {
     values.iter().all(|v| v.is_finite())

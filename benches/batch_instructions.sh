@@ -9,12 +9,12 @@
 # user-space instructions only: the kernel's work (zeroing the fresh pages of a new output,
 # which `out=` with a reused array avoids) is not in them.
 #
-# Usage: benches/batch_instructions.sh [N1] [N2]   (defaults 20000 220000; .venv built)
+# Usage: benches/batch_instructions.sh [N1] [N2]   (defaults 10000 110000; .venv built)
 set -euo pipefail
 
 cd "$(dirname "$0")/.."
-n1=${1:-20000}
-n2=${2:-220000}
+n1=${1:-10000}
+n2=${2:-110000}
 if ! [[ "$n1" =~ ^[0-9]+$ && "$n2" =~ ^[0-9]+$ ]] || (( n2 <= n1 )); then
     echo "usage: $0 [N1] [N2] with integers N2 > N1 >= 0" >&2
     exit 2
@@ -37,8 +37,9 @@ n = int(sys.argv[1])
 design = kalman_encoder(paper_chain(), 1e-3, form="predictor")
 b = design.gamma0[:, 2:3]
 obs = arso.LinearObserver(design.phi, b, np.zeros_like(b), design.c, np.zeros((1, 1)), design.k, form="predictor")
-rng = np.random.default_rng(0)
-u, y = rng.standard_normal((n, 1)), rng.standard_normal(n)
+# Zeros come from calloc, so nothing outside `run` costs instructions per sample; the step's
+# instruction count does not depend on the values.
+u, y = np.zeros((n, 1)), np.zeros(n)
 obs.run(u, y, out=np.empty((n, design.phi.shape[0])))
 EOF
 

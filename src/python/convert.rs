@@ -463,6 +463,8 @@ number_args!(
     arg_force_constant_error => "force_constant_error", arg_viscous => "viscous", arg_coulomb => "coulomb",
     arg_coulomb_velocity => "coulomb_velocity", arg_x_a => "x_a", arg_i_a => "i_a",
     arg_disturbance => "disturbance", arg_velocity => "velocity", arg_i_prev => "i_prev",
+    arg_delay_gain => "delay_gain", arg_pending => "pending", arg_reference => "reference",
+    arg_integral => "integral", arg_integral_gain => "integral_gain",
 );
 
 /// The DOB order, 2 or 3; any other integer (258, -1, 2**70) gets an error naming the argument.

@@ -1,7 +1,10 @@
 //! `StateFeedback`: the runtime's state-feedback law, 1 to 16 observer states.
 
-use super::convert::{matrix, number, real_array, shape_str, to_py_err, Precision, Scalar};
-use super::{by_size, MAX_STATES};
+use super::convert::{
+    arg_delay_gain, arg_integral, arg_integral_gain, arg_pending, arg_reference, matrix, number, real_array, shape_str,
+    Precision, Scalar,
+};
+use super::{build_runtime, runtime_methods, MAX_STATES};
 use crate::StateFeedback;
 use nalgebra::{SVector, Vector2};
 use pyo3::exceptions::PyValueError;
@@ -29,22 +32,6 @@ impl<T: Scalar, const NX: usize> FeedbackRuntime for SizedFeedback<T, NX> {
         );
         (command.to_f64(), next.to_f64())
     }
-}
-
-fn arg_delay_gain(obj: &Bound<'_, PyAny>) -> PyResult<f64> {
-    number(obj, "delay_gain")
-}
-fn arg_pending(obj: &Bound<'_, PyAny>) -> PyResult<f64> {
-    number(obj, "pending")
-}
-fn arg_reference(obj: &Bound<'_, PyAny>) -> PyResult<f64> {
-    number(obj, "reference")
-}
-fn arg_integral(obj: &Bound<'_, PyAny>) -> PyResult<f64> {
-    number(obj, "integral")
-}
-fn arg_integral_gain(obj: &Bound<'_, PyAny>) -> PyResult<f64> {
-    number(obj, "integral_gain")
 }
 
 /// The gains as given from Python, in f64.
@@ -90,8 +77,9 @@ pub struct PyStateFeedback {
     runtime: Box<dyn FeedbackRuntime>,
 }
 
-#[pymethods]
-impl PyStateFeedback {
+runtime_methods! {
+    PyStateFeedback;
+
     #[new]
     #[pyo3(signature = (actuator_gain, gain, reference_gain, delay_gain = 0.0, current_limit = None, dtype = "float64",
                         *, integral_output = None, integral_gain = 0.0, sample_time = None, integral_limit = None))]
@@ -140,13 +128,7 @@ impl PyStateFeedback {
             },
             integral_gain,
         };
-        // Validated in f64 first so the message does not depend on the precision.
-        by_size!(nx, sized_feedback::<f64>, &gains).map_err(to_py_err)?;
-        let runtime = match precision {
-            Precision::F64 => by_size!(nx, sized_feedback::<f64>, &gains),
-            Precision::F32 => by_size!(nx, sized_feedback::<f32>, &gains),
-        }
-        .map_err(to_py_err)?;
+        let runtime = build_runtime!(precision, nx => sized_feedback(&gains));
         Ok(Self {
             gains,
             precision,
@@ -201,12 +183,6 @@ impl PyStateFeedback {
     #[getter]
     fn nstates(&self) -> usize {
         self.gains.gain.len()
-    }
-
-    /// The runtime's scalar type, 'float64' or 'float32'.
-    #[getter]
-    fn dtype(&self) -> &'static str {
-        self.precision.name()
     }
 
     /// The current limit in A, or None.

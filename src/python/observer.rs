@@ -70,15 +70,15 @@ struct SizedObserver<T: Scalar, const NX: usize> {
     ny: usize,
 }
 
-/// The first `width` entries of `row` in the runtime's type, zero-padded to `N`.
+/// `row` in the runtime's type, zero-padded to `N`.
 #[inline(always)]
-fn padded_row<T: Scalar, E: Scalar, const N: usize>(row: &[E], width: usize) -> SVector<T, N> {
-    SVector::from_fn(|r, _| if r < width { cast(row[r]) } else { T::zero() })
+fn padded_row<T: Scalar, E: Scalar, const N: usize>(row: &[E]) -> SVector<T, N> {
+    SVector::from_fn(|r, _| row.get(r).map_or(T::zero(), |&v| cast(v)))
 }
 
 impl<T: Scalar, const NX: usize> ObserverRuntime for SizedObserver<T, NX> {
     fn step<'py>(&mut self, py: Python<'py>, u: &[f64], y: &[f64]) -> Bound<'py, PyAny> {
-        let (u, y) = (padded_row(u, self.nu), padded_row(y, self.ny));
+        let (u, y) = (padded_row(u), padded_row(y));
         let x = self.observer.step(&mut self.state, &u, &y);
         filled(py, &[NX], x.iter().copied())
     }
@@ -96,11 +96,13 @@ impl<T: Scalar, const NX: usize> ObserverRuntime for SizedObserver<T, NX> {
         } = self;
         let (nu, ny) = (*nu, *ny);
         with_inputs!(&inputs, |cols| run_chunked(py, n, |range| {
-            for k in range {
-                let uk = padded_row(&cols[0][k * nu..], nu);
-                let yk = padded_row(&cols[1][k * ny..], ny);
-                let x = observer.step(state, &uk, &yk);
-                x_out[k * NX..(k + 1) * NX].copy_from_slice(x.as_slice());
+            // Whole rows of each buffer, so the loop indexes nothing.
+            let u_rows = cols[0][range.start * nu..range.end * nu].chunks_exact(nu);
+            let y_rows = cols[1][range.start * ny..range.end * ny].chunks_exact(ny);
+            let x_rows = x_out[range.start * NX..range.end * NX].chunks_exact_mut(NX);
+            for ((uk, yk), xk) in u_rows.zip(y_rows).zip(x_rows) {
+                let x = observer.step(state, &padded_row(uk), &padded_row(yk));
+                xk.copy_from_slice(x.as_slice());
             }
         }))?;
         Ok(estimates.as_any().clone())

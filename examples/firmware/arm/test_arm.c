@@ -150,12 +150,17 @@ int main(void) {
     golden_put_text(p, "\n")[0] = '\0';
     emit(line);
     /* The combined step of state feedback (linked here so that check_panic.py walks it too):
-     * its stack, with a law of unit reference gain. */
+     * its stack, with a law of unit reference gain and integral action. */
     static const float actuator_gain[2] = {0.0f, 0.0f};
     static float law_gain[ARSO_NX];
     float current;
     if (arso_feedback_init(actuator_gain, law_gain, 1.0f, 0.0f, NULL) != ARSO_OK) {
         emit("FAIL: arso_feedback_init\n");
+        return 1;
+    }
+    /* With integral action (zero output row): the stack of the integrating step. */
+    if (arso_feedback_integral(law_gain, 1.0f, 1e-3f, NULL) != ARSO_OK) {
+        emit("FAIL: arso_feedback_integral\n");
         return 1;
     }
     (void)arso_reset();

@@ -102,8 +102,22 @@ class StateFeedbackDesign:
         return len(self.state_names) - 2
 
     def command(self, x_hat: ArrayLike, reference: float, pending: float = 0.0) -> float:
-        """The (saturated) command ``−K x̂ − k_delay p + N r`` at zero integral, A: :meth:`update`'s
-        command with ``integral=0`` (same parameters)."""
+        """The (saturated) command ``−K x̂ − k_delay p + N r`` at zero integral.
+
+        Parameters
+        ----------
+        x_hat : array_like, shape (2N+2,)
+            Full-state estimate.
+        reference : float
+            Last-mass position wanted, m.
+        pending : float, optional
+            The command being applied this interval (delay only), A.
+
+        Returns
+        -------
+        float
+            The command, A: :meth:`update`'s command with ``integral=0``.
+        """
         return self.update(x_hat, reference, pending)[0]
 
     def update(self, x_hat: ArrayLike, reference: float, pending: float = 0.0, integral: float = 0.0

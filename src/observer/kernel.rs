@@ -49,7 +49,8 @@ pub(super) fn mul_add_used<T: RealField + Copy, const R: usize, const C: usize>(
     }
 }
 
-/// `acc −= Σ_j m[:, j] · v[j]` over the columns `used` marks.
+/// `acc −= Σ_j m[:, j] · v[j]` over the columns `used` marks: [`mul_add_used`] of `−v`,
+/// bit for bit the same as subtracting (negation is exact, and `a + (−p)` is `a − p`).
 #[inline(always)]
 pub(super) fn mul_sub_used<T: RealField + Copy, const R: usize, const C: usize>(
     acc: &mut [T; R],
@@ -57,13 +58,7 @@ pub(super) fn mul_sub_used<T: RealField + Copy, const R: usize, const C: usize>(
     v: &[T; C],
     used: &[bool; C],
 ) {
-    for ((column, &x), &used) in m.iter().zip(v).zip(used) {
-        if used {
-            for (a, &mij) in acc.iter_mut().zip(column) {
-                *a -= mij * x;
-            }
-        }
-    }
+    mul_add_used(acc, m, &v.map(|x| -x), used);
 }
 
 /// `acc −= Σ_j m[:, j] · v[j]` summed in four interleaved partial sums (columns `j mod 4`).

@@ -9,6 +9,7 @@ mod dob;
 mod estimator;
 mod feedback;
 mod observer;
+mod output;
 mod rfob;
 
 use crate::Status;

@@ -35,7 +35,7 @@ from numpy.typing import ArrayLike
 
 from arso._common import ComplexArray, FloatArray, zoh
 from arso.export import RuntimeConfig
-from arso.frequency import _dob_matrices, estimator_system
+from arso.frequency import dob_matrices, estimator_system
 from arso.models import MassSpringChain
 from arso.simulate import Sample
 
@@ -413,7 +413,7 @@ def _full_estimate(design: Any, chain: MassSpringChain) -> _FullEstimate:
     encoder[nz] = 1.0
     rows.setdefault("x_a", encoder)
     if "v_a" not in rows and cfg.dob is not None:
-        phi_d, gam_d, lc, _, gamma = _dob_matrices(cfg)
+        phi_d, gam_d, lc, _, gamma = dob_matrices(cfg)
         order = phi_d.shape[0]
         # DOB velocity output over [z, x_a, i] (state s at z[:order], i_prev at z[order]).
         s_prior = np.zeros((order, nz + 2))

@@ -46,7 +46,7 @@ class _Affine:
         return np.eye(self.nz)[start:start + size]
 
 
-def _dob_matrices(cfg: RuntimeConfig) -> tuple[FloatArray, FloatArray, FloatArray, float, float]:
+def dob_matrices(cfg: RuntimeConfig) -> tuple[FloatArray, FloatArray, FloatArray, float, float]:
     """The runtime DOB's nominal model and gains: ``Phi, Gamma_i, Lc, beta, gamma``."""
     assert cfg.dob is not None
     phi, gam = cfg.dob.model(cfg.sample_time)
@@ -102,7 +102,7 @@ def estimator_system(design: Any) -> LinearModel:
     if rfob.coulomb != 0.0:
         raise ValueError(f"design.rfob.coulomb must be 0 for a linear system (Coulomb friction is not linear), "
                          f"got {rfob.coulomb!r} N")
-    phi_d, gam_d, lc, beta, gamma = _dob_matrices(cfg)
+    phi_d, gam_d, lc, beta, gamma = dob_matrices(cfg)
     order = phi_d.shape[0]
     ts = cfg.sample_time
     # z = [s (order), i_prev, y_rfob, xi (n) | x_a, i_a]

@@ -60,18 +60,18 @@ def positive_number(value: Any, name: str, unit: str = "") -> float:
     return v
 
 
-def positive_value(value: Any, expected: str) -> float:
+def positive_value(value: Any, expected: str, *, allow_zero: bool = False) -> float:
     """``float(value)`` if it is finite and positive; else an error ``"{expected}, got {value!r}"``.
 
     TypeError if ``float()`` refuses ``value``, ValueError if the number is not finite or
-    not positive. Unlike :func:`positive_number`, a numeric string such as ``"1e-3"`` is
-    accepted, as ``float()`` accepts it.
+    not positive (``allow_zero``: or negative). Unlike :func:`positive_number`, a numeric
+    string such as ``"1e-3"`` is accepted, as ``float()`` accepts it.
     """
     try:
         number = float(value)
     except (TypeError, ValueError) as exc:
         raise TypeError(f"{expected}, got {value!r}") from exc
-    if not (np.isfinite(number) and number > 0.0):
+    if not (np.isfinite(number) and (number > 0.0 or (allow_zero and number == 0.0))):
         raise ValueError(f"{expected}, got {value!r}")
     return number
 

@@ -48,6 +48,7 @@ from collections.abc import Mapping
 from dataclasses import dataclass, field
 from typing import Any
 
+from arso._common import positive_value
 from arso.designs import DOBParams, RFOBParams
 from arso.kalman_design import NoiseModel
 from arso.models import MassSpringChain
@@ -514,13 +515,12 @@ def _check_setup(s: Setup) -> None:
 
 
 def _positive_number(value: Any, name: str, unit: str, allow_zero: bool = False) -> float:
+    """A set-up value through :func:`arso._common.positive_value`, as ValueError only (a bad file)."""
     kind = "a non-negative" if allow_zero else "a positive"
+    expected = f"{name} must be {kind} number in {unit}"
     if isinstance(value, bool):
-        raise ValueError(f"{name} must be {kind} number in {unit}, got {value!r}")
+        raise ValueError(f"{expected}, got {value!r}")
     try:
-        v = float(value)
-    except (TypeError, ValueError):
-        raise ValueError(f"{name} must be {kind} number in {unit}, got {value!r}") from None
-    if not math.isfinite(v) or v < 0.0 or (v == 0.0 and not allow_zero):
-        raise ValueError(f"{name} must be {kind} number in {unit}, got {value!r}")
-    return v
+        return positive_value(value, expected, allow_zero=allow_zero)
+    except TypeError as exc:
+        raise ValueError(str(exc)) from None

@@ -19,6 +19,7 @@ import scipy.linalg
 from numpy.typing import NDArray
 
 from arso._common import FloatArray
+from arso._log_duration import estimation_duration, validation_duration
 from arso.designs import ObserverDesign
 from arso.rig_log import SAMPLE_TIME_TOLERANCE, Log
 from arso.setup_file import Setup
@@ -315,22 +316,32 @@ def estimate(design: ObserverDesign, log: Log, dtype: Literal["float64", "float3
     Raises
     ------
     ValueError
-        If the log's sample time differs from the design's by more than 1 %.
+        If the log's sample time differs from the design's by more than 1 %, or the log
+        is shorter than the estimator's convergence: ``5 (dob_order / dob_bandwidth + 1 /
+        rfob_bandwidth)`` for the DOB/RFOB to settle (none for an encoder design), then
+        ``ln(100 / CONVERGENCE_BAND_PCT)`` time constants ``-Ts / ln(rho)`` of the slowest
+        error mode, ``rho = max |eig(design.error_matrix)|`` (docs/commissioning.md).
 
     Examples
     --------
     >>> from arso.models import MassSpringChain
     >>> from arso.rig_log import Log
     >>> rig = Setup(0.001, MassSpringChain(0.059, 6.43, [0.019], [300.0], [0.1]), 1e-6)
-    >>> t = np.arange(100) * 1e-3
-    >>> log = Log("mem", t, np.zeros(100), np.zeros(100), {}, 1e-3, 0.0, np.zeros(100, bool))
+    >>> t = np.arange(300) * 1e-3
+    >>> log = Log("mem", t, np.zeros(300), np.zeros(300), {}, 1e-3, 0.0, np.zeros(300, bool))
     >>> e = estimate(design_setup(rig), log)
     >>> e.names, float(np.abs(e.states).max())
     (('x1', 'v1'), 0.0)
     """
+    _check_timing(design, log)
+    estimation_duration(design, CONVERGENCE_BAND_PCT).check(log)
+    return _run(design, log, dtype, setup)
+
+
+def _run(design: ObserverDesign, log: Log, dtype: Literal["float64", "float32"], setup: Setup | None) -> Estimate:
+    """:func:`estimate` without the duration check (:func:`validate` applies its own)."""
     from arso.runtime import RuntimeConfig
 
-    _check_timing(design, log)
     cols = design.plant_columns()
     other = [j for j in range(design.nstates) if j not in cols]
     n = log.nsamples
@@ -477,8 +488,12 @@ def validate(design: ObserverDesign, log: Log, references: Mapping[str, str], *,
     ------
     ValueError
         If a column is not in the log, a state is not estimated, the reference does not
-        move, the window after ``after`` is empty, or ``scale`` is given but every
-        reference is declared in ``[log]`` (it would apply to none of them).
+        move, the window after ``after`` is empty, ``scale`` is given but every
+        reference is declared in ``[log]`` (it would apply to none of them), the log's
+        sample time is not the design's, or the log is too short: shorter than the window
+        validation skips (``after``, or the estimator's convergence as in
+        :func:`estimate`) plus one period of the slowest mode of the chain with the
+        actuator held, to score (docs/commissioning.md).
 
     Examples
     --------
@@ -498,7 +513,9 @@ def validate(design: ObserverDesign, log: Log, references: Mapping[str, str], *,
         raise ValueError(f"a reference scale applies only to columns the set-up's [log] section does not declare; "
                          f"{', '.join(repr(c) for c in declared)} {'is' if len(declared) == 1 else 'are'} read in SI "
                          f"there already")
-    est = estimate(design, log, setup=setup)
+    _check_timing(design, log)
+    validation_duration(design, CONVERGENCE_BAND_PCT, setup.chain if setup is not None else None, after).check(log)
+    est = _run(design, log, "float64", setup)
     if scale is None:
         scale = setup.log.x_a.scale if setup is not None else 1.0
     refs, errors, pct, conv = {}, {}, {}, {}

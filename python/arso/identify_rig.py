@@ -23,6 +23,7 @@ from typing import Literal
 import numpy as np
 
 from arso._common import FloatArray
+from arso._log_duration import identification_duration
 from arso.identify import (IdentificationResult, IdentificationValidation, chain_parameters, identify,
                            predicted_reaction_force, reaction_force)
 from arso.rig_log import Log
@@ -235,7 +236,11 @@ def identify_setup(setup: Setup, log: Log, free: Sequence[str] | None = None, *,
     ------
     ValueError
         If the log has rejected samples, is too short, or does not excite the modes; the
-        message starts with the log's path.
+        message starts with the log's path. Too short is shorter than
+        ``3 / f_1 + settling`` in the fitted part, ``(3 / f_1 + settling) / (1 - holdout)``
+        in all, with ``f_1`` the lowest natural frequency (Hz) of the set-up's chain with
+        the actuator held and ``settling = 5 (dob_order / dob_bandwidth + 1 /
+        rfob_bandwidth)`` (docs/commissioning.md).
 
     Examples
     --------
@@ -249,6 +254,7 @@ def identify_setup(setup: Setup, log: Log, free: Sequence[str] | None = None, *,
                          f"t = {log.t[k]:.6g} s)")
     if not 0.0 < holdout < 0.9:
         raise ValueError(f"holdout must be a fraction between 0 and 0.9, got {holdout!r}")
+    identification_duration(setup, holdout).check(log)
     ts = setup.sample_time
     try:
         result = identify(log.x_a, log.i_a, ts, setup.chain, free=free, holdout=holdout, bandwidth=setup.dob_bandwidth,

@@ -47,7 +47,7 @@ def run(args: argparse.Namespace) -> int:
             raise Misuse(f"--free {unknown[0]}: unknown parameter; known: {', '.join(known)}")
     steps = 3 if args.report is not None else 2
     with progress_bar(args, steps, "arso identify") as bar:
-        log = read_log(args.log, setup, purpose="identification")
+        log = read_log(args.log, setup)
         bar.update(1)
         ident = identify_setup(setup, log, args.free)
         bar.update(1)

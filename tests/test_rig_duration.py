@@ -152,3 +152,17 @@ def test_cli_estimate_and_validate_refuse_a_short_log(capsys: pytest.CaptureFixt
     extra = ["--out", str(tmp_path / "est.csv")] if command == "estimate" else ["--reference", "laser2=x2"]
     _cli_refuses(capsys, [command, str(design), str(log), "--setup", str(setup), *extra, "--quiet"],
                  "estimation" if command == "estimate" else "validation", needed)
+
+
+def test_cli_excite_warns_of_a_reference_too_short_or_missing_a_mode(capsys: pytest.CaptureFixture[str],
+                                                                     tmp_path: pathlib.Path) -> None:
+    setup = SETUP.save(tmp_path / "rig.toml")
+    short = 0.9 * NEEDED_IDENTIFICATION
+    assert main(["excite", str(setup), "--out", str(tmp_path / "r.csv"), "--duration", f"{short:.4f}", "--band",
+                 f"{1.2 * F1:.3f}", "60"]) == 0
+    out = capsys.readouterr().out
+    assert f"identification needs at least {NEEDED_IDENTIFICATION:.3g} s" in out
+    assert f"misses the chain's mode(s) at {F1:.3g} Hz" in out
+    assert main(["excite", str(setup), "--out", str(tmp_path / "r.csv"), "--duration", f"{1.1 * NEEDED_IDENTIFICATION:.4f}",
+                 "--band", f"{0.8 * F1:.3f}", "60"]) == 0
+    assert "warning" not in capsys.readouterr().out

@@ -515,17 +515,22 @@ def validate(design: ObserverDesign, log: Log, references: Mapping[str, str], *,
                          f"there already")
     _check_timing(design, log)
     validation_duration(design, CONVERGENCE_BAND_PCT, setup.chain if setup is not None else None, after).check(log)
-    est = _run(design, log, "float64", setup)
-    if scale is None:
-        scale = setup.log.x_a.scale if setup is not None else 1.0
-    refs, errors, pct, conv = {}, {}, {}, {}
-    t_rel = log.t - log.t[0]
+    # Every pair is checked before the runtime runs: a typo fails at once.
     for col, state in references.items():
         if col not in log.columns:
             renamed = [name for name, c in (setup.log.columns.items() if setup is not None else ()) if c.column == col]
             hint = f"; the set-up's [log] section reads it as '{renamed[0]}'" if renamed else ""
             raise ValueError(f"{log.path}: no column '{col}' for the reference (other columns: "
                              f"{', '.join(log.columns) or 'none'}{hint})")
+        if state not in design.state_names:
+            raise ValueError(f"reference {col}={state}: unknown state '{state}'; the design estimates "
+                             f"{', '.join(design.state_names)}")
+    est = _run(design, log, "float64", setup)
+    if scale is None:
+        scale = setup.log.x_a.scale if setup is not None else 1.0
+    refs, errors, pct, conv = {}, {}, {}, {}
+    t_rel = log.t - log.t[0]
+    for col, state in references.items():
         # A declared column is in SI already: scaling it again would be wrong by the factor.
         ref = np.asarray(log.columns[col], dtype=np.float64) * (1.0 if col in log.si_columns else scale)
         err = est.state(state) - ref

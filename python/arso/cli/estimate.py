@@ -6,7 +6,7 @@ import argparse
 import pathlib
 from typing import Any
 
-from arso.cli._common import add_output_options, check_out_file, existing_file, pyplot, say
+from arso.cli._common import add_output_options, check_out_file, existing_file, progress_bar, pyplot, say
 
 __all__ = ["register", "run", "load_inputs"]
 
@@ -40,7 +40,10 @@ def load_inputs(args: argparse.Namespace) -> tuple[Any, Any, Any]:
     from arso.rig_log import read_log
     from arso.setup_file import Setup
 
-    design = from_json(args.design.read_text(encoding="utf-8"))
+    try:
+        design = from_json(args.design.read_text(encoding="utf-8"))
+    except ValueError as exc:
+        raise ValueError(f"{args.design}: {exc} (expected a design file from arso design)") from None
     if not hasattr(design, "plant_columns"):
         raise ValueError(f"{args.design}: not an estimator design (from arso design)")
     if args.setup is not None:
@@ -51,7 +54,12 @@ def load_inputs(args: argparse.Namespace) -> tuple[Any, Any, Any]:
         raise ValueError(f"{args.design}: the design carries no chain; give --setup")
     if abs(setup.sample_time - design.sample_time) > 0.01 * design.sample_time:
         raise ValueError(f"{args.setup}: sample_time {setup.sample_time:g} s, the design's is {design.sample_time:g} s")
-    log = read_log(args.log, setup, allow_gaps=getattr(args, "allow_gaps", False))
+    try:
+        log = read_log(args.log, setup, allow_gaps=getattr(args, "allow_gaps", False))
+    except ValueError as exc:
+        if args.setup is None and ": no column " in str(exc):
+            raise ValueError(f"{exc}; no --setup was given: give the set-up file whose [log] section maps them") from None
+        raise
     return design, setup, log
 
 
@@ -59,18 +67,23 @@ def run(args: argparse.Namespace) -> int:
     """Run the command."""
     from arso.commission import estimate
 
-    design, setup, log = load_inputs(args)
-    est = estimate(design, log, args.dtype, setup=setup if args.setup is not None else None)
-    est.write_csv(args.out, all_states=args.all_states)
-    written = [str(args.out)]
-    if args.plot is not None:
-        from arso.rig_plots import plot_estimate
+    with progress_bar(args, 3 if args.plot is None else 4, "arso estimate") as bar:
+        design, setup, log = load_inputs(args)
+        bar.update(1)
+        est = estimate(design, log, args.dtype, setup=setup if args.setup is not None else None)
+        bar.update(1)
+        est.write_csv(args.out, all_states=args.all_states)
+        bar.update(1)
+        written = [str(args.out)]
+        if args.plot is not None:
+            from arso.rig_plots import plot_estimate
 
-        plt = pyplot()
-        fig = plot_estimate(est)
-        fig.savefig(args.plot, dpi=110)
-        plt.close(fig)
-        written.append(str(args.plot))
+            plt = pyplot()
+            fig = plot_estimate(est)
+            fig.savefig(args.plot, dpi=110)
+            plt.close(fig)
+            written.append(str(args.plot))
+            bar.update(1)
     say(args, f"{log.nsamples} samples ({int(est.rejected.sum())} rejected), timing jitter {log.jitter:.3g} s: "
               f"wrote {', '.join(written)}")
     return 0

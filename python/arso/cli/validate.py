@@ -5,7 +5,8 @@ from __future__ import annotations
 import argparse
 import pathlib
 
-from arso.cli._common import Misuse, add_output_options, check_out_file, existing_file, positive_float, pyplot, say
+from arso.cli._common import (Misuse, add_output_options, check_out_file, existing_file, positive_float, progress_bar,
+                              pyplot, say)
 from arso.cli.estimate import load_inputs
 
 __all__ = ["register", "run", "FAILED"]
@@ -60,21 +61,26 @@ def run(args: argparse.Namespace) -> int:
     """Run the command."""
     from arso.commission import validate
 
-    design, setup, log = load_inputs(args)
-    if args.reference_scale is not None and all(c in log.si_columns for c, _ in args.reference):
-        raise Misuse(f"--reference-scale: every reference column is declared in {args.setup}'s [log] section, "
-                     f"which reads it in SI already; drop --reference-scale (or the [log] entry)")
-    v = validate(design, log, dict(args.reference), after=args.after, scale=args.reference_scale,
-                 setup=setup if args.setup is not None else None)
+    with progress_bar(args, 2 if args.plot is None else 3, "arso validate") as bar:
+        design, setup, log = load_inputs(args)
+        bar.update(1)
+        if args.reference_scale is not None and all(c in log.si_columns for c, _ in args.reference):
+            raise Misuse(f"--reference-scale: every reference column is declared in {args.setup}'s [log] section, "
+                         f"which reads it in SI already; drop --reference-scale (or the [log] entry)")
+        v = validate(design, log, dict(args.reference), after=args.after, scale=args.reference_scale,
+                     setup=setup if args.setup is not None else None)
+        bar.update(1)
+        if args.plot is not None:
+            from arso.rig_plots import plot_validation
+
+            plt = pyplot()
+            fig = plot_validation(v)
+            fig.savefig(args.plot, dpi=110)
+            plt.close(fig)
+            bar.update(1)
     for line in v.lines():
         print(line)
     if args.plot is not None:
-        from arso.rig_plots import plot_validation
-
-        plt = pyplot()
-        fig = plot_validation(v)
-        fig.savefig(args.plot, dpi=110)
-        plt.close(fig)
         say(args, f"wrote {args.plot}")
     if args.max_error is not None and v.worst_error_pct > args.max_error:
         print(f"arso validate: worst error {v.worst_error_pct:.3f} % is above --max-error {args.max_error:g} %")

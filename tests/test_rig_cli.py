@@ -1,0 +1,71 @@
+"""The commissioning commands as a new user meets them: wrong files named in one line, typos caught
+before the runtime runs, and a progress bar on estimate and validate."""
+
+from __future__ import annotations
+
+import pathlib
+
+import pytest
+
+import rigsim
+from arso.cli import main
+from arso.models import MassSpringChain
+from arso.setup_file import Setup
+
+TS = 1e-3
+SETUP = Setup(TS, MassSpringChain(0.059, 6.43, [0.019, 0.019], [300.0, 300.0], [0.1, 0.1]), 1e-6)
+RIG = rigsim.Rig(0.059, 6.43, (0.019, 0.019), (300.0, 300.0), (0.1, 0.1), sample_time=TS)
+
+
+@pytest.fixture(scope="module")
+def files(tmp_path_factory: pytest.TempPathFactory) -> dict[str, pathlib.Path]:
+    d = tmp_path_factory.mktemp("rig")
+    setup = SETUP.save(d / "rig.toml")
+    run = rigsim.run(RIG, rigsim.multisine([2e-3], [3.0], 1.0, TS), seed=1)
+    log = rigsim.write_log(run, d / "run.csv", laser=[2])
+    renamed = rigsim.write_log(run, d / "drive.csv", columns={"t": "time", "x_a": "enc", "i_a": "iq"})
+    design = d / "design.json"
+    assert main(["design", str(setup), "--out", str(design), "--quiet"]) == 0
+    return {"setup": setup, "log": log, "renamed": renamed, "design": design, "dir": d}
+
+
+def _one_line_failure(capsys: pytest.CaptureFixture[str], argv: list[str], *expected: str) -> None:
+    capsys.readouterr()
+    assert main(argv) == 1
+    err = capsys.readouterr().err
+    assert err.count("\n") == 1 and all(e in err for e in expected), err
+
+
+def test_a_setup_file_given_as_design_is_named(capsys: pytest.CaptureFixture[str], files: dict) -> None:
+    _one_line_failure(capsys, ["estimate", str(files["setup"]), str(files["log"]), "--out", str(files["dir"] / "e.csv")],
+                      f"{files['setup']}: ", "not valid JSON", "expected a design file from arso design")
+
+
+def test_unmapped_columns_without_setup_point_to_setup(capsys: pytest.CaptureFixture[str], files: dict) -> None:
+    _one_line_failure(capsys, ["estimate", str(files["design"]), str(files["renamed"]), "--out",
+                               str(files["dir"] / "e.csv")],
+                      "no column 't'", "no --setup was given")
+
+
+def test_unknown_reference_state_is_refused_before_the_runtime_runs(capsys: pytest.CaptureFixture[str], files: dict,
+                                                                   monkeypatch: pytest.MonkeyPatch) -> None:
+    import arso.commission
+
+    def boom(*_args: object, **_kw: object) -> None:
+        raise AssertionError("the runtime ran")
+
+    monkeypatch.setattr(arso.commission, "_run", boom)
+    _one_line_failure(capsys, ["validate", str(files["design"]), str(files["log"]), "--reference", "laser2=x9"],
+                      "reference laser2=x9: unknown state 'x9'; the design estimates x1, v1, x2, v2")
+
+
+@pytest.mark.parametrize("command", ["estimate", "validate"])
+def test_estimate_and_validate_draw_a_progress_bar(capsys: pytest.CaptureFixture[str], files: dict,
+                                                   command: str) -> None:
+    extra = ["--out", str(files["dir"] / "e.csv")] if command == "estimate" else ["--reference", "laser2=x2"]
+    capsys.readouterr()
+    assert main([command, str(files["design"]), str(files["log"]), *extra, "--progress"]) == 0
+    err = capsys.readouterr().err
+    assert f"arso {command}" in err and "\r" not in err
+    assert main([command, str(files["design"]), str(files["log"]), *extra, "--quiet"]) == 0
+    assert capsys.readouterr().err == ""

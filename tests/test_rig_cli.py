@@ -69,3 +69,45 @@ def test_estimate_and_validate_draw_a_progress_bar(capsys: pytest.CaptureFixture
     assert f"arso {command}" in err and "\r" not in err
     assert main([command, str(files["design"]), str(files["log"]), *extra, "--quiet"]) == 0
     assert capsys.readouterr().err == ""
+
+
+def test_design_c_takes_a_header_name_or_a_directory(capsys: pytest.CaptureFixture[str], files: dict) -> None:
+    d = files["dir"]
+    assert main(["design", str(files["setup"]), "--out", str(d / "d1.json"), "--c", str(d / "fw" / "axis.h"),
+                 "--quiet"]) == 0
+    assert sorted(p.name for p in (d / "fw").iterdir()) == ["axis.c", "axis.h"]
+    assert "int32_t axis_init(void);" in (d / "fw" / "axis.h").read_text()
+    assert main(["design", str(files["setup"]), "--out", str(d / "d2.json"), "--c", str(d / "fwdir"), "--quiet"]) == 0
+    assert sorted(p.name for p in (d / "fwdir").iterdir()) == ["arso_design.c", "arso_design.h"]
+    _one_line_failure(capsys, ["design", str(files["setup"]), "--out", str(d / "d3.json"), "--c",
+                               str(d / "fw" / "Bad-Name.h"), "--quiet"], "--c ", "Bad-Name.h: name must be")
+    assert not (d / "d3.json").exists()  # nothing written when the C name is refused
+
+
+def test_validate_takes_allow_gaps(capsys: pytest.CaptureFixture[str], files: dict) -> None:
+    lines = files["log"].read_text().splitlines()
+    gappy = files["dir"] / "gappy.csv"
+    gappy.write_text("\n".join(lines[:401] + lines[404:]) + "\n")  # the logger lost samples 400-402
+    argv = ["validate", str(files["design"]), str(gappy), "--reference", "laser2=x2", "--quiet"]
+    _one_line_failure(capsys, argv, "a gap of", "--allow-gaps")
+    assert main(argv + ["--allow-gaps"]) == 0
+    assert "laser2 vs x2: worst error" in capsys.readouterr().out
+
+
+def test_missing_reference_samples_do_not_delay_convergence(capsys: pytest.CaptureFixture[str], files: dict) -> None:
+    """Empty laser cells (the reference sensor dropped out) are left out, not counted as outside the band."""
+    lines = files["log"].read_text().splitlines()
+    header = lines[0].split(",")
+    col = header.index("laser2")
+    holey = files["dir"] / "holey.csv"
+    rows = [line.split(",") for line in lines[1:]]
+    for k in (600, 601, 602):
+        rows[k][col] = ""
+    holey.write_text("\n".join([lines[0]] + [",".join(r) for r in rows]) + "\n")
+    capsys.readouterr()
+    outputs = []
+    for log in (files["log"], holey):
+        assert main(["validate", str(files["design"]), str(log), "--reference", "laser2=x2", "--quiet"]) == 0
+        outputs.append(capsys.readouterr().out)
+    assert "converged (within 5 %) after 0.000 s" in outputs[0]
+    assert outputs[1] == outputs[0]

@@ -539,8 +539,10 @@ def validate(design: ObserverDesign, log: Log, references: Mapping[str, str], *,
         if not span > 0.0:
             raise ValueError(f"{log.path}: reference column '{col}' does not move: no peak-to-peak to judge against")
         rel = 100.0 * np.abs(err) / span
-        outside = np.flatnonzero(~(rel <= CONVERGENCE_BAND_PCT))
-        t_conv = 0.0 if outside.size == 0 else (math.inf if outside[-1] == len(rel) - 1 else float(t_rel[outside[-1] + 1]))
+        # A sample without reference or estimate (NaN) is neither inside nor outside the band.
+        outside = np.flatnonzero(ok & (rel > CONVERGENCE_BAND_PCT))
+        last = int(np.flatnonzero(ok)[-1])
+        t_conv = 0.0 if outside.size == 0 else (math.inf if outside[-1] == last else float(t_rel[outside[-1] + 1]))
         # Not converged: judge the whole log rather than nothing.
         start = (t_conv if math.isfinite(t_conv) else 0.0) if after is None else float(after)
         window = (t_rel >= start) & ok

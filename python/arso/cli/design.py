@@ -23,9 +23,10 @@ def register(sub: argparse._SubParsersAction) -> None:
                    help="error poles for the pole-placed methods: modal (default), paper, or a file of poles in rad/s")
     p.add_argument("--form", choices=("current", "predictor"), default="current", help="gain form (default current)")
     p.add_argument("--rust", type=pathlib.Path, metavar="FILE.rs", help="also write the firmware's Rust constants")
-    p.add_argument("--c", type=pathlib.Path, metavar="DIR", dest="c_dir",
-                   help="also write the firmware's C configuration (arso_design.h, arso_design.c) into DIR, with the "
-                        "set-up's bounds")
+    p.add_argument("--c", type=pathlib.Path, metavar="FILE.h|DIR", dest="c_dir",
+                   help="also write the firmware's C configuration, with the set-up's bounds: FILE.h and FILE.c "
+                        "(symbols prefixed FILE, a lower-case C identifier), or arso_design.h and arso_design.c "
+                        "into DIR")
     add_output_options(p)
 
 
@@ -33,7 +34,10 @@ def check(args: argparse.Namespace) -> None:
     """Refuse bad options before any work."""
     check_out_file(args.out, suffixes=(".json",))
     check_out_file(args.rust, "--rust", suffixes=(".rs",))
-    check_out_dir(args.c_dir, "--c")
+    if args.c_dir is not None and args.c_dir.suffix.lower() == ".h":
+        check_out_file(args.c_dir, "--c", suffixes=(".h",))
+    else:
+        check_out_dir(args.c_dir, "--c")
     if args.poles not in ("modal", "paper") and not pathlib.Path(args.poles).is_file():
         raise Misuse(f"--poles {args.poles}: expected modal, paper or a file of poles (no such file)")
     if args.method.startswith("kalman") and args.poles != "modal":
@@ -57,17 +61,24 @@ def run(args: argparse.Namespace) -> int:
     design = design_setup(setup, args.method, args.poles, args.form)
     for line in design_summary(design).lines():
         print(line)
-    args.out.write_text(design.to_json(), encoding="utf-8")
-    written = [args.out]
-    if args.rust is not None:
-        written.append(design.to_rust(args.rust))
-    if args.c_dir is not None:
+    written: list[pathlib.Path] = []
+    if args.c_dir is not None:  # first: a C name it refuses leaves no other file behind
         from arso.export_c import to_c
 
         if design.dob is None:
             raise Misuse(f"--c: the firmware runs reaction-force designs; {args.method} has no DOB/RFOB (use --rust)")
-        args.c_dir.mkdir(parents=True, exist_ok=True)
-        written.extend(to_c(design, args.c_dir, bounds=_bounds(setup)))
+        header = args.c_dir.suffix.lower() == ".h"
+        directory = args.c_dir.parent if header else args.c_dir
+        directory.mkdir(parents=True, exist_ok=True)
+        named = {"name": args.c_dir.stem} if header else {}
+        try:
+            written.extend(to_c(design, directory, bounds=_bounds(setup), **named))
+        except ValueError as exc:
+            raise ValueError(f"--c {args.c_dir}: {exc}") from None
+    args.out.write_text(design.to_json(), encoding="utf-8")
+    written.insert(0, args.out)
+    if args.rust is not None:
+        written.append(design.to_rust(args.rust))
     say(args, f"{design.method} ({design.form} form, {design.nstates} states) for {args.setup}: wrote "
               + ", ".join(str(p) for p in written))
     return 0

@@ -44,6 +44,8 @@ def register(sub: argparse._SubParsersAction) -> None:
     p.add_argument("--setup", type=existing_file, metavar="SETUP",
                    help="set-up file whose [log] section reads the log (default: columns t, x_a, i_a in s, m, A)")
     p.add_argument("--plot", type=pathlib.Path, metavar="FILE.png", help="also draw reference, estimate and error")
+    p.add_argument("--allow-gaps", action="store_true",
+                   help="pass gaps, NaN and empty cells to the runtime as rejected samples instead of refusing the log")
     add_output_options(p)
 
 

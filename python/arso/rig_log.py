@@ -321,7 +321,12 @@ def _describe(cell: str | float) -> str:
 def _fill_gaps(t: FloatArray, x: FloatArray, i: FloatArray, bad: NDArray[np.bool_], other: dict[str, FloatArray],
                gaps: NDArray[np.intp], median: float) -> tuple[FloatArray, FloatArray, FloatArray, NDArray[np.bool_],
                                                             dict[str, FloatArray]]:
-    """Insert the missing samples of each gap as NaN rows, so the runtime keeps its clock and rejects them."""
+    """Insert the missing samples of each gap as NaN rows (one row per sample instant; the runtime rejects them).
+
+    The runtime takes the next accepted sample as the next sample (docs/runtime.md,
+    "Faults"): a gap while the axis moves reaches the DOB as a position jump
+    (docs/commissioning.md, "Gaps").
+    """
     pieces_t, pieces_x, pieces_i, pieces_b = [], [], [], []
     pieces_o: dict[str, list[FloatArray]] = {k: [] for k in other}
     start = 0

@@ -111,3 +111,12 @@ def test_missing_reference_samples_do_not_delay_convergence(capsys: pytest.Captu
         outputs.append(capsys.readouterr().out)
     assert "converged (within 5 %) after 0.000 s" in outputs[0]
     assert outputs[1] == outputs[0]
+
+
+def test_identify_does_not_suggest_allow_gaps_it_lacks(capsys: pytest.CaptureFixture[str], files: dict) -> None:
+    lines = files["log"].read_text().splitlines()
+    gappy = files["dir"] / "ident_gappy.csv"
+    gappy.write_text("\n".join(lines[:301] + lines[303:]) + "\n")
+    argv = ["identify", str(files["setup"]), str(gappy), "--out", str(files["dir"] / "id.toml")]
+    _one_line_failure(capsys, argv, "row 302, column 't': a gap of", "identification needs a complete log")
+    assert main(argv) == 1 and "--allow-gaps" not in capsys.readouterr().err

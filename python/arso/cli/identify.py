@@ -47,7 +47,14 @@ def run(args: argparse.Namespace) -> int:
             raise Misuse(f"--free {unknown[0]}: unknown parameter; known: {', '.join(known)}")
     steps = 3 if args.report is not None else 2
     with progress_bar(args, steps, "arso identify") as bar:
-        log = read_log(args.log, setup)
+        try:
+            log = read_log(args.log, setup)
+        except ValueError as exc:
+            # read_log suggests --allow-gaps, which identify does not have: the fit needs every sample.
+            text, hint, _ = str(exc).partition(" (use --allow-gaps")
+            if not hint:
+                raise
+            raise ValueError(f"{text} (identification needs a complete log: cut the log there or record again)") from None
         bar.update(1)
         ident = identify_setup(setup, log, args.free)
         bar.update(1)

@@ -3,7 +3,7 @@
 use crate::dob::Dob;
 use crate::error::Error;
 use crate::fault::{Bounds, RecoveryPolicy};
-use crate::observer::LinearObserver;
+use crate::observer::{check_finite, Form, LinearObserver, ObserverMatrices};
 use crate::rfob::Rfob;
 use nalgebra::{RealField, SVector};
 
@@ -68,6 +68,48 @@ impl<T: RealField + Copy, const NX: usize> EstimatorGains<T, NX> {
         })
     }
 
+    /// Replaces every gain in place with those `new(dob, rfob, ArsoObserver::new(matrices,
+    /// form)?)` would build (no bounds, the default [`RecoveryPolicy`]), with their validation
+    /// and errors: the sample times and the matrices are checked first, so a refused call
+    /// leaves the gains as they were. Nothing of the gains' size is built on the stack
+    /// (firmware reconfigures its static estimator this way).
+    ///
+    /// # Errors
+    /// [`Error::SampleTimeMismatch`], as [`new`](Self::new); [`Error::NonFinite`], as
+    /// [`LinearObserver::new`].
+    ///
+    /// ```
+    /// # use arso::*;
+    /// # use nalgebra::{Matrix1, Vector1};
+    /// let m = ObserverMatrices { phi: Matrix1::new(0.5), c: Matrix1::new(1.0), k: Vector1::new(0.1), ..ObserverMatrices::zeros() };
+    /// let dob = Dob::new(&DobParams::new(0.059, 6.43, 628.0, 1e-3, DobOrder::Second)).unwrap();
+    /// let rfob = Rfob::new(&RfobParams::new(628.0, 1e-3)).unwrap();
+    /// let mut gains = EstimatorGains::new(dob, rfob, ArsoObserver::<f64, 1>::new(&m, Form::Predictor).unwrap()).unwrap();
+    /// let faster = ObserverMatrices { k: Vector1::new(0.3), ..m };
+    /// gains.set(dob, rfob, &faster, Form::Current).unwrap();
+    /// assert_eq!(gains.observer().matrices(), faster);
+    /// let bad = ObserverMatrices { phi: Matrix1::new(f64::NAN), ..m };
+    /// assert_eq!(gains.set(dob, rfob, &bad, Form::Predictor), Err(Error::NonFinite("phi")));
+    /// assert_eq!(gains.observer().form(), Form::Current); // unchanged
+    /// ```
+    pub fn set(
+        &mut self,
+        dob: Dob<T>,
+        rfob: Rfob<T>,
+        matrices: &ObserverMatrices<T, NX, 3, 1>,
+        form: Form,
+    ) -> Result<(), Error> {
+        // In the order of `new(dob, rfob, ArsoObserver::new(matrices, form)?)`.
+        check_finite(matrices)?;
+        Self::check_sample_times(&dob, &rfob)?;
+        self.observer.replace(matrices, form);
+        self.dob = dob;
+        self.rfob = rfob;
+        self.bounds = None;
+        self.recovery = RecoveryPolicy::default();
+        Ok(())
+    }
+
     /// The sample-time check of [`new`](Self::new) on its own, for a caller that validates a
     /// configuration before it builds the observer (the firmware does, to build the gains in
     /// place).
@@ -113,6 +155,27 @@ impl<T: RealField + Copy, const NX: usize> EstimatorGains<T, NX> {
             bounds: Some(bounds),
             ..self
         }
+    }
+
+    /// Sets (`Some`) or removes (`None`) the bounds in place: [`with_bounds`](Self::with_bounds)
+    /// without a copy of the gains.
+    ///
+    /// ```
+    /// # use arso::*;
+    /// # use nalgebra::{Matrix1, Vector1};
+    /// # let m = ObserverMatrices { phi: Matrix1::new(0.5), c: Matrix1::new(1.0), k: Vector1::new(0.1), ..ObserverMatrices::zeros() };
+    /// # let observer = ArsoObserver::<f64, 1>::new(&m, Form::Predictor).unwrap();
+    /// # let dob = Dob::new(&DobParams::new(0.059, 6.43, 628.0, 1e-3, DobOrder::Third)).unwrap();
+    /// # let rfob = Rfob::new(&RfobParams::new(628.0, 1e-3)).unwrap();
+    /// let mut gains = EstimatorGains::new(dob, rfob, observer).unwrap();
+    /// let bounds = Bounds::new((-0.1, 0.1), (-3.0, 3.0)).unwrap();
+    /// gains.set_bounds(Some(bounds));
+    /// assert_eq!(gains, gains.with_bounds(bounds));
+    /// gains.set_bounds(None);
+    /// assert_eq!(gains.bounds(), None);
+    /// ```
+    pub fn set_bounds(&mut self, bounds: Option<Bounds<T>>) {
+        self.bounds = bounds;
     }
 
     /// The same gains with another [`RecoveryPolicy`] (the default re-primes after 10

@@ -239,6 +239,35 @@ impl<T: RealField + Copy, const NX: usize> ObserverState<T, NX> {
     }
 }
 
+/// The zero observer (every matrix zero, predictor form): what
+/// `LinearObserver::new(&ObserverMatrices::zeros(), Form::Predictor)` builds, without a
+/// `Result`, as a placeholder to [`set`](LinearObserver::set) in place.
+///
+/// ```
+/// use arso::{Form, LinearObserver, ObserverMatrices};
+/// let zero = LinearObserver::<f32, 4, 3, 1>::default();
+/// assert_eq!(zero, LinearObserver::new(&ObserverMatrices::zeros(), Form::Predictor).unwrap());
+/// ```
+impl<T: RealField + Copy, const NX: usize, const NU: usize, const NY: usize> Default for LinearObserver<T, NX, NU, NY> {
+    fn default() -> Self {
+        // Field by field (no `ObserverMatrices` in between), so that it can be written in place.
+        Self {
+            phi: SMatrix::zeros(),
+            gamma0: SMatrix::zeros(),
+            gamma1: SMatrix::zeros(),
+            c: SMatrix::zeros(),
+            d: SMatrix::zeros(),
+            k: SMatrix::zeros(),
+            form: Form::Predictor,
+            used: InputColumns {
+                gamma0: [false; NU],
+                gamma1: [false; NU],
+                d: [false; NU],
+            },
+        }
+    }
+}
+
 impl<T: RealField + Copy, const NX: usize, const NU: usize, const NY: usize> LinearObserver<T, NX, NU, NY> {
     /// Builds an observer from its matrices; every entry must be finite.
     ///
@@ -252,26 +281,8 @@ impl<T: RealField + Copy, const NX: usize, const NU: usize, const NY: usize> Lin
     /// assert_eq!(LinearObserver::new(&m, Form::Predictor).unwrap_err(), Error::NonFinite("k"));
     /// ```
     pub fn new(matrices: &ObserverMatrices<T, NX, NU, NY>, form: Form) -> Result<Self, Error> {
-        fn check<T: RealField + Copy, const R: usize, const C: usize>(
-            m: &SMatrix<T, R, C>,
-            what: &'static str,
-        ) -> Result<(), Error> {
-            if m.iter().all(|v| v.is_finite()) {
-                Ok(())
-            } else {
-                Err(Error::NonFinite(what))
-            }
-        }
-        // Checked in place and copied once, into the result (a destructured copy of the
-        // matrices would cost firmware another 524 B of stack at 8 states).
+        check_finite(matrices)?;
         let m = matrices;
-        check(&m.phi, "phi")?;
-        check(&m.gamma0, "gamma0")?;
-        check(&m.gamma1, "gamma1")?;
-        check(&m.c, "c")?;
-        check(&m.d, "d")?;
-        check(&m.k, "k")?;
-        let used = InputColumns::of(&m.gamma0, &m.gamma1, &m.d);
         Ok(Self {
             phi: m.phi,
             gamma0: m.gamma0,
@@ -280,8 +291,45 @@ impl<T: RealField + Copy, const NX: usize, const NU: usize, const NY: usize> Lin
             d: m.d,
             k: m.k,
             form,
-            used,
+            used: InputColumns::of(&m.gamma0, &m.gamma1, &m.d),
         })
+    }
+
+    /// Replaces the matrices and the form in place, with the validation and the errors of
+    /// [`new`](Self::new): everything is checked first, so a refused call leaves the observer
+    /// as it was. Nothing of observer size is built on the stack (firmware configures a
+    /// static observer this way).
+    ///
+    /// # Errors
+    /// [`Error::NonFinite`] naming the first matrix with a NaN or infinite entry.
+    ///
+    /// ```
+    /// use arso::{Error, Form, LinearObserver, ObserverMatrices};
+    /// use nalgebra::Matrix1;
+    /// let mut obs = LinearObserver::<f64, 1, 1, 1>::new(&ObserverMatrices::zeros(), Form::Predictor).unwrap();
+    /// let m = ObserverMatrices { phi: Matrix1::new(0.5), ..ObserverMatrices::zeros() };
+    /// obs.set(&m, Form::Current).unwrap();
+    /// assert_eq!((obs.matrices(), obs.form()), (m, Form::Current));
+    /// let bad = ObserverMatrices { c: Matrix1::new(f64::NAN), ..m };
+    /// assert_eq!(obs.set(&bad, Form::Predictor), Err(Error::NonFinite("c")));
+    /// assert_eq!(obs.form(), Form::Current); // unchanged
+    /// ```
+    pub fn set(&mut self, matrices: &ObserverMatrices<T, NX, NU, NY>, form: Form) -> Result<(), Error> {
+        check_finite(matrices)?;
+        self.replace(matrices, form);
+        Ok(())
+    }
+
+    /// Writes the matrices and the form in place; the caller has run [`check_finite`].
+    pub(crate) fn replace(&mut self, m: &ObserverMatrices<T, NX, NU, NY>, form: Form) {
+        self.phi.copy_from(&m.phi);
+        self.gamma0.copy_from(&m.gamma0);
+        self.gamma1.copy_from(&m.gamma1);
+        self.c.copy_from(&m.c);
+        self.d.copy_from(&m.d);
+        self.k.copy_from(&m.k);
+        self.form = form;
+        self.used = InputColumns::of(&m.gamma0, &m.gamma1, &m.d);
     }
 
     /// The matrices it was built from.
@@ -482,6 +530,37 @@ impl<T: RealField + Copy, const NX: usize, const NU: usize, const NY: usize> Lin
         kernel::mul_add(&mut next, &self.phi.data.0, &estimate);
         (vector(estimate), vector(next))
     }
+}
+
+/// `Err(Error::NonFinite(name))` for the first of the six matrices with a NaN or infinite
+/// entry. One out-of-line loop called per matrix: it runs once, at construction, and six
+/// inlined checks were 1.2 KB of Cortex-M4F flash (nor is a table of the six slices built,
+/// which would take stack).
+pub(crate) fn check_finite<T: RealField + Copy, const NX: usize, const NU: usize, const NY: usize>(
+    m: &ObserverMatrices<T, NX, NU, NY>,
+) -> Result<(), Error> {
+    let name = if !finite_entries(m.phi.as_slice()) {
+        "phi"
+    } else if !finite_entries(m.gamma0.as_slice()) {
+        "gamma0"
+    } else if !finite_entries(m.gamma1.as_slice()) {
+        "gamma1"
+    } else if !finite_entries(m.c.as_slice()) {
+        "c"
+    } else if !finite_entries(m.d.as_slice()) {
+        "d"
+    } else if !finite_entries(m.k.as_slice()) {
+        "k"
+    } else {
+        return Ok(());
+    };
+    Err(Error::NonFinite(name))
+}
+
+/// Whether every entry of `values` is finite.
+#[inline(never)]
+fn finite_entries<T: RealField + Copy>(values: &[T]) -> bool {
+    values.iter().all(|v| v.is_finite())
 }
 
 /// The vector of an array, without a copy through nalgebra's generic constructors.

@@ -5,9 +5,9 @@
 #   - the ARM output equals the host f32 run bit for bit (diff of the two texts);
 #   - the instructions per step from SysTick under -icount and from QEMU's execution trace
 #     over two run lengths agree within 1 %;
-#   - arso_step, arso_control_step, arso_feedback_init, arso_feedback_integral, arso_init
-#     and arso_reset cannot reach a panic symbol in the linked image, at every shipped
-#     profile.
+#   - arso_step, arso_control_step, arso_feedback_init, arso_feedback_integral, arso_init,
+#     arso_reset and arso_set_bounds cannot reach a panic symbol in the linked image, at
+#     every shipped profile.
 # It prints flash, RAM and stack use, and the estimated cycles per step.
 #
 # Usage: run.sh PYTHON [SIZE ...]   (PYTHON: an interpreter with arso installed)
@@ -126,7 +126,7 @@ for nx in $SIZES; do
         # No path from arso_step to a panic, in the image as linked (opt_table.sh reports
         # other opt-levels' panic paths instead of failing on them).
         "$PYTHON" "$HERE/check_panic.py" "$elf" arso_step arso_control_step arso_feedback_init arso_feedback_integral \
-            arso_init arso_reset ||
+            arso_init arso_reset arso_set_bounds ||
             [ -n "${ARSO_ARM_REPORT_PANICS:-}" ]
         run_qemu "$elf" > "$OUT/arm-nx$nx-$profile.txt"
         sed '/^--- measurements/,$d' "$OUT/arm-nx$nx-$profile.txt" > "$OUT/arm-nx$nx-$profile.compare.txt"

@@ -167,6 +167,19 @@ int main(void) {
     PAINT_STACK();
     (void)arso_control_step(table_x[0], 0.0f, &current, x_hat);
     emit_value("stack of arso_control_step: ", stack_used(top), " bytes");
+    /* arso_set_bounds and a second init (replacing a running configuration in place), last,
+     * so that nothing above runs with these bounds. */
+    static const arso_bounds_t wide = {-1.0f, 1.0f, -100.0f, 100.0f};
+    PAINT_STACK();
+    code = arso_set_bounds(&wide);
+    emit_value("stack of arso_set_bounds: ", stack_used(top), " bytes");
+    PAINT_STACK();
+    int32_t again = DESIGN_INIT();
+    emit_value("stack of re-init (arso_init of a configured estimator): ", stack_used(top), " bytes");
+    if (code != ARSO_OK || again != ARSO_OK) {
+        emit("FAIL: arso_set_bounds or the second init\n");
+        return 1;
+    }
     emit_value("static estimator (arso_footprint): ", arso_footprint(), " bytes");
     return 0;
 }

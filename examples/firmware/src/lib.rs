@@ -33,12 +33,12 @@
 //!
 //! The gains and the state are `MaybeUninit` behind a `ready` flag rather than an `Option`:
 //! an all-zero initialiser puts the slot in `.bss`, so it costs no flash and no start-up
-//! copy (`None` of an `Option` is not all zeros, which put 768 bytes in `.data`). The gains
-//! share their memory with the observer matrices they are built from (a `union`), so that
-//! `arso_init` needs no stack for a copy of the matrices: it validates everything first,
-//! reading the caller's arrays where they are, and only then takes the slot and builds the
-//! new gains there. The other `unsafe` is reading the C caller's pointers, each checked for
-//! null and alignment first.
+//! copy (`None` of an `Option` is not all zeros, which put 768 bytes in `.data`).
+//! `arso_init` copies the caller's arrays into one set of column-major matrices on its
+//! stack, then replaces the gains in the slot in place with `EstimatorGains::set`, which
+//! validates before it writes (so a refused configuration leaves the running one as it
+//! was) and builds nothing of the gains' size on the stack. The other `unsafe` is reading
+//! the C caller's pointers, each checked for null and alignment first.
 //!
 //! # Features
 //!
@@ -193,22 +193,14 @@ pub struct ArsoBounds {
     pub current_max: f32,
 }
 
-/// The memory of the configuration: the gains while the estimator runs, and the observer
-/// matrices while `arso_init` builds new gains from them (so that the 524 B of an 8-state
-/// design's matrices need no room on the stack).
-#[derive(Clone, Copy)]
-union Configuration {
-    gains: Gains,
-    matrices: Matrices,
-}
-
-/// What the slot holds: `config.gains` and `state` are initialised exactly when `ready` is
-/// true, `law` exactly when `law_ready` is; `pending` is the command computed at the last
-/// `arso_control_step`, applied at the next, and `integral` the law's integral the next
-/// command uses (both 0.0, all zero bits, until then).
+/// What the slot holds: `gains` and `state` are initialised when `ready` is true (`gains`
+/// also once any `arso_init` got as far as building them), `law` exactly when `law_ready`
+/// is; `pending` is the command computed at the last `arso_control_step`, applied at the
+/// next, and `integral` the law's integral the next command uses (both 0.0, all zero bits,
+/// until then).
 struct Contents {
     ready: bool,
-    config: MaybeUninit<Configuration>,
+    gains: MaybeUninit<Gains>,
     state: MaybeUninit<State>,
     law_ready: bool,
     law: MaybeUninit<Law>,
@@ -239,7 +231,7 @@ static SLOT: Slot = Slot {
     busy: AtomicBool::new(false),
     contents: UnsafeCell::new(Contents {
         ready: false,
-        config: MaybeUninit::uninit(),
+        gains: MaybeUninit::uninit(),
         state: MaybeUninit::uninit(),
         law_ready: false,
         law: MaybeUninit::uninit(),
@@ -290,11 +282,11 @@ impl Slot {
             if !contents.ready {
                 return Err(ARSO_ERR_NOT_INITIALISED);
             }
-            // SAFETY: `ready` is set only after `config.gains` and `state` were written
+            // SAFETY: `ready` is set only after `gains` and `state` were written
             // (`arso_init`).
             let estimator = unsafe {
                 Estimator {
-                    gains: &mut contents.config.assume_init_mut().gains,
+                    gains: contents.gains.assume_init_mut(),
                     state: contents.state.assume_init_mut(),
                 }
             };
@@ -314,12 +306,12 @@ impl Slot {
             if !contents.law_ready {
                 return Err(ARSO_ERR_NO_FEEDBACK);
             }
-            // SAFETY: `ready` is set only after `config.gains` and `state` were written
+            // SAFETY: `ready` is set only after `gains` and `state` were written
             // (`arso_init`), `law_ready` only after `law` was (`arso_feedback_init`).
             let (estimator, law) = unsafe {
                 (
                     Estimator {
-                        gains: &mut contents.config.assume_init_mut().gains,
+                        gains: contents.gains.assume_init_mut(),
                         state: contents.state.assume_init_mut(),
                     },
                     contents.law.assume_init_ref(),
@@ -354,14 +346,36 @@ unsafe fn fill<const R: usize, const C: usize>(m: &mut SMatrix<f32, R, C>, ptr: 
     if !ptr.is_aligned() {
         return Err(ARSO_ERR_INVALID_ARGUMENT);
     }
-    for (j, column) in m.column_iter_mut().enumerate() {
-        for (i, entry) in column.into_iter().enumerate() {
-            // SAFETY: non-null and aligned (checked), `i * C + j < R * C` floats readable (the
-            // caller's contract). A raw read, not a slice index: no bounds check.
-            *entry = unsafe { ptr.add(i * C + j).read() };
+    // SAFETY: non-null and aligned (checked), `R * C` floats readable (the caller's contract).
+    unsafe { fill_unchecked(m, ptr) };
+    Ok(())
+}
+
+/// [`fill`] of a pointer already checked for null and alignment.
+///
+/// # Safety
+/// `ptr` is non-null, aligned and points to `R * C` readable `float`s.
+#[inline(always)]
+unsafe fn fill_unchecked<const R: usize, const C: usize>(m: &mut SMatrix<f32, R, C>, ptr: *const f32) {
+    // SAFETY: forwarded from the caller's contract.
+    transpose_into(m.as_mut_slice(), unsafe { core::slice::from_raw_parts(ptr, R * C) }, C);
+}
+
+/// Writes the row-major `source` (`columns` wide) into the column-major `target` of the
+/// same shape. One loop for every matrix, kept out of line: it runs once, at init, and each
+/// matrix's copy inlined and unrolled separately was 0.9 KB of flash in all. Checked
+/// accesses that cannot fail (the shapes agree), so no panic path either.
+#[inline(never)]
+fn transpose_into(target: &mut [f32], source: &[f32], columns: usize) {
+    let rows = target.len() / columns.max(1);
+    let mut entries = target.iter_mut();
+    for j in 0..columns {
+        for i in 0..rows {
+            if let (Some(entry), Some(value)) = (entries.next(), source.get(i * columns + j)) {
+                *entry = *value;
+            }
         }
     }
-    Ok(())
 }
 
 /// A `#[repr(C)]` struct from a C pointer.
@@ -395,62 +409,35 @@ struct Arrays {
 }
 
 impl Arrays {
-    /// Each array with its length in floats, in the order of the arguments.
-    fn each(&self) -> [(*const f32, usize); 6] {
-        [
-            (self.phi, NX * NX),
-            (self.gamma0, NX * 3),
-            (self.gamma1, NX * 3),
-            (self.c, NX),
-            (self.d, 3),
-            (self.k, NX),
-        ]
-    }
-
-    /// The pointers (NULL, alignment), then every entry (finite), read where they are: what
-    /// `ArsoObserver::new` will check again, without a copy of the matrices on the stack.
-    ///
-    /// # Safety
-    /// As for [`arso_init`].
-    unsafe fn check(&self) -> Result<(), i32> {
-        let arrays = self.each();
-        if arrays.iter().any(|(ptr, _)| ptr.is_null()) {
+    /// `ARSO_ERR_NULL` if any pointer is NULL, then `ARSO_ERR_INVALID_ARGUMENT` if any is
+    /// misaligned.
+    fn check_pointers(&self) -> Result<(), i32> {
+        let pointers = [self.phi, self.gamma0, self.gamma1, self.c, self.d, self.k];
+        if pointers.iter().any(|ptr| ptr.is_null()) {
             return Err(ARSO_ERR_NULL);
         }
-        if !arrays.iter().all(|(ptr, _)| ptr.is_aligned()) {
+        if !pointers.iter().all(|ptr| ptr.is_aligned()) {
             return Err(ARSO_ERR_INVALID_ARGUMENT);
-        }
-        for (ptr, len) in arrays {
-            // SAFETY: non-null and aligned (checked), `len` floats readable (the caller's contract).
-            if !all_finite(unsafe { core::slice::from_raw_parts(ptr, len) }) {
-                return Err(ARSO_ERR_NON_FINITE);
-            }
         }
         Ok(())
     }
 
-    /// Copies the arrays into `m` (column-major).
+    /// The entries copied into `m` (column-major). Finiteness is `EstimatorGains::set`'s
+    /// check.
     ///
     /// # Safety
-    /// As for [`arso_init`].
-    unsafe fn fill(&self, m: &mut Matrices) -> Result<(), i32> {
-        // SAFETY: forwarded from the caller's contract.
+    /// As for [`arso_init`], and [`check_pointers`](Self::check_pointers) passed.
+    unsafe fn fill(&self, m: &mut Matrices) {
+        // SAFETY: non-null and aligned (the caller checked); sizes from arso_init's contract.
         unsafe {
-            fill(&mut m.phi, self.phi)?;
-            fill(&mut m.gamma0, self.gamma0)?;
-            fill(&mut m.gamma1, self.gamma1)?;
-            fill(&mut m.c, self.c)?;
-            fill(&mut m.d, self.d)?;
-            fill(&mut m.k, self.k)
+            fill_unchecked(&mut m.phi, self.phi);
+            fill_unchecked(&mut m.gamma0, self.gamma0);
+            fill_unchecked(&mut m.gamma1, self.gamma1);
+            fill_unchecked(&mut m.c, self.c);
+            fill_unchecked(&mut m.d, self.d);
+            fill_unchecked(&mut m.k, self.k);
         }
     }
-}
-
-/// Whether every entry is finite. One loop for all six arrays, not inlined: at opt-level 3
-/// each inlined copy was unrolled, 0.7 KB more flash for a check that runs once, at init.
-#[inline(never)]
-fn all_finite(values: &[f32]) -> bool {
-    values.iter().all(|v| v.is_finite())
 }
 
 /// Everything of a configuration but the matrices, validated.
@@ -461,19 +448,13 @@ struct Checked {
     form: Form,
 }
 
-/// `ARSO_ERR_UNSTABLE` unless the error matrix has spectral radius below one (NaN fails).
-/// Not inlined: its matrices (a copy of the design and the squaring's temporaries) live only
-/// in its own frame, once, at init.
-///
-/// # Safety
-/// As for [`arso_init`].
+/// `ARSO_ERR_UNSTABLE` unless the error matrix has spectral radius below one (NaN fails),
+/// `ARSO_ERR_NON_FINITE` for a non-finite matrix. Not inlined: its observer and the
+/// squaring's temporaries live only in its own frame, once, at init.
 #[cfg(feature = "stability-check")]
 #[inline(never)]
-unsafe fn check_stable(arrays: &Arrays, form: Form) -> Result<(), i32> {
-    let mut matrices = Matrices::zeros();
-    // SAFETY: forwarded from the caller's contract.
-    unsafe { arrays.fill(&mut matrices)? };
-    let observer = ArsoObserver::<f32, NX>::new(&matrices, form).map_err(error_code)?;
+fn check_stable(matrices: &Matrices, form: Form) -> Result<(), i32> {
+    let observer = ArsoObserver::<f32, NX>::new(matrices, form).map_err(error_code)?;
     if observer.spectral_radius() < 1.0 {
         Ok(())
     } else {
@@ -481,13 +462,14 @@ unsafe fn check_stable(arrays: &Arrays, form: Form) -> Result<(), i32> {
     }
 }
 
-/// Validates everything `arso_init` can refuse, without touching the slot and without
-/// building NX-sized gains (the matrices are checked where the caller keeps them).
+/// Validates the parameters `arso_init` can refuse before it reads the matrices, without
+/// touching the slot. Not inlined: the DOB and RFOB designs' temporaries stay in its own
+/// frame, not under `configure`'s.
 ///
 /// # Safety
 /// As for [`arso_init`].
+#[inline(never)]
 unsafe fn check(
-    arrays: &Arrays,
     form: i32,
     dob: *const ArsoDobParams,
     rfob: *const ArsoRfobParams,
@@ -535,14 +517,8 @@ unsafe fn check(
         coulomb_velocity: rfob.coulomb_velocity,
     })
     .map_err(error_code)?;
-    // SAFETY: forwarded from the caller's contract.
-    unsafe { arrays.check()? };
-    #[cfg(feature = "stability-check")]
-    if flags & ARSO_INIT_REQUIRE_STABLE != 0 {
-        // SAFETY: forwarded from the caller's contract.
-        unsafe { check_stable(arrays, form)? };
-    }
-    // Both blocks run once per arso_step, at one sample time.
+    // Here, before the matrices are read, so that a first configuration and a
+    // reconfiguration refuse in the same order (the placeholder checks it too).
     Gains::check_sample_times(&dob, &rfob).map_err(error_code)?;
     Ok(Checked {
         dob,
@@ -552,43 +528,64 @@ unsafe fn check(
     })
 }
 
-/// Builds the gains in the slot: the matrices are copied into the configuration's memory,
-/// and the gains built from them replace them there. Everything was validated by [`check`],
-/// so this does not fail; if a constructor did refuse, the slot is left unconfigured
-/// (`ready` false) and its code returned.
+/// Gains to replace in place, before the first configuration: the given blocks and the
+/// zero observer, in the slot (used only once `configure` has replaced them). Its own frame,
+/// not `configure`'s: the two are never on the stack together.
+#[inline(never)]
+fn write_placeholder(gains: &mut MaybeUninit<Gains>, dob: Dob<f32>, rfob: Rfob<f32>) -> Result<(), i32> {
+    gains.write(Gains::new(dob, rfob, ArsoObserver::default()).map_err(error_code)?);
+    Ok(())
+}
+
+/// Copies the caller's matrices (one column-major set, on this frame's stack) and replaces
+/// the gains in place with `EstimatorGains::set`, which checks the matrices (finite) and
+/// the sample times (equal) before it writes anything: on a refusal a running
+/// configuration is kept as it was.
 ///
 /// # Safety
-/// As for [`arso_init`].
-unsafe fn install(contents: &mut Contents, arrays: &Arrays, checked: Checked) -> i32 {
-    contents.ready = false;
-    // Zeroed in place (a `Matrices::zeros()` written here would be built on the stack first).
-    // SAFETY: all-zero bytes are a valid `Matrices` (every entry 0.0), so `matrices` is then
-    // initialised.
-    let config = unsafe {
-        contents.config.as_mut_ptr().write_bytes(0, 1);
-        contents.config.assume_init_mut()
-    };
-    // SAFETY: `matrices` is initialised (above); forwarded from the caller's contract.
-    let gains = unsafe { arrays.fill(&mut config.matrices) }.and_then(|()| {
-        // SAFETY: `matrices` is initialised and filled.
-        let matrices = unsafe { &config.matrices };
-        let observer = ArsoObserver::<f32, NX>::new(matrices, checked.form).map_err(error_code)?;
-        EstimatorGains::new(checked.dob, checked.rfob, observer).map_err(error_code)
-    });
-    match gains {
-        Ok(gains) => {
-            config.gains = match checked.bounds {
-                Some(bounds) => gains.with_bounds(bounds),
-                None => gains,
-            };
-            contents.state.write(State::default());
-            contents.pending = 0.0;
-            contents.integral = 0.0;
-            contents.ready = true;
-            ARSO_OK
-        }
-        Err(code) => code,
+/// As for [`arso_init`], the pointers checked; `gains` initialised.
+#[inline(never)]
+unsafe fn configure(gains: &mut Gains, arrays: &Arrays, checked: &Checked, flags: u32) -> Result<(), i32> {
+    let mut matrices = Matrices::zeros();
+    // SAFETY: forwarded from the caller's contract.
+    unsafe { arrays.fill(&mut matrices) };
+    #[cfg(feature = "stability-check")]
+    if flags & ARSO_INIT_REQUIRE_STABLE != 0 {
+        check_stable(&matrices, checked.form)?;
     }
+    #[cfg(not(feature = "stability-check"))]
+    let _ = flags;
+    gains
+        .set(checked.dob, checked.rfob, &matrices, checked.form)
+        .map_err(error_code)?;
+    gains.set_bounds(checked.bounds);
+    Ok(())
+}
+
+/// [`configure`] on the slot (after the placeholder if it holds no gains yet), then a zero
+/// state.
+///
+/// # Safety
+/// As for [`configure`].
+unsafe fn install(contents: &mut Contents, arrays: &Arrays, checked: &Checked, flags: u32) -> Result<(), i32> {
+    if !contents.ready {
+        write_placeholder(&mut contents.gains, checked.dob, checked.rfob)?;
+    }
+    // SAFETY: written (the placeholder) or `ready` (set only after `gains` was written);
+    // the rest forwarded from the caller's contract.
+    unsafe { configure(contents.gains.assume_init_mut(), arrays, checked, flags)? };
+    restart(contents);
+    contents.ready = true;
+    Ok(())
+}
+
+/// The zero state, no command pending and a zero integral (`arso_init`, `arso_reset`). One
+/// copy, out of line: the state is built in its own frame.
+#[inline(never)]
+fn restart(contents: &mut Contents) {
+    contents.state.write(State::default());
+    contents.pending = 0.0;
+    contents.integral = 0.0;
 }
 
 /// Configures (or reconfigures) the estimator and starts it from a zero state.
@@ -600,8 +597,9 @@ unsafe fn install(contents: &mut Contents, arrays: &Arrays, checked: Checked) ->
 /// `ARSO_INIT_REQUIRE_STABLE` (only with the `stability-check` feature, else
 /// `ARSO_ERR_UNSUPPORTED`). The DOB and RFOB sample times must be equal. Returns `ARSO_OK` or
 /// a negative code; on error the previous configuration and state (if any) are kept
-/// unchanged. Everything is validated before the slot is taken; then the new gains are built
-/// in place (a call from an interrupt meanwhile gets `ARSO_ERR_BUSY`).
+/// unchanged. The parameters and pointers are validated before the slot is taken; then the
+/// matrices are copied, checked and the gains replaced in place (a call from an interrupt
+/// meanwhile gets `ARSO_ERR_BUSY`).
 ///
 /// # Safety
 /// Each non-NULL pointer points to readable memory of the stated size and type.
@@ -629,13 +627,20 @@ pub unsafe extern "C" fn arso_init(
         k,
     };
     // SAFETY: forwarded from this function's contract.
-    let checked = match unsafe { check(&arrays, form, dob, rfob, bounds, flags) } {
+    let checked = unsafe { check(form, dob, rfob, bounds, flags) };
+    // By reference from here on: a moved copy would take another 116 B of stack.
+    let checked = match &checked {
         Ok(checked) => checked,
-        Err(code) => return code,
+        Err(code) => return *code,
     };
-    // SAFETY: forwarded from this function's contract.
-    SLOT.with_contents(|contents| unsafe { install(contents, &arrays, checked) })
-        .unwrap_or_else(|busy| busy)
+    if let Err(code) = arrays.check_pointers() {
+        return code;
+    }
+    // SAFETY: forwarded from this function's contract; the pointers checked.
+    match SLOT.with_contents(|contents| unsafe { install(contents, &arrays, checked, flags) }) {
+        Ok(Ok(())) => ARSO_OK,
+        Ok(Err(code)) | Err(code) => code,
+    }
 }
 
 /// Replaces the bounds of the configured estimator, keeping its state and counters.
@@ -651,7 +656,7 @@ pub unsafe extern "C" fn arso_set_bounds(bounds: *const ArsoBounds) -> i32 {
         Ok(bounds) => bounds,
         Err(code) => return code,
     };
-    SLOT.with(|est| *est.gains = est.gains.with_bounds(bounds))
+    SLOT.with(|est| est.gains.set_bounds(Some(bounds)))
         .map_or_else(|code| code, |()| ARSO_OK)
 }
 
@@ -741,9 +746,7 @@ pub extern "C" fn arso_reset() -> i32 {
         if !contents.ready {
             return ARSO_ERR_NOT_INITIALISED;
         }
-        contents.state.write(State::default());
-        contents.pending = 0.0;
-        contents.integral = 0.0;
+        restart(contents);
         ARSO_OK
     })
     .unwrap_or_else(|busy| busy)

@@ -120,3 +120,12 @@ def test_identify_does_not_suggest_allow_gaps_it_lacks(capsys: pytest.CaptureFix
     argv = ["identify", str(files["setup"]), str(gappy), "--out", str(files["dir"] / "id.toml")]
     _one_line_failure(capsys, argv, "row 302, column 't': a gap of", "identification needs a complete log")
     assert main(argv) == 1 and "--allow-gaps" not in capsys.readouterr().err
+
+
+def test_excite_draws_a_progress_bar(capsys: pytest.CaptureFixture[str], files: dict) -> None:
+    argv = ["excite", str(files["setup"]), "--out", str(files["dir"] / "ref.csv")]
+    capsys.readouterr()
+    assert main(argv + ["--progress"]) == 0
+    err = capsys.readouterr().err
+    assert "arso excite" in err and "\r" not in err
+    assert main(argv + ["--quiet"]) == 0 and capsys.readouterr().err == ""

@@ -6,7 +6,7 @@ import argparse
 import math
 import pathlib
 
-from arso.cli._common import Misuse, add_output_options, check_out_file, existing_file, positive_float, say
+from arso.cli._common import Misuse, add_output_options, check_out_file, existing_file, positive_float, progress_bar, say
 
 __all__ = ["register", "run"]
 
@@ -41,11 +41,14 @@ def run(args: argparse.Namespace) -> int:
     from arso.setup_file import Setup
 
     setup = Setup.load(args.setup)
-    try:
-        e = excitation(setup, args.duration, args.amplitude, (args.band[0], args.band[1]))
-    except ValueError as exc:
-        raise Misuse(str(exc)) from None
-    e.write(args.out)
+    with progress_bar(args, 2, "arso excite") as bar:
+        try:
+            e = excitation(setup, args.duration, args.amplitude, (args.band[0], args.band[1]))
+        except ValueError as exc:
+            raise Misuse(str(exc)) from None
+        bar.update(1)
+        e.write(args.out)
+        bar.update(1)
     print(f"peak current if the loop tracks the reference exactly: {e.peak_current:.3g} A ({e.peak_force:.3g} N)")
     if setup.max_current is not None and e.peak_current > setup.max_current:
         print(f"warning: above the set-up's max_current {setup.max_current:g} A: lower --amplitude or the band's top")

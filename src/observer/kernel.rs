@@ -117,7 +117,14 @@ impl<const NU: usize> InputColumns<NU> {
 pub(super) fn used_columns<T: RealField + Copy, const R: usize, const C: usize>(m: &[[T; R]; C]) -> [bool; C] {
     let mut used = [false; C];
     for (u, column) in used.iter_mut().zip(m) {
-        *u = column.iter().any(|x| *x != T::zero());
+        *u = any_nonzero(column);
     }
     used
+}
+
+/// Whether an entry is non-zero. Out of line: construction-time code, and the 51 entries of
+/// `Γ₀`, `Γ₁` and `D` tested inline were 0.8 KB of Cortex-M4F flash at 8 states.
+#[inline(never)]
+fn any_nonzero<T: RealField + Copy>(values: &[T]) -> bool {
+    values.iter().any(|x| *x != T::zero())
 }

@@ -367,13 +367,17 @@ unsafe fn fill_unchecked<const R: usize, const C: usize>(m: &mut SMatrix<f32, R,
 /// accesses that cannot fail (the shapes agree), so no panic path either.
 #[inline(never)]
 fn transpose_into(target: &mut [f32], source: &[f32], columns: usize) {
-    let rows = target.len() / columns.max(1);
-    let mut entries = target.iter_mut();
-    for j in 0..columns {
-        for i in 0..rows {
-            if let (Some(entry), Some(value)) = (entries.next(), source.get(i * columns + j)) {
-                *entry = *value;
-            }
+    // Target entry k is source entry (k mod rows)·columns + k div rows: walk the source
+    // down each column, one index, no division.
+    let (mut from, mut column) = (0, 0);
+    for entry in target {
+        if let Some(value) = source.get(from) {
+            *entry = *value;
+        }
+        from += columns;
+        if from >= source.len() {
+            column += 1;
+            from = column;
         }
     }
 }

@@ -129,3 +129,18 @@ def test_excite_draws_a_progress_bar(capsys: pytest.CaptureFixture[str], files: 
     err = capsys.readouterr().err
     assert "arso excite" in err and "\r" not in err
     assert main(argv + ["--quiet"]) == 0 and capsys.readouterr().err == ""
+
+
+def test_validate_reports_the_logs_timing(capsys: pytest.CaptureFixture[str], files: dict) -> None:
+    """The jitter the log check measured is printed (here a logger whose clock is 20 µs late once)."""
+    lines = files["log"].read_text().splitlines()
+    header = lines[0].split(",")
+    col = header.index("t")
+    rows = [line.split(",") for line in lines[1:]]
+    rows[500][col] = repr(float(rows[500][col]) + 2e-5)
+    late = files["dir"] / "late.csv"
+    late.write_text("\n".join([lines[0]] + [",".join(r) for r in rows]) + "\n")
+    capsys.readouterr()
+    assert main(["validate", str(files["design"]), str(late), "--reference", "laser2=x2"]) == 0
+    out = capsys.readouterr().out
+    assert f"{late}: {len(rows)} samples at 0.001 s, timing jitter 2e-05 s" in out, out

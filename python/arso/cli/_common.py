@@ -15,10 +15,11 @@ if TYPE_CHECKING:
     from types import ModuleType
 
     from arso.models import MassSpringChain
+    from arso.rig_log import Log
     from arso.simulate import Estimator
 
 __all__ = ["T_EVAL", "Misuse", "Parser", "add_output_options", "add_experiment_options", "best_arso_estimator", "check_experiment_options", "check_out_dir", "check_out_file", "existing_file",
-           "fraction", "non_negative_int", "positive_float", "positive_int", "progress_bar", "progress_output", "pyplot", "show_progress", "say"]
+           "fraction", "non_negative_int", "positive_float", "positive_int", "progress_bar", "progress_output", "pyplot", "show_progress", "say", "say_log"]
 
 _Number = TypeVar("_Number", int, float)
 
@@ -174,6 +175,12 @@ def say(args: argparse.Namespace, text: str) -> None:
     """A note on standard output, left out with ``--quiet``."""
     if not getattr(args, "quiet", False):
         print(text, flush=True)
+
+
+def say_log(args: argparse.Namespace, log: Log) -> None:
+    """The log's size and timing as :func:`say` notes them: samples, sample time and jitter."""
+    say(args, f"{log.path}: {log.nsamples} samples at {log.sample_time:.6g} s, "
+              f"timing jitter {log.jitter:.3g} s (largest deviation from the median interval)")
 
 
 class _LineFrames:

@@ -5,7 +5,8 @@ from __future__ import annotations
 import argparse
 import pathlib
 
-from arso.cli._common import Misuse, add_output_options, check_out_dir, check_out_file, existing_file, progress_bar, say
+from arso.cli._common import (Misuse, add_output_options, check_out_dir, check_out_file, existing_file, progress_bar, say,
+                              say_log)
 
 __all__ = ["register", "run"]
 
@@ -56,6 +57,7 @@ def run(args: argparse.Namespace) -> int:
                 raise
             raise ValueError(f"{text} (identification needs a complete log: cut the log there or record again)") from None
         bar.update(1)
+        say_log(args, log)
         ident = identify_setup(setup, log, args.free)
         bar.update(1)
         files = ident.write_report(args.report) if args.report is not None else []

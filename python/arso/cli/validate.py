@@ -6,7 +6,7 @@ import argparse
 import pathlib
 
 from arso.cli._common import (Misuse, add_output_options, check_out_file, existing_file, positive_float, progress_bar,
-                              pyplot, say)
+                              pyplot, say, say_log)
 from arso.cli.estimate import load_inputs
 
 __all__ = ["register", "run", "FAILED"]
@@ -66,6 +66,7 @@ def run(args: argparse.Namespace) -> int:
     with progress_bar(args, 2 if args.plot is None else 3, "arso validate") as bar:
         design, setup, log = load_inputs(args)
         bar.update(1)
+        say_log(args, log)
         if args.reference_scale is not None and all(c in log.si_columns for c, _ in args.reference):
             raise Misuse(f"--reference-scale: every reference column is declared in {args.setup}'s [log] section, "
                          f"which reads it in SI already; drop --reference-scale (or the [log] entry)")

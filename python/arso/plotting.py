@@ -43,6 +43,23 @@ def _pyplot() -> Any:
     return plt
 
 
+def _fixed_layout(fig: Figure, *, left: float, right: float, bottom: float, top: float, wspace: float = 0.0,
+                  hspace: float = 0.0) -> None:
+    """Margins and gaps between the panels in inches, set once.
+
+    Constrained layout measured every label again on each draw, about a quarter of the
+    figures' drawing time; fixed margins in inches keep the same look at any figure size.
+    """
+    width, height = fig.get_size_inches()
+    grid = fig.axes[0].get_gridspec()
+    assert grid is not None  # every figure here is a grid of subplots
+    nrows, ncols = grid.get_geometry()
+    panel_w = (width - left - right - (ncols - 1) * wspace) / ncols
+    panel_h = (height - top - bottom - (nrows - 1) * hspace) / nrows
+    fig.subplots_adjust(left=left / width, right=1.0 - right / width, bottom=bottom / height, top=1.0 - top / height,
+                        wspace=wspace / panel_w, hspace=hspace / panel_h)
+
+
 def _state_label(index: int) -> tuple[str, str, float]:
     """Label, unit and scale of plant state ``index`` (positions in mm, velocities in mm/s)."""
     mass = index // 2 + 1
@@ -138,7 +155,8 @@ def plot_estimates(result: SimulationResult, method: str, transient: float = 0.3
     truth = result.record.plant_states
     est = result.estimates[method].plant_states
     m = result.metrics[method]
-    fig, axes = plt.subplots(3, 2, figsize=(12, 10.5), layout="constrained")
+    fig, axes = plt.subplots(3, 2, figsize=(12, 10.5))
+    _fixed_layout(fig, left=0.68, right=0.1, bottom=1.28, top=0.5, wspace=0.8, hspace=0.73)
     panels = "abcdef"
     for n, index in enumerate((0, 1, 2, 3)):
         ax = axes.flat[n]
@@ -162,8 +180,8 @@ def plot_estimates(result: SimulationResult, method: str, transient: float = 0.3
     ax.set_title("(f) position errors (log scale)")
     ax.legend(fontsize=7, ncol=2, loc="upper center", bbox_to_anchor=(0.5, -0.16))
     handles, labels = axes.flat[0].get_legend_handles_labels()
-    fig.legend(handles, labels, loc="outside lower center", ncol=2, fontsize=9)
-    fig.suptitle(title or f"{method}, {result.record.scenario.name}: {_convergence_text(m)}", fontsize=12)
+    fig.legend(handles, labels, loc="lower center", ncol=2, fontsize=9)
+    fig.suptitle(title or f"{method}, {result.record.scenario.name}: {_convergence_text(m)}", fontsize=12, y=0.995)
     return fig
 
 
@@ -198,8 +216,8 @@ def plot_experiments(results: Sequence[tuple[str, SimulationResult]], method: st
     plt = _pyplot()
     rows = len(results)
     nmasses = max(r.record.true_chain.nmasses for _, r in results)
-    fig, axes = plt.subplots(rows, nmasses + 1, figsize=(4.0 * (nmasses + 1), 2.9 * rows + 0.8), squeeze=False,
-                             layout="constrained")
+    fig, axes = plt.subplots(rows, nmasses + 1, figsize=(4.0 * (nmasses + 1), 2.9 * rows + 0.8), squeeze=False)
+    _fixed_layout(fig, left=0.63, right=0.1, bottom=0.79, top=0.49, wspace=0.68, hspace=0.69)
     for i, (label, res) in enumerate(results):
         truth = res.record.plant_states
         est = res.estimates[method].plant_states
@@ -219,9 +237,9 @@ def plot_experiments(results: Sequence[tuple[str, SimulationResult]], method: st
     err_handles, err_labels = axes[0, nmasses].get_legend_handles_labels()
     # Per-row labels (convergence time, worst error) are in the titles; the legend keeps the kinds.
     kinds = [(h, lab) for h, lab in zip(err_handles, err_labels) if not lab.startswith(("converged", "t ≥"))]
-    fig.legend(handles + [h for h, _ in kinds], labels + [lab for _, lab in kinds], loc="outside lower center",
+    fig.legend(handles + [h for h, _ in kinds], labels + [lab for _, lab in kinds], loc="lower center",
                ncol=len(handles) + len(kinds), fontsize=9)
-    fig.suptitle(f"{method}: other amplitudes and frequencies", fontsize=13)
+    fig.suptitle(f"{method}: other amplitudes and frequencies", fontsize=13, y=0.995)
     return fig
 
 
@@ -291,8 +309,8 @@ def plot_reaction_force(result: SimulationResult, method: str, dob: DOBParams | 
         raise ValueError(f"method {method!r} has no reaction-force estimate")
     plt = _pyplot()
     t, f = result.t, result.record.f_reac
-    fig, (top, bottom) = plt.subplots(2, 1, figsize=(10, 6.5), sharex=True, layout="constrained",
-                                      gridspec_kw={"height_ratios": [3, 2]})
+    fig, (top, bottom) = plt.subplots(2, 1, figsize=(10, 6.5), sharex=True, gridspec_kw={"height_ratios": [3, 2]})
+    _fixed_layout(fig, left=0.68, right=0.1, bottom=0.76, top=0.25, hspace=0.71)
     top.plot(t, f, color="black", linewidth=1.6, label=f"actual {_F}")
     top.plot(t, f_hat, color="tab:red", linewidth=1.0, linestyle="--", label=f"estimate {_F_HAT} ({method})")
     bottom.plot(t, f_hat - f, color="tab:red", linewidth=1.0, label=f"{_F_HAT} − {_F}")
@@ -355,7 +373,7 @@ def plot_summary(comparison: Comparison) -> Figure:
     methods, scenarios = comparison.methods, comparison.scenarios
     t_evals = {m.t_eval for r in comparison.results for m in r.metrics.values()}
     after = f"after {t_evals.pop():g} s" if len(t_evals) == 1 else "after t_eval"
-    fig, ax = plt.subplots(figsize=(max(10, 1.6 * len(scenarios) + 6), 5.5), layout="constrained")
+    fig, ax = plt.subplots(figsize=(max(10, 1.6 * len(scenarios) + 6), 5.5))
     width = 0.8 / len(methods)
     x = np.arange(len(scenarios))
     rank: dict[str, int] = {"#kalman": 0, "#arso": 0}
@@ -383,6 +401,9 @@ def plot_summary(comparison: Comparison) -> Figure:
     ax.set_xticks(x, scenarios)
     ax.set(ylabel=f"worst position error {after} (% of peak-to-peak)",
            title=f"Every estimator on every scenario (worst over seeds, {after})")
-    fig.legend(loc="outside right upper", fontsize=8)
+    legend = fig.legend(loc="upper right", fontsize=8, borderaxespad=0.3)
+    # The right margin is the legend's width (the method names), measured once.
+    legend_w = legend.get_window_extent(fig.canvas.get_renderer()).width / fig.dpi
+    _fixed_layout(fig, left=0.75, right=legend_w + 0.2, bottom=0.4, top=0.35)
     ax.grid(alpha=0.3, axis="y", which="both")
     return fig

@@ -25,7 +25,7 @@ from arso.compare import (SCENARIOS, Comparison, DesignEstimator, compare, estim
                           store_identifications)
 from arso.designs import PAPER_M, paper_error_matrix
 from arso.models import MassSpringChain
-from arso.parallel import check_jobs, parallel_calls
+from arso.parallel import check_jobs, iter_calls
 from arso.simulate import Estimator, Record, Scenario, SimulationResult, chirp, multisine, simulate, steps
 
 __all__ = [
@@ -265,35 +265,41 @@ def replicate(
     suite = scenario_suite(Scenario(duration=duration), seeds, scenarios)
     experiments = tuple((label, simulate(chain, best_only, sc)) for label, sc in _experiments(duration))
     directory = None if out is None else pathlib.Path(out)
-    # One pool for the work that needs no comparison: the figures of the best variant alone,
-    # every identification once, the sensitivity study; the longest first.
+    # One pool for the work that needs no comparison: every identification once (the longest
+    # first), then the figures of the best variant alone and the sensitivity study.
     figure_work: list[tuple[str, Any, Callable[[], Any]]] = []
     if figures and directory is not None:
         import matplotlib.pyplot  # noqa: F401  (once, here: the workers inherit it)
 
         drawn = _early_figures(simulate(chain, best_only, scenario), experiments, best_only[0])
         figure_work = [("figure", key, functools.partial(_draw, key, make, directory)) for key, make in drawn.items()]
+    fits = pending_identifications(chain, [scenario, *suite], methods)
     work: list[tuple[str, Any, Callable[[], Any]]] = [
-        *figure_work[:2],
-        *[("identification", key, call) for key, call in pending_identifications(chain, [scenario, *suite], methods)],
-        *figure_work[2:],
+        *[("identification", key, call) for key, call in fits],
+        *figure_work,
         *[("sensitivity", scales, functools.partial(_sensitivity_row, (*scales, duration))) for scales in SENSITIVITY_SCALES],
     ]
-    done: list[tuple[tuple[str, Any, Callable[[], Any]], Any]] = list(zip(work, parallel_calls([call for _, _, call in work], jobs)))
-    files = {key: path for (kind, key, _), path in done if kind == "figure"}
-    store_identifications((key, fit) for (kind, key, _), fit in done if kind == "identification")
-    sensitivity = tuple(row for (kind, _, _), row in done if kind == "sensitivity")
+    results = iter_calls([call for _, _, call in work], jobs)
+    done: list[tuple[tuple[str, Any, Callable[[], Any]], Any]] = [(item, next(results)) for item in work[:len(fits)]]
+    store_identifications((key, fit) for (_, key, _), fit in done)
     bar(1)
-    # The replica run goes with the comparison's runs, as one more scenario.
-    runs = compare(chain, [scenario, *suite], methods, progress=False, on_run=lambda: bar(1), jobs=jobs)
+    # With the fits, the comparison (the replica run with it, as one more scenario) and its
+    # summary plot run here while the workers draw; alone, it gets the workers. Its runs
+    # are seeded each, so the numbers are the same either way.
+    overlap = bool(figure_work) and check_jobs(jobs) > 1
+    runs = compare(chain, [scenario, *suite], methods, progress=False, on_run=lambda: bar(1), jobs=1 if overlap else jobs)
     replica = runs.results[0]
     comparison = Comparison(runs.rows[len(replica.metrics):], runs.results[1:])
+    files: dict[str, pathlib.Path] = {}
+    if directory is not None and figures:
+        from arso.plotting import plot_summary
+
+        files["summary_plot"] = _draw("summary_plot", lambda: plot_summary(comparison), directory)
+    done += zip(work[len(fits):], list(results))
+    files |= {key: path for (kind, key, _), path in done if kind == "figure"}
+    sensitivity = tuple(row for (kind, _, _), row in done if kind == "sensitivity")
     result = Replica(chain, replica, experiments, sensitivity, tuple(paper_m_eigenvalues(chain)), comparison)
     if directory is not None:
-        if figures:
-            from arso.plotting import plot_summary
-
-            files["summary_plot"] = _draw("summary_plot", lambda: plot_summary(comparison), directory)
         result = dataclasses.replace(result, files=_write(result, directory) | files)
     bar(1, close=True)
     return dataclasses.replace(result, seconds=time.perf_counter() - start)
@@ -401,7 +407,7 @@ def _write(r: Replica, out: pathlib.Path) -> dict[str, pathlib.Path]:
 def _early_figures(replica: SimulationResult, experiments: Sequence[tuple[str, SimulationResult]],
                    best: Estimator) -> dict[str, Callable[[], Any]]:
     """The figures that show the best variant alone (its run on the replica and the other
-    experiments), as calls that draw them, the two slowest first."""
+    experiments), as calls that draw them, the slowest first."""
     from arso.plotting import plot_estimates, plot_experiments, plot_reaction_force
 
     dob, rfob = (best.design.dob, best.design.rfob) if isinstance(best, DesignEstimator) else (None, None)

@@ -13,10 +13,10 @@ from __future__ import annotations
 import multiprocessing
 import os
 from collections.abc import Callable, Iterable, Iterator, Sequence
-from concurrent.futures import ProcessPoolExecutor
+from concurrent.futures import Future, ProcessPoolExecutor
 from typing import Any, TypeVar
 
-__all__ = ["default_jobs", "check_jobs", "parallel_map", "parallel_calls"]
+__all__ = ["default_jobs", "check_jobs", "parallel_map", "parallel_calls", "iter_calls"]
 
 T = TypeVar("T")
 R = TypeVar("R")
@@ -63,6 +63,11 @@ def check_jobs(jobs: int | None) -> int:
     if isinstance(jobs, bool) or not isinstance(jobs, int) or jobs < 1:
         raise ValueError(f"jobs must be a positive whole number of processes, got {jobs!r}")
     return jobs
+
+
+def _in_process(workers: int, tasks: int) -> bool:
+    """Whether the work runs in this process: one job, one task, or no ``fork``."""
+    return workers == 1 or tasks <= 1 or "fork" not in multiprocessing.get_all_start_methods()
 
 
 def _limit_blas(initializer: Callable[..., None] | None, initargs: tuple[Any, ...]) -> None:
@@ -116,7 +121,7 @@ def parallel_map(function: Callable[[T], R], tasks: Iterable[T], jobs: int | Non
 
     workers = check_jobs(jobs)
     items: Sequence[T] = list(tasks)
-    if workers == 1 or len(items) <= 1 or "fork" not in multiprocessing.get_all_start_methods():
+    if _in_process(workers, len(items)):
         # One BLAS thread here too, so that the results match the workers' bit for bit.
         with threadpool_limits(limits=1, user_api="blas"):
             if initializer is not None:
@@ -171,7 +176,74 @@ def parallel_calls(calls: Sequence[Callable[[], R]], jobs: int | None = None) ->
     >>> parallel_calls([lambda: 1 + 1, lambda: "two"], jobs=1)
     [2, 'two']
     """
-    try:
-        return list(parallel_map(_call, range(len(calls)), jobs, initializer=_share_calls, initargs=(list(calls),)))
-    finally:
-        _CALLS.clear()
+    return list(iter_calls(calls, jobs))
+
+
+def iter_calls(calls: Sequence[Callable[[], R]], jobs: int | None = None) -> Iterator[R]:
+    """:func:`parallel_calls` with the results as they come, in order.
+
+    The workers start on every call at once (before the first result is asked for) and go
+    on while the caller uses the first results, so the caller can do other work in the
+    meantime. With one job (or one call, or no ``fork``) each call runs in this process
+    when its result is asked for. Read the iterator to its end: that closes the workers.
+
+    Parameters
+    ----------
+    calls : sequence of callable
+        ``call() -> result``, each a complete piece of work, longest first.
+    jobs : int, optional
+        Worker processes (default :func:`default_jobs`).
+
+    Returns
+    -------
+    iterator
+        ``call()`` for each call, in order.
+
+    Raises
+    ------
+    ValueError
+        If ``jobs`` is not a positive whole number.
+
+    Examples
+    --------
+    >>> results = iter_calls([lambda: 1, lambda: 2, lambda: 3], jobs=1)
+    >>> next(results), list(results)
+    (1, [2, 3])
+    """
+    items = list(calls)
+    workers = check_jobs(jobs)
+    if _in_process(workers, len(items)):
+        return _here(items)
+    # Submitted now, so that the workers start before the first result is read.
+    pool = ProcessPoolExecutor(max_workers=min(workers, len(items)), mp_context=multiprocessing.get_context("fork"),
+                               initializer=_limit_blas, initargs=(_share_calls, (items,)))
+    return _Collect(pool, [pool.submit(_call, index) for index in range(len(items))])
+
+
+def _here(calls: list[Callable[[], R]]) -> Iterator[R]:
+    from threadpoolctl import threadpool_limits
+
+    # One BLAS thread here too, so that the results match the workers' bit for bit.
+    with threadpool_limits(limits=1, user_api="blas"):
+        for call in calls:
+            yield call()
+
+
+class _Collect(Iterator[R]):
+    """The futures' results in order; the pool is shut down with the last (or the first error)."""
+
+    def __init__(self, pool: ProcessPoolExecutor, futures: list[Future[R]]) -> None:
+        self._pool = pool
+        self._futures = futures[::-1]
+
+    def __next__(self) -> R:
+        if not self._futures:
+            raise StopIteration
+        try:
+            return self._futures.pop().result()
+        except BaseException:
+            self._futures.clear()
+            raise
+        finally:
+            if not self._futures:
+                self._pool.shutdown(cancel_futures=True)

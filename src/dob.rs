@@ -1,7 +1,7 @@
 //! Disturbance observer (DOB): encoder position and current in, actuator velocity and
 //! disturbance force out, designed in discrete time (see `docs/runtime.md`).
 
-use crate::error::{positive, Error};
+use crate::error::{finite_entries, positive, Error};
 use crate::fault::{all_finite, Status};
 use nalgebra::RealField;
 
@@ -298,8 +298,11 @@ impl<T: RealField + Copy> Dob<T> {
             dob.disturbance_to_position,
             beta,
             gamma,
+            gain[0],
+            gain[1],
+            gain[2],
         ];
-        if !all.iter().chain(gain.iter()).all(|v| v.is_finite()) {
+        if !finite_entries(&all) {
             return Err(Error::NonFinite("derived DOB gain"));
         }
         // Tiny but positive inputs (a bandwidth or sample time of 1e-300) can underflow the

@@ -89,3 +89,10 @@ pub(crate) fn non_negative<T: nalgebra::RealField + Copy>(value: T, what: &'stat
         Err(Error::Negative(what))
     }
 }
+
+/// Whether every entry of `values` is finite. Out of line, for the constructors' checks of
+/// matrices and derived gains: one loop, where inlined checks are unrolled per value.
+#[inline(never)]
+pub(crate) fn finite_entries<T: nalgebra::RealField + Copy>(values: &[T]) -> bool {
+    values.iter().all(|v| v.is_finite())
+}

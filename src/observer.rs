@@ -4,7 +4,7 @@
 //! The ARSO is this observer with `y = f̂_reac`; the encoder Kalman baselines are the same
 //! runtime with other matrices.
 
-use crate::error::Error;
+use crate::error::{finite_entries, Error};
 use crate::fault::{all_finite, Status};
 use nalgebra::{ArrayStorage, RealField, SMatrix, SVector};
 
@@ -555,12 +555,6 @@ pub(crate) fn check_finite<T: RealField + Copy, const NX: usize, const NU: usize
         return Ok(());
     };
     Err(Error::NonFinite(name))
-}
-
-/// Whether every entry of `values` is finite.
-#[inline(never)]
-fn finite_entries<T: RealField + Copy>(values: &[T]) -> bool {
-    values.iter().all(|v| v.is_finite())
 }
 
 /// The vector of an array, without a copy through nalgebra's generic constructors.

@@ -368,11 +368,14 @@ unsafe fn fill_unchecked<const R: usize, const C: usize>(m: &mut SMatrix<f32, R,
 #[inline(never)]
 fn transpose_into(target: &mut [f32], source: &[f32], columns: usize) {
     // Target entry k is source entry (k mod rows)·columns + k div rows: walk the source
-    // down each column, one index, no division.
+    // down each column, one index, no division. (A loop with no trip count LLVM can
+    // compute, so that it is not unrolled: 0.1 KB instead of 0.2.)
+    let mut entries = target.iter_mut();
     let (mut from, mut column) = (0, 0);
-    for entry in target {
-        if let Some(value) = source.get(from) {
-            *entry = *value;
+    while column < columns {
+        match (entries.next(), source.get(from)) {
+            (Some(entry), Some(value)) => *entry = *value,
+            _ => return,
         }
         from += columns;
         if from >= source.len() {

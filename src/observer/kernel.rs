@@ -123,7 +123,7 @@ pub(super) fn used_columns<T: RealField + Copy, const R: usize, const C: usize>(
 }
 
 /// Whether an entry is non-zero. Out of line: construction-time code, and the 51 entries of
-/// `Γ₀`, `Γ₁` and `D` tested inline were 0.8 KB of Cortex-M4F flash at 8 states.
+/// `Γ₀`, `Γ₁` and `D` tested inline were 1.0 KB of Cortex-M4F flash at 8 states.
 #[inline(never)]
 fn any_nonzero<T: RealField + Copy>(values: &[T]) -> bool {
     values.iter().any(|x| *x != T::zero())

@@ -191,8 +191,8 @@ def _prediction_stage(initial: MassSpringChain, names: tuple[str, ...], x: Float
 
     theta0 = np.log(np.array([values0[n] for n in plant]))
     # Only a start inside the output-error stage's basin is needed (its estimate is biased
-    # anyway): stopping at a relative change of the cost of 1e-4 instead of 1e-8 takes about
-    # a third fewer evaluations, and the output-error stage ends where it did to within its
+    # anyway): stopping at a relative change of the cost of 1e-4 instead of 1e-8 takes
+    # about 30 % fewer evaluations, and the output-error stage ends where it did to within its
     # own tolerance (parameters within 4e-5 relative on the paper's nine fits).
     res = scipy.optimize.least_squares(lambda th: solve(th)[0], theta0, xtol=1e-8, ftol=_PREDICTION_FTOL, x_scale=1.0, method="trf",
                                        bounds=_log_bounds(theta0), max_nfev=None if max_nfev is None else int(max_nfev))

@@ -67,6 +67,9 @@ impl Precision {
     }
 }
 
+/// What a method returning a Python object returns.
+pub(crate) type PyAnyResult<'py> = PyResult<Bound<'py, PyAny>>;
+
 pub(crate) fn to_py_err(e: crate::Error) -> PyErr {
     PyValueError::new_err(e.to_string())
 }
@@ -258,6 +261,23 @@ macro_rules! with_inputs {
     };
 }
 pub(crate) use with_inputs;
+
+impl<T: Scalar> Inputs<'_, T> {
+    /// Calls `sample(k, [signal[k] of each signal])` for every sample, cast to `T`, with the
+    /// GIL released between signal checks (see [`run_chunked`]).
+    pub(crate) fn each<const K: usize>(
+        &self,
+        py: Python<'_>,
+        n: usize,
+        mut sample: impl FnMut(usize, [T; K]) + Send,
+    ) -> PyResult<()> {
+        with_inputs!(self, |cols| run_chunked(py, n, |range| {
+            for k in range {
+                sample(k, std::array::from_fn(|j| cast(cols[j][k])));
+            }
+        }))
+    }
+}
 
 // ---------------------------------------------------------------- the batch loop
 

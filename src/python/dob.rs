@@ -1,8 +1,8 @@
 //! `DisturbanceObserver`: the DOB alone, holding the current for the next sample.
 
 use super::convert::{
-    arg_bandwidth, arg_force_constant, arg_i_a, arg_mass, arg_order, arg_sample_time, arg_x_a, cast, inputs,
-    out_arrays, run_chunked, with_inputs, Array, Out, OutLayout, Precision, Scalar,
+    arg_bandwidth, arg_force_constant, arg_i_a, arg_mass, arg_order, arg_sample_time, arg_x_a, inputs, out_arrays,
+    Array, Out, OutLayout, Precision, PyAnyResult, Scalar,
 };
 use super::{build_runtime, runtime_methods};
 use crate::{Dob, DobOrder, DobParams, DobState, Status};
@@ -12,12 +12,7 @@ use pyo3::types::PyTuple;
 /// Object-safe face of the DOB in either scalar type.
 trait DobRuntime: Send + Sync {
     fn step(&mut self, x_a: f64, i_a: f64) -> (f64, f64);
-    fn run<'py>(
-        &mut self,
-        py: Python<'py>,
-        signals: [&Array<'py>; 2],
-        out: [Out<'py>; 2],
-    ) -> PyResult<Bound<'py, PyAny>>;
+    fn run<'py>(&mut self, py: Python<'py>, signals: [&Array<'py>; 2], out: [Out<'py>; 2]) -> PyAnyResult<'py>;
     fn reset(&mut self);
     /// (filter gain, β, γ) as the runtime holds them.
     fn coefficients(&self) -> ([f64; 3], f64, f64);
@@ -75,21 +70,12 @@ impl<T: Scalar> DobRuntime for DobRunner<T> {
         (v.to_f64(), d.to_f64())
     }
 
-    fn run<'py>(
-        &mut self,
-        py: Python<'py>,
-        signals: [&Array<'py>; 2],
-        out: [Out<'py>; 2],
-    ) -> PyResult<Bound<'py, PyAny>> {
+    fn run<'py>(&mut self, py: Python<'py>, signals: [&Array<'py>; 2], out: [Out<'py>; 2]) -> PyAnyResult<'py> {
         let n = signals[0].shape()[0];
         let inputs = inputs::<T>(&signals)?;
         let [mut velocity, mut disturbance] = out_arrays::<T, 2>(py, out, &[n])?;
         let (v_out, d_out) = (velocity.as_slice_mut()?, disturbance.as_slice_mut()?);
-        with_inputs!(&inputs, |cols| run_chunked(py, n, |range| {
-            for k in range {
-                (v_out[k], d_out[k]) = self.advance(cast(cols[0][k]), cast(cols[1][k]));
-            }
-        }))?;
+        inputs.each(py, n, |k, [x, i]| (v_out[k], d_out[k]) = self.advance(x, i))?;
         Ok(PyTuple::new(py, [velocity.as_any(), disturbance.as_any()])?.into_any())
     }
 
@@ -132,13 +118,15 @@ runtime_methods! {
     DisturbanceObserver,
     reset = "Forgets the history (the next sample initialises the position estimate again).",
     health = (status, rejected),
-    encoder_run = (
+    run = (
         "Runs over x_a and i_a (n,) with the GIL released; returns (velocity, disturbance) arrays \
          in the observer's dtype, written into ``out=(velocity, disturbance)`` when given (two \
          C-contiguous arrays of shape (n,) in that dtype). Ctrl-C stops it within a few thousand \
          samples with KeyboardInterrupt; the state is then the one after the last processed sample.",
         OutLayout::Tuple,
-        ["velocity", "disturbance"]
+        ["velocity", "disturbance"],
+        x_a,
+        i_a
     );
 
     #[new]

@@ -1,8 +1,8 @@
 //! `ActionReactionEstimator`: DOB → RFOB → observer, the runtime firmware runs.
 
 use super::convert::{
-    arg_i_a, arg_reprime_after, arg_x_a, cast, filled, inputs, out_array, out_arrays, run_chunked, runtime_arg,
-    to_py_err, with_inputs, Array, Out, OutLayout, Precision, Scalar,
+    arg_i_a, arg_reprime_after, arg_x_a, filled, inputs, out_array, out_arrays, padded, runtime_arg, to_py_err, Array,
+    Out, OutLayout, Precision, PyAnyResult, Scalar,
 };
 use super::dob::{dob_in, DisturbanceObserver};
 use super::observer::{linear_observer, Matrices, PyLinearObserver};
@@ -12,7 +12,7 @@ use crate::{ActionReactionEstimator, Bounds, DobParams, EstimatorGains, Recovery
 use pyo3::exceptions::PyValueError;
 use pyo3::prelude::*;
 use pyo3::sync::PyOnceLock;
-use pyo3::types::{PyDict, PyType};
+use pyo3::types::{IntoPyDict, PyDict, PyType};
 
 /// The results of `run`, the keys of its dict.
 const RUN_RESULTS: [&str; 5] = ["x_hat", "v_a", "d", "f_reac", "status"];
@@ -37,15 +37,10 @@ pub(crate) fn add_signals_type(m: &Bound<'_, PyModule>) -> PyResult<()> {
 /// Object-safe face of `ActionReactionEstimator<T, NX>` for any T and NX.
 trait EstimatorRuntime: Send + Sync {
     fn step(&mut self, x_a: f64, i_a: f64);
-    fn run<'py>(
-        &mut self,
-        py: Python<'py>,
-        signals: [&Array<'py>; 2],
-        out: [Out<'py>; 5],
-    ) -> PyResult<Bound<'py, PyAny>>;
+    fn run<'py>(&mut self, py: Python<'py>, signals: [&Array<'py>; 2], out: [Out<'py>; 5]) -> PyAnyResult<'py>;
     fn estimate<'py>(&self, py: Python<'py>) -> Bound<'py, PyAny>;
     /// The last step's `Signals` (the named tuple type given).
-    fn signals<'py>(&self, signals: &Bound<'py, PyType>) -> PyResult<Bound<'py, PyAny>>;
+    fn signals<'py>(&self, signals: &Bound<'py, PyType>) -> PyAnyResult<'py>;
     fn recoveries(&self) -> u32;
     fn reset(&mut self);
 }
@@ -55,12 +50,7 @@ impl<T: Scalar, const NX: usize> EstimatorRuntime for ActionReactionEstimator<T,
         ActionReactionEstimator::step(self, T::of_f64(x_a), T::of_f64(i_a));
     }
 
-    fn run<'py>(
-        &mut self,
-        py: Python<'py>,
-        signals: [&Array<'py>; 2],
-        out: [Out<'py>; 5],
-    ) -> PyResult<Bound<'py, PyAny>> {
+    fn run<'py>(&mut self, py: Python<'py>, signals: [&Array<'py>; 2], out: [Out<'py>; 5]) -> PyAnyResult<'py> {
         let n = signals[0].shape()[0];
         let inputs = inputs::<T>(&signals)?;
         let [x_hat, v_a, d, f_reac, status] = out;
@@ -69,39 +59,33 @@ impl<T: Scalar, const NX: usize> EstimatorRuntime for ActionReactionEstimator<T,
         let mut status = out_array::<u8>(py, status, &[n])?;
         let (x_out, v_out, d_out) = (x_hat.as_slice_mut()?, v_a.as_slice_mut()?, d.as_slice_mut()?);
         let (f_out, s_out) = (f_reac.as_slice_mut()?, status.as_slice_mut()?);
-        with_inputs!(&inputs, |cols| run_chunked(py, n, |range| {
-            for k in range {
-                let estimate = ActionReactionEstimator::step(self, cast(cols[0][k]), cast(cols[1][k]));
-                let s = self.state();
-                x_out[k * NX..(k + 1) * NX].copy_from_slice(estimate.as_slice());
-                (v_out[k], d_out[k], f_out[k]) = (s.velocity(), s.disturbance(), s.reaction_force());
-                s_out[k] = s.status() as u8;
+        let mut x_rows = x_out.chunks_exact_mut(NX);
+        inputs.each(py, n, |k, [x, i]| {
+            let estimate = ActionReactionEstimator::step(self, x, i);
+            if let Some(row) = x_rows.next() {
+                row.copy_from_slice(estimate.as_slice());
             }
-        }))?;
-        let results = PyDict::new(py);
-        for (name, array) in RUN_RESULTS.iter().zip([
+            let s = self.state();
+            (v_out[k], d_out[k], f_out[k]) = (s.velocity(), s.disturbance(), s.reaction_force());
+            s_out[k] = s.status() as u8;
+        })?;
+        let arrays = [
             x_hat.as_any(),
             v_a.as_any(),
             d.as_any(),
             f_reac.as_any(),
             status.as_any(),
-        ]) {
-            results.set_item(name, array)?;
-        }
-        Ok(results.into_any())
+        ];
+        Ok(RUN_RESULTS.into_iter().zip(arrays).into_py_dict(py)?.into_any())
     }
 
     fn estimate<'py>(&self, py: Python<'py>) -> Bound<'py, PyAny> {
         filled(py, &[NX], self.state().estimate_slice().iter().copied())
     }
 
-    fn signals<'py>(&self, signals: &Bound<'py, PyType>) -> PyResult<Bound<'py, PyAny>> {
+    fn signals<'py>(&self, signals: &Bound<'py, PyType>) -> PyAnyResult<'py> {
         let s = self.state();
-        let (v, d, f) = (
-            s.velocity().to_f64(),
-            s.disturbance().to_f64(),
-            s.reaction_force().to_f64(),
-        );
+        let [v, d, f] = [s.velocity(), s.disturbance(), s.reaction_force()].map(T::to_f64);
         signals.call1((v, d, f, s.rejected(), s.clamped(), s.status() as u8))
     }
 
@@ -134,7 +118,7 @@ fn sized_estimator<T: Scalar, const NX: usize>(p: &EstimatorParts) -> Result<Box
         let bounds = Bounds::new((T::of_f64(x.0), T::of_f64(x.1)), (T::of_f64(i.0), T::of_f64(i.1)))?;
         gains = gains.with_bounds(bounds);
     }
-    let initial = super::convert::padded(&p.observer.initial, NX, 1);
+    let initial = padded(&p.observer.initial, NX, 1);
     Ok(Box::new(ActionReactionEstimator::<T, NX>::with_initial(
         gains, initial,
     )?))
@@ -155,7 +139,7 @@ static SIGNALS_TYPE: PyOnceLock<Py<PyType>> = PyOnceLock::new();
 runtime_methods! {
     PyActionReactionEstimator,
     reset = "Starts over from x0 (counters restart).",
-    encoder_run = (
+    run = (
         "Runs over x_a and i_a (n,) with the GIL released; returns a dict of arrays: x_hat \
          (n, nx), v_a, d, f_reac (n,) in the estimator's dtype and status (n,) uint8, written \
          into ``out`` when given (a dict with those five keys and C-contiguous arrays of those \
@@ -163,7 +147,9 @@ runtime_methods! {
          KeyboardInterrupt; the state (estimate, signals, counters) is then the one after the \
          last processed sample, and the results are discarded.",
         OutLayout::Dict,
-        RUN_RESULTS
+        RUN_RESULTS,
+        x_a,
+        i_a
     );
 
     #[new]
@@ -237,7 +223,7 @@ runtime_methods! {
     }
 
     /// Signals(velocity, disturbance, reaction_force, rejected, clamped, status) of the last step.
-    fn signals<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyAny>> {
+    fn signals<'py>(&self, py: Python<'py>) -> PyAnyResult<'py> {
         self.runtime.signals(SIGNALS_TYPE.import(py, "arso._core", "Signals")?)
     }
 

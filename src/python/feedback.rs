@@ -77,129 +77,136 @@ pub struct PyStateFeedback {
     runtime: Box<dyn FeedbackRuntime>,
 }
 
-runtime_methods! {
-    PyStateFeedback;
+/// `command` and `update` read the same sample: `law_methods!(arg: type [=> parser], …)` writes
+/// its arguments once, for both (a `#[pymethods]` block cannot expand a macro itself).
+macro_rules! law_methods {
+    ($($arg:ident: $ty:ty $(=> $parse:ident)?),+) => { law_methods!(@block ($($arg),+) $($(#[pyo3(from_py_with = $parse)])? $arg: $ty,)+); };
+    (@block ($($arg:ident),+) $($sample:tt)*) => {
+        runtime_methods! {
+            PyStateFeedback;
 
-    #[new]
-    #[pyo3(signature = (actuator_gain, gain, reference_gain, delay_gain = 0.0, current_limit = None, dtype = "float64",
-                        *, integral_output = None, integral_gain = 0.0, sample_time = None, integral_limit = None))]
-    #[allow(clippy::too_many_arguments)]
-    fn new(
-        actuator_gain: &Bound<'_, PyAny>,
-        gain: &Bound<'_, PyAny>,
-        reference_gain: &Bound<'_, PyAny>,
-        #[pyo3(from_py_with = arg_delay_gain)] delay_gain: f64,
-        current_limit: Option<&Bound<'_, PyAny>>,
-        dtype: &str,
-        integral_output: Option<&Bound<'_, PyAny>>,
-        #[pyo3(from_py_with = arg_integral_gain)] integral_gain: f64,
-        sample_time: Option<&Bound<'_, PyAny>>,
-        integral_limit: Option<&Bound<'_, PyAny>>,
-    ) -> PyResult<Self> {
-        let precision = Precision::parse(dtype)?;
-        let nx = match real_array(gain, "gain")?.shape() {
-            [n] if *n > 0 && *n <= MAX_STATES => *n,
-            shape => {
-                return Err(PyValueError::new_err(format!(
-                    "gain must be a 1-D array of 1 to {MAX_STATES} gains on the observer's states, got shape {}",
-                    shape_str(shape)
-                )))
+            #[new]
+            #[pyo3(signature = (actuator_gain, gain, reference_gain, delay_gain = 0.0, current_limit = None, dtype = "float64",
+                                *, integral_output = None, integral_gain = 0.0, sample_time = None, integral_limit = None))]
+            #[allow(clippy::too_many_arguments)]
+            fn new(
+                actuator_gain: &Bound<'_, PyAny>,
+                gain: &Bound<'_, PyAny>,
+                reference_gain: &Bound<'_, PyAny>,
+                #[pyo3(from_py_with = arg_delay_gain)] delay_gain: f64,
+                current_limit: Option<&Bound<'_, PyAny>>,
+                dtype: &str,
+                integral_output: Option<&Bound<'_, PyAny>>,
+                #[pyo3(from_py_with = arg_integral_gain)] integral_gain: f64,
+                sample_time: Option<&Bound<'_, PyAny>>,
+                integral_limit: Option<&Bound<'_, PyAny>>,
+            ) -> PyResult<Self> {
+                let precision = Precision::parse(dtype)?;
+                let nx = match real_array(gain, "gain")?.shape() {
+                    [n] if *n > 0 && *n <= MAX_STATES => *n,
+                    shape => {
+                        return Err(PyValueError::new_err(format!(
+                            "gain must be a 1-D array of 1 to {MAX_STATES} gains on the observer's states, got shape {}",
+                            shape_str(shape)
+                        )))
+                    }
+                };
+                let actuator = matrix(actuator_gain, "actuator_gain", 2, 1)?;
+                let gains = Gains {
+                    actuator_gain: [actuator[0], actuator[1]],
+                    gain: matrix(gain, "gain", nx, 1)?,
+                    reference_gain: number(reference_gain, "reference_gain")?,
+                    delay_gain,
+                    current_limit: current_limit.map(|c| number(c, "current_limit")).transpose()?,
+                    integral: match (integral_output, sample_time) {
+                        (Some(output), Some(ts)) => Some((
+                            matrix(output, "integral_output", nx, 1)?,
+                            number(ts, "sample_time")?,
+                            integral_limit.map(|l| number(l, "integral_limit")).transpose()?,
+                        )),
+                        (None, None) if integral_gain == 0.0 && integral_limit.is_none() => None,
+                        _ => {
+                            return Err(PyValueError::new_err(
+                                "integral action needs integral_output, integral_gain and sample_time together",
+                            ))
+                        }
+                    },
+                    integral_gain,
+                };
+                let runtime = build_runtime!(precision, nx => sized_feedback(&gains));
+                Ok(Self {
+                    gains,
+                    precision,
+                    runtime,
+                })
             }
-        };
-        let actuator = matrix(actuator_gain, "actuator_gain", 2, 1)?;
-        let gains = Gains {
-            actuator_gain: [actuator[0], actuator[1]],
-            gain: matrix(gain, "gain", nx, 1)?,
-            reference_gain: number(reference_gain, "reference_gain")?,
-            delay_gain,
-            current_limit: current_limit.map(|c| number(c, "current_limit")).transpose()?,
-            integral: match (integral_output, sample_time) {
-                (Some(output), Some(ts)) => Some((
-                    matrix(output, "integral_output", nx, 1)?,
-                    number(ts, "sample_time")?,
-                    integral_limit.map(|l| number(l, "integral_limit")).transpose()?,
-                )),
-                (None, None) if integral_gain == 0.0 && integral_limit.is_none() => None,
-                _ => {
-                    return Err(PyValueError::new_err(
-                        "integral action needs integral_output, integral_gain and sample_time together",
-                    ))
-                }
-            },
-            integral_gain,
-        };
-        let runtime = build_runtime!(precision, nx => sized_feedback(&gains));
-        Ok(Self {
-            gains,
-            precision,
-            runtime,
-        })
-    }
 
-    /// The command −(k_a·[x_a, v_a] + K x̂) − k_p pending + N reference at zero integral,
-    /// clipped; the pending command when the result is not finite.
-    #[pyo3(signature = (x_a, v_a, x_hat, pending = 0.0, reference = 0.0))]
-    fn command(
+            /// The command −(k_a·[x_a, v_a] + K x̂) − k_p pending + N reference at zero integral,
+            /// clipped; the pending command when the result is not finite.
+            #[pyo3(signature = (x_a, v_a, x_hat, pending = 0.0, reference = 0.0))]
+            fn command(&self, $($sample)*) -> PyResult<f64> {
+                Ok(self.law_update($($arg),+, 0.0)?.0)
+            }
+
+            /// One sample of the law with the integral: (command, next integral), with
+            /// conditional integration and the clamp; a non-finite sample holds both.
+            #[pyo3(signature = (x_a, v_a, x_hat, pending = 0.0, reference = 0.0, integral = 0.0))]
+            fn update(&self, $($sample)* #[pyo3(from_py_with = arg_integral)] integral: f64) -> PyResult<(f64, f64)> {
+                self.law_update($($arg),+, integral)
+            }
+
+            /// The gain on the integral in A/(m s); 0 without integral action.
+            #[getter]
+            fn integral_gain(&self) -> f64 {
+                self.gains.integral_gain
+            }
+
+            /// Number of observer states the gain multiplies.
+            #[getter]
+            fn nstates(&self) -> usize {
+                self.gains.gain.len()
+            }
+
+            /// The current limit in A, or None.
+            #[getter]
+            fn current_limit(&self) -> Option<f64> {
+                self.gains.current_limit
+            }
+
+            fn __repr__(&self) -> String {
+                format!(
+                    "StateFeedback(nstates={}, reference_gain={}, delay_gain={}, current_limit={:?}, integral_gain={}, dtype='{}')",
+                    self.gains.gain.len(),
+                    self.gains.reference_gain,
+                    self.gains.delay_gain,
+                    self.gains.current_limit,
+                    self.gains.integral_gain,
+                    self.precision.name()
+                )
+            }
+        }
+    };
+}
+law_methods!(
+    x_a: &Bound<'_, PyAny>,
+    v_a: &Bound<'_, PyAny>,
+    x_hat: &Bound<'_, PyAny>,
+    pending: f64 => arg_pending,
+    reference: f64 => arg_reference
+);
+
+impl PyStateFeedback {
+    fn law_update(
         &self,
         x_a: &Bound<'_, PyAny>,
         v_a: &Bound<'_, PyAny>,
         x_hat: &Bound<'_, PyAny>,
-        #[pyo3(from_py_with = arg_pending)] pending: f64,
-        #[pyo3(from_py_with = arg_reference)] reference: f64,
-    ) -> PyResult<f64> {
-        Ok(self.update(x_a, v_a, x_hat, pending, reference, 0.0)?.0)
-    }
-
-    /// One sample of the law with the integral: (command, next integral), with
-    /// conditional integration and the clamp; a non-finite sample holds both.
-    #[pyo3(signature = (x_a, v_a, x_hat, pending = 0.0, reference = 0.0, integral = 0.0))]
-    fn update(
-        &self,
-        x_a: &Bound<'_, PyAny>,
-        v_a: &Bound<'_, PyAny>,
-        x_hat: &Bound<'_, PyAny>,
-        #[pyo3(from_py_with = arg_pending)] pending: f64,
-        #[pyo3(from_py_with = arg_reference)] reference: f64,
-        #[pyo3(from_py_with = arg_integral)] integral: f64,
+        pending: f64,
+        reference: f64,
+        integral: f64,
     ) -> PyResult<(f64, f64)> {
         let x_hat = matrix(x_hat, "x_hat", self.gains.gain.len(), 1)?;
-        Ok(self.runtime.update(
-            number(x_a, "x_a")?,
-            number(v_a, "v_a")?,
-            &x_hat,
-            pending,
-            reference,
-            integral,
-        ))
-    }
-
-    /// The gain on the integral in A/(m s); 0 without integral action.
-    #[getter]
-    fn integral_gain(&self) -> f64 {
-        self.gains.integral_gain
-    }
-
-    /// Number of observer states the gain multiplies.
-    #[getter]
-    fn nstates(&self) -> usize {
-        self.gains.gain.len()
-    }
-
-    /// The current limit in A, or None.
-    #[getter]
-    fn current_limit(&self) -> Option<f64> {
-        self.gains.current_limit
-    }
-
-    fn __repr__(&self) -> String {
-        format!(
-            "StateFeedback(nstates={}, reference_gain={}, delay_gain={}, current_limit={:?}, integral_gain={}, dtype='{}')",
-            self.gains.gain.len(),
-            self.gains.reference_gain,
-            self.gains.delay_gain,
-            self.gains.current_limit,
-            self.gains.integral_gain,
-            self.precision.name()
-        )
+        let (x_a, v_a) = (number(x_a, "x_a")?, number(v_a, "v_a")?);
+        Ok(self.runtime.update(x_a, v_a, &x_hat, pending, reference, integral))
     }
 }

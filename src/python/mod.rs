@@ -63,15 +63,14 @@ pub(crate) use build_runtime;
 /// its block, but it sees this one's expansion.) Each class holds `precision: Precision` and
 /// `runtime: Box<dyn …>`. `reset = "doc"` adds `reset()` for a runtime with `reset(&mut self)`;
 /// `health = (status, rejected)` the two getters of a runtime with `health() -> (u8, u32)`;
-/// `encoder_run = ("doc", layout, names)` the `run(x_a, i_a, *, out=None)` of a runtime fed
-/// the encoder position and the current, whose `run` takes the two signals and the results'
-/// [`convert::Out`]s.
+/// `run = ("doc", layout, names, signal, …)` the `run(signal, …, *, out=None)` of a runtime
+/// whose `run` takes the 1-D signals and the results' [`convert::Out`]s.
 macro_rules! runtime_methods {
     (
         $class:ident
         $(, reset = $reset_doc:literal)?
         $(, health = ($status:ident, $rejected:ident))?
-        $(, encoder_run = ($run_doc:literal, $layout:expr, $names:expr))?;
+        $(, run = ($run_doc:literal, $layout:expr, $names:expr, $($signal:ident),+))?;
         $($own:tt)*
     ) => {
         #[pyo3::pymethods]
@@ -108,17 +107,16 @@ macro_rules! runtime_methods {
 
             $(
                 #[doc = $run_doc]
-                #[pyo3(signature = (x_a, i_a, *, out = None))]
+                #[pyo3(signature = ($($signal),+, *, out = None))]
                 fn run<'py>(
                     &mut self,
                     py: pyo3::Python<'py>,
-                    x_a: &pyo3::Bound<'py, pyo3::PyAny>,
-                    i_a: &pyo3::Bound<'py, pyo3::PyAny>,
+                    $($signal: &pyo3::Bound<'py, pyo3::PyAny>,)+
                     out: Option<&pyo3::Bound<'py, pyo3::PyAny>>,
-                ) -> pyo3::PyResult<pyo3::Bound<'py, pyo3::PyAny>> {
-                    let [x, i] = $crate::python::convert::signals([(x_a, "x_a"), (i_a, "i_a")])?;
+                ) -> $crate::python::convert::PyAnyResult<'py> {
+                    let signals = $crate::python::convert::signals([$(($signal, stringify!($signal))),+])?;
                     let out = $crate::python::convert::split_out(out, $layout, $names)?;
-                    self.runtime.run(py, [&x, &i], out)
+                    self.runtime.run(py, signals.each_ref(), out)
                 }
             )?
         }

@@ -2,7 +2,7 @@
 
 use super::convert::{
     batch, cast, filled, inputs, matrix, out_array, padded, real_array, run_chunked, shape_str, signal, split_out,
-    with_inputs, Array, Out, OutLayout, Precision, Scalar,
+    with_inputs, Array, Out, OutLayout, Precision, PyAnyResult, Scalar,
 };
 use super::{build_runtime, runtime_methods, MAX_STATES};
 use crate::{Form, LinearObserver, ObserverState};
@@ -10,10 +10,11 @@ use nalgebra::SVector;
 use pyo3::exceptions::PyValueError;
 use pyo3::prelude::*;
 
-/// Inputs and outputs are zero-padded to these sizes (exact: padded entries multiply zeros
-/// and add zeros), so one instantiation per state count and scalar type suffices.
+/// Inputs are zero-padded to this count (exact: padded entries multiply zeros and add zeros,
+/// and the runtime skips columns of zeros), outputs to 2 unless there is one, so two
+/// instantiations per state count and scalar type suffice.
 const PAD_INPUTS: usize = 3;
-const PAD_OUTPUTS: usize = 2;
+const MAX_OUTPUTS: usize = 2;
 
 /// An observer's matrices as given from Python (row-major float64), with its sizes.
 #[derive(Clone)]
@@ -52,10 +53,10 @@ pub(crate) fn linear_observer<T: Scalar, const NX: usize, const NU: usize, const
     }
 }
 
-/// Object-safe face of `LinearObserver<T, NX, PAD_INPUTS, PAD_OUTPUTS>` for any T and NX.
+/// Object-safe face of `LinearObserver<T, NX, PAD_INPUTS, NY>` for any T, NX and NY.
 trait ObserverRuntime: Send + Sync {
     fn step<'py>(&mut self, py: Python<'py>, u: &[f64], y: &[f64]) -> Bound<'py, PyAny>;
-    fn run<'py>(&mut self, py: Python<'py>, signals: [&Array<'py>; 2], out: Out<'py>) -> PyResult<Bound<'py, PyAny>>;
+    fn run<'py>(&mut self, py: Python<'py>, signals: [&Array<'py>; 2], out: Out<'py>) -> PyAnyResult<'py>;
     fn reset(&mut self);
     fn error_matrix<'py>(&self, py: Python<'py>) -> Bound<'py, PyAny>;
     fn spectral_radius(&self) -> f64;
@@ -63,11 +64,10 @@ trait ObserverRuntime: Send + Sync {
     fn health(&self) -> (u8, u32);
 }
 
-struct SizedObserver<T: Scalar, const NX: usize> {
-    observer: LinearObserver<T, NX, PAD_INPUTS, PAD_OUTPUTS>,
+struct SizedObserver<T: Scalar, const NX: usize, const NY: usize> {
+    observer: LinearObserver<T, NX, PAD_INPUTS, NY>,
     state: ObserverState<T, NX>,
     nu: usize,
-    ny: usize,
 }
 
 /// `row` in the runtime's type, zero-padded to `N`.
@@ -76,34 +76,43 @@ fn padded_row<T: Scalar, E: Scalar, const N: usize>(row: &[E]) -> SVector<T, N> 
     SVector::from_fn(|r, _| row.get(r).map_or(T::zero(), |&v| cast(v)))
 }
 
-impl<T: Scalar, const NX: usize> ObserverRuntime for SizedObserver<T, NX> {
+/// The batch loop over whole rows of each buffer (out of line, so that a profiler can name it:
+/// `benches/batch_instructions.sh` counts the instructions run inside it).
+#[inline(never)]
+fn observe_rows<T: Scalar, E: Scalar, const NX: usize, const NY: usize>(
+    runtime: &mut SizedObserver<T, NX, NY>,
+    u: &[E],
+    y: &[E],
+    x_out: &mut [T],
+) {
+    let SizedObserver { observer, state, nu } = runtime;
+    let rows = u
+        .chunks_exact(*nu)
+        .zip(y.chunks_exact(NY))
+        .zip(x_out.chunks_exact_mut(NX));
+    for ((uk, yk), xk) in rows {
+        xk.copy_from_slice(observer.step(state, &padded_row(uk), &padded_row(yk)).as_slice());
+    }
+}
+
+impl<T: Scalar, const NX: usize, const NY: usize> ObserverRuntime for SizedObserver<T, NX, NY> {
     fn step<'py>(&mut self, py: Python<'py>, u: &[f64], y: &[f64]) -> Bound<'py, PyAny> {
-        let (u, y) = (padded_row(u), padded_row(y));
-        let x = self.observer.step(&mut self.state, &u, &y);
+        let x = self.observer.step(&mut self.state, &padded_row(u), &padded_row(y));
         filled(py, &[NX], x.iter().copied())
     }
 
-    fn run<'py>(&mut self, py: Python<'py>, signals: [&Array<'py>; 2], out: Out<'py>) -> PyResult<Bound<'py, PyAny>> {
+    fn run<'py>(&mut self, py: Python<'py>, signals: [&Array<'py>; 2], out: Out<'py>) -> PyAnyResult<'py> {
         let n = signals[0].shape()[0];
         let inputs = inputs::<T>(&signals)?;
         let mut estimates = out_array::<T>(py, out, &[n, NX])?;
         let x_out = estimates.as_slice_mut()?;
-        let Self {
-            observer,
-            state,
-            nu,
-            ny,
-        } = self;
-        let (nu, ny) = (*nu, *ny);
-        with_inputs!(&inputs, |cols| run_chunked(py, n, |range| {
-            // Whole rows of each buffer, so the loop indexes nothing.
-            let u_rows = cols[0][range.start * nu..range.end * nu].chunks_exact(nu);
-            let y_rows = cols[1][range.start * ny..range.end * ny].chunks_exact(ny);
-            let x_rows = x_out[range.start * NX..range.end * NX].chunks_exact_mut(NX);
-            for ((uk, yk), xk) in u_rows.zip(y_rows).zip(x_rows) {
-                let x = observer.step(state, &padded_row(uk), &padded_row(yk));
-                xk.copy_from_slice(x.as_slice());
-            }
+        let nu = self.nu;
+        with_inputs!(&inputs, |cols| run_chunked(py, n, |chunk| {
+            let (u, y) = (
+                &cols[0][chunk.start * nu..chunk.end * nu],
+                &cols[1][chunk.start * NY..chunk.end * NY],
+            );
+            observe_rows(self, u, y, &mut x_out[chunk.start * NX..chunk.end * NX]);
         }))?;
         Ok(estimates.as_any().clone())
     }
@@ -126,30 +135,39 @@ impl<T: Scalar, const NX: usize> ObserverRuntime for SizedObserver<T, NX> {
     }
 }
 
+/// The runtime of `m`, with exactly one output when it has one (the padded second output
+/// would cost a row of `C` and a column of `K` every sample).
 fn sized_observer<T: Scalar, const NX: usize>(m: &Matrices) -> Result<Box<dyn ObserverRuntime>, crate::Error> {
-    Ok(Box::new(SizedObserver::<T, NX> {
-        observer: linear_observer(m)?,
-        state: ObserverState::new(padded(&m.initial, m.nx, 1)),
-        nu: m.nu,
-        ny: m.ny,
-    }))
+    fn boxed<T: Scalar, const NX: usize, const NY: usize>(
+        m: &Matrices,
+    ) -> Result<Box<dyn ObserverRuntime>, crate::Error> {
+        let state = ObserverState::new(padded(&m.initial, m.nx, 1));
+        Ok(Box::new(SizedObserver::<T, NX, NY> {
+            observer: linear_observer(m)?,
+            state,
+            nu: m.nu,
+        }))
+    }
+    if m.ny == 1 {
+        boxed::<T, NX, 1>(m)
+    } else {
+        boxed::<T, NX, MAX_OUTPUTS>(m)
+    }
 }
+
+/// The forms by name ("filter" is another name of the current form).
+const FORMS: [(&str, Form); 3] = [
+    ("predictor", Form::Predictor),
+    ("current", Form::Current),
+    ("filter", Form::Current),
+];
 
 fn parse_form(form: &str) -> PyResult<Form> {
-    match form {
-        "predictor" => Ok(Form::Predictor),
-        "current" | "filter" => Ok(Form::Current),
-        other => Err(PyValueError::new_err(format!(
-            "form must be 'predictor' or 'current', got {other:?}"
-        ))),
-    }
-}
-
-fn form_name(form: Form) -> &'static str {
-    match form {
-        Form::Predictor => "predictor",
-        Form::Current => "current",
-    }
+    FORMS
+        .iter()
+        .find(|(name, _)| *name == form)
+        .map(|(_, f)| *f)
+        .ok_or_else(|| PyValueError::new_err(format!("form must be 'predictor' or 'current', got {form:?}")))
 }
 
 /// Every entry of `values` finite once cast to the runtime's type.
@@ -252,7 +270,7 @@ runtime_methods! {
             )));
         }
         let nu = width(gamma0, "gamma0", nx, true, PAD_INPUTS)?;
-        let ny = width(c, "c", nx, false, PAD_OUTPUTS)?;
+        let ny = width(c, "c", nx, false, MAX_OUTPUTS)?;
         let initial = match x0 {
             Some(x0) => {
                 let x0 = signal(x0, "x0", None)?;
@@ -292,7 +310,7 @@ runtime_methods! {
             finite_in(values, name, precision)?;
         }
         let runtime = build_runtime!(precision, nx => sized_observer(&matrices));
-        let form = form_name(matrices.form);
+        let form = FORMS.iter().find(|(_, f)| *f == matrices.form).map_or("predictor", |(name, _)| name);
         Ok(Self { matrices, precision, runtime, nx, nu, ny, form })
     }
 
@@ -302,7 +320,7 @@ runtime_methods! {
         py: Python<'py>,
         u: &Bound<'py, PyAny>,
         y: &Bound<'py, PyAny>,
-    ) -> PyResult<Bound<'py, PyAny>> {
+    ) -> PyAnyResult<'py> {
         let u = matrix(u, "u", self.nu, 1)?;
         let y = matrix(y, "y", self.ny, 1)?;
         Ok(self.runtime.step(py, &u, &y))
@@ -319,7 +337,7 @@ runtime_methods! {
         u: &Bound<'py, PyAny>,
         y: &Bound<'py, PyAny>,
         out: Option<&Bound<'py, PyAny>>,
-    ) -> PyResult<Bound<'py, PyAny>> {
+    ) -> PyAnyResult<'py> {
         let (u, n) = batch(u, "u", self.nu)?;
         let (y, ny_rows) = batch(y, "y", self.ny)?;
         if ny_rows != n {

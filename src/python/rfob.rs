@@ -2,8 +2,8 @@
 
 use super::convert::{
     arg_bandwidth, arg_coulomb, arg_coulomb_velocity, arg_disturbance, arg_force_constant_error, arg_i_prev,
-    arg_mass_error, arg_sample_time, arg_velocity, arg_viscous, cast, inputs, out_array, run_chunked, signals,
-    split_out, with_inputs, Array, Out, OutLayout, Precision, Scalar,
+    arg_mass_error, arg_sample_time, arg_velocity, arg_viscous, inputs, out_arrays, Array, Out, OutLayout, Precision,
+    PyAnyResult, Scalar,
 };
 use super::{build_runtime, runtime_methods};
 use crate::{Rfob, RfobParams, RfobState};
@@ -12,7 +12,7 @@ use pyo3::prelude::*;
 /// Object-safe face of the RFOB in either scalar type.
 trait RfobRuntime: Send + Sync {
     fn step(&mut self, disturbance: f64, velocity: f64, i_prev: f64) -> f64;
-    fn run<'py>(&mut self, py: Python<'py>, signals: [&Array<'py>; 3], out: Out<'py>) -> PyResult<Bound<'py, PyAny>>;
+    fn run<'py>(&mut self, py: Python<'py>, signals: [&Array<'py>; 3], out: [Out<'py>; 1]) -> PyAnyResult<'py>;
     fn reset(&mut self);
     /// (pole, pseudo-derivative gain) as the runtime holds them.
     fn coefficients(&self) -> (f64, f64);
@@ -49,17 +49,12 @@ impl<T: Scalar> RfobRuntime for RfobRunner<T> {
         self.rfob.step(&mut self.state, d, v, i).to_f64()
     }
 
-    fn run<'py>(&mut self, py: Python<'py>, signals: [&Array<'py>; 3], out: Out<'py>) -> PyResult<Bound<'py, PyAny>> {
+    fn run<'py>(&mut self, py: Python<'py>, signals: [&Array<'py>; 3], out: [Out<'py>; 1]) -> PyAnyResult<'py> {
         let n = signals[0].shape()[0];
         let inputs = inputs::<T>(&signals)?;
-        let mut force = out_array::<T>(py, out, &[n])?;
-        let f_out = force.as_slice_mut()?;
-        let Self { rfob, state } = self;
-        with_inputs!(&inputs, |cols| run_chunked(py, n, |range| {
-            for k in range {
-                f_out[k] = rfob.step(state, cast(cols[0][k]), cast(cols[1][k]), cast(cols[2][k]));
-            }
-        }))?;
+        let [mut force] = out_arrays::<T, 1>(py, out, &[n])?;
+        let (f_out, Self { rfob, state }) = (force.as_slice_mut()?, self);
+        inputs.each(py, n, |k, [d, v, i]| f_out[k] = rfob.step(state, d, v, i))?;
         Ok(force.as_any().clone())
     }
 
@@ -87,7 +82,19 @@ pub struct ReactionForceObserver {
 }
 
 runtime_methods! {
-    ReactionForceObserver, reset = "Resets the filter state to zero.";
+    ReactionForceObserver,
+    reset = "Resets the filter state to zero.",
+    run = (
+        "Runs over arrays (`i_prev[k]` is the current of the interval ending at sample k) with \
+         the GIL released; returns the reaction force (n,) in the observer's dtype, written into \
+         ``out`` when given (a C-contiguous array of that shape and dtype). Ctrl-C stops it with \
+         KeyboardInterrupt, leaving the state after the last processed sample.",
+        OutLayout::Array,
+        ["reaction_force"],
+        disturbance,
+        velocity,
+        i_prev
+    );
 
     #[new]
     #[pyo3(signature = (bandwidth, sample_time, mass_error = 0.0, force_constant_error = 0.0, viscous = 0.0, coulomb = 0.0, coulomb_velocity = 0.0, dtype = "float64"))]
@@ -125,24 +132,6 @@ runtime_methods! {
         #[pyo3(from_py_with = arg_i_prev)] i_prev: f64,
     ) -> f64 {
         self.runtime.step(disturbance, velocity, i_prev)
-    }
-
-    /// Runs over arrays (`i_prev[k]` is the current of the interval ending at sample k) with
-    /// the GIL released; returns the reaction force (n,) in the observer's dtype, written into
-    /// ``out`` when given (a C-contiguous array of that shape and dtype). Ctrl-C stops it with
-    /// KeyboardInterrupt, leaving the state after the last processed sample.
-    #[pyo3(signature = (disturbance, velocity, i_prev, *, out = None))]
-    fn run<'py>(
-        &mut self,
-        py: Python<'py>,
-        disturbance: &Bound<'py, PyAny>,
-        velocity: &Bound<'py, PyAny>,
-        i_prev: &Bound<'py, PyAny>,
-        out: Option<&Bound<'py, PyAny>>,
-    ) -> PyResult<Bound<'py, PyAny>> {
-        let [d, v, i] = signals([(disturbance, "disturbance"), (velocity, "velocity"), (i_prev, "i_prev")])?;
-        let [out] = split_out(out, OutLayout::Array, ["reaction_force"])?;
-        self.runtime.run(py, [&d, &v, &i], out)
     }
 
     fn __repr__(&self) -> String {

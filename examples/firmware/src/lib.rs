@@ -506,27 +506,30 @@ unsafe fn check(
         3 => DobOrder::Third,
         _ => return Err(ARSO_ERR_INVALID_ARGUMENT),
     };
-    let dob = Dob::new(&DobParams::new(
-        dob.mass,
-        dob.force_constant,
-        dob.bandwidth,
-        dob.sample_time,
-        order,
-    ))
-    .map_err(error_code)?;
-    let rfob = Rfob::new(&RfobParams {
-        bandwidth: rfob.bandwidth,
-        sample_time: rfob.sample_time,
-        mass_error: rfob.mass_error,
-        force_constant_error: rfob.force_constant_error,
-        viscous: rfob.viscous,
-        coulomb: rfob.coulomb,
-        coulomb_velocity: rfob.coulomb_velocity,
-    })
-    .map_err(error_code)?;
-    // Here, before the matrices are read, so that a first configuration and a
-    // reconfiguration refuse in the same order (the placeholder checks it too).
-    Gains::check_sample_times(&dob, &rfob).map_err(error_code)?;
+    // The core's refusals mapped to a code in one place (one jump table, not three).
+    let blocks = || -> Result<(Dob<f32>, Rfob<f32>), Error> {
+        let dob = Dob::new(&DobParams::new(
+            dob.mass,
+            dob.force_constant,
+            dob.bandwidth,
+            dob.sample_time,
+            order,
+        ))?;
+        let rfob = Rfob::new(&RfobParams {
+            bandwidth: rfob.bandwidth,
+            sample_time: rfob.sample_time,
+            mass_error: rfob.mass_error,
+            force_constant_error: rfob.force_constant_error,
+            viscous: rfob.viscous,
+            coulomb: rfob.coulomb,
+            coulomb_velocity: rfob.coulomb_velocity,
+        })?;
+        // Here, before the matrices are read, so that a first configuration and a
+        // reconfiguration refuse in the same order (the placeholder checks it too).
+        Gains::check_sample_times(&dob, &rfob)?;
+        Ok((dob, rfob))
+    };
+    let (dob, rfob) = blocks().map_err(error_code)?;
     Ok(Checked {
         dob,
         rfob,

@@ -111,7 +111,7 @@ typedef struct {
  * flags: 0, or ARSO_INIT_REQUIRE_STABLE to refuse (ARSO_ERR_UNSTABLE) a design whose error
  * matrix phi - k c (predictor) or phi (I - k c) (current) has spectral radius >= 1; the
  * check squares an NX x NX matrix 48 times, once, at init. It is compiled in only with the
- * cargo feature `stability-check` (about 9.5 KB of flash and 1.6 KB more stack at init on a
+ * cargo feature `stability-check` (about 9.5 KB of flash and 1.5 KB more stack at init on a
  * Cortex-M4F); the default build returns ARSO_ERR_UNSUPPORTED for the flag and configures
  * nothing, and does not check stability at all with flags 0: an unstable design is then
  * accepted and its estimate diverges. arso.to_c checks stability when it writes a design,

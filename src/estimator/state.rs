@@ -128,7 +128,7 @@ impl<T: RealField + Copy, const NX: usize> EstimatorState<T, NX> {
         self.clamped
     }
 
-    /// How many times the [`RecoveryPolicy`] re-primed the estimator (saturates).
+    /// How many times the [`RecoveryPolicy`](crate::RecoveryPolicy) re-primed the estimator (saturates).
     ///
     /// ```
     /// use arso::EstimatorState;

@@ -1,4 +1,4 @@
-"""The package's import graph (read with ast, nothing imported) has no cycle."""
+"""The package's import graph (read with ast, nothing imported) has no cycle, and `import arso` stays light."""
 
 from __future__ import annotations
 
@@ -95,3 +95,13 @@ def test_the_graph_sees_relative_absolute_and_lazy_imports() -> None:
     assert "runtime" in graph["export"] and "designs" not in graph["export"]
     assert "_common" in graph["runtime"]
     assert "plotting" in graph["paper"]  # imported inside a function
+
+
+def test_import_arso_leaves_the_slow_scipy_modules_for_later() -> None:
+    """``scipy.signal`` pulls in ``scipy.stats`` (about 1 s); only the functions that filter import it."""
+    import subprocess
+    import sys
+
+    code = "import sys, arso; print(sorted(m for m in ('scipy.signal', 'scipy.stats', 'matplotlib') if m in sys.modules))"
+    out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, check=True).stdout
+    assert out.strip() == "[]", out

@@ -6,7 +6,6 @@ import math
 
 import numpy as np
 import scipy.linalg
-import scipy.signal
 
 from ._common import FloatArray
 from .models import MassSpringChain
@@ -48,8 +47,9 @@ def _prediction_error_parts(chain: MassSpringChain, x: FloatArray, i: FloatArray
     a = math.exp(-bandwidth * dt)
     b = 1.0 - a
     lpf = ([b * b], [1.0, -2.0 * a, a * a])
-    y_i = scipy.signal.lfilter(*lpf, 0.5 * (i[ks] + i[ks + 1]))
-    y_x = scipy.signal.lfilter(*lpf, (x[ks + 2] - 2.0 * x[ks + 1] + x[ks]) / dt**2)
+    from scipy.signal import lfilter  # lazily: scipy.signal imports scipy.stats, about 1 s of every start-up
+    y_i = lfilter(*lpf, 0.5 * (i[ks] + i[ks + 1]))
+    y_x = lfilter(*lpf, (x[ks + 2] - 2.0 * x[ks + 1] + x[ks]) / dt**2)
     # State s[k] = [x_p[k], y1[k-1], y2[k-1]] of plant and the two sections; output y2[k].
     na = n + 2
     Pa = np.zeros((na, na))
@@ -87,7 +87,7 @@ def _prediction_error_parts(chain: MassSpringChain, x: FloatArray, i: FloatArray
     zhat = np.empty((N, na, 3), dtype=np.complex128)
     for j in range(na):
         zi = np.array([[0.0, 0.0, z0[j]]], dtype=np.complex128)
-        zhat[:, j, :] = scipy.signal.lfilter([0.0, 1.0], [1.0, -lam[j]], w[:, j, :], axis=0, zi=zi)[0]
+        zhat[:, j, :] = lfilter([0.0, 1.0], [1.0, -lam[j]], w[:, j, :], axis=0, zi=zi)[0]
     # Output Ca s = (Ca V) z, summed over the modes.
     e = innov - np.real(np.tensordot(zhat, Ca @ V, axes=([1], [0])))
     e = e[skip:]

@@ -16,7 +16,6 @@ from typing import Any, Literal
 
 import numpy as np
 import scipy.linalg
-import scipy.signal
 from numpy.typing import NDArray
 
 from ._common import FloatArray, check_hold, positive_value
@@ -271,6 +270,8 @@ def _cascade(sections: list[tuple[FloatArray, FloatArray]], gain: float, dt: flo
     One high-order polynomial (``zpk2tf`` then ``tf2ss``) is hopelessly ill-conditioned
     when every pole sits near ``z = 1`` (fast sampling); sections of order two are not.
     """
+    import scipy.signal  # lazily: it imports scipy.stats, about 1 s of every start-up
+
     a = np.zeros((0, 0))
     b = np.zeros((0, 1))
     c = np.zeros((1, 0))

@@ -15,7 +15,6 @@ import pathlib
 from dataclasses import dataclass
 
 import numpy as np
-import scipy.signal
 
 from arso._common import FloatArray
 from arso.setup_file import Setup
@@ -156,6 +155,7 @@ def _taper(t: FloatArray, duration: float) -> tuple[FloatArray, FloatArray]:
 def _tracking_force(setup: Setup, t: FloatArray, position: FloatArray, velocity: FloatArray) -> FloatArray:
     """Actuator force for exact tracking: ``m_a a + f_reac``, ``f_reac`` from the chain driven by the reference."""
     plant = setup.chain.plant_model()
+    import scipy.signal  # lazily: it imports scipy.stats, about 1 s of every start-up
     _, f_reac, _ = scipy.signal.lsim((plant.A, plant.B, plant.C, plant.D), np.column_stack([position, velocity]), t)
     acceleration = np.gradient(velocity, t)
     return setup.chain.actuator_mass * acceleration + np.asarray(f_reac, dtype=float).reshape(-1)

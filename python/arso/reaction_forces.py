@@ -8,7 +8,6 @@ from typing import Literal
 
 import numpy as np
 import scipy.linalg
-import scipy.signal
 from numpy.typing import ArrayLike
 
 from ._common import FloatArray, positive_number
@@ -128,6 +127,7 @@ def reaction_force(x_a: ArrayLike, i_a: ArrayLike, dt: float, mass: float, force
     z = force_constant * mean_current - mass * accel
     a = math.exp(-bandwidth * dt)
     b = (1.0 - a) ** 2
+    import scipy.signal  # lazily: it imports scipy.stats, about 1 s of every start-up
     return np.asarray(scipy.signal.lfilter([b], [1.0, -2.0 * a, a * a], z), dtype=np.float64)
 
 

@@ -646,6 +646,8 @@ def compare(
     check_jobs(jobs)
     # The identifications first, each once (the runs in the workers then find them cached).
     pending = pending_identifications(chain, scenarios, methods)
+    if pending:
+        import scipy.signal  # noqa: F401  (the fits filter with it: imported once, before the workers fork)
     store_identifications(zip([key for key, _ in pending], parallel_calls([call for _, call in pending], jobs)))
     runs = parallel_map(_run_scenario, range(len(scenarios)), jobs, initializer=_share_runs,
                         initargs=(chain, methods, scenarios, loop, t_eval, band))

@@ -268,6 +268,8 @@ def replicate(
     # One pool for the work that needs no comparison: every identification once (the longest
     # first), then the figures of the best variant alone and the sensitivity study.
     figure_work: list[tuple[str, Any, Callable[[], Any]]] = []
+    if identify:
+        import scipy.signal  # noqa: F401  (the fits filter with it: imported once, before the workers fork)
     if figures and directory is not None:
         import matplotlib.pyplot  # noqa: F401  (once, here: the workers inherit it)
 

@@ -294,3 +294,37 @@ def test_error_gain_matches_the_direct_frequency_response():
         G_err, G_true = system.frequency_response(res.frequencies)
         want = np.max(np.max(np.abs(G_err), axis=0) / np.max(np.abs(G_true), axis=0))
         assert res.error_gain[row] == pytest.approx(want, rel=1e-8)
+
+
+def test_eigenvalue_cloud_legend_sits_in_the_emptiest_corner():
+    """The legend (placed by counting points, not by matplotlib's slow ``"best"``) covers the
+    fewest drawn eigenvalues of the four corners, counted on the drawn figure."""
+    res = robustness(DESIGNS["plant-predictor"], SMALL, samples=200)
+    fig = plot_eigenvalue_cloud(res)
+    fig.savefig(io.BytesIO(), format="png")
+    ax = fig.axes[0]
+    points = np.concatenate([res.eigenvalues.ravel(), res.nominal_eigenvalues.ravel()])
+    shown = ax.transData.transform(np.column_stack([points.real, points.imag]))
+    legend = ax.get_legend()
+    covered = legend.get_window_extent().count_contains(shown)
+    counts = {}
+    for loc in ("upper right", "upper left", "lower left", "lower right"):
+        legend.set_loc(loc)
+        fig.canvas.draw()
+        counts[loc] = legend.get_window_extent().count_contains(shown)
+    assert covered == min(counts.values()), (covered, counts)
+    assert max(counts.values()) > min(counts.values())  # the choice mattered here
+
+
+def test_emptiest_corner_counts_points_in_the_view():
+    from matplotlib.figure import Figure
+
+    from arso.plot_robustness import _emptiest_corner
+
+    ax = Figure().add_subplot()
+    ax.set_xlim(0.0, 10.0)
+    ax.set_ylim(0.0, 10.0)
+    x = np.array([9.0, 1.0, 1.0, 9.5, 20.0])
+    y = np.array([9.0, 9.0, 1.0, 9.5, 1.0])  # the last one is outside the view
+    assert _emptiest_corner(ax, x, y) == "lower right"
+    assert _emptiest_corner(ax, np.array([5.0]), np.array([5.0])) == "upper right"  # a tie: "best"'s order

@@ -124,15 +124,31 @@ impl<T: RealField + Copy, const NX: usize> EstimatorGains<T, NX> {
     /// assert!(EstimatorGains::<f32, 8>::check_sample_times(&dob, &rfob).is_err());
     /// ```
     pub fn check_sample_times(dob: &Dob<T>, rfob: &Rfob<T>) -> Result<(), Error> {
-        let (dob_ts, rfob_ts) = (dob.sample_time(), rfob.sample_time());
-        let tolerance: T = nalgebra::convert(1e-6);
-        if (dob_ts - rfob_ts).abs() > tolerance * dob_ts.max(rfob_ts) {
+        if !Self::sample_times_match(dob, rfob) {
+            let (dob_ts, rfob_ts) = (dob.sample_time(), rfob.sample_time());
             return Err(Error::SampleTimeMismatch {
                 dob: dob_ts.to_subset().unwrap_or(f64::NAN),
                 rfob: rfob_ts.to_subset().unwrap_or(f64::NAN),
             });
         }
         Ok(())
+    }
+
+    /// Whether the two sample times agree within a relative `1e-6`, the rule of
+    /// [`check_sample_times`](Self::check_sample_times), without building its error (a
+    /// caller that only needs a code saves the conversion of the two times to `f64`,
+    /// 0.1 KB of soft-float code on a Cortex-M4F).
+    ///
+    /// ```
+    /// # use arso::*;
+    /// let dob = Dob::new(&DobParams::new(0.059_f32, 6.43, 628.0, 1e-3, DobOrder::Second)).unwrap();
+    /// assert!(EstimatorGains::<f32, 8>::sample_times_match(&dob, &Rfob::new(&RfobParams::new(628.0, 1e-3)).unwrap()));
+    /// assert!(!EstimatorGains::<f32, 8>::sample_times_match(&dob, &Rfob::new(&RfobParams::new(628.0, 2e-3)).unwrap()));
+    /// ```
+    pub fn sample_times_match(dob: &Dob<T>, rfob: &Rfob<T>) -> bool {
+        let (dob_ts, rfob_ts) = (dob.sample_time(), rfob.sample_time());
+        let tolerance: T = nalgebra::convert(1e-6);
+        (dob_ts - rfob_ts).abs() <= tolerance * dob_ts.max(rfob_ts)
     }
 
     /// The same gains with samples clamped to `bounds` before use.

@@ -515,12 +515,11 @@ impl<T: RealField + Copy, const NX: usize, const NU: usize, const NY: usize> Lin
         kernel::mul_add(&mut correction, &self.k.data.0, &residual);
         let mut next = [-T::zero(); NX];
         kernel::mul_add_used(&mut next, &self.gamma0.data.0, u, &used.gamma0);
-        // One `Φ` product for both forms, after the branch.
+        // One `Φ` product for both forms. In the predictor form `K r` is added after it:
+        // `Φ x̂` needs only the prior, so it does not wait for the residual, and the
+        // correction stays off the chain from one state to the next.
         let estimate = match self.form {
-            Form::Predictor => {
-                kernel::add(&mut next, &correction);
-                prior
-            }
+            Form::Predictor => prior,
             Form::Current => {
                 let mut posterior = prior;
                 kernel::add(&mut posterior, &correction);
@@ -528,6 +527,9 @@ impl<T: RealField + Copy, const NX: usize, const NU: usize, const NY: usize> Lin
             }
         };
         kernel::mul_add(&mut next, &self.phi.data.0, &estimate);
+        if self.form == Form::Predictor {
+            kernel::add(&mut next, &correction);
+        }
         (vector(estimate), vector(next))
     }
 }

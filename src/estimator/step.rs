@@ -70,11 +70,10 @@ impl<T: RealField + Copy, const NX: usize> EstimatorGains<T, NX> {
         let u = Vector3::new(x_a, dob.velocity, i_a);
         let (estimate, next) = self.observer.advance(&state.observer, &u, &Vector1::new(force));
         // What this checks covers the rest: the RFOB state is the force plus a finite term,
-        // and a non-finite estimate or force leaves no entry of `ξ` finite
-        // (`LinearObserver::advance`).
-        let [position, velocity, disturbance, velocity_out, disturbance_out] = dob_state.values();
-        let finite = all_finite(&[position, velocity, disturbance, velocity_out, disturbance_out, force])
-            && all_finite(next.as_slice());
+        // the DOB's disturbance reaches the force, and a non-finite estimate or force leaves
+        // no entry of `ξ` finite (`LinearObserver::advance`).
+        let [position, velocity, _, velocity_out, disturbance_out] = dob_state.values();
+        let finite = all_finite(&[position, velocity, velocity_out, disturbance_out]) && all_finite(next.as_slice());
         if !finite {
             self.reject_state(state);
             return state.estimate();

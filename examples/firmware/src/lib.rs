@@ -524,9 +524,6 @@ unsafe fn check(
             coulomb: rfob.coulomb,
             coulomb_velocity: rfob.coulomb_velocity,
         })?;
-        // Here, before the matrices are read, so that a first configuration and a
-        // reconfiguration refuse in the same order (the placeholder checks it too).
-        Gains::check_sample_times(&dob, &rfob)?;
         Ok((dob, rfob))
     };
     let (dob, rfob) = blocks().map_err(error_code)?;
@@ -561,6 +558,10 @@ unsafe fn configure(gains: &mut Gains, arrays: &Arrays, checked: &Checked, flags
     unsafe { arrays.fill(&mut matrices) };
     #[cfg(feature = "stability-check")]
     if flags & ARSO_INIT_REQUIRE_STABLE != 0 {
+        // The sample times first, as `set` and the placeholder check them.
+        if !Gains::sample_times_match(&checked.dob, &checked.rfob) {
+            return Err(ARSO_ERR_SAMPLE_TIME_MISMATCH);
+        }
         check_stable(&matrices, checked.form)?;
     }
     #[cfg(not(feature = "stability-check"))]
@@ -607,9 +608,9 @@ fn restart(contents: &mut Contents) {
 /// `ARSO_INIT_REQUIRE_STABLE` (only with the `stability-check` feature, else
 /// `ARSO_ERR_UNSUPPORTED`). The DOB and RFOB sample times must be equal. Returns `ARSO_OK` or
 /// a negative code; on error the previous configuration and state (if any) are kept
-/// unchanged. The parameters and pointers are validated before the slot is taken; then the
-/// matrices are copied, checked and the gains replaced in place (a call from an interrupt
-/// meanwhile gets `ARSO_ERR_BUSY`).
+/// unchanged. Each parameter and the pointers are validated before the slot is taken; then
+/// the sample times are compared, the matrices copied and checked and the gains replaced in
+/// place (a call from an interrupt meanwhile gets `ARSO_ERR_BUSY`).
 ///
 /// # Safety
 /// Each non-NULL pointer points to readable memory of the stated size and type.

@@ -10,6 +10,7 @@ the cores.
 
 from __future__ import annotations
 
+import functools
 import multiprocessing
 import os
 from collections.abc import Callable, Iterable, Iterator, Sequence
@@ -117,17 +118,10 @@ def parallel_map(function: Callable[[T], R], tasks: Iterable[T], jobs: int | Non
     >>> list(parallel_map(abs, [-1, 2, -3], jobs=1))
     [1, 2, 3]
     """
-    from threadpoolctl import threadpool_limits
-
     workers = check_jobs(jobs)
     items: Sequence[T] = list(tasks)
     if _in_process(workers, len(items)):
-        # One BLAS thread here too, so that the results match the workers' bit for bit.
-        with threadpool_limits(limits=1, user_api="blas"):
-            if initializer is not None:
-                initializer(*initargs)
-            for item in items:
-                yield function(item)
+        yield from _here([functools.partial(function, item) for item in items], initializer, initargs)
         return
     context = multiprocessing.get_context("fork")
     with ProcessPoolExecutor(max_workers=min(workers, len(items)), mp_context=context, initializer=_limit_blas,
@@ -220,11 +214,15 @@ def iter_calls(calls: Sequence[Callable[[], R]], jobs: int | None = None) -> Ite
     return _Collect(pool, [pool.submit(_call, index) for index in range(len(items))])
 
 
-def _here(calls: list[Callable[[], R]]) -> Iterator[R]:
+def _here(calls: list[Callable[[], R]], initializer: Callable[..., None] | None = None,
+          initargs: tuple[Any, ...] = ()) -> Iterator[R]:
+    """The calls in this process, as a worker would run them (``initializer`` first)."""
     from threadpoolctl import threadpool_limits
 
     # One BLAS thread here too, so that the results match the workers' bit for bit.
     with threadpool_limits(limits=1, user_api="blas"):
+        if initializer is not None:
+            initializer(*initargs)
         for call in calls:
             yield call()
 

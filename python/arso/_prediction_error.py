@@ -3,13 +3,15 @@
 from __future__ import annotations
 
 import math
+from dataclasses import dataclass
 
 import numpy as np
 import scipy.linalg
 
-from ._common import FloatArray
+from ._common import ComplexArray, FloatArray
 from .models import MassSpringChain
-from .reaction_forces import padded_encoder, plant_integrator_model
+from .parameter_names import chain_parameters, with_parameters
+from .reaction_forces import equilibrium_state, integrator_exponent, integrator_maps, padded_encoder
 
 
 def _taps(x: FloatArray) -> FloatArray:
@@ -19,9 +21,39 @@ def _taps(x: FloatArray) -> FloatArray:
     return np.column_stack([xp[0:m], xp[1:m + 1], xp[2:m + 2], xp[3:m + 3]])
 
 
-def _prediction_error_parts(chain: MassSpringChain, x: FloatArray, i: FloatArray, dt: float, gain: float,
-                            bandwidth: float, skip: int) -> tuple[FloatArray, FloatArray, FloatArray]:
-    """Parts of the one-step prediction errors (N) of the low-passed tri-kernel force.
+@dataclass(frozen=True)
+class _Predictor:
+    """One candidate chain's steady-state Kalman predictor run over the record: what the
+    errors and their derivatives (:func:`_error_derivatives`) share."""
+
+    chain: MassSpringChain
+    x: FloatArray
+    dt: float
+    gain: float
+    a: float
+    b: float
+    big: FloatArray  # integrator_exponent(chain, dt)
+    Pp: FloatArray
+    Gp: FloatArray
+    psi2: FloatArray
+    T: FloatArray  # taps, rows 0 .. N
+    Pa: FloatArray
+    Ca: FloatArray
+    Q: FloatArray
+    X: FloatArray  # predicted state covariance
+    K: FloatArray
+    F: FloatArray  # Pa - K Ca
+    lam: ComplexArray
+    V: ComplexArray
+    Vi: ComplexArray
+    innov: FloatArray  # (N, 3)
+    zhat: ComplexArray  # (N, na, 3), modal states
+    e: FloatArray  # (N, 3): errors of the three right-hand sides
+
+
+def _predictor(chain: MassSpringChain, x: FloatArray, i: FloatArray, dt: float, gain: float,
+               bandwidth: float) -> _Predictor:
+    """A chain's one-step prediction errors (N) of the low-passed tri-kernel force, and what made them.
 
     With ``q1[k] = int f``, ``q2[k] = int (t_{k+1} - t) f`` over interval ``k`` (linear in
     ``x_p[k]`` and the taps of the interval), the measurement
@@ -30,10 +62,12 @@ def _prediction_error_parts(chain: MassSpringChain, x: FloatArray, i: FloatArray
     by two first-order sections with pole ``exp(-bandwidth Ts)`` (its noise is mostly near
     Nyquist) and the steady-state Kalman predictor of the chain's plant side carries the
     same two filter states. The predictor is linear in ``Y`` and its gain does not depend
-    on ``m_a`` or ``k_f``, so the errors are ``k_f e_i - m_a e_x + e_t``; returns
-    ``(e_i, e_x, e_t)`` (the chain's own ``m_a``, ``k_f`` are not used).
+    on ``m_a`` or ``k_f``, so the errors are ``k_f e_i - m_a e_x + e_t``; the run's ``e``
+    holds the columns ``(e_i, e_x, e_t)`` (the chain's own ``m_a``, ``k_f`` are not used).
     """
-    phi, G, z1 = plant_integrator_model(chain, dt)
+    big = integrator_exponent(chain, dt)
+    phi, G = integrator_maps(scipy.linalg.expm(big), dt)
+    z1 = equilibrium_state(chain.stiffness_matrix())
     nz = phi.shape[0]
     n = nz - 2
     Pp, Gp = phi[:n, :n], G[:, :n]
@@ -50,16 +84,8 @@ def _prediction_error_parts(chain: MassSpringChain, x: FloatArray, i: FloatArray
     from scipy.signal import lfilter  # lazily: scipy.signal imports scipy.stats, about 1 s of every start-up
     y_i = lfilter(*lpf, 0.5 * (i[ks] + i[ks + 1]))
     y_x = lfilter(*lpf, (x[ks + 2] - 2.0 * x[ks + 1] + x[ks]) / dt**2)
-    # State s[k] = [x_p[k], y1[k-1], y2[k-1]] of plant and the two sections; output y2[k].
+    Pa, Ca = _augmented(Pp, C, a, b)
     na = n + 2
-    Pa = np.zeros((na, na))
-    Pa[:n, :n] = Pp
-    Pa[n, :n] = b * C
-    Pa[n, n] = a
-    Pa[n + 1, :n] = b * b * C
-    Pa[n + 1, n] = b * a
-    Pa[n + 1, n + 1] = a
-    Ca = np.concatenate([b * b * C, [b * a, a]])
     # Process noise: a force of standard deviation `gain` (N, relative to a 1 N measurement
     # noise) on every plant mass, held over the sample; the filters are exact.
     Gw = np.zeros((na, chain.nmasses))
@@ -71,7 +97,8 @@ def _prediction_error_parts(chain: MassSpringChain, x: FloatArray, i: FloatArray
     # s[k+1] = (Pa - K Ca) s[k] + drive[k] + K innov[k], innov = Yf - b^2 d; run mode by mode
     # for three right-hand sides: Yf = LPF(mean current), Yf = LPF(second difference), and
     # the taps and initial state with Yf = 0.
-    lam, V = np.linalg.eig(Pa - np.outer(K, Ca))
+    F = Pa - np.outer(K, Ca)
+    lam, V = np.linalg.eig(F)
     Vi = np.linalg.inv(V)
     drive = np.zeros((N, na))
     drive[:, :n] = T[ks] @ Gp
@@ -90,6 +117,110 @@ def _prediction_error_parts(chain: MassSpringChain, x: FloatArray, i: FloatArray
         zhat[:, j, :] = lfilter([0.0, 1.0], [1.0, -lam[j]], w[:, j, :], axis=0, zi=zi)[0]
     # Output Ca s = (Ca V) z, summed over the modes.
     e = innov - np.real(np.tensordot(zhat, Ca @ V, axes=([1], [0])))
-    e = e[skip:]
-    return (np.ascontiguousarray(e[:, 0]), np.ascontiguousarray(e[:, 1]), np.ascontiguousarray(e[:, 2]))
+    return _Predictor(chain, x, dt, gain, a, b, big, Pp, Gp, psi2, T, Pa, Ca, Q, Pc, K, F, lam, V, Vi, innov, zhat, e)
 
+
+def _augmented(Pp: FloatArray, C: FloatArray, a: float, b: float) -> tuple[FloatArray, FloatArray]:
+    """Transition and output of ``s[k] = [x_p[k], y1[k-1], y2[k-1]]``, plant and the two
+    low-pass sections, output ``y2[k]`` (linear in ``Pp`` and ``C``)."""
+    n = Pp.shape[0]
+    na = n + 2
+    Pa = np.zeros((na, na))
+    Pa[:n, :n] = Pp
+    Pa[n, :n] = b * C
+    Pa[n, n] = a
+    Pa[n + 1, :n] = b * b * C
+    Pa[n + 1, n] = b * a
+    Pa[n + 1, n + 1] = a
+    Ca = np.concatenate([b * b * C, [b * a, a]])
+    return Pa, Ca
+
+
+def _error_derivatives(run: _Predictor, names: tuple[str, ...], skip: int) -> FloatArray:
+    """Exact derivatives of ``run.e[skip:]`` with respect to the log of the plant parameters
+    ``names``, shape (N - skip, 3, p).
+
+    Every step of :func:`_predictor` is differentiated: the exponential of the integrator
+    matrix by its Frechet derivative, the Riccati solution by the Stein equation its
+    derivative satisfies, and the run by the same modal recursion driven by the derivative
+    of its transition and inputs (a sensitivity equation).
+    """
+    chain, dt, a, b = run.chain, run.dt, run.a, run.b
+    n = run.Pp.shape[0]
+    na = n + 2
+    p = len(names)
+    N = run.e.shape[0]
+    values = chain_parameters(chain)
+    stiffness = chain.stiffness_matrix()
+    dphi = np.empty((p, n + 2, n + 2))
+    dG = np.empty((p, 4, n + 2))
+    dQ = np.zeros((p, na, na))
+    pos = equilibrium_state(stiffness)[0:n:2]
+    dz1 = np.zeros((p, n + 2))
+    for j, name in enumerate(names):
+        # The integrator matrix and the stiffness matrix are affine in a spring or damper v and
+        # in an inverse mass 1/m: the derivative in log v is M(2v) - M(v), in log m M(m) - M(m/2).
+        mass = name[0] == "m"
+        other = with_parameters(chain, {name: values[name] * (0.5 if mass else 2.0)})
+        sign = -1.0 if mass else 1.0
+        dbig = sign * (integrator_exponent(other, dt) - run.big)
+        dphi[j], dG[j] = integrator_maps(scipy.linalg.expm_frechet(run.big, dbig, compute_expm=False), dt)
+        if name[0] == "k":  # the equilibrium moves with the springs only
+            dK = other.stiffness_matrix() - stiffness
+            dz1[j, 0:n:2] = scipy.linalg.solve(stiffness[1:, 1:], -(dK[1:, 1:] @ pos + dK[1:, 0]))
+        if mass:  # Q = gain^2 diag(dt / m)^2 on the velocities
+            k = 2 * (int(name[1:]) - 1) + 1
+            dQ[j, k, k] = -2.0 * run.Q[k, k]
+    dPp = dphi[:, :n, :n]
+    dpsi1, dpsi2 = dphi[:, n, :n], dphi[:, n + 1, :n]
+    dGp, dl1, dl2 = dG[:, :, :n], dG[:, :, n], dG[:, :, n + 1]
+    psi2, Pp, Gp = run.psi2, run.Pp, run.Gp
+    dC = (dpsi2 @ Pp + np.einsum("i,jik->jk", psi2, dPp) + dt * dpsi1 - dpsi2) / dt**2
+    dcoef1 = (np.einsum("jti,i->jt", dGp, psi2) + np.einsum("ti,ji->jt", Gp, dpsi2) + dt * dl1 - dl2) / dt**2
+    T = run.T
+    dd = T[:N] @ dcoef1.T + T[1:N + 1] @ (dl2.T / dt**2)  # (N, p)
+    dPa = np.zeros((p, na, na))
+    dCa = np.zeros((p, na))
+    for j in range(p):
+        dPa[j], dCa[j] = _augmented(dPp[j], dC[j], a, b)
+        dPa[j, n, n] = dPa[j, n + 1, n] = dPa[j, n + 1, n + 1] = 0.0  # the filter's own entries are fixed
+        dCa[j, n:] = 0.0
+    # Riccati: X = F X F' + K K' + Q holds for the optimal K, and is stationary in K there,
+    # so dX = F dX F' + E X F' + F X E' + dQ with E = dPa - K dCa'.
+    X, K, F, Pa, Ca = run.X, run.K, run.F, run.Pa, run.Ca
+    E = dPa - K[None, :, None] * dCa[:, None, :]
+    M = E @ X @ F.T
+    M = M + M.transpose(0, 2, 1) + dQ
+    dX = np.linalg.solve(np.eye(na * na) - np.kron(F, F), M.reshape(p, na * na).T).T.reshape(p, na, na)
+    S = Ca @ X @ Ca + 1.0
+    dS = 2.0 * dCa @ (X @ Ca) + np.einsum("i,jik,k->j", Ca, dX, Ca)
+    dKg = (dPa @ (X @ Ca) + (dX @ Ca) @ Pa.T + dCa @ (Pa @ X).T - np.outer(dS, K)) / S  # (p, na)
+    dF = dPa - dKg[:, :, None] * Ca[None, None, :] - K[None, :, None] * dCa[:, None, :]
+    # Sensitivity run: ds[k+1] = F ds[k] + dF s[k] + du[k], in the modes of F, layout
+    # (parameter, state, right-hand side, time). F is real: a complex mode's conjugate
+    # carries the conjugate, so only the modes with Im(lam) >= 0 are run and a pair counts twice.
+    lam, V, Vi = run.lam, run.V, run.Vi
+    keep = np.flatnonzero(lam.imag >= 0.0)
+    weight = np.where(lam[keep].imag > 0.0, 2.0, 1.0)
+    st = np.real(V @ run.zhat.transpose(1, 2, 0).reshape(na, 3 * N))  # states s, (na, 3 N)
+    innov = run.innov.T  # (3, N)
+    g = (dF @ st).reshape(p, na, 3, N)
+    g += dKg[:, :, None, None] * innov[None, None]
+    dinnov2 = -b * b * dd.T  # (p, N)
+    g[:, :, 2] += K[None, :, None] * dinnov2[:, None, :]
+    g[:, :n, 2] += np.tensordot(dGp, T[:N], axes=([1], [1]))
+    g[:, n, 2] += b * dd.T
+    g[:, n + 1, 2] += b * b * dd.T
+    w = (Vi[keep] @ g.reshape(p, na, 3 * N)).reshape(p, keep.size, 3, N)
+    dz0 = np.zeros((p, keep.size, 3), dtype=np.complex128)
+    dz0[:, :, 2] = (Vi[keep] @ dz1.T * run.x[0]).T
+    from scipy.signal import lfilter
+
+    dzhat = np.empty(w.shape, dtype=np.complex128)
+    for m, mode in enumerate(keep):
+        dzhat[:, m] = lfilter([0.0, 1.0], [1.0, -lam[mode]], w[:, m], axis=-1, zi=dz0[:, m, :, None])[0]
+    out = (weight * (Ca @ V[:, keep]))  # (modes,)
+    de = -(dCa @ st).reshape(p, 3, N) - np.real(np.tensordot(out, dzhat, axes=([0], [1])))
+    de[:, 2] += dinnov2
+    de = de.transpose(2, 1, 0)  # (N, 3, p)
+    return np.asarray(de[skip:], dtype=np.float64)

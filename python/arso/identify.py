@@ -22,7 +22,7 @@ import scipy.optimize
 from numpy.typing import ArrayLike
 
 from ._common import FloatArray, positive_number
-from ._prediction_error import _prediction_error_parts
+from ._prediction_error import _error_derivatives, _predictor, _Predictor
 from .identification_validation import IdentificationValidation, validate_identification
 from .models import MassSpringChain
 from .parameter_names import chain_parameters, with_parameters
@@ -166,6 +166,40 @@ def _fraction(value: float, name: str) -> float:
     return v
 
 
+def _eliminated(e: FloatArray, de: FloatArray | None, actuator: list[str], m: float,
+                kf: float) -> tuple[FloatArray, float, float, FloatArray | None]:
+    """Prediction errors ``kf e_i - m e_x + e_t`` with a free actuator parameter solved for.
+
+    ``e`` (N, 3) holds ``(e_i, e_x, e_t)``, ``de`` (N, 3, p) their derivatives (or None). The
+    free one of ``m_a``, ``k_f`` (``actuator``) comes from linear least squares, kept positive
+    (a non-positive solution means the plant guess is far off: the start is kept). Returns
+    the errors, ``m``, ``kf`` and, with ``de``, the errors' derivatives, the solved parameter
+    moving with the plant's (its normal equation differentiated).
+    """
+    e_i, e_x, e_t = e[:, 0], e[:, 1], e[:, 2]
+    den_m = den_kf = None
+    if actuator == ["m_a"]:
+        den = float(e_x @ e_x)
+        sol = float(e_x @ (kf * e_i + e_t)) / den if den > 0.0 else m
+        if sol > 0.0:
+            m, den_m = sol, den
+    elif actuator == ["k_f"]:
+        den = float(e_i @ e_i)
+        sol = float(e_i @ (m * e_x - e_t)) / den if den > 0.0 else kf
+        if sol > 0.0:
+            kf, den_kf = sol, den
+    r = np.asarray(kf * e_i - m * e_x + e_t, dtype=np.float64)
+    if de is None:
+        return r, m, kf, None
+    de_i, de_x, de_t = de[:, 0], de[:, 1], de[:, 2]
+    J = kf * de_i - m * de_x + de_t
+    if den_m is not None:
+        J -= np.outer(e_x, ((kf * e_i + e_t) @ de_x + e_x @ (kf * de_i + de_t) - 2.0 * m * (e_x @ de_x)) / den_m)
+    if den_kf is not None:
+        J += np.outer(e_i, ((m * e_x - e_t) @ de_i + e_i @ (m * de_x - de_t) - 2.0 * kf * (e_i @ de_i)) / den_kf)
+    return r, m, kf, np.asarray(J, dtype=np.float64)
+
+
 def _prediction_stage(initial: MassSpringChain, names: tuple[str, ...], x: FloatArray, i: FloatArray, dt: float,
                       gain: float, bandwidth: float, skip: int, max_nfev: int | None) -> tuple[FloatArray, str]:
     """Prediction-error fit of the plant parameters, the actuator parameter (if free) eliminated linearly."""
@@ -173,30 +207,31 @@ def _prediction_stage(initial: MassSpringChain, names: tuple[str, ...], x: Float
     plant = tuple(n for n in names if n not in _ACTUATOR)
     values0 = chain_parameters(initial)
 
-    def solve(theta: FloatArray) -> tuple[FloatArray, float, float]:
-        chain = with_parameters(initial, dict(zip(plant, np.exp(theta))))
-        e_i, e_x, e_t = _prediction_error_parts(chain, x, i, dt, gain, bandwidth, skip)
-        m, kf = initial.actuator_mass, initial.force_constant
-        # e = kf e_i - m e_x + e_t; a free actuator parameter by linear least squares (kept
-        # positive: a non-positive solution means the plant guess is far off, keep the start).
-        if actuator == ["m_a"]:
-            den = float(e_x @ e_x)
-            sol = float(e_x @ (kf * e_i + e_t)) / den if den > 0.0 else m
-            m = sol if sol > 0.0 else m
-        elif actuator == ["k_f"]:
-            den = float(e_i @ e_i)
-            sol = float(e_i @ (m * e_x - e_t)) / den if den > 0.0 else kf
-            kf = sol if sol > 0.0 else kf
-        return np.asarray(kf * e_i - m * e_x + e_t, dtype=np.float64), m, kf
+    runs: dict[bytes, _Predictor] = {}
+
+    def predictor(theta: FloatArray) -> _Predictor:
+        # least_squares asks for the Jacobian at the point it has just evaluated: keep that run.
+        key = np.asarray(theta, dtype=np.float64).tobytes()
+        if key not in runs:
+            runs.clear()
+            runs[key] = _predictor(with_parameters(initial, dict(zip(plant, np.exp(theta)))), x, i, dt, gain, bandwidth)
+        return runs[key]
+
+    def solve(theta: FloatArray, jacobian: bool = False) -> tuple[FloatArray, float, float, FloatArray | None]:
+        run = predictor(theta)
+        de = _error_derivatives(run, plant, skip) if jacobian else None
+        return _eliminated(run.e[skip:], de, actuator, initial.actuator_mass, initial.force_constant)
 
     theta0 = np.log(np.array([values0[n] for n in plant]))
     # Only a start inside the output-error stage's basin is needed (its estimate is biased
     # anyway): stopping at a relative change of the cost of 1e-4 instead of 1e-8 takes
     # about 30 % fewer evaluations, and the output-error stage ends where it did to within its
-    # own tolerance (parameters within 4e-5 relative on the paper's nine fits).
-    res = scipy.optimize.least_squares(lambda th: solve(th)[0], theta0, xtol=1e-8, ftol=_PREDICTION_FTOL, x_scale=1.0, method="trf",
+    # own tolerance (parameters within 4e-5 relative on the paper's nine fits). The Jacobian
+    # is exact (_error_derivatives).
+    res = scipy.optimize.least_squares(lambda th: solve(th)[0], theta0, jac=lambda th: solve(th, True)[3],
+                                       xtol=1e-8, ftol=_PREDICTION_FTOL, x_scale=1.0, method="trf",
                                        bounds=_log_bounds(theta0), max_nfev=None if max_nfev is None else int(max_nfev))
-    _, m, kf = solve(np.asarray(res.x, dtype=np.float64))
+    _, m, kf, _ = solve(np.asarray(res.x, dtype=np.float64))
     found = {**dict(zip(plant, np.exp(res.x))), "m_a": m, "k_f": kf}
     start = np.log(np.array([found[n] for n in names]))
     return start, f"prediction-error stage: {res.message} ({res.nfev} evaluations); output-error stage: "

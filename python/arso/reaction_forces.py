@@ -153,6 +153,15 @@ def plant_integrator_model(chain: MassSpringChain, dt: float) -> tuple[FloatArra
     the cubic through ``x_a[k-1..k+2]`` on ``[t_k, t_{k+1}]``. Returns ``Phi``, ``G`` (4, nz)
     and the initial state for a plant at rest in equilibrium with ``x_a = 1``.
     """
+    phi, G = integrator_maps(scipy.linalg.expm(integrator_exponent(chain, dt)), dt)
+    return phi, G, equilibrium_state(chain.stiffness_matrix())
+
+
+def integrator_exponent(chain: MassSpringChain, dt: float) -> FloatArray:
+    """The matrix whose exponential holds :func:`plant_integrator_model`'s ``Phi`` and ``G``.
+
+    Its entries are affine in each spring and damper and in each inverse mass.
+    """
     pm = chain.plant_model()
     n = pm.nstates
     nz = n + 2
@@ -170,7 +179,13 @@ def plant_integrator_model(chain: MassSpringChain, dt: float) -> tuple[FloatArra
     big[:nz, nz:nz + 2] = B * dt
     for r in range(3):
         big[nz + 2 * r:nz + 2 * r + 2, nz + 2 * r + 2:nz + 2 * r + 4] = np.eye(2)
-    ex = scipy.linalg.expm(big)
+    return big
+
+
+def integrator_maps(ex: FloatArray, dt: float) -> tuple[FloatArray, FloatArray]:
+    """``Phi`` and ``G`` from the exponential of :func:`integrator_exponent` (linear in it,
+    so a derivative of the exponential gives theirs)."""
+    nz = ex.shape[0] - 8
     phi = ex[:nz, :nz]
     H = [math.factorial(r) * ex[:nz, nz + 2 * r:nz + 2 * r + 2] for r in range(4)]  # response to s^r
     G = np.zeros((4, nz))
@@ -179,12 +194,16 @@ def plant_integrator_model(chain: MassSpringChain, dt: float) -> tuple[FloatArra
             dx = _TAPS[j, r]
             dv = (r + 1) * _TAPS[j, r + 1] / dt if r < 3 else 0.0
             G[j] += H[r] @ np.array([dx, dv])
-    # Static equilibrium of the plant with the actuator at x_a = 1: K_pp x = -K_pa.
-    K = chain.stiffness_matrix()
-    pos = scipy.linalg.solve(K[1:, 1:], -K[1:, 0])
-    z1 = np.zeros(nz)
-    z1[0:n:2] = pos
-    return phi, G, z1
+    return phi, G
+
+
+def equilibrium_state(stiffness: FloatArray) -> FloatArray:
+    """``z`` of a plant at rest in equilibrium with the actuator at ``x_a = 1``, from the full
+    stiffness matrix: ``K_pp x = -K_pa``."""
+    pos = scipy.linalg.solve(stiffness[1:, 1:], -stiffness[1:, 0])
+    z1 = np.zeros(2 * pos.size + 2)
+    z1[0:2 * pos.size:2] = pos
+    return z1
 
 
 def padded_encoder(x: FloatArray) -> FloatArray:

@@ -11,6 +11,8 @@ such as the gain's dependence on the parameters, is of the order of the column i
 
 from __future__ import annotations
 
+import functools
+
 import numpy as np
 import pytest
 
@@ -71,7 +73,8 @@ def test_eliminated_actuator_parameter_moves_with_the_plant(record, actuator):
     chain = start()
     m, kf = 0.9 * TRUE.actuator_mass, 1.1 * TRUE.force_constant
     run = _predictor(chain, *record, DT, GAIN, BANDWIDTH)
-    _, m_fit, kf_fit, J = _eliminated(run.e[SKIP:], _error_derivatives(run, NAMES, SKIP), actuator, m, kf)
+    derivatives = functools.partial(_error_derivatives, run, NAMES, SKIP)
+    _, m_fit, kf_fit, J = _eliminated(run.e[SKIP:], derivatives, actuator, m, kf)
     # the solved parameter is not the one passed in, so its dependence on the plant counts
     assert (m_fit != m) == (actuator == ["m_a"]) and (kf_fit != kf) == (actuator == ["k_f"])
     for j, name in enumerate(NAMES):

@@ -166,15 +166,16 @@ def _fraction(value: float, name: str) -> float:
     return v
 
 
-def _eliminated(e: FloatArray, de: FloatArray | None, actuator: list[str], m: float,
-                kf: float) -> tuple[FloatArray, float, float, FloatArray | None]:
+def _eliminated(e: FloatArray, derivatives: Callable[[FloatArray], FloatArray] | None, actuator: list[str],
+                m: float, kf: float) -> tuple[FloatArray, float, float, FloatArray | None]:
     """Prediction errors ``kf e_i - m e_x + e_t`` with a free actuator parameter solved for.
 
-    ``e`` (N, 3) holds ``(e_i, e_x, e_t)``, ``de`` (N, 3, p) their derivatives (or None). The
-    free one of ``m_a``, ``k_f`` (``actuator``) comes from linear least squares, kept positive
-    (a non-positive solution means the plant guess is far off: the start is kept). Returns
-    the errors, ``m``, ``kf`` and, with ``de``, the errors' derivatives, the solved parameter
-    moving with the plant's (its normal equation differentiated).
+    ``e`` (N, 3) holds ``(e_i, e_x, e_t)``; ``derivatives(W)``, if given, the derivatives of
+    ``e @ W`` (N, q, p) for a (3, q) ``W``. The free one of ``m_a``, ``k_f`` (``actuator``)
+    comes from linear least squares, kept positive (a non-positive solution means the plant
+    guess is far off: the start is kept). Returns the errors, ``m``, ``kf`` and, with
+    ``derivatives``, the errors' derivatives, the solved parameter moving with the plant's
+    (its normal equation differentiated).
     """
     e_i, e_x, e_t = e[:, 0], e[:, 1], e[:, 2]
     den_m = den_kf = None
@@ -189,14 +190,24 @@ def _eliminated(e: FloatArray, de: FloatArray | None, actuator: list[str], m: fl
         if sol > 0.0:
             kf, den_kf = sol, den
     r = np.asarray(kf * e_i - m * e_x + e_t, dtype=np.float64)
-    if de is None:
+    if derivatives is None:
         return r, m, kf, None
-    de_i, de_x, de_t = de[:, 0], de[:, 1], de[:, 2]
-    J = kf * de_i - m * de_x + de_t
-    if den_m is not None:
-        J -= np.outer(e_x, ((kf * e_i + e_t) @ de_x + e_x @ (kf * de_i + de_t) - 2.0 * m * (e_x @ de_x)) / den_m)
-    if den_kf is not None:
-        J += np.outer(e_i, ((m * e_x - e_t) @ de_i + e_i @ (m * de_x - de_t) - 2.0 * kf * (e_i @ de_i)) / den_kf)
+    # Only two combinations of the three parts are needed: the solved parameter's regressor
+    # and the rest of the error.
+    if den_m is not None:  # r = u - m e_x, u = kf e_i + e_t
+        d = derivatives(np.array([[kf, 0.0], [0.0, 1.0], [1.0, 0.0]]))
+        du, dx = d[:, 0], d[:, 1]
+        u = kf * e_i + e_t
+        dm = (u @ dx + e_x @ du - 2.0 * m * (e_x @ dx)) / den_m
+        J = du - m * dx - np.outer(e_x, dm)
+    elif den_kf is not None:  # r = kf e_i - v, v = m e_x - e_t
+        d = derivatives(np.array([[1.0, 0.0], [0.0, m], [0.0, -1.0]]))
+        di, dv = d[:, 0], d[:, 1]
+        v = m * e_x - e_t
+        dkf = (v @ di + e_i @ dv - 2.0 * kf * (e_i @ di)) / den_kf
+        J = kf * di - dv + np.outer(e_i, dkf)
+    else:
+        J = derivatives(np.array([[kf], [-m], [1.0]]))[:, 0]
     return r, m, kf, np.asarray(J, dtype=np.float64)
 
 
@@ -219,8 +230,8 @@ def _prediction_stage(initial: MassSpringChain, names: tuple[str, ...], x: Float
 
     def solve(theta: FloatArray, jacobian: bool = False) -> tuple[FloatArray, float, float, FloatArray | None]:
         run = predictor(theta)
-        de = _error_derivatives(run, plant, skip) if jacobian else None
-        return _eliminated(run.e[skip:], de, actuator, initial.actuator_mass, initial.force_constant)
+        derivatives = functools.partial(_error_derivatives, run, plant, skip) if jacobian else None
+        return _eliminated(run.e[skip:], derivatives, actuator, initial.actuator_mass, initial.force_constant)
 
     theta0 = np.log(np.array([values0[n] for n in plant]))
     # Only a start inside the output-error stage's basin is needed (its estimate is biased

@@ -163,37 +163,42 @@ def integrator_exponent(chain: MassSpringChain, dt: float) -> FloatArray:
     Its entries are affine in each spring and damper and in each inverse mass.
     """
     pm = chain.plant_model()
+    big = integrator_exponent_part(pm.A, pm.B, pm.C[0], pm.D[0], dt)
     n = pm.nstates
     nz = n + 2
-    A = np.zeros((nz, nz))
-    A[:n, :n] = pm.A
-    A[n, :n] = pm.C[0]
-    A[n + 1, n] = 1.0
-    B = np.zeros((nz, 2))
-    B[:n] = pm.B
-    B[n] = pm.D[0]
+    big[n + 1, n] = dt
     # Normalised time s = t / Ts on [0, 1]; input u(s) = sum_r a_r s^r through the chain of
     # integrators e_0' = e_1, ..., e_3' = 0 whose block r answers u = s^r / r!.
-    big = np.zeros((nz + 8, nz + 8))
-    big[:nz, :nz] = A * dt
-    big[:nz, nz:nz + 2] = B * dt
     for r in range(3):
         big[nz + 2 * r:nz + 2 * r + 2, nz + 2 * r + 2:nz + 2 * r + 4] = np.eye(2)
     return big
 
 
+def integrator_exponent_part(A: FloatArray, B: FloatArray, C: FloatArray, D: FloatArray, dt: float) -> FloatArray:
+    """The part of :func:`integrator_exponent` that holds the plant model ``A, B, C, D``
+    (``C``, ``D`` the force row); linear in them, so their derivatives give its derivative."""
+    n = A.shape[0]
+    nz = n + 2
+    big = np.zeros((nz + 8, nz + 8))
+    big[:n, :n] = A * dt
+    big[n, :n] = C * dt
+    big[:n, nz:nz + 2] = B * dt
+    big[n, nz:nz + 2] = D * dt
+    return big
+
+
 def integrator_maps(ex: FloatArray, dt: float) -> tuple[FloatArray, FloatArray]:
     """``Phi`` and ``G`` from the exponential of :func:`integrator_exponent` (linear in it,
-    so a derivative of the exponential gives theirs)."""
-    nz = ex.shape[0] - 8
-    phi = ex[:nz, :nz]
-    H = [math.factorial(r) * ex[:nz, nz + 2 * r:nz + 2 * r + 2] for r in range(4)]  # response to s^r
-    G = np.zeros((4, nz))
+    so a derivative of the exponential gives theirs); ``ex`` may be a stack (..., m, m)."""
+    nz = ex.shape[-1] - 8
+    phi = ex[..., :nz, :nz]
+    H = [math.factorial(r) * ex[..., :nz, nz + 2 * r:nz + 2 * r + 2] for r in range(4)]  # response to s^r
+    G = np.zeros((*ex.shape[:-2], 4, nz))
     for j in range(4):
         for r in range(4):
             dx = _TAPS[j, r]
             dv = (r + 1) * _TAPS[j, r + 1] / dt if r < 3 else 0.0
-            G[j] += H[r] @ np.array([dx, dv])
+            G[..., j, :] += H[r] @ np.array([dx, dv])
     return phi, G
 
 

@@ -15,10 +15,13 @@ import functools
 
 import numpy as np
 import pytest
+import scipy.linalg
 
+from arso._model_derivatives import _expm_frechet_directions
 from arso._prediction_error import _error_derivatives, _predictor
 from arso.identify import _eliminated, chain_parameters, with_parameters
 from arso.models import MassSpringChain
+from arso.reaction_forces import integrator_exponent
 from arso.simulate import Scenario, chirp, simulate_plant
 
 DT = 1e-3
@@ -80,3 +83,14 @@ def test_eliminated_actuator_parameter_moves_with_the_plant(record, actuator):
     for j, name in enumerate(NAMES):
         numeric = central(lambda c: _eliminated(errors(c, record), None, actuator, m, kf)[0], chain, name)
         assert_columns_close(J[:, j:j + 1], numeric[:, None])
+
+
+@pytest.mark.parametrize("scale", [1e-3, 1.0, 30.0])
+def test_frechet_derivatives_in_several_directions_match_scipy(scale):
+    # small and large norms: no squaring, and several squarings
+    A = scale * integrator_exponent(TRUE, DT)
+    E = np.random.default_rng(3).standard_normal((4, *A.shape))
+    batch = _expm_frechet_directions(A, E)
+    for k in range(E.shape[0]):
+        one = scipy.linalg.expm_frechet(A, E[k], compute_expm=False)
+        assert np.max(np.abs(batch[k] - one)) <= 1e-12 * np.max(np.abs(one))

@@ -174,14 +174,17 @@ impl Default for RecoveryPolicy {
 
 /// Whether every value is finite.
 #[inline]
+#[allow(clippy::eq_op, reason = "`x - x` is the test: NaN exactly when `x` is not finite")]
 pub(crate) fn all_finite<T: RealField + Copy>(values: &[T]) -> bool {
     if cfg!(target_arch = "arm") {
-        // `x · 0` is 0 for a finite `x` and NaN for ±∞ or NaN, and NaN survives the sum: one
+        // `x − x` is +0 for a finite `x` and NaN for ±∞ or NaN, and NaN survives the sum: one
         // compare for the whole set, two FP instructions a value, where a per-value
         // `is_finite` costs seven on a Cortex-M4F (841 → 727 instructions a step, `make
-        // firmware-arm`). Not elsewhere: on x86-64 the per-value test vectorises and the
-        // sum's chain of dependent additions costs more (callgrind: 361 → 381 a step).
-        values.iter().fold(T::zero(), |sum, &x| sum + x * T::zero()) == T::zero()
+        // firmware-arm`). (`sum + x · 0`, the same test, becomes one `vmla` of 3 cycles
+        // where `vsub` + `vadd` take 2.) Not elsewhere: on x86-64 the per-value test
+        // vectorises and the sum's chain of dependent additions costs more (callgrind:
+        // 361 → 381 a step).
+        values.iter().fold(T::zero(), |sum, &x| sum + (x - x)) == T::zero()
     } else {
         values.iter().all(|x| x.is_finite())
     }

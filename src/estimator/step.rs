@@ -42,6 +42,32 @@ impl<T: RealField + Copy, const NX: usize> EstimatorGains<T, NX> {
         state.status
     }
 
+    /// [`step`](Self::step), also returning the estimate that [`EstimatorState::estimate`]
+    /// then holds (the previous one if the sample was rejected), as a value: a caller that
+    /// copies it out stores it from registers instead of reading it back from the state
+    /// (the firmware's `arso_step`, 8 states on a Cortex-M4F: ldrd/strd pairs instead of
+    /// one store a value).
+    ///
+    /// ```
+    /// # use arso::*;
+    /// # use nalgebra::{Matrix1, Vector1};
+    /// # let m = ObserverMatrices { phi: Matrix1::new(0.5), c: Matrix1::new(1.0), k: Vector1::new(0.1), ..ObserverMatrices::zeros() };
+    /// # let observer = ArsoObserver::<f64, 1>::new(&m, Form::Current).unwrap();
+    /// # let dob = Dob::new(&DobParams::new(0.059, 6.43, 628.0, 1e-3, DobOrder::Second)).unwrap();
+    /// # let rfob = Rfob::new(&RfobParams::new(628.0, 1e-3)).unwrap();
+    /// # let gains = EstimatorGains::new(dob, rfob, observer).unwrap();
+    /// let mut s = EstimatorState::default();
+    /// let (status, estimate) = gains.step_estimate(&mut s, 0.0, 0.1);
+    /// assert_eq!(status, Status::Accepted);
+    /// assert_eq!(estimate, s.estimate());
+    /// assert_eq!(gains.step_estimate(&mut s, f64::NAN, 0.1), (Status::RejectedInput, estimate));
+    /// ```
+    #[inline]
+    pub fn step_estimate(&self, state: &mut EstimatorState<T, NX>, x_a: T, i_a: T) -> (Status, SVector<T, NX>) {
+        let estimate = self.update(state, x_a, i_a);
+        (state.status, estimate)
+    }
+
     /// [`step`](Self::step), returning the estimate it computed in registers. Reading a
     /// vector back from memory just after storing it costs a store-forwarding stall when the
     /// load does not match one store: a 6-state `f32` vector (24 bytes) is stored as pieces
@@ -50,7 +76,7 @@ impl<T: RealField + Copy, const NX: usize> EstimatorGains<T, NX> {
     /// loop LLVM also kept the observer's update out of line, returning both vectors
     /// through memory (three stalls a step), hence `LinearObserver::advance` is always
     /// inlined.
-    #[inline]
+    #[inline(always)]
     pub(super) fn update(&self, state: &mut EstimatorState<T, NX>, x_a: T, i_a: T) -> SVector<T, NX> {
         if !(x_a.is_finite() && i_a.is_finite()) {
             state.rejected = state.rejected.saturating_add(1);

@@ -10,8 +10,8 @@ must agree within 1 %), and estimates the cycles per step from that instruction 
 the Cortex-M4 timings (Cortex-M4 Technical Reference Manual, section 3.3; FPv4-SP
 timings, section 7.2.3): zero wait states, every load and store 2 cycles (no pipelining
 credit), taken or not every branch 2 and a call or return 3, ``ldm``/``stm``/``push``/
-``pop`` and their FP forms 1 + registers, ``vmla``/``vfma`` 3, ``vdiv``/``vsqrt`` 14,
-other FP and integer data processing 1, divides 12.
+``pop`` and their FP forms 1 + words moved (a double register is two), ``vmla``/``vfma``
+3, ``vdiv``/``vsqrt`` 14, other FP and integer data processing 1, divides 12.
 """
 
 from __future__ import annotations
@@ -33,11 +33,14 @@ def registers(operands: str) -> int:
     count = 0
     for part in group.group(1).split(","):
         part = part.strip()
+        # A double register is two words, and FPv4-SP moves one word a cycle
+        # (VLDM.64 / VPUSH.64: 1 + 2 N).
+        width = 2 if part.startswith("d") else 1
         if "-" in part:
             lo, hi = (int(re.sub(r"\D", "", x)) for x in part.split("-"))
-            count += hi - lo + 1
+            count += (hi - lo + 1) * width
         elif part:
-            count += 1
+            count += width
     return count
 
 

@@ -691,16 +691,19 @@ pub unsafe extern "C" fn arso_step(x_a: f32, i_a: f32, x_hat_out: *mut f32) -> i
         return ARSO_ERR_INVALID_ARGUMENT;
     }
     let stepped = SLOT.with(|est| {
-        let status = est.gains.step(est.state, x_a, i_a);
-        (<[f32; NX]>::from(est.state.estimate()), status)
+        let (status, x_hat) = est.gains.step_estimate(est.state, x_a, i_a);
+        // Stored from the registers the step computed it in, one `vstr` a value (the
+        // volatile write keeps each a float store): read back from the state, it was
+        // copied through integer registers (`ldrd` / `strd`; 8 states: 24 cycles, not 16).
+        for (i, value) in <[f32; NX]>::from(x_hat).into_iter().enumerate() {
+            // SAFETY: non-null and aligned (checked), NX floats writable (the caller's
+            // contract), and `i < NX`.
+            unsafe { out.cast::<f32>().add(i).write_volatile(value) };
+        }
+        status
     });
     match stepped {
-        Ok((x_hat, status)) => {
-            // SAFETY: non-null and aligned (checked), NX floats writable (the caller's
-            // contract); a whole-array write, so no length to check.
-            unsafe { out.write(x_hat) };
-            i32::from(status as u8)
-        }
+        Ok(status) => i32::from(status as u8),
         Err(code) => code,
     }
 }

@@ -184,33 +184,40 @@ def _error_derivatives(run: _Predictor, names: tuple[str, ...], skip: int,
     dKg = (dPa @ (X @ Ca) + (dX @ Ca) @ Pa.T + dCa @ (Pa @ X).T - np.outer(dS, K)) / S  # (p, na)
     dF = dPa - dKg[:, :, None] * Ca[None, None, :] - K[None, :, None] * dCa[:, None, :]
     # Sensitivity run: ds[k+1] = F ds[k] + dF s[k] + du[k], in the modes of F, layout
-    # (parameter, state, right-hand side, time). F is real: a complex mode's conjugate
+    # (mode, parameter, right-hand side, time). F is real: a complex mode's conjugate
     # carries the conjugate, so only the modes with Im(lam) >= 0 are run and a pair counts twice.
     lam, V, Vi = run.lam, run.V, run.Vi
     keep = np.flatnonzero(lam.imag >= 0.0)
     weight = np.where(lam[keep].imag > 0.0, 2.0, 1.0)
+    Vk = Vi[keep]  # (modes, na)
+    nm = keep.size
     W = np.eye(3) if combinations is None else np.asarray(combinations, dtype=np.float64)
     q = W.shape[1]
-    zq = (run.zhat @ W).transpose(1, 2, 0).reshape(na, q * N)
-    st = np.real(V @ zq)  # states s of the combinations, (na, q N)
-    g = (dF @ st).reshape(p, na, q, N)
-    g += dKg[:, :, None, None] * (run.innov @ W).T[None, None]
-    # The taps and the initial state drive only the third right-hand side.
+    st = np.real(V @ (run.zhat @ W).transpose(1, 2, 0).reshape(na, q * N))  # states s of the combinations
+    # Modal forcing Vk (dF s + du) as one product, coefficients (mode, parameter) by signals:
+    # the states, the innovations (through dK), and, in the third right-hand side only, the
+    # derivative of the taps' force d and the taps themselves.
     dinnov2 = -b * b * dd.T  # (p, N)
-    h = K[None, :, None] * dinnov2[:, None, :]
-    h[:, :n] += np.tensordot(dGp, T[:N], axes=([1], [1]))
-    h[:, n] += b * dd.T
-    h[:, n + 1] += b * b * dd.T
-    g += h[:, :, None, :] * W[2][None, None, :, None]
-    w = (Vi[keep] @ g.reshape(p, na, q * N)).reshape(p, keep.size, q, N)
-    dz0 = (Vi[keep] @ dz1.T * run.x[0]).T[:, :, None] * W[2][None, None, :]
+    signals = np.concatenate([st, (run.innov @ W).T.reshape(1, q * N),
+                              (dd.T[:, None, :] * W[2][None, :, None]).reshape(p, q * N),
+                              (T[:N].T[:, None, :] * W[2][None, :, None]).reshape(4, q * N)])
+    coef = np.zeros((nm, p, na + 1 + p + 4), dtype=np.complex128)
+    coef[:, :, :na] = (Vk @ dF).transpose(1, 0, 2)
+    coef[:, :, na] = Vk @ dKg.T
+    coef[:, np.arange(p), na + 1 + np.arange(p)] = (-b * b * (Vk @ K) + b * Vk[:, n] + b * b * Vk[:, n + 1])[:, None]
+    coef[:, :, na + 1 + p:] = (Vk[:, :n] @ dGp.transpose(0, 2, 1)).transpose(1, 0, 2)
+    coef = coef.reshape(nm * p, -1)
+    w = np.empty((nm, p, q, N), dtype=np.complex128)
+    w.real = (coef.real @ signals).reshape(nm, p, q, N)
+    w.imag = (coef.imag @ signals).reshape(nm, p, q, N)
+    dz0 = (Vk @ dz1.T * run.x[0])[:, :, None] * W[2][None, None, :]  # (modes, p, q)
     from scipy.signal import lfilter
 
     dzhat = np.empty(w.shape, dtype=np.complex128)
-    for m, mode in enumerate(keep):
-        dzhat[:, m] = lfilter([0.0, 1.0], [1.0, -lam[mode]], w[:, m], axis=-1, zi=dz0[:, m, :, None])[0]
-    out = (weight * (Ca @ V[:, keep]))  # (modes,)
-    de = -(dCa @ st).reshape(p, q, N) - np.real(np.tensordot(out, dzhat, axes=([0], [1])))
+    for m in range(nm):
+        dzhat[m] = lfilter([0.0, 1.0], [1.0, -lam[keep[m]]], w[m], axis=-1, zi=dz0[m, :, :, None])[0]
+    out = weight * (Ca @ V[:, keep])  # (modes,)
+    de = -(dCa @ st).reshape(p, q, N) - np.real(out @ dzhat.reshape(nm, p * q * N)).reshape(p, q, N)
     de += dinnov2[:, None, :] * W[2][None, :, None]
     de = de.transpose(2, 1, 0)  # (N, q, p)
     return np.asarray(de[skip:], dtype=np.float64)

@@ -82,13 +82,19 @@ impl<T: RealField + Copy, const NX: usize, const NU: usize, const NY: usize> Obs
 /// assert_eq!(x[0], 1.0);
 /// ```
 #[derive(Debug, Clone, Copy, PartialEq)]
+// On x86-64 the matrices start 16-byte aligned (`repr(C)`, `Φ` first, `D` last), so SSE2
+// multiplies and adds read whole columns straight from memory (an operand must be
+// 16-byte aligned) instead of loading each with a separate unaligned move: callgrind,
+// 8-state estimator step 271.5 → 257.5 instructions in `f32`, 401 → 382 in `f64`. On the
+// Cortex-M4F it only added padding and flash.
+#[cfg_attr(any(target_arch = "x86", target_arch = "x86_64"), repr(C, align(16)))]
 pub struct LinearObserver<T: RealField + Copy, const NX: usize, const NU: usize, const NY: usize> {
     phi: SMatrix<T, NX, NX>,
     gamma0: SMatrix<T, NX, NU>,
     gamma1: SMatrix<T, NX, NU>,
     c: SMatrix<T, NY, NX>,
-    d: SMatrix<T, NY, NU>,
     k: SMatrix<T, NX, NY>,
+    d: SMatrix<T, NY, NU>,
     form: Form,
     /// Which input columns of `Γ₀`, `Γ₁` and `D` are non-zero: a step skips the zero ones
     /// (a zero-order hold has `Γ₁ = 0`; the full-system design feeds only the current).

@@ -4,42 +4,30 @@
 
 use nalgebra::{RealField, SMatrix};
 use numpy::{PyArrayDyn, PyArrayMethods, PyReadonlyArrayDyn, PyUntypedArray, PyUntypedArrayMethods};
-use pyo3::exceptions::{PyTypeError, PyValueError};
 use pyo3::prelude::*;
 use pyo3::PyClass;
 
 pub(crate) use super::output::{filled, one_per_name, out_array, out_arrays, split_out, Out, OutLayout};
 
-/// The two scalar types the runtime is exposed in, and the element types read in place.
+/// A Python `ValueError`, or the exception type named first, with a `format!` message.
+macro_rules! err {
+    ($kind:ident, $($message:tt)+) => { pyo3::exceptions::$kind::new_err(format!($($message)+)) };
+    ($($message:tt)+) => { pyo3::exceptions::PyValueError::new_err(format!($($message)+)) };
+}
+pub(crate) use err;
+
+/// The two scalar types the runtime is exposed in (f64 and f32), also the element types read in place.
 pub(crate) trait Scalar: RealField + Copy + numpy::Element + Send + Sync + 'static {
-    /// numpy's name of the type.
-    const DTYPE: &'static str;
     /// The one conversion from Python's float (rounds to nearest in f32).
-    fn of_f64(v: f64) -> Self;
-    fn to_f64(self) -> f64;
+    fn of_f64(v: f64) -> Self {
+        nalgebra::convert(v)
+    }
+    fn to_f64(self) -> f64 {
+        nalgebra::convert_unchecked(self) // exact
+    }
 }
-
-macro_rules! scalar {
-    ($t:ty, $name:literal) => {
-        impl Scalar for $t {
-            const DTYPE: &'static str = $name;
-            fn of_f64(v: f64) -> Self {
-                v as $t
-            }
-            fn to_f64(self) -> f64 {
-                self as f64
-            }
-        }
-    };
-}
-scalar!(f64, "float64");
-scalar!(f32, "float32");
-
-/// `value` (any element type read in place) in the runtime's type `T`.
-#[inline(always)]
-pub(crate) fn cast<T: Scalar, E: Scalar>(value: E) -> T {
-    T::of_f64(value.to_f64()) // exact for f32 → f64 → f32, so one path serves every pair
-}
+impl Scalar for f64 {}
+impl Scalar for f32 {}
 
 /// The runtime's scalar type, chosen by the `dtype` argument.
 #[derive(Clone, Copy, PartialEq, Eq, Debug)]
@@ -53,16 +41,14 @@ impl Precision {
         match dtype {
             "float64" | "f64" | "double" => Ok(Self::F64),
             "float32" | "f32" | "single" => Ok(Self::F32),
-            other => Err(PyValueError::new_err(format!(
-                "dtype must be 'float64' or 'float32', got {other:?}"
-            ))),
+            other => Err(err!("dtype must be 'float64' or 'float32', got {other:?}")),
         }
     }
 
     pub(crate) fn name(self) -> &'static str {
         match self {
-            Self::F64 => f64::DTYPE,
-            Self::F32 => f32::DTYPE,
+            Self::F64 => "float64",
+            Self::F32 => "float32",
         }
     }
 }
@@ -71,7 +57,7 @@ impl Precision {
 pub(crate) type PyAnyResult<'py> = PyResult<Bound<'py, PyAny>>;
 
 pub(crate) fn to_py_err(e: crate::Error) -> PyErr {
-    PyValueError::new_err(e.to_string())
+    err!("{e}")
 }
 
 // ---------------------------------------------------------------- arrays in
@@ -100,24 +86,23 @@ impl<'py> Array<'py> {
 pub(crate) fn real_array<'py>(obj: &Bound<'py, PyAny>, name: &'static str) -> PyResult<Array<'py>> {
     let np = obj.py().import("numpy")?;
     if obj.is_instance(&np.getattr("ma")?.getattr("MaskedArray")?)? {
-        return Err(PyTypeError::new_err(format!(
+        return Err(err!(
+            PyTypeError,
             "{name} is a masked array, whose mask would be ignored; pass {name}.filled(np.nan) to \
              have the masked samples rejected"
-        )));
+        ));
     }
     let arr = np
         .call_method1("asarray", (obj,))
-        .map_err(|_| PyTypeError::new_err(format!("{name} must be array-like of real numbers")))?;
+        .map_err(|_| err!(PyTypeError, "{name} must be array-like of real numbers"))?;
     let kind: String = arr.getattr("dtype")?.getattr("kind")?.extract()?;
     if !matches!(kind.as_str(), "b" | "i" | "u" | "f") {
         let dtype = arr.getattr("dtype")?.str()?.to_string();
-        return Err(PyTypeError::new_err(format!(
-            "{name} must hold real numbers, got dtype {dtype}"
-        )));
+        return Err(err!(PyTypeError, "{name} must hold real numbers, got dtype {dtype}"));
     }
     let array = arr
         .cast_into::<PyUntypedArray>()
-        .map_err(|e| PyTypeError::new_err(e.to_string()))?;
+        .map_err(|e| err!(PyTypeError, "{e}"))?;
     Ok(Array { array, name })
 }
 
@@ -129,7 +114,7 @@ fn aligned_f64<'py>(array: &Bound<'py, PyUntypedArray>) -> PyResult<Bound<'py, P
 }
 
 pub(crate) fn busy(name: &str, e: impl std::fmt::Display) -> PyErr {
-    PyValueError::new_err(format!("{name} cannot be read: {e}"))
+    err!("{name} cannot be read: {e}")
 }
 
 pub(crate) fn shape_str(shape: &[usize]) -> String {
@@ -153,10 +138,10 @@ pub(crate) fn matrix(obj: &Bound<'_, PyAny>, name: &'static str, rows: usize, co
         _ => false,
     };
     if !fits {
-        return Err(PyValueError::new_err(format!(
+        return Err(err!(
             "{name} must have shape ({rows}, {cols}), got {}",
             shape_str(arr.shape())
-        )));
+        ));
     }
     arr.to_f64_vec()
 }
@@ -169,14 +154,11 @@ pub(crate) fn signal<'py>(
 ) -> PyResult<Array<'py>> {
     let arr = real_array(obj, name)?;
     match (arr.shape(), expected) {
-        ([n], Some(want)) if *n != want => Err(PyValueError::new_err(format!(
+        ([n], Some(want)) if *n != want => Err(err!(
             "{name} must have the same length as the first signal ({want},), got ({n},)"
-        ))),
+        )),
         ([_], _) => Ok(arr),
-        (shape, _) => Err(PyValueError::new_err(format!(
-            "{name} must be 1-D with shape (n,), got {}",
-            shape_str(shape)
-        ))),
+        (shape, _) => Err(err!("{name} must be 1-D with shape (n,), got {}", shape_str(shape))),
     }
 }
 
@@ -201,81 +183,69 @@ pub(crate) fn batch<'py>(obj: &Bound<'py, PyAny>, name: &'static str, width: usi
     match *arr.shape() {
         [n, w] if w == width => Ok((arr, n)),
         [n] if width == 1 => Ok((arr, n)),
-        _ => Err(PyValueError::new_err(format!(
+        _ => Err(err!(
             "{name} must have shape (n, {width}), got {}",
             shape_str(arr.shape())
-        ))),
+        )),
     }
 }
 
-/// Input buffers borrowed for a batch: in the runtime's own type when every array already is
-/// aligned and C-contiguous in it (no copy), otherwise all as float64 (numpy copies those
-/// that need it, once).
-pub(crate) enum Inputs<'py, T: Scalar> {
-    Native(Vec<PyReadonlyArrayDyn<'py, T>>),
-    Wide(Vec<PyReadonlyArrayDyn<'py, f64>>),
-}
-
-fn in_place<'py, T: Scalar>(arr: &Array<'py>) -> Option<PyReadonlyArrayDyn<'py, T>> {
-    let typed = arr.array.cast::<PyArrayDyn<T>>().ok()?;
-    if !typed.is_c_contiguous() {
-        return None;
-    }
+/// `arr`'s buffer if it already is aligned and C-contiguous in `E` (read in place, no copy).
+fn in_place<'py, E: Scalar>(arr: &Bound<'py, PyAny>) -> Option<PyReadonlyArrayDyn<'py, E>> {
+    let typed = arr.cast::<PyArrayDyn<E>>().ok()?;
     let view = typed.try_readonly().ok()?;
-    view.as_slice().is_ok().then_some(view) // as_slice also checks the alignment
+    (typed.is_c_contiguous() && view.as_slice().is_ok()).then_some(view) // as_slice also checks the alignment
 }
 
-pub(crate) fn inputs<'py, T: Scalar>(arrays: &[&Array<'py>]) -> PyResult<Inputs<'py, T>> {
-    if let Some(native) = arrays.iter().map(|a| in_place::<T>(a)).collect::<Option<Vec<_>>>() {
-        return Ok(Inputs::Native(native));
-    }
-    let wide = arrays
-        .iter()
-        .map(|a| aligned_f64(&a.array)?.try_readonly().map_err(|e| busy(a.name, e)))
-        .collect::<PyResult<Vec<_>>>()?;
-    Ok(Inputs::Wide(wide))
+/// Each signal's samples in the runtime's type `T`, borrowed for a batch: read in place when
+/// the buffer already is aligned and C-contiguous in `T`; otherwise numpy makes it float64
+/// (a copy only when needed), and for an f32 runtime one pass casts that into a new float32
+/// array (rounding to nearest, as every f64 → f32 conversion here does), so the batch loop
+/// runs on one element type only. The buffers read stay borrowed until the batch ends.
+pub(crate) struct Inputs<'py, T: Scalar, const K: usize> {
+    columns: [PyReadonlyArrayDyn<'py, T>; K],
+    _converted_from: Vec<PyReadonlyArrayDyn<'py, f64>>,
 }
 
-/// The borrowed buffers as slices (contiguous and aligned by construction).
-pub(crate) fn slices<'a, E: Scalar>(arrays: &'a [PyReadonlyArrayDyn<'_, E>]) -> PyResult<Vec<&'a [E]>> {
-    arrays
-        .iter()
-        .map(|a| a.as_slice().map_err(|e| PyValueError::new_err(e.to_string())))
-        .collect()
-}
-
-/// Runs `$body` with `$cols: Vec<&[E]>` bound to the slices of `$inputs` (a `&Inputs`), for
-/// whichever element type [`inputs`] chose (the body is compiled once per element type).
-macro_rules! with_inputs {
-    ($inputs:expr, |$cols:ident| $body:expr) => {
-        match $inputs {
-            $crate::python::convert::Inputs::Native(arrays) => {
-                let $cols = $crate::python::convert::slices(arrays)?;
-                $body
-            }
-            $crate::python::convert::Inputs::Wide(arrays) => {
-                let $cols = $crate::python::convert::slices(arrays)?;
-                $body
-            }
+pub(crate) fn inputs<'py, T: Scalar, const K: usize>(arrays: [&Array<'py>; K]) -> PyResult<Inputs<'py, T, K>> {
+    let mut converted_from = Vec::new();
+    let mut column = |arr: &Array<'py>| {
+        if let Some(view) = in_place::<T>(arr.array.as_any()) {
+            return Ok(view);
         }
+        let wide = aligned_f64(&arr.array)?;
+        if let Some(view) = in_place::<T>(wide.as_any()) {
+            return Ok(view); // an f64 runtime reads numpy's copy
+        }
+        let wide = wide.try_readonly().map_err(|e| busy(arr.name, e))?;
+        let mut narrow = out_array::<T>(arr.array.py(), None, &[wide.len()])?;
+        let pairs = narrow.as_slice_mut()?.iter_mut().zip(wide.as_array());
+        pairs.for_each(|(to, from)| *to = T::of_f64(*from));
+        converted_from.push(wide);
+        Ok(narrow.make_nonwriteable())
     };
+    let columns = arrays.into_iter().map(&mut column).collect::<PyResult<Vec<_>>>()?;
+    Ok(Inputs {
+        columns: one_per_name(columns),
+        _converted_from: converted_from,
+    })
 }
-pub(crate) use with_inputs;
 
-impl<T: Scalar> Inputs<'_, T> {
-    /// Calls `sample(k, [signal[k] of each signal])` for every sample, cast to `T`, with the
-    /// GIL released between signal checks (see [`run_chunked`]).
-    pub(crate) fn each<const K: usize>(
-        &self,
-        py: Python<'_>,
-        n: usize,
-        mut sample: impl FnMut(usize, [T; K]) + Send,
-    ) -> PyResult<()> {
-        with_inputs!(self, |cols| run_chunked(py, n, |range| {
+impl<T: Scalar, const K: usize> Inputs<'_, T, K> {
+    /// The samples as slices (aligned and C-contiguous by construction).
+    pub(crate) fn slices(&self) -> [&[T]; K] {
+        self.columns.each_ref().map(|a| a.as_slice().unwrap_or_default())
+    }
+
+    /// Calls `sample(k, [signal[k] of each input])` for every sample, with the GIL released
+    /// between signal checks (see [`run_chunked`]).
+    pub(crate) fn each(&self, py: Python<'_>, mut sample: impl FnMut(usize, [T; K]) + Send) -> PyResult<()> {
+        let columns = self.slices();
+        run_chunked(py, columns[0].len(), |range| {
             for k in range {
-                sample(k, std::array::from_fn(|j| cast(cols[j][k])));
+                sample(k, columns.map(|c| c[k]));
             }
-        }))
+        })
     }
 }
 
@@ -318,7 +288,7 @@ where
 /// "must be real number" and puts the name in a note).
 pub(crate) fn number(obj: &Bound<'_, PyAny>, name: &str) -> PyResult<f64> {
     obj.extract::<f64>()
-        .map_err(|_| PyTypeError::new_err(format!("{name} must be a real number, got {}", type_name(obj))))
+        .map_err(|_| err!(PyTypeError, "{name} must be a real number, got {}", type_name(obj)))
 }
 
 pub(crate) fn type_name(obj: &Bound<'_, PyAny>) -> String {
@@ -348,11 +318,12 @@ number_args!(
 pub(crate) fn arg_order(obj: &Bound<'_, PyAny>) -> PyResult<u8> {
     match obj.extract::<i128>() {
         Ok(order @ (2 | 3)) => Ok(order as u8),
-        Ok(other) => Err(PyValueError::new_err(format!("order must be 2 or 3, got {other}"))),
-        Err(_) => Err(PyTypeError::new_err(format!(
+        Ok(other) => Err(err!("order must be 2 or 3, got {other}")),
+        Err(_) => Err(err!(
+            PyTypeError,
             "order must be the integer 2 or 3, got {}",
             type_name(obj)
-        ))),
+        )),
     }
 }
 
@@ -364,10 +335,10 @@ pub(crate) fn arg_reprime_after(obj: &Bound<'_, PyAny>) -> PyResult<u32> {
     }
     match obj.extract::<i128>() {
         Ok(n) if n >= 1 && n <= u32::MAX as i128 => Ok(n as u32),
-        _ => Err(PyValueError::new_err(format!(
+        _ => Err(err!(
             "reprime_after must be a positive integer (consecutive rejected samples) or None, got {}",
             obj.repr().map(|r| r.to_string()).unwrap_or_default()
-        ))),
+        )),
     }
 }
 
@@ -378,7 +349,7 @@ pub(crate) fn runtime_arg<'py, T: PyClass>(
     class: &str,
 ) -> PyResult<PyRef<'py, T>> {
     obj.extract::<PyRef<'py, T>>()
-        .map_err(|_| PyTypeError::new_err(format!("{name} must be an arso.{class}, got {}", type_name(obj))))
+        .map_err(|_| err!(PyTypeError, "{name} must be an arso.{class}, got {}", type_name(obj)))
 }
 
 /// The row-major `rows × cols` entries of `data` in the top-left corner of an `R × C` matrix

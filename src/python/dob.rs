@@ -72,10 +72,10 @@ impl<T: Scalar> DobRuntime for DobRunner<T> {
 
     fn run<'py>(&mut self, py: Python<'py>, signals: [&Array<'py>; 2], out: [Out<'py>; 2]) -> PyAnyResult<'py> {
         let n = signals[0].shape()[0];
-        let inputs = inputs::<T>(&signals)?;
+        let inputs = inputs::<T, 2>(signals)?;
         let [mut velocity, mut disturbance] = out_arrays::<T, 2>(py, out, &[n])?;
         let (v_out, d_out) = (velocity.as_slice_mut()?, disturbance.as_slice_mut()?);
-        inputs.each(py, n, |k, [x, i]| (v_out[k], d_out[k]) = self.advance(x, i))?;
+        inputs.each(py, |k, [x, i]| (v_out[k], d_out[k]) = self.advance(x, i))?;
         Ok(PyTuple::new(py, [velocity.as_any(), disturbance.as_any()])?.into_any())
     }
 

@@ -1,15 +1,14 @@
 //! `ActionReactionEstimator`: DOB → RFOB → observer, the runtime firmware runs.
 
 use super::convert::{
-    arg_i_a, arg_reprime_after, arg_x_a, filled, inputs, out_array, out_arrays, padded, runtime_arg, to_py_err, Array,
-    Out, OutLayout, Precision, PyAnyResult, Scalar,
+    arg_i_a, arg_reprime_after, arg_x_a, err, filled, inputs, out_array, out_arrays, padded, runtime_arg, to_py_err,
+    Array, Out, OutLayout, Precision, PyAnyResult, Scalar,
 };
 use super::dob::{dob_in, DisturbanceObserver};
 use super::observer::{linear_observer, Matrices, PyLinearObserver};
 use super::rfob::{rfob_in, ReactionForceObserver};
 use super::{build_runtime, runtime_methods};
 use crate::{ActionReactionEstimator, Bounds, DobParams, EstimatorGains, RecoveryPolicy, RfobParams};
-use pyo3::exceptions::PyValueError;
 use pyo3::prelude::*;
 use pyo3::sync::PyOnceLock;
 use pyo3::types::{IntoPyDict, PyDict, PyType};
@@ -52,7 +51,7 @@ impl<T: Scalar, const NX: usize> EstimatorRuntime for ActionReactionEstimator<T,
 
     fn run<'py>(&mut self, py: Python<'py>, signals: [&Array<'py>; 2], out: [Out<'py>; 5]) -> PyAnyResult<'py> {
         let n = signals[0].shape()[0];
-        let inputs = inputs::<T>(&signals)?;
+        let inputs = inputs::<T, 2>(signals)?;
         let [x_hat, v_a, d, f_reac, status] = out;
         let mut x_hat = out_array::<T>(py, x_hat, &[n, NX])?;
         let [mut v_a, mut d, mut f_reac] = out_arrays::<T, 3>(py, [v_a, d, f_reac], &[n])?;
@@ -60,7 +59,7 @@ impl<T: Scalar, const NX: usize> EstimatorRuntime for ActionReactionEstimator<T,
         let (x_out, v_out, d_out) = (x_hat.as_slice_mut()?, v_a.as_slice_mut()?, d.as_slice_mut()?);
         let (f_out, s_out) = (f_reac.as_slice_mut()?, status.as_slice_mut()?);
         let mut x_rows = x_out.chunks_exact_mut(NX);
-        inputs.each(py, n, |k, [x, i]| {
+        inputs.each(py, |k, [x, i]| {
             let estimate = ActionReactionEstimator::step(self, x, i);
             if let Some(row) = x_rows.next() {
                 row.copy_from_slice(estimate.as_slice());
@@ -167,27 +166,21 @@ runtime_methods! {
         let observer = runtime_arg::<PyLinearObserver>(observer, "observer", "LinearObserver")?;
         let precision = dob.precision;
         if rfob.precision != precision || observer.precision != precision {
-            return Err(PyValueError::new_err(format!(
-                "dob, rfob and observer must share one dtype, got {}, {}, {}",
+            return Err(err!("dob, rfob and observer must share one dtype, got {}, {}, {}",
                 dob.precision.name(),
                 rfob.precision.name(),
-                observer.precision.name()
-            )));
+                observer.precision.name()));
         }
         let m = &observer.matrices;
         if m.nu != 3 || m.ny != 1 {
-            return Err(PyValueError::new_err(format!(
-                "observer must have nu = 3 inputs [x_a, v_a, i_a] and ny = 1 output f_reac, got nu = {}, ny = {}",
-                m.nu, m.ny
-            )));
+            return Err(err!("observer must have nu = 3 inputs [x_a, v_a, i_a] and ny = 1 output f_reac, got nu = {}, ny = {}",
+                m.nu, m.ny));
         }
         let bounds = match (position_bounds, current_bounds) {
             (None, None) => None,
             (Some(x), Some(i)) => Some((x, i)),
             _ => {
-                return Err(PyValueError::new_err(
-                    "position_bounds and current_bounds must be given together",
-                ))
+                return Err(err!("position_bounds and current_bounds must be given together",))
             }
         };
         let parts = EstimatorParts {

@@ -1,13 +1,12 @@
 //! `StateFeedback`: the runtime's state-feedback law, 1 to 16 observer states.
 
 use super::convert::{
-    arg_delay_gain, arg_integral, arg_integral_gain, arg_pending, arg_reference, matrix, number, real_array, shape_str,
-    Precision, Scalar,
+    arg_delay_gain, arg_integral, arg_integral_gain, arg_pending, arg_reference, err, matrix, number, real_array,
+    shape_str, Precision, Scalar,
 };
 use super::{build_runtime, runtime_methods, MAX_STATES};
 use crate::StateFeedback;
 use nalgebra::{SVector, Vector2};
-use pyo3::exceptions::PyValueError;
 use pyo3::prelude::*;
 
 /// Object-safe face of `StateFeedback<T, NX>` for any T and NX (f64 in and out).
@@ -105,10 +104,8 @@ macro_rules! law_methods {
                 let nx = match real_array(gain, "gain")?.shape() {
                     [n] if *n > 0 && *n <= MAX_STATES => *n,
                     shape => {
-                        return Err(PyValueError::new_err(format!(
-                            "gain must be a 1-D array of 1 to {MAX_STATES} gains on the observer's states, got shape {}",
-                            shape_str(shape)
-                        )))
+                        return Err(err!("gain must be a 1-D array of 1 to {MAX_STATES} gains on the observer's states, got shape {}",
+                            shape_str(shape)))
                     }
                 };
                 let actuator = matrix(actuator_gain, "actuator_gain", 2, 1)?;
@@ -126,9 +123,7 @@ macro_rules! law_methods {
                         )),
                         (None, None) if integral_gain == 0.0 && integral_limit.is_none() => None,
                         _ => {
-                            return Err(PyValueError::new_err(
-                                "integral action needs integral_output, integral_gain and sample_time together",
-                            ))
+                            return Err(err!("integral action needs integral_output, integral_gain and sample_time together",))
                         }
                     },
                     integral_gain,

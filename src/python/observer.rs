@@ -1,13 +1,12 @@
 //! `LinearObserver`: the generic discrete observer, 1 to 16 states, 1 to 3 inputs, 1 or 2 outputs.
 
 use super::convert::{
-    batch, cast, filled, inputs, matrix, out_array, padded, real_array, run_chunked, shape_str, signal, split_out,
-    with_inputs, Array, Out, OutLayout, Precision, PyAnyResult, Scalar,
+    batch, err, filled, inputs, matrix, out_array, padded, real_array, run_chunked, shape_str, signal, split_out,
+    Array, Out, OutLayout, Precision, PyAnyResult, Scalar,
 };
 use super::{build_runtime, runtime_methods, MAX_STATES};
 use crate::{Form, LinearObserver, ObserverState};
 use nalgebra::SVector;
-use pyo3::exceptions::PyValueError;
 use pyo3::prelude::*;
 
 /// Inputs are zero-padded to this count (exact: padded entries multiply zeros and add zeros,
@@ -73,16 +72,17 @@ struct SizedObserver<T: Scalar, const NX: usize, const NY: usize> {
 /// `row` in the runtime's type, zero-padded to `N`.
 #[inline(always)]
 fn padded_row<T: Scalar, E: Scalar, const N: usize>(row: &[E]) -> SVector<T, N> {
-    SVector::from_fn(|r, _| row.get(r).map_or(T::zero(), |&v| cast(v)))
+    SVector::from_fn(|r, _| row.get(r).map_or(T::zero(), |&v| T::of_f64(v.to_f64())))
+    // exact when E is T
 }
 
 /// The batch loop over whole rows of each buffer (out of line, so that a profiler can name it:
 /// `benches/batch_instructions.sh` counts the instructions run inside it).
 #[inline(never)]
-fn observe_rows<T: Scalar, E: Scalar, const NX: usize, const NY: usize>(
+fn observe_rows<T: Scalar, const NX: usize, const NY: usize>(
     runtime: &mut SizedObserver<T, NX, NY>,
-    u: &[E],
-    y: &[E],
+    u: &[T],
+    y: &[T],
     x_out: &mut [T],
 ) {
     let SizedObserver { observer, state, nu } = runtime;
@@ -103,17 +103,18 @@ impl<T: Scalar, const NX: usize, const NY: usize> ObserverRuntime for SizedObser
 
     fn run<'py>(&mut self, py: Python<'py>, signals: [&Array<'py>; 2], out: Out<'py>) -> PyAnyResult<'py> {
         let n = signals[0].shape()[0];
-        let inputs = inputs::<T>(&signals)?;
+        let inputs = inputs::<T, 2>(signals)?;
+        let [u, y] = inputs.slices();
         let mut estimates = out_array::<T>(py, out, &[n, NX])?;
         let x_out = estimates.as_slice_mut()?;
         let nu = self.nu;
-        with_inputs!(&inputs, |cols| run_chunked(py, n, |chunk| {
+        run_chunked(py, n, |chunk| {
             let (u, y) = (
-                &cols[0][chunk.start * nu..chunk.end * nu],
-                &cols[1][chunk.start * NY..chunk.end * NY],
+                &u[chunk.start * nu..chunk.end * nu],
+                &y[chunk.start * NY..chunk.end * NY],
             );
             observe_rows(self, u, y, &mut x_out[chunk.start * NX..chunk.end * NX]);
-        }))?;
+        })?;
         Ok(estimates.as_any().clone())
     }
 
@@ -167,51 +168,50 @@ fn parse_form(form: &str) -> PyResult<Form> {
         .iter()
         .find(|(name, _)| *name == form)
         .map(|(_, f)| *f)
-        .ok_or_else(|| PyValueError::new_err(format!("form must be 'predictor' or 'current', got {form:?}")))
+        .ok_or_else(|| err!("form must be 'predictor' or 'current', got {form:?}"))
 }
 
-/// Every entry of `values` finite once cast to the runtime's type.
-fn finite_in(values: &[f64], name: &str, precision: Precision) -> PyResult<()> {
+/// The entries of `name`, of shape `rows × cols` (see [`matrix`]), each finite once cast to
+/// the runtime's type.
+fn finite_matrix(
+    obj: &Bound<'_, PyAny>,
+    name: &'static str,
+    (rows, cols): (usize, usize),
+    precision: Precision,
+) -> PyResult<Vec<f64>> {
+    let values = matrix(obj, name, rows, cols)?;
     if let Some(v) = values.iter().find(|v| !v.is_finite()) {
-        return Err(PyValueError::new_err(format!("{name} must be finite, got {v}")));
+        return Err(err!("{name} must be finite, got {v}"));
     }
-    if precision == Precision::F32 {
-        if let Some(v) = values.iter().find(|v| !(**v as f32).is_finite()) {
-            return Err(PyValueError::new_err(format!(
-                "{name} must fit in float32 (|value| <= {:e}), got {v:e}",
-                f32::MAX
-            )));
-        }
+    match values.iter().find(|v| !(**v as f32).is_finite()) {
+        Some(v) if precision == Precision::F32 => Err(err!(
+            "{name} must fit in float32 (|value| <= {:e}), got {v:e}",
+            f32::MAX
+        )),
+        _ => Ok(values),
     }
-    Ok(())
 }
 
-/// The width of `name` given that its other dimension must be `along` (a 1-D array is one column or row).
-fn width(obj: &Bound<'_, PyAny>, name: &'static str, along: usize, rows_first: bool, max: usize) -> PyResult<usize> {
-    let arr = real_array(obj, name)?;
-    let w = match (arr.shape(), rows_first) {
-        ([r, w], true) if *r == along => *w,
-        ([w, c], false) if *c == along => *w,
-        ([r], _) if *r == along => 1,
-        (shape, _) => {
-            let want = if rows_first {
-                format!("({along}, nu)")
-            } else {
-                format!("(ny, {along})")
-            };
-            return Err(PyValueError::new_err(format!(
-                "{name} must have shape {want} to match phi, got {}",
-                shape_str(shape)
-            )));
+/// The size of `name` along `axis` (1: gamma0's inputs, 0: c's outputs), 1 to `max`, given that
+/// its other dimension must be `nx` (a 1-D array of length nx is one column or one row).
+fn size_along(obj: &Bound<'_, PyAny>, name: &'static str, axis: usize, nx: usize, max: usize) -> PyResult<usize> {
+    let (want, what) = if axis == 1 {
+        (format!("({nx}, nu)"), "inputs")
+    } else {
+        (format!("(ny, {nx})"), "outputs")
+    };
+    let size = match *real_array(obj, name)?.shape() {
+        [r, c] if [r, c][1 - axis] == nx => [r, c][axis],
+        [n] if n == nx => 1,
+        ref shape => {
+            let got = shape_str(shape);
+            return Err(err!("{name} must have shape {want} to match phi, got {got}"));
         }
     };
-    if w == 0 || w > max {
-        let what = if rows_first { "inputs" } else { "outputs" };
-        return Err(PyValueError::new_err(format!(
-            "{name}: 1 to {max} {what} are supported, got {w}"
-        )));
+    if size == 0 || size > max {
+        return Err(err!("{name}: 1 to {max} {what} are supported, got {size}"));
     }
-    Ok(w)
+    Ok(size)
 }
 
 /// Generic discrete linear observer x̂[k+1] = Φx̂ + Γ₀u[k] + Γ₁u[k+1] + K(y − Cx̂ − Du).
@@ -258,57 +258,37 @@ runtime_methods! {
         let nx = match real_array(phi, "phi")?.shape() {
             [r, c] if r == c && *r > 0 => *r,
             shape => {
-                return Err(PyValueError::new_err(format!(
-                    "phi must be a square 2-D array (n, n), got {}",
-                    shape_str(shape)
-                )))
+                return Err(err!("phi must be a square 2-D array (n, n), got {}",
+                    shape_str(shape)))
             }
         };
         if nx > MAX_STATES {
-            return Err(PyValueError::new_err(format!(
-                "phi: at most {MAX_STATES} states are supported, got {nx}"
-            )));
+            return Err(err!("phi: at most {MAX_STATES} states are supported, got {nx}"));
         }
-        let nu = width(gamma0, "gamma0", nx, true, PAD_INPUTS)?;
-        let ny = width(c, "c", nx, false, MAX_OUTPUTS)?;
-        let initial = match x0 {
-            Some(x0) => {
-                let x0 = signal(x0, "x0", None)?;
-                if x0.shape()[0] != nx {
-                    return Err(PyValueError::new_err(format!(
-                        "x0 must have shape ({nx},) to match phi, got ({},)",
-                        x0.shape()[0]
-                    )));
-                }
-                x0.to_f64_vec()?
+        let nu = size_along(gamma0, "gamma0", 1, nx, PAD_INPUTS)?;
+        let ny = size_along(c, "c", 0, nx, MAX_OUTPUTS)?;
+        let initial = match x0.map(|x0| signal(x0, "x0", None)).transpose()? {
+            Some(x0) if x0.shape() != [nx] => {
+                let got = shape_str(x0.shape());
+                return Err(err!("x0 must have shape ({nx},) to match phi, got {got}"));
             }
+            Some(x0) => finite_matrix(x0.array.as_any(), "x0", (nx, 1), precision)?,
             None => vec![0.0; nx],
         };
         let matrices = Matrices {
             nx,
             nu,
             ny,
-            phi: matrix(phi, "phi", nx, nx)?,
-            gamma0: matrix(gamma0, "gamma0", nx, nu)?,
-            gamma1: matrix(gamma1, "gamma1", nx, nu)?,
-            c: matrix(c, "c", ny, nx)?,
-            d: matrix(d, "d", ny, nu)?,
-            k: matrix(k, "k", nx, ny)?,
+            phi: finite_matrix(phi, "phi", (nx, nx), precision)?,
+            gamma0: finite_matrix(gamma0, "gamma0", (nx, nu), precision)?,
+            gamma1: finite_matrix(gamma1, "gamma1", (nx, nu), precision)?,
+            c: finite_matrix(c, "c", (ny, nx), precision)?,
+            d: finite_matrix(d, "d", (ny, nu), precision)?,
+            k: finite_matrix(k, "k", (nx, ny), precision)?,
             form: parse_form(form)?,
             initial,
             require_stable,
         };
-        for (values, name) in [
-            (&matrices.phi, "phi"),
-            (&matrices.gamma0, "gamma0"),
-            (&matrices.gamma1, "gamma1"),
-            (&matrices.c, "c"),
-            (&matrices.d, "d"),
-            (&matrices.k, "k"),
-            (&matrices.initial, "x0"),
-        ] {
-            finite_in(values, name, precision)?;
-        }
         let runtime = build_runtime!(precision, nx => sized_observer(&matrices));
         let form = FORMS.iter().find(|(_, f)| *f == matrices.form).map_or("predictor", |(name, _)| name);
         Ok(Self { matrices, precision, runtime, nx, nu, ny, form })
@@ -341,9 +321,7 @@ runtime_methods! {
         let (u, n) = batch(u, "u", self.nu)?;
         let (y, ny_rows) = batch(y, "y", self.ny)?;
         if ny_rows != n {
-            return Err(PyValueError::new_err(format!(
-                "y must have {n} rows like u, got {ny_rows}"
-            )));
+            return Err(err!("y must have {n} rows like u, got {ny_rows}"));
         }
         let [out] = split_out(out, OutLayout::Array, ["x_hat"])?;
         self.runtime.run(py, [&u, &y], out)

@@ -4,11 +4,10 @@
 use numpy::{
     IxDyn, PyArrayDescrMethods, PyArrayDyn, PyArrayMethods, PyReadwriteArrayDyn, PyUntypedArray, PyUntypedArrayMethods,
 };
-use pyo3::exceptions::{PyTypeError, PyValueError};
 use pyo3::prelude::*;
 use pyo3::types::{PyDict, PyTuple};
 
-use super::convert::{busy, shape_str, type_name, Scalar};
+use super::convert::{busy, err, shape_str, type_name, Scalar};
 
 // ---------------------------------------------------------------- arrays out
 
@@ -44,7 +43,7 @@ pub(crate) fn split_out<'py, const K: usize>(
                 out.len().map_or("?".into(), |n| n.to_string())
             ),
         };
-        Ok::<_, PyErr>(PyTypeError::new_err(format!("out must be {want}, got {got}")))
+        Ok::<_, PyErr>(err!(PyTypeError, "out must be {want}, got {got}"))
     };
     let given: Vec<_> = match layout {
         OutLayout::Array => vec![(out.clone(), "out".to_string())],
@@ -83,22 +82,27 @@ pub(crate) fn out_array<'py, E: numpy::Element>(
             .try_readwrite()
             .map_err(|e| busy("a new array", e));
     };
-    let array = given
-        .cast::<PyUntypedArray>()
-        .map_err(|_| PyTypeError::new_err(format!("{label} must be a numpy.ndarray, got {}", type_name(&given))))?;
+    let array = given.cast::<PyUntypedArray>().map_err(|_| {
+        err!(
+            PyTypeError,
+            "{label} must be a numpy.ndarray, got {}",
+            type_name(&given)
+        )
+    })?;
     if !array.dtype().is_equiv_to(&dtype) {
-        return Err(PyTypeError::new_err(format!(
+        return Err(err!(
+            PyTypeError,
             "{label} must have dtype {}, got {}",
             dtype.str()?,
             array.dtype().str()?
-        )));
+        ));
     }
     if array.shape() != shape {
-        return Err(PyValueError::new_err(format!(
+        return Err(err!(
             "{label} must have shape {}, got {}",
             shape_str(shape),
             shape_str(array.shape())
-        )));
+        ));
     }
     let flags = array.getattr("flags")?;
     for (flag, what) in [
@@ -107,16 +111,15 @@ pub(crate) fn out_array<'py, E: numpy::Element>(
         ("writeable", "a writeable"),
     ] {
         if !flags.getattr(flag)?.extract::<bool>()? {
-            return Err(PyValueError::new_err(format!(
+            return Err(err!(
                 "{label} must be {what} array (as np.empty(shape, dtype) makes), got one that is not"
-            )));
+            ));
         }
     }
-    array.cast::<PyArrayDyn<E>>()?.try_readwrite().map_err(|_| {
-        PyValueError::new_err(format!(
-            "{label} shares memory with an input or another output; pass a separate array"
-        ))
-    })
+    array
+        .cast::<PyArrayDyn<E>>()?
+        .try_readwrite()
+        .map_err(|_| err!("{label} shares memory with an input or another output; pass a separate array"))
 }
 
 /// The results of one shape and element type (see [`out_array`]).

@@ -51,10 +51,10 @@ impl<T: Scalar> RfobRuntime for RfobRunner<T> {
 
     fn run<'py>(&mut self, py: Python<'py>, signals: [&Array<'py>; 3], out: [Out<'py>; 1]) -> PyAnyResult<'py> {
         let n = signals[0].shape()[0];
-        let inputs = inputs::<T>(&signals)?;
+        let inputs = inputs::<T, 3>(signals)?;
         let [mut force] = out_arrays::<T, 1>(py, out, &[n])?;
         let (f_out, Self { rfob, state }) = (force.as_slice_mut()?, self);
-        inputs.each(py, n, |k, [d, v, i]| f_out[k] = rfob.step(state, d, v, i))?;
+        inputs.each(py, |k, [d, v, i]| f_out[k] = rfob.step(state, d, v, i))?;
         Ok(force.as_any().clone())
     }
 

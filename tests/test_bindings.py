@@ -9,6 +9,7 @@ import sys
 import textwrap
 import threading
 import time
+import warnings
 
 import numpy as np
 import pytest
@@ -317,6 +318,19 @@ def test_float32_buffers_read_in_place_equal_the_same_values_as_float64() -> Non
         np.testing.assert_array_equal(from_f32[key], from_f64[key])
     fortran = np.asfortranarray(np.column_stack([x, x]))[:, 0]  # strided view
     np.testing.assert_array_equal(make_estimator(params, "float32").run(fortran, i)["x_hat"], from_f32["x_hat"])
+
+
+def test_float64_samples_beyond_float32_are_rejected_by_a_float32_runtime_without_warnings() -> None:
+    """The one f64 -> f32 conversion rounds 1e300 to inf (numpy's cast would warn about the
+    overflow); the runtime then rejects those samples and holds the previous output."""
+    x, i = random_motion(50, 3)
+    i[[10, 30]] = [1e300, -1e300]
+    dob = arso.DisturbanceObserver(0.059, 6.43, 628.0, 1e-3, dtype="float32")
+    with warnings.catch_warnings():
+        warnings.simplefilter("error")
+        v, _ = dob.run(x, i)
+    assert dob.rejected == 2 and v.dtype == np.float32 and np.isfinite(v).all()
+    assert v[10] == v[9] and v[30] == v[29]
 
 
 def test_reset_restores_the_fresh_state_and_keeps_the_gains() -> None:

@@ -145,6 +145,15 @@ def test_float32_runtime_refuses_a_float64_out() -> None:
         observer("float32").run(u, y, out=np.empty((N, 2)))
 
 
+def test_float32_out_sharing_memory_with_a_float64_input_is_refused() -> None:
+    """A float32 runtime converts float64 signals into new arrays but keeps the originals
+    borrowed, so an ``out`` viewing an input's memory is still refused."""
+    x, i = signals("float64")
+    shared = x.view(np.float32)[:N]  # float32, C-contiguous, inside x's buffer
+    with pytest.raises(ValueError, match=r"out\[0\] shares memory with an input"):
+        dob("float32").run(x, i, out=(shared, np.empty(N, dtype=np.float32)))
+
+
 X_A, I_A = signals("float64")
 BAD_CONTAINERS: list[tuple[Callable[[], object], type[Exception], str]] = [
     (lambda: dob("float64").run(X_A, I_A, out=[np.empty(N), np.empty(N)]), TypeError,

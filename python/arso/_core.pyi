@@ -1,15 +1,20 @@
 """Type stubs of the compiled runtime (Rust, via PyO3). See docs/runtime.md for the equations.
 
 Array arguments take anything numpy can turn into real numbers. ``run`` reads aligned,
-C-contiguous inputs in the runtime's dtype (and float64 inputs of a float32 runtime) in
-place, converts anything else once, and writes into an output allocated by numpy
+C-contiguous inputs in the runtime's dtype in place and converts anything else once, before
+the first sample: numpy makes it float64 (copying only when it must), and a float32 runtime
+then rounds that into a new float32 array (4 bytes a sample for each such signal; for the
+8-state observer of benches/compare_peers.py, float64 signals into a float32 runtime cost
+186.1 instructions a sample for the whole ``run``, against 181.1 for float32 signals read in
+place: callgrind, 2026-12-17). Results go into an output allocated by numpy
 (``MemoryError`` if it does not fit), or, given ``out=`` (numpy's style), into the caller's
 arrays: each a writeable, aligned, C-contiguous ``numpy.ndarray`` of the result's shape and
 dtype that shares no memory with an input or another result (``TypeError`` for a wrong type
 or dtype, ``ValueError`` for a wrong shape or layout, before any sample is processed). The
-result is then bit for bit what the allocating call returns, and ``run`` returns those arrays. A numpy masked array is refused with ``TypeError``,
-because its mask would be lost: ``arr.filled(np.nan)`` turns the masked samples into
-samples the runtime rejects (status ``RejectedInput``, previous output held).
+result is then bit for bit what the allocating call returns, and ``run`` returns those
+arrays. A numpy masked array is refused with ``TypeError``, because its mask would be lost:
+``arr.filled(np.nan)`` turns the masked samples into samples the runtime rejects (status
+``RejectedInput``, previous output held).
 """
 
 from typing import Literal, NamedTuple, Self, TypedDict, final

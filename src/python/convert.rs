@@ -1,6 +1,6 @@
 //! Between numpy and the runtime: argument checks whose errors name the argument, the one
 //! f64 → f32 conversion, input buffers read in place (results go out through `output`), and the
-//! batch loop that releases the GIL and still answers Ctrl-C.
+//! batch loop that releases the GIL and still answers Ctrl-C. The class files import all of it.
 
 use nalgebra::{RealField, SMatrix};
 use numpy::{PyArrayDyn, PyArrayMethods, PyReadonlyArrayDyn, PyUntypedArray, PyUntypedArrayMethods};
@@ -219,7 +219,7 @@ pub(crate) fn inputs<'py, T: Scalar, const K: usize>(arrays: [&Array<'py>; K]) -
         }
         let wide = wide.try_readonly().map_err(|e| busy(arr.name, e))?;
         let mut narrow = out_array::<T>(arr.array.py(), None, &[wide.len()])?;
-        let pairs = narrow.as_slice_mut()?.iter_mut().zip(wide.as_array());
+        let pairs = narrow.as_slice_mut()?.iter_mut().zip(wide.as_slice()?);
         pairs.for_each(|(to, from)| *to = T::of_f64(*from));
         converted_from.push(wide);
         Ok(narrow.make_nonwriteable())
@@ -343,11 +343,8 @@ pub(crate) fn arg_reprime_after(obj: &Bound<'_, PyAny>) -> PyResult<u32> {
 }
 
 /// A runtime object argument of the expected class, with a message naming the argument.
-pub(crate) fn runtime_arg<'py, T: PyClass>(
-    obj: &Bound<'py, PyAny>,
-    name: &str,
-    class: &str,
-) -> PyResult<PyRef<'py, T>> {
+pub(crate) fn runtime_arg<'py, T: PyClass>(obj: &Bound<'py, PyAny>, name: &str) -> PyResult<PyRef<'py, T>> {
+    let class = T::NAME;
     obj.extract::<PyRef<'py, T>>()
         .map_err(|_| err!(PyTypeError, "{name} must be an arso.{class}, got {}", type_name(obj)))
 }

@@ -1,9 +1,6 @@
 //! `DisturbanceObserver`: the DOB alone, holding the current for the next sample.
 
-use super::convert::{
-    arg_bandwidth, arg_force_constant, arg_i_a, arg_mass, arg_order, arg_sample_time, arg_x_a, inputs, out_arrays,
-    Array, Out, OutLayout, Precision, PyAnyResult, Scalar,
-};
+use super::convert::*;
 use super::{build_runtime, runtime_methods};
 use crate::{Dob, DobOrder, DobParams, DobState, Status};
 use pyo3::prelude::*;

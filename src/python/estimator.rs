@@ -1,9 +1,6 @@
 //! `ActionReactionEstimator`: DOB → RFOB → observer, the runtime firmware runs.
 
-use super::convert::{
-    arg_i_a, arg_reprime_after, arg_x_a, err, filled, inputs, out_array, out_arrays, padded, runtime_arg, to_py_err,
-    Array, Out, OutLayout, Precision, PyAnyResult, Scalar,
-};
+use super::convert::*;
 use super::dob::{dob_in, DisturbanceObserver};
 use super::observer::{linear_observer, Matrices, PyLinearObserver};
 use super::rfob::{rfob_in, ReactionForceObserver};
@@ -11,7 +8,7 @@ use super::{build_runtime, runtime_methods};
 use crate::{ActionReactionEstimator, Bounds, DobParams, EstimatorGains, RecoveryPolicy, RfobParams};
 use pyo3::prelude::*;
 use pyo3::sync::PyOnceLock;
-use pyo3::types::{IntoPyDict, PyDict, PyType};
+use pyo3::types::{IntoPyDict, PyType};
 
 /// The results of `run`, the keys of its dict.
 const RUN_RESULTS: [&str; 5] = ["x_hat", "v_a", "d", "f_reac", "status"];
@@ -19,12 +16,10 @@ const RUN_RESULTS: [&str; 5] = ["x_hat", "v_a", "d", "f_reac", "status"];
 /// Adds the `Signals` named tuple type to the module.
 pub(crate) fn add_signals_type(m: &Bound<'_, PyModule>) -> PyResult<()> {
     let py = m.py();
-    let kwargs = PyDict::new(py);
-    kwargs.set_item("module", "arso._core")?;
-    let signals = py.import("collections")?.getattr("namedtuple")?.call(
-        ("Signals", "velocity disturbance reaction_force rejected clamped status"),
-        Some(&kwargs),
-    )?;
+    let namedtuple = py.import("collections")?.getattr("namedtuple")?;
+    let fields = "velocity disturbance reaction_force rejected clamped status";
+    let kwargs = [("module", "arso._core")].into_py_dict(py)?;
+    let signals = namedtuple.call(("Signals", fields), Some(&kwargs))?;
     signals.setattr(
         "__doc__",
         "What the last step produced: velocity (m/s), disturbance (N), reaction_force (N), the \
@@ -161,27 +156,24 @@ runtime_methods! {
         current_bounds: Option<(f64, f64)>,
         #[pyo3(from_py_with = arg_reprime_after)] reprime_after: u32,
     ) -> PyResult<Self> {
-        let dob = runtime_arg::<DisturbanceObserver>(dob, "dob", "DisturbanceObserver")?;
-        let rfob = runtime_arg::<ReactionForceObserver>(rfob, "rfob", "ReactionForceObserver")?;
-        let observer = runtime_arg::<PyLinearObserver>(observer, "observer", "LinearObserver")?;
+        let dob = runtime_arg::<DisturbanceObserver>(dob, "dob")?;
+        let rfob = runtime_arg::<ReactionForceObserver>(rfob, "rfob")?;
+        let observer = runtime_arg::<PyLinearObserver>(observer, "observer")?;
         let precision = dob.precision;
         if rfob.precision != precision || observer.precision != precision {
-            return Err(err!("dob, rfob and observer must share one dtype, got {}, {}, {}",
-                dob.precision.name(),
-                rfob.precision.name(),
-                observer.precision.name()));
+            let names = [dob.precision, rfob.precision, observer.precision].map(Precision::name);
+            return Err(err!("dob, rfob and observer must share one dtype, got {}", names.join(", ")));
         }
         let m = &observer.matrices;
         if m.nu != 3 || m.ny != 1 {
-            return Err(err!("observer must have nu = 3 inputs [x_a, v_a, i_a] and ny = 1 output f_reac, got nu = {}, ny = {}",
-                m.nu, m.ny));
+            let (nu, ny) = (m.nu, m.ny);
+            return Err(err!("observer must have nu = 3 inputs [x_a, v_a, i_a] and ny = 1 output f_reac, \
+                             got nu = {nu}, ny = {ny}"));
         }
         let bounds = match (position_bounds, current_bounds) {
             (None, None) => None,
             (Some(x), Some(i)) => Some((x, i)),
-            _ => {
-                return Err(err!("position_bounds and current_bounds must be given together",))
-            }
+            _ => return Err(err!("position_bounds and current_bounds must be given together")),
         };
         let parts = EstimatorParts {
             dob: dob.params,

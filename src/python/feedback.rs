@@ -1,12 +1,8 @@
 //! `StateFeedback`: the runtime's state-feedback law, 1 to 16 observer states.
 
-use super::convert::{
-    arg_delay_gain, arg_integral, arg_integral_gain, arg_pending, arg_reference, err, matrix, number, real_array,
-    shape_str, Precision, Scalar,
-};
+use super::convert::*;
 use super::{build_runtime, runtime_methods, MAX_STATES};
 use crate::StateFeedback;
-use nalgebra::{SVector, Vector2};
 use pyo3::prelude::*;
 
 /// Object-safe face of `StateFeedback<T, NX>` for any T and NX (f64 in and out).
@@ -14,21 +10,11 @@ trait FeedbackRuntime: Send + Sync {
     fn update(&self, x_a: f64, v_a: f64, x_hat: &[f64], pending: f64, reference: f64, integral: f64) -> (f64, f64);
 }
 
-struct SizedFeedback<T: Scalar, const NX: usize> {
-    law: StateFeedback<T, NX>,
-}
-
-impl<T: Scalar, const NX: usize> FeedbackRuntime for SizedFeedback<T, NX> {
+impl<T: Scalar, const NX: usize> FeedbackRuntime for StateFeedback<T, NX> {
     fn update(&self, x_a: f64, v_a: f64, x_hat: &[f64], pending: f64, reference: f64, integral: f64) -> (f64, f64) {
-        let x_hat = SVector::<T, NX>::from_fn(|r, _| T::of_f64(x_hat[r]));
-        let (command, next) = self.law.update(
-            T::of_f64(x_a),
-            T::of_f64(v_a),
-            &x_hat,
-            T::of_f64(pending),
-            T::of_f64(reference),
-            T::of_f64(integral),
-        );
+        let [x_a, v_a, pending, reference, integral] = [x_a, v_a, pending, reference, integral].map(T::of_f64);
+        let x_hat = padded(x_hat, NX, 1);
+        let (command, next) = StateFeedback::update(self, x_a, v_a, &x_hat, pending, reference, integral);
         (command.to_f64(), next.to_f64())
     }
 }
@@ -47,9 +33,9 @@ struct Gains {
 }
 
 fn sized_feedback<T: Scalar, const NX: usize>(g: &Gains) -> Result<Box<dyn FeedbackRuntime>, crate::Error> {
-    let law = StateFeedback::new(
-        Vector2::new(T::of_f64(g.actuator_gain[0]), T::of_f64(g.actuator_gain[1])),
-        SVector::<T, NX>::from_fn(|r, _| T::of_f64(g.gain[r])),
+    let law = StateFeedback::<T, NX>::new(
+        padded(&g.actuator_gain, 2, 1),
+        padded(&g.gain, NX, 1),
         T::of_f64(g.reference_gain),
     )?
     .with_delay_gain(T::of_f64(g.delay_gain))?;
@@ -59,14 +45,14 @@ fn sized_feedback<T: Scalar, const NX: usize>(g: &Gains) -> Result<Box<dyn Feedb
     };
     let law = match &g.integral {
         Some((output, sample_time, limit)) => law.with_integral(
-            SVector::<T, NX>::from_fn(|r, _| T::of_f64(output[r])),
+            padded(output, NX, 1),
             T::of_f64(g.integral_gain),
             T::of_f64(*sample_time),
             limit.map(T::of_f64),
         )?,
         None => law,
     };
-    Ok(Box::new(SizedFeedback { law }))
+    Ok(Box::new(law))
 }
 
 #[pyclass(name = "StateFeedback", module = "arso._core")]
@@ -104,8 +90,9 @@ macro_rules! law_methods {
                 let nx = match real_array(gain, "gain")?.shape() {
                     [n] if *n > 0 && *n <= MAX_STATES => *n,
                     shape => {
-                        return Err(err!("gain must be a 1-D array of 1 to {MAX_STATES} gains on the observer's states, got shape {}",
-                            shape_str(shape)))
+                        let got = shape_str(shape);
+                        let want = format!("a 1-D array of 1 to {MAX_STATES} gains on the observer's states");
+                        return Err(err!("gain must be {want}, got shape {got}"));
                     }
                 };
                 let actuator = matrix(actuator_gain, "actuator_gain", 2, 1)?;
@@ -123,7 +110,8 @@ macro_rules! law_methods {
                         )),
                         (None, None) if integral_gain == 0.0 && integral_limit.is_none() => None,
                         _ => {
-                            return Err(err!("integral action needs integral_output, integral_gain and sample_time together",))
+                            let need = "integral_output, integral_gain and sample_time together";
+                            return Err(err!("integral action needs {need}"));
                         }
                     },
                     integral_gain,

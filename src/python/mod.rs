@@ -19,34 +19,23 @@ use pyo3::types::PyDict;
 /// Largest observer size the bindings instantiate.
 const MAX_STATES: usize = 16;
 
-/// Instantiates `$build::<T, N>` for the run-time size `$n` (1 to MAX_STATES).
-macro_rules! by_size {
-    ($n:expr, $build:ident :: <$t:ty>, $($arg:expr),*) => {
+/// A runtime built by `$build::<T>(args)`, or by `$build::<T, N>(args)` for `$n` states (1 to
+/// MAX_STATES), in the chosen precision; built in f64 first, so that a refusal's message does
+/// not depend on it.
+macro_rules! build_runtime {
+    ($precision:expr, $build:ident $args:tt) => {
+        $crate::python::build_runtime!(@pick $precision, $build::<f64> $args, $build::<f32> $args)
+    };
+    ($precision:expr, $n:expr => $build:ident $args:tt) => {
+        $crate::python::build_runtime!(@pick $precision,
+            $crate::python::build_runtime!(@size $n, $build::<f64> $args, 1 2 3 4 5 6 7 8 9 10 11 12 13 14 15 16),
+            $crate::python::build_runtime!(@size $n, $build::<f32> $args, 1 2 3 4 5 6 7 8 9 10 11 12 13 14 15 16))
+    };
+    (@size $n:expr, $build:ident::<$t:ty> $args:tt, $($size:literal)+) => {
         match $n {
-            1 => $build::<$t, 1>($($arg),*), 2 => $build::<$t, 2>($($arg),*), 3 => $build::<$t, 3>($($arg),*),
-            4 => $build::<$t, 4>($($arg),*), 5 => $build::<$t, 5>($($arg),*), 6 => $build::<$t, 6>($($arg),*),
-            7 => $build::<$t, 7>($($arg),*), 8 => $build::<$t, 8>($($arg),*), 9 => $build::<$t, 9>($($arg),*),
-            10 => $build::<$t, 10>($($arg),*), 11 => $build::<$t, 11>($($arg),*), 12 => $build::<$t, 12>($($arg),*),
-            13 => $build::<$t, 13>($($arg),*), 14 => $build::<$t, 14>($($arg),*), 15 => $build::<$t, 15>($($arg),*),
-            16 => $build::<$t, 16>($($arg),*),
+            $($size => $build::<$t, $size> $args,)+
             _ => unreachable!("sizes are checked before dispatch"),
         }
-    };
-}
-pub(crate) use by_size;
-
-/// A runtime built by `$build::<T>(args)`, or `$build::<T, N>(args)` for `$n` states, in the
-/// chosen precision; built in f64 first, so that a refusal's message does not depend on it.
-macro_rules! build_runtime {
-    ($precision:expr, $build:ident ($($arg:expr),*)) => {
-        $crate::python::build_runtime!(@pick $precision, $build::<f64>($($arg),*), $build::<f32>($($arg),*))
-    };
-    ($precision:expr, $n:expr => $build:ident ($($arg:expr),*)) => {
-        $crate::python::build_runtime!(
-            @pick $precision,
-            $crate::python::by_size!($n, $build::<f64>, $($arg),*),
-            $crate::python::by_size!($n, $build::<f32>, $($arg),*)
-        )
     };
     (@pick $precision:expr, $wide:expr, $narrow:expr) => {{
         let wide = $wide.map_err($crate::python::convert::to_py_err)?;

@@ -1,9 +1,6 @@
 //! `LinearObserver`: the generic discrete observer, 1 to 16 states, 1 to 3 inputs, 1 or 2 outputs.
 
-use super::convert::{
-    batch, err, filled, inputs, matrix, out_array, padded, real_array, run_chunked, shape_str, signal, split_out,
-    Array, Out, OutLayout, Precision, PyAnyResult, Scalar,
-};
+use super::convert::*;
 use super::{build_runtime, runtime_methods, MAX_STATES};
 use crate::{Form, LinearObserver, ObserverState};
 use nalgebra::SVector;
@@ -69,11 +66,10 @@ struct SizedObserver<T: Scalar, const NX: usize, const NY: usize> {
     nu: usize,
 }
 
-/// `row` in the runtime's type, zero-padded to `N`.
+/// `row` in the runtime's type (exact when `E` is it), zero-padded to `N`.
 #[inline(always)]
 fn padded_row<T: Scalar, E: Scalar, const N: usize>(row: &[E]) -> SVector<T, N> {
     SVector::from_fn(|r, _| row.get(r).map_or(T::zero(), |&v| T::of_f64(v.to_f64())))
-    // exact when E is T
 }
 
 /// The batch loop over whole rows of each buffer (out of line, so that a profiler can name it:
@@ -257,10 +253,7 @@ runtime_methods! {
         let precision = Precision::parse(dtype)?;
         let nx = match real_array(phi, "phi")?.shape() {
             [r, c] if r == c && *r > 0 => *r,
-            shape => {
-                return Err(err!("phi must be a square 2-D array (n, n), got {}",
-                    shape_str(shape)))
-            }
+            shape => return Err(err!("phi must be a square 2-D array (n, n), got {}", shape_str(shape))),
         };
         if nx > MAX_STATES {
             return Err(err!("phi: at most {MAX_STATES} states are supported, got {nx}"));

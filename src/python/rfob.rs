@@ -1,10 +1,6 @@
 //! `ReactionForceObserver`: the RFOB alone.
 
-use super::convert::{
-    arg_bandwidth, arg_coulomb, arg_coulomb_velocity, arg_disturbance, arg_force_constant_error, arg_i_prev,
-    arg_mass_error, arg_sample_time, arg_velocity, arg_viscous, inputs, out_arrays, Array, Out, OutLayout, Precision,
-    PyAnyResult, Scalar,
-};
+use super::convert::*;
 use super::{build_runtime, runtime_methods};
 use crate::{Rfob, RfobParams, RfobState};
 use pyo3::prelude::*;

@@ -132,6 +132,33 @@ def test_summary_legend_outside_no_cap_text_and_time_in_labels() -> None:
     assert len(colours) == 3
 
 
+@pytest.mark.parametrize("figure", ["fig4", "fig5", "reaction_force", "summary"])
+def test_titles_where_automatic_placement_would_leave_them(run, figure) -> None:
+    # The titles sit at the panels' top edge instead of being placed on each draw. That
+    # placement moves a title only when the x axis's ticks or label reach above its bottom,
+    # or when the y axis's offset text overlaps it; neither may happen here.
+    def summary():
+        methods = estimators(CHAIN, include=["open-loop model", BEST_ARSO])
+        return plot_summary(compare(CHAIN, scenario_suite(Scenario(duration=0.6), seeds=(0,), names=("nominal",)), methods))
+
+    make = {"fig4": lambda: plot_estimates(run, BEST_ARSO), "fig5": lambda: plot_experiments([("a", run)], BEST_ARSO),
+            "reaction_force": lambda: plot_reaction_force(run, BEST_ARSO), "summary": summary}[figure]
+    fig = make()
+    renderer = fig.canvas.get_renderer()
+    fig.draw(renderer)
+    titled = [ax for ax in fig.axes if ax.get_title()]
+    assert titled
+    for ax in titled:
+        assert ax.title.get_position()[1] == 1.0
+        above = ax.xaxis.get_ticks_position() in ("top", "unknown") or ax.xaxis.get_label_position() == "top"
+        box = ax.xaxis.get_tightbbox(renderer) if above else None
+        reach = (box if box is not None else ax.get_window_extent(renderer)).ymax
+        assert ax.title.get_window_extent(renderer).ymin >= reach
+        offset = ax.yaxis.offsetText
+        if offset.get_visible() and offset.get_text():
+            assert not offset.get_window_extent(renderer).overlaps(ax.title.get_window_extent(renderer))
+
+
 def test_histogram_formats_like_the_cli() -> None:
     design = estimators(CHAIN, include=[BEST_ARSO])[0].design
     two = dict(list(relative_intervals(CHAIN, 0.05).items())[:2])  # 4 vertices: fast

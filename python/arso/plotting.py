@@ -60,6 +60,16 @@ def _fixed_layout(fig: Figure, *, left: float, right: float, bottom: float, top:
                         wspace=wspace / panel_w, hspace=hspace / panel_h)
 
 
+def _title(ax: Axes, text: str, **kwargs: Any) -> None:
+    """``ax.set_title`` at the top edge of the panel.
+
+    Nothing is drawn above these panels, so matplotlib's automatic placement puts the titles
+    there too, but it measures every tick label of the panel's y axis once more on each
+    draw to find that out (8 % of the function calls that draw the paper's four figures).
+    """
+    ax.set_title(text, y=1.0, **kwargs)
+
+
 def _state_label(index: int) -> tuple[str, str, float]:
     """Label, unit and scale of plant state ``index`` (positions in mm, velocities in mm/s)."""
     mass = index // 2 + 1
@@ -163,7 +173,8 @@ def plot_estimates(result: SimulationResult, method: str, transient: float = 0.3
         label, unit, scale = _state_label(index)
         ax.plot(t, scale * truth[:, index], **_TRUE)
         ax.plot(t, scale * est[:, index], **_EST)
-        ax.set(title=f"({panels[n]}) {label}", xlabel="time (s)", ylabel=f"{label.split()[0]} ({unit})")
+        ax.set(xlabel="time (s)", ylabel=f"{label.split()[0]} ({unit})")
+        _title(ax, f"({panels[n]}) {label}")
         ax.grid(alpha=0.3)
     ax = axes.flat[4]
     early = t <= transient
@@ -172,12 +183,13 @@ def plot_estimates(result: SimulationResult, method: str, transient: float = 0.3
             label, unit, scale = _state_label(index)
             line = ax.plot(t[early], scale * truth[early, index], linewidth=1.4, label=f"x{index // 2 + 1} actual")[0]
             ax.plot(t[early], scale * est[early, index], linestyle="--", color=line.get_color(), label=f"x{index // 2 + 1} estimated")
-    ax.set(title=f"(e) magnified start (first {transient:g} s)", xlabel="time (s)", ylabel="position (mm)")
+    ax.set(xlabel="time (s)", ylabel="position (mm)")
+    _title(ax, f"(e) magnified start (first {transient:g} s)")
     ax.legend(fontsize=7, ncol=3, loc="upper center", bbox_to_anchor=(0.5, -0.16))
     ax.grid(alpha=0.3)
     ax = axes.flat[5]
     _error_panel(ax, result, method, legend=False)
-    ax.set_title("(f) position errors (log scale)")
+    _title(ax, "(f) position errors (log scale)")
     ax.legend(fontsize=7, ncol=2, loc="upper center", bbox_to_anchor=(0.5, -0.16))
     handles, labels = axes.flat[0].get_legend_handles_labels()
     fig.legend(handles, labels, loc="lower center", ncol=2, fontsize=9)
@@ -227,12 +239,12 @@ def plot_experiments(results: Sequence[tuple[str, SimulationResult]], method: st
             ax.plot(res.t, 1e3 * truth[:, 2 * j], **_TRUE)
             ax.plot(res.t, 1e3 * est[:, 2 * j], **_EST)
             ax.set(xlabel="time (s)", ylabel=f"x{j + 1} (mm)")
-            ax.set_title(f"{label}: x{j + 1} (worst after {m.t_eval:g} s: {m.max_error_pct[2 * j]:.2g} %)", fontsize=9)
+            _title(ax, f"{label}: x{j + 1} (worst after {m.t_eval:g} s: {m.max_error_pct[2 * j]:.2g} %)", fontsize=9)
             ax.grid(alpha=0.3)
         ax = axes[i, nmasses]
         _error_panel(ax, res, method, legend=False)
         conv = "never" if not math.isfinite(m.convergence_time) else f"{m.convergence_time:.3f} s"
-        ax.set_title(f"{label}: position errors (converged at {conv})", fontsize=9)
+        _title(ax, f"{label}: position errors (converged at {conv})", fontsize=9)
     handles, labels = axes[0, 0].get_legend_handles_labels()
     err_handles, err_labels = axes[0, nmasses].get_legend_handles_labels()
     # Per-row labels (convergence time, worst error) are in the titles; the legend keeps the kinds.
@@ -320,8 +332,10 @@ def plot_reaction_force(result: SimulationResult, method: str, dob: DOBParams | 
                  label=f"actual {_F} through the modelled DOB + RFOB lag")
         bottom.plot(t, lagged - f, color="tab:blue", linewidth=1.0, linestyle=":", label=f"modelled lag − {_F}")
         bottom.plot(t, f_hat - lagged, color="0.4", linewidth=0.8, label=f"{_F_HAT} − modelled lag (not explained)")
-    top.set(ylabel="reaction force (N)", title=f"(a) Reaction force of the plant on the actuator: {result.record.scenario.name}")
-    bottom.set(xlabel="time (s)", ylabel="force error (N)", title="(b) estimation error and the modelled lag")
+    top.set(ylabel="reaction force (N)")
+    _title(top, f"(a) Reaction force of the plant on the actuator: {result.record.scenario.name}")
+    bottom.set(xlabel="time (s)", ylabel="force error (N)")
+    _title(bottom, "(b) estimation error and the modelled lag")
     for ax in (top, bottom):
         ax.grid(alpha=0.3)
         ax.legend(fontsize=8, loc="upper center", bbox_to_anchor=(0.5, -0.04 if ax is top else -0.22), ncol=3)
@@ -399,8 +413,8 @@ def plot_summary(comparison: Comparison) -> Figure:
     ax.set_yscale("log")
     ax.set_ylim(top=top)
     ax.set_xticks(x, scenarios)
-    ax.set(ylabel=f"worst position error {after} (% of peak-to-peak)",
-           title=f"Every estimator on every scenario (worst over seeds, {after})")
+    ax.set(ylabel=f"worst position error {after} (% of peak-to-peak)")
+    _title(ax, f"Every estimator on every scenario (worst over seeds, {after})")
     legend = fig.legend(loc="upper right", fontsize=8, borderaxespad=0.3)
     # The right margin is the legend's width (the method names), measured once.
     legend_w = legend.get_window_extent(fig.canvas.get_renderer()).width / fig.dpi

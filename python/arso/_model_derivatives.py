@@ -12,6 +12,8 @@ from .models import LinearModel, MassSpringChain
 from .parameter_names import chain_parameters
 from .reaction_forces import equilibrium_state, integrator_exponent, integrator_exponent_part, integrator_maps
 
+__all__ = ["integrator_derivatives"]
+
 
 def integrator_derivatives(chain: MassSpringChain, names: tuple[str, ...], dt: float,
                            big: FloatArray | None = None) -> tuple[FloatArray, FloatArray, FloatArray]:

@@ -146,34 +146,23 @@ pub(crate) fn matrix(obj: &Bound<'_, PyAny>, name: &'static str, rows: usize, co
     arr.to_f64_vec()
 }
 
-/// A 1-D signal; its length is checked against `expected` when given.
-pub(crate) fn signal<'py>(
-    obj: &Bound<'py, PyAny>,
-    name: &'static str,
-    expected: Option<usize>,
-) -> PyResult<Array<'py>> {
-    let arr = real_array(obj, name)?;
-    match (arr.shape(), expected) {
-        ([n], Some(want)) if *n != want => Err(err!(
-            "{name} must have the same length as the first signal ({want},), got ({n},)"
-        )),
-        ([_], _) => Ok(arr),
-        (shape, _) => Err(err!("{name} must be 1-D with shape (n,), got {}", shape_str(shape))),
-    }
-}
-
 /// `K` 1-D signals of one length, each named by its argument.
 pub(crate) fn signals<'py, const K: usize>(args: [(&Bound<'py, PyAny>, &'static str); K]) -> PyResult<[Array<'py>; K]> {
     let mut length = None;
-    let arrays = args
-        .iter()
-        .map(|(obj, name)| {
-            let arr = signal(obj, name, length)?;
-            length = Some(arr.shape()[0]);
-            Ok(arr)
-        })
-        .collect::<PyResult<Vec<_>>>()?;
-    Ok(one_per_name(arrays))
+    let arrays = args.iter().map(|&(obj, name)| {
+        let arr = real_array(obj, name)?;
+        match (arr.shape(), length) {
+            ([n], Some(want)) if *n != want => Err(err!(
+                "{name} must have the same length as the first signal ({want},), got ({n},)"
+            )),
+            (&[n], _) => {
+                length = Some(n);
+                Ok(arr)
+            }
+            (shape, _) => Err(err!("{name} must be 1-D with shape (n,), got {}", shape_str(shape))),
+        }
+    });
+    Ok(one_per_name(arrays.collect::<PyResult<Vec<_>>>()?))
 }
 
 /// A batch of row vectors of width `width`, shape (n, width); (n,) is accepted when width is 1.

@@ -260,12 +260,12 @@ runtime_methods! {
         }
         let nu = size_along(gamma0, "gamma0", 1, nx, PAD_INPUTS)?;
         let ny = size_along(c, "c", 0, nx, MAX_OUTPUTS)?;
-        let initial = match x0.map(|x0| signal(x0, "x0", None)).transpose()? {
-            Some(x0) if x0.shape() != [nx] => {
+        let initial = match x0.map(|x0| signals([(x0, "x0")])).transpose()? {
+            Some([x0]) if x0.shape() != [nx] => {
                 let got = shape_str(x0.shape());
                 return Err(err!("x0 must have shape ({nx},) to match phi, got {got}"));
             }
-            Some(x0) => finite_matrix(x0.array.as_any(), "x0", (nx, 1), precision)?,
+            Some([x0]) => finite_matrix(x0.array.as_any(), "x0", (nx, 1), precision)?,
             None => vec![0.0; nx],
         };
         let matrices = Matrices {

@@ -22,7 +22,12 @@ mod common;
 
 const WARM_UP: usize = 20;
 
-fn case<T: arso::nalgebra::RealField + Copy, const NX: usize>(design: &common::Design, name: &str, batches: usize, steps: usize) {
+fn case<T: arso::nalgebra::RealField + Copy, const NX: usize>(
+    design: &common::Design,
+    name: &str,
+    batches: usize,
+    steps: usize,
+) {
     let mut est = common::estimator::<T, NX>(design);
     let inputs = common::drive_sequence::<T>();
     let mask = common::SEQUENCE_LEN - 1;

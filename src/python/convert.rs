@@ -222,14 +222,19 @@ pub(crate) fn inputs<'py, T: Scalar, const K: usize>(arrays: [&Array<'py>; K]) -
 
 impl<T: Scalar, const K: usize> Inputs<'_, T, K> {
     /// The samples as slices (aligned and C-contiguous by construction).
-    pub(crate) fn slices(&self) -> [&[T]; K] {
-        self.columns.each_ref().map(|a| a.as_slice().unwrap_or_default())
+    pub(crate) fn slices(&self) -> PyResult<[&[T]; K]> {
+        let slices = self
+            .columns
+            .iter()
+            .map(|a| a.as_slice())
+            .collect::<Result<Vec<_>, _>>()?;
+        Ok(one_per_name(slices))
     }
 
     /// Calls `sample(k, [signal[k] of each input])` for every sample, with the GIL released
     /// between signal checks (see [`run_chunked`]).
     pub(crate) fn each(&self, py: Python<'_>, mut sample: impl FnMut(usize, [T; K]) + Send) -> PyResult<()> {
-        let columns = self.slices();
+        let columns = self.slices()?;
         run_chunked(py, columns[0].len(), |range| {
             for k in range {
                 sample(k, columns.map(|c| c[k]));

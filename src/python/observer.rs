@@ -100,7 +100,7 @@ impl<T: Scalar, const NX: usize, const NY: usize> ObserverRuntime for SizedObser
     fn run<'py>(&mut self, py: Python<'py>, signals: [&Array<'py>; 2], out: Out<'py>) -> PyAnyResult<'py> {
         let n = signals[0].shape()[0];
         let inputs = inputs::<T, 2>(signals)?;
-        let [u, y] = inputs.slices();
+        let [u, y] = inputs.slices()?;
         let mut estimates = out_array::<T>(py, out, &[n, NX])?;
         let x_out = estimates.as_slice_mut()?;
         let nu = self.nu;

@@ -439,8 +439,12 @@ impl<T: RealField + Copy> Dob<T> {
                 state.position = x_prior + l0 * e;
                 state.velocity = v_prior + l1 * e;
                 state.disturbance = self.beta * e;
+                // `v_prior + (l₁ + γ) e`: one multiply-add after `e`, where `(v_prior + l₁ e)
+                // + γ e` is two; the output velocity feeds the RFOB and the observer, on the
+                // step's longest chain. `l₁ + γ` depends on no sample, so it is summed off
+                // that chain (each step: a stored constant would add to the firmware's RAM).
                 state.output = DobOutput {
-                    velocity: state.velocity + self.gamma * e,
+                    velocity: v_prior + (l1 + self.gamma) * e,
                     disturbance: state.disturbance,
                 };
                 state.output

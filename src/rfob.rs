@@ -177,7 +177,13 @@ impl<T: RealField + Copy> Rfob<T> {
     /// assert_eq!(rfob.friction(0.0), 0.0);
     /// ```
     pub fn friction(&self, v: T) -> T {
-        let direction = if self.coulomb_velocity > T::zero() {
+        self.viscous * v + self.coulomb * self.direction(v)
+    }
+
+    /// The Coulomb term's direction at `v`: `v / v_ε` clamped to ±1, or the sign of `v`.
+    #[inline]
+    fn direction(&self, v: T) -> T {
+        if self.coulomb_velocity > T::zero() {
             (v / self.coulomb_velocity).clamp(-T::one(), T::one())
         } else if v > T::zero() {
             T::one()
@@ -185,8 +191,7 @@ impl<T: RealField + Copy> Rfob<T> {
             -T::one()
         } else {
             T::zero()
-        };
-        self.viscous * v + self.coulomb * direction
+        }
     }
 
     /// One sample: DOB outputs `d̂[k]`, `v̂[k]` and the current of the last interval;
@@ -203,7 +208,12 @@ impl<T: RealField + Copy> Rfob<T> {
     /// ```
     pub fn step(&self, state: &mut RfobState<T>, disturbance: T, velocity: T, i_prev: T) -> T {
         let momentum_term = self.pseudo_derivative * velocity;
-        let input = disturbance + self.force_constant_error * i_prev - self.friction(velocity) + momentum_term;
+        // `d̂ + Δk_f i − (b v̂ + F_c s) + G Δm v̂`, regrouped so that `v̂` passes one product and
+        // one subtraction before the sum (the same value up to rounding): the step's longest
+        // chain runs through `v̂`. `G Δm − b` depends on no sample, so it is formed off that
+        // chain (each step: a stored constant would add to the firmware's RAM).
+        let input = (disturbance + self.force_constant_error * i_prev)
+            + ((self.pseudo_derivative - self.viscous) * velocity - self.coulomb * self.direction(velocity));
         state.filtered = self.pole * state.filtered + self.one_minus_pole * input;
         state.filtered - momentum_term
     }

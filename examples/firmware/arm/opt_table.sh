@@ -12,6 +12,7 @@ shift
 LEVELS=${*:-1 2 3 s z}
 HERE=$(cd "$(dirname "$0")" && pwd)
 OUT=$(dirname "$HERE")/target/arm
+mkdir -p "$OUT"
 echo "| opt-level | instructions per step | estimated cycles | library flash (B) | estimator alone (B) | arso_step / arso_init stack (B) | panic path from arso_step |"
 echo "|---|---|---|---|---|---|---|"
 for level in $LEVELS; do

@@ -378,7 +378,9 @@ impl<T: RealField + Copy, const NX: usize, const NU: usize, const NY: usize> Lin
         // once, up front, on x86-64, where its products vectorise (callgrind: 17 instructions
         // a step fewer than below); where it is added on a Cortex-M4F, whose products then
         // become `vmla`s instead of eight values held in registers across `Φ x̂` (8 states:
-        // five of them spilled to the stack). The same bits: `a += K r` is `a + (−0 + K r)`.
+        // five of them spilled to the stack). With one output (the ARSO's, which the firmware
+        // runs) both give the same bits, `a + (−0 + k r)` being `a + k r`; with two, the sums
+        // group differently, and the two targets may differ in the last bit.
         let mut correction = [-T::zero(); NX];
         if !CORRECTION_WHERE_ADDED {
             kernel::mul_add(&mut correction, &self.k.data.0, &residual);

@@ -44,7 +44,7 @@
 //!
 //! `stability-check` (off by default) compiles in `ARSO_INIT_REQUIRE_STABLE`: `arso_init`
 //! then computes the spectral radius of the error matrix and refuses an unstable design.
-//! It costs about 8.8 KB of flash and 1.4 KB more stack at init on a Cortex-M4F (8 states,
+//! It costs about 8.5 KB of flash and 1.4 KB more stack at init on a Cortex-M4F (8 states,
 //! opt-level 2: 2.3 instead of 0.9 KB); without it the flag is refused with
 //! `ARSO_ERR_UNSUPPORTED` and stability is the designer's job (`arso.to_c` checks it when
 //! it writes a design).

@@ -65,7 +65,9 @@ pub struct PyStateFeedback {
 /// `command` and `update` read the same sample: `law_methods!(arg: type [=> parser], …)` writes
 /// its arguments once, for both (a `#[pymethods]` block cannot expand a macro itself).
 macro_rules! law_methods {
-    ($($arg:ident: $ty:ty $(=> $parse:ident)?),+) => { law_methods!(@block ($($arg),+) $($(#[pyo3(from_py_with = $parse)])? $arg: $ty,)+); };
+    ($($arg:ident: $ty:ty $(=> $parse:ident)?),+) => {
+        law_methods!(@block ($($arg),+) $($(#[pyo3(from_py_with = $parse)])? $arg: $ty,)+);
+    };
     (@block ($($arg:ident),+) $($sample:tt)*) => {
         runtime_methods! {
             PyStateFeedback;

@@ -472,8 +472,9 @@ fn check_stable(matrices: &Matrices, form: Form) -> Result<(), i32> {
 /// Validates each parameter `arso_init` can refuse before it reads the matrices, without
 /// touching the slot. (The two sample times are compared by the core's checks, in the
 /// placeholder's constructor and `EstimatorGains::set`: a third comparison here, with the
-/// soft-float conversion of its error's two times to `f64`, was 244 B of Cortex-M4F flash.) Not inlined: the DOB and RFOB designs' temporaries stay in its own
-/// frame, not under `configure`'s.
+/// soft-float conversion of its error's two times to `f64`, was 244 B of Cortex-M4F flash.)
+/// Not inlined: the DOB and RFOB designs' temporaries stay in its own frame, not under
+/// `configure`'s.
 ///
 /// # Safety
 /// As for [`arso_init`].

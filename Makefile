@@ -127,7 +127,7 @@ firmware:
 firmware-arm: develop
 	bash $(FIRMWARE_DIR)/arm/run.sh $(PY)
 
-# The README's opt-level table for the Cortex-M4F (about 8 minutes; not part of `test`).
+# The opt-level table of docs/firmware.md for the Cortex-M4F (about 8 minutes; not part of `test`).
 firmware-arm-table: develop
 	bash $(FIRMWARE_DIR)/arm/opt_table.sh $(PY)
 

@@ -1,5 +1,5 @@
 #!/usr/bin/env bash
-# The opt-level table of the README ("Firmware"): builds the 8-state test at each
+# The opt-level table of docs/firmware.md: builds the 8-state test at each
 # opt-level (overriding the release profile's) and prints instructions per step, estimated
 # cycles, the library's flash (as linked, and without the state-feedback functions), the
 # stack of arso_step and arso_init, and whether arso_step can reach a panic. Not part of

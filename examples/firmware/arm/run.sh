@@ -12,7 +12,7 @@
 #
 # Usage: run.sh PYTHON [SIZE ...]   (PYTHON: an interpreter with arso installed)
 # ARSO_ARM_FEATURES=stability-check builds the library with that feature and the designs
-# with ARSO_INIT_REQUIRE_STABLE (not part of `make test`; for the README's figures of it).
+# with ARSO_INIT_REQUIRE_STABLE (not part of `make test`; for its figures in docs/firmware.md).
 set -euo pipefail
 
 PYTHON=${1:?usage: run.sh PYTHON [SIZE ...]}

@@ -92,6 +92,18 @@ def test_bad_setup_file_is_one_line_status_1(capsys: pytest.CaptureFixture[str],
     assert err.count("\n") == 1 and "milliseconds typed as seconds" in err and str(setup) in err
 
 
+def test_output_file_in_a_directory_not_yet_there(capsys: pytest.CaptureFixture[str], tmp_path: pathlib.Path) -> None:
+    # The check lets a missing directory pass as creatable, so the command must create it.
+    setup = tmp_path / "rig.toml"
+    setup.write_text(RIG_TOML)
+    ref = tmp_path / "new" / "ref.csv"
+    assert main(["excite", str(setup), "--out", str(ref), "--quiet"]) == 0
+    design, rust = tmp_path / "a" / "b" / "design.json", tmp_path / "c" / "estimator.rs"
+    assert main(["design", str(setup), "--out", str(design), "--rust", str(rust), "--quiet"]) == 0
+    assert "error" not in capsys.readouterr().err
+    assert ref.stat().st_size > 0 and design.stat().st_size > 0 and rust.stat().st_size > 0
+
+
 def test_commissioning_from_excite_to_rust(capsys: pytest.CaptureFixture[str], tmp_path: pathlib.Path) -> None:
     setup = tmp_path / "rig.toml"
     setup.write_text(RIG_TOML)

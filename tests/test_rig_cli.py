@@ -3,6 +3,7 @@ before the runtime runs, and a progress bar on estimate and validate."""
 
 from __future__ import annotations
 
+import dataclasses
 import pathlib
 
 import pytest
@@ -10,7 +11,7 @@ import pytest
 import rigsim
 from arso.cli import main
 from arso.models import MassSpringChain
-from arso.setup_file import Setup
+from arso.setup_file import LogColumn, LogFormat, Setup
 
 TS = 1e-3
 SETUP = Setup(TS, MassSpringChain(0.059, 6.43, [0.019, 0.019], [300.0, 300.0], [0.1, 0.1]), 1e-6)
@@ -67,6 +68,7 @@ def test_estimate_and_validate_draw_a_progress_bar(capsys: pytest.CaptureFixture
     assert main([command, str(files["design"]), str(files["log"]), *extra, "--progress"]) == 0
     err = capsys.readouterr().err
     assert f"arso {command}" in err and "\r" not in err
+    assert "100%" in err.splitlines()[-1], err  # the last line says it finished, not "0%"
     assert main([command, str(files["design"]), str(files["log"]), *extra, "--quiet"]) == 0
     assert capsys.readouterr().err == ""
 
@@ -144,3 +146,31 @@ def test_validate_reports_the_logs_timing(capsys: pytest.CaptureFixture[str], fi
     assert main(["validate", str(files["design"]), str(late), "--reference", "laser2=x2"]) == 0
     out = capsys.readouterr().out
     assert f"{late}: {len(rows)} samples at 0.001 s, timing jitter 2e-05 s" in out, out
+
+
+def test_identify_names_the_units_of_a_log_read_at_the_wrong_scale(capsys: pytest.CaptureFixture[str],
+                                                                   files: dict) -> None:
+    """An encoder in m read as if in um (scale 1e6): the fit fails, and the line shows the magnitudes read."""
+    d = files["dir"]
+    wrong = dataclasses.replace(SETUP, log=LogFormat(x_a=LogColumn("x_a", 1e6))).save(d / "um_as_m.toml")
+    _one_line_failure(capsys, ["identify", str(wrong), str(files["log"]), "--out", str(d / "id.toml")],
+                      "x_a spans ", " m peak-to-peak", "fix the scales in the set-up's [log] section")
+
+
+def test_identify_refuses_a_current_far_above_max_current(capsys: pytest.CaptureFixture[str], files: dict,
+                                                          monkeypatch: pytest.MonkeyPatch) -> None:
+    """A current in A read as if in mA (scale 1e3) with max_current set: refused before the fit, naming i_a's scale."""
+    import arso.identify_rig
+
+    def boom(*args: object, **kwargs: object) -> None:
+        raise AssertionError("the fit ran")
+
+    monkeypatch.setattr(arso.identify_rig, "identify", boom)
+    d = files["dir"]
+    wrong = dataclasses.replace(SETUP, max_current=0.1, log=LogFormat(i_a=LogColumn("i_a", 1e3))).save(d / "ma.toml")
+    _one_line_failure(capsys, ["identify", str(wrong), str(files["log"]), "--out", str(d / "id.toml")],
+                      "times sensors.max_current (0.1 A)", "check the scale of i_a")
+    # The same current within the limit's reach is not refused by this check (the fit runs).
+    right = dataclasses.replace(SETUP, max_current=0.1).save(d / "a.toml")
+    with pytest.raises(AssertionError, match="the fit ran"):
+        main(["identify", str(right), str(files["log"]), "--out", str(d / "id.toml")])

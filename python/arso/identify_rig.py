@@ -255,13 +255,21 @@ def identify_setup(setup: Setup, log: Log, free: Sequence[str] | None = None, *,
     if not 0.0 < holdout < 0.9:
         raise ValueError(f"holdout must be a fraction between 0 and 0.9, got {holdout!r}")
     identification_duration(setup, holdout).check(log)
+    peak = float(np.max(np.abs(log.i_a)))
+    if setup.max_current is not None and peak > 10.0 * setup.max_current:
+        raise ValueError(f"{log.path}: |i_a| peaks at {peak:.3g} A, {peak / setup.max_current:.3g} times "
+                         f"sensors.max_current ({setup.max_current:g} A): check the scale of i_a in the set-up's "
+                         "[log] section (a current logged in mA needs scale = 1e-3)")
     ts = setup.sample_time
     try:
         result = identify(log.x_a, log.i_a, ts, setup.chain, free=free, holdout=holdout, bandwidth=setup.dob_bandwidth,
                           rfob_bandwidth=setup.rfob_bandwidth, order=_order(setup),
                           max_relative_std=MAX_RELATIVE_STD if max_relative_std is None else max_relative_std)
     except ValueError as exc:
-        raise ValueError(f"{log.path}: {exc}") from None
+        # A log read in the wrong units (um as m, mA as A) fails here too: show the magnitudes to judge.
+        units = (f"; if the log's units are off (x_a spans {np.ptp(log.x_a):.3g} m peak-to-peak, |i_a| peaks at "
+                 f"{np.max(np.abs(log.i_a)):.3g} A), fix the scales in the set-up's [log] section")
+        raise ValueError(f"{log.path}: {exc}{units}") from None
     chain = result.chain
     assert result.validation is not None
     values = chain_parameters(chain)

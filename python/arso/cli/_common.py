@@ -92,7 +92,11 @@ def _writable_parent(path: pathlib.Path, option: str) -> None:
 
 
 def check_out_file(path: pathlib.Path | None, option: str = "--out", suffixes: tuple[str, ...] = ()) -> None:
-    """Refuse, before any work, an output file that cannot be written (or has the wrong suffix)."""
+    """Refuse, before any work, an output file that cannot be written (or has the wrong suffix).
+
+    A missing parent directory is created here, as ``check_out_dir``'s directories are when
+    written, so that every writer can open the file.
+    """
     if path is None:
         return
     if path.is_dir():
@@ -100,6 +104,7 @@ def check_out_file(path: pathlib.Path | None, option: str = "--out", suffixes: t
     if suffixes and path.suffix.lower() not in suffixes:
         raise Misuse(f"{option} {path}: expected a file ending in {' or '.join(suffixes)}")
     _writable_parent(path, option)
+    path.parent.mkdir(parents=True, exist_ok=True)
 
 
 def check_out_dir(path: pathlib.Path | None, option: str = "--out") -> None:
@@ -245,4 +250,6 @@ def progress_bar(args: argparse.Namespace, total: int, desc: str) -> Iterator[An
         try:
             yield bar
         finally:
+            if enabled:
+                bar.refresh()  # fast updates are throttled: the last line written must show where it stopped
             bar.close()

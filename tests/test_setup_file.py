@@ -82,6 +82,7 @@ def test_optional_sections_default(tmp_path: pathlib.Path) -> None:
     ("stiffness = [300.0, 300.0, 300.0]", "stiffness = [300.0, 300.0]", "'chain.stiffness' must have 3 entries"),
     ("stiffness = [300.0, 300.0, 300.0]", "stiffness = [0.0, 300.0, 300.0]", "'chain.stiffness[0]' must be a positive"),
     ("encoder_resolution = 1e-6", "encoder_resolution = 0", "'sensors.encoder_resolution' must be a positive number in m"),
+    ("encoder_resolution = 1e-6", "encoder_resolution = 1", "micrometres typed as metres"),
     ("encoder_range = [-0.1, 0.1]", "encoder_range = [0.1, -0.1]", "'sensors.encoder_range' must be [min, max] in m"),
     ("dob_order = 2", "dob_order = 4", "'observers.dob_order' must be 2 or 3"),
     ("current_shift = 0 ", "current_shift = -1 ", "'log.current_shift' must be a whole number of samples"),
@@ -110,6 +111,8 @@ def test_constructor_validates() -> None:
         Setup(0.5, chain, 1e-6)
     with pytest.raises(ValueError, match="encoder_resolution must be a positive number in m"):
         Setup(0.001, chain, -1e-6)
+    with pytest.raises(ValueError, match="micrometres typed as metres"):
+        Setup(0.001, chain, 1.0)
     with pytest.raises(ValueError, match="dob_order must be 2 or 3"):
         Setup(0.001, chain, 1e-6, dob_order=1)
 

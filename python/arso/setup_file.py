@@ -57,6 +57,8 @@ __all__ = ["LogColumn", "LogFormat", "Setup", "MAX_SAMPLE_TIME"]
 
 #: Largest plausible sample time, s: above it the value is usually milliseconds typed as seconds.
 MAX_SAMPLE_TIME = 0.1
+# Largest plausible encoder resolution, m: above it the value is usually micrometres typed as metres.
+_MAX_ENCODER_RESOLUTION = 1e-3
 # Keys of [log] that are not extra columns.
 _LOG_KEYS = ("t", "x_a", "i_a", "current_shift")
 
@@ -435,12 +437,16 @@ def _from_dict(data: dict[str, Any], where: str, comment: str = "") -> Setup:
                                                               for v in rng) or not float(rng[0]) < float(rng[1])):
             raise r.fail("sensors.encoder_range", "[min, max] in m with min < max", rng)
         encoder_range = (float(rng[0]), float(rng[1]))
+    resolution = _req(r.number(sens, "sensors.encoder_resolution", "m"))
+    if resolution > _MAX_ENCODER_RESOLUTION:
+        raise ValueError(f"{where}: 'sensors.encoder_resolution' must be in m (at most {_MAX_ENCODER_RESOLUTION:g} m), "
+                         f"got {sens['encoder_resolution']!r} (micrometres typed as metres? 1 um is 1e-6)")
     order = obs.get("dob_order", 2)
     if isinstance(order, bool) or order not in (2, 3):
         raise r.fail("observers.dob_order", "2 or 3", order)
     return Setup(
         sample_time=ts, chain=chain,
-        encoder_resolution=_req(r.number(sens, "sensors.encoder_resolution", "m")),
+        encoder_resolution=resolution,
         current_noise=r.number(sens, "sensors.current_noise", "A rms", positive=False, required=False),
         max_current=r.number(sens, "sensors.max_current", "A", required=False),
         encoder_range=encoder_range,
@@ -495,7 +501,11 @@ def _check_setup(s: Setup) -> None:
         raise ValueError(f"sample_time must be in s (at most {MAX_SAMPLE_TIME} s), got {s.sample_time!r} "
                          f"(milliseconds typed as seconds? 1 kHz is 0.001)")
     object.__setattr__(s, "sample_time", ts)
-    object.__setattr__(s, "encoder_resolution", _positive_number(s.encoder_resolution, "encoder_resolution", "m"))
+    resolution = _positive_number(s.encoder_resolution, "encoder_resolution", "m")
+    if resolution > _MAX_ENCODER_RESOLUTION:
+        raise ValueError(f"encoder_resolution must be in m (at most {_MAX_ENCODER_RESOLUTION:g} m), got "
+                         f"{s.encoder_resolution!r} (micrometres typed as metres? 1 um is 1e-6)")
+    object.__setattr__(s, "encoder_resolution", resolution)
     if s.current_noise is not None:
         v = _positive_number(s.current_noise, "current_noise", "A rms", allow_zero=True)
         object.__setattr__(s, "current_noise", v)

@@ -224,7 +224,7 @@ def test_report_files(identified: tuple, tmp_path: pathlib.Path) -> None:
     files = identified[2].write_report(tmp_path / "report")
     assert [f.name for f in files] == ["parameters.md", "residual.png", "frequency_response.png"]
     table = files[0].read_text()
-    assert "| m_a |" in table and "| k1 |" in table and "std %" in table
+    assert "| m_a | kg |" in table and "| k1 | N/m |" in table and "| c0 | N s/m |" in table and "std %" in table
 
 
 def test_uninformative_data_are_refused_naming_the_log() -> None:

@@ -39,8 +39,9 @@ LOG_UNITS = dict(position_unit="um", current_unit="mA", columns={"t": "time", "x
 def _one_line_misuse(capsys: pytest.CaptureFixture[str], argv: list[str], expected: str) -> None:
     start = time.monotonic()
     assert main(argv) == 2
-    err = capsys.readouterr().err
+    out, err = capsys.readouterr()
     assert err.count("\n") == 1 and expected in err, err
+    assert out == "", out  # nothing ran, so nothing was printed
     assert time.monotonic() - start < 5.0  # refused before any work
 
 
@@ -70,6 +71,8 @@ def test_misuse_is_one_line_with_status_2(capsys: pytest.CaptureFixture[str], tm
         (["robustness", "--samples", "-1"], "expected a whole number >= 0"),
         (["design", str(setup), "--out", str(tmp_path / "d.json"), "--poles", "nofile"], "expected modal, paper or a file"),
         (["design", str(setup), "--out", str(tmp_path / "d.json"), "--method", "kalman-lag", "--poles", "paper"], "give no poles"),
+        (["design", str(setup), "--out", str(tmp_path / "d.json"), "--method", "kalman-encoder", "--c", str(tmp_path / "fw")],
+         "kalman-encoder has no DOB/RFOB"),
         (["validate", str(setup), str(setup), "--reference", "laser3"], "expected COLUMN=STATE"),
         (["identify", str(setup), str(setup), "--out", str(tmp_path / "x.json")], "expected a file ending in .toml"),
         (["nonsense"], "invalid choice"),
@@ -102,6 +105,37 @@ def test_output_file_in_a_directory_not_yet_there(capsys: pytest.CaptureFixture[
     assert main(["design", str(setup), "--out", str(design), "--rust", str(rust), "--quiet"]) == 0
     assert "error" not in capsys.readouterr().err
     assert ref.stat().st_size > 0 and design.stat().st_size > 0 and rust.stat().st_size > 0
+
+
+def test_a_pole_file_with_the_wrong_count_is_named(capsys: pytest.CaptureFixture[str], tmp_path: pathlib.Path) -> None:
+    setup = tmp_path / "rig.toml"
+    setup.write_text(RIG_TOML)
+    poles = tmp_path / "poles.txt"
+    poles.write_text("-20+50j\n-20-50j\n-30\n")
+    assert main(["design", str(setup), "--out", str(tmp_path / "d.json"), "--poles", str(poles)]) == 1
+    err = capsys.readouterr().err
+    assert err.count("\n") == 1 and f"{poles}: " in err and "got 3" in err, err
+
+
+def test_noise_gain_of_an_encoder_kalman_design_without_a_warning(tmp_path: pathlib.Path) -> None:
+    """``arso design`` printed scipy's LinAlgWarning (the Kronecker Lyapunov solve) for this design."""
+    import warnings
+
+    from arso.commission import design_setup, design_summary
+    from arso.setup_file import Setup
+
+    setup = tmp_path / "rig.toml"
+    setup.write_text(RIG_TOML)
+    design = design_setup(Setup.load(setup), "kalman-encoder-disturbance")
+    with warnings.catch_warnings():
+        warnings.simplefilter("error")
+        gain = design_summary(design).noise_gain
+    # Independent: P = sum_k E^k K K' E'^k by doubling (E^(2^60) vanishes for a stable design).
+    e, p = design.error_matrix, design.predictor_gain @ design.predictor_gain.T
+    for _ in range(60):
+        p, e = p + e @ p @ e.T, e @ e
+    positions = [design.state_names.index(f"x{j}") for j in (1, 2)]
+    assert gain == pytest.approx(np.sqrt(max(p[i, i] for i in positions)), rel=1e-9)
 
 
 def test_commissioning_from_excite_to_rust(capsys: pytest.CaptureFixture[str], tmp_path: pathlib.Path) -> None:

@@ -109,6 +109,7 @@ def design_setup(setup: Setup, method: str = "lag-compensated", poles: str | Seq
         if method == "kalman-lag":
             return kalman_reaction(chain, ts, form=form, lag=True, noise=setup.noise, dob=setup.dob, rfob=setup.rfob)
         return kalman_encoder(chain, ts, form=form, disturbance=method.endswith("disturbance"), noise=setup.noise)
+    pole_file = isinstance(poles, str) and poles not in ("modal", "paper")
     if isinstance(poles, str):
         if poles == "modal":
             p = list(modal_poles(chain))
@@ -118,11 +119,16 @@ def design_setup(setup: Setup, method: str = "lag-compensated", poles: str | Seq
             p = _read_poles(pathlib.Path(poles))
     else:
         p = [complex(v) for v in poles]
-    if method == "arso":
-        return design_arso(chain, p, ts, form=form, hold="foh", dob=setup.dob, rfob=setup.rfob)
-    if len(p) == 2 * chain.nmasses:
-        p += [complex(-setup.dob_bandwidth)] * (setup.dob_order + 1)
-    return design_lag_compensated(chain, p, ts, form=form, hold="foh", dob=setup.dob, rfob=setup.rfob)
+    try:
+        if method == "arso":
+            return design_arso(chain, p, ts, form=form, hold="foh", dob=setup.dob, rfob=setup.rfob)
+        if len(p) == 2 * chain.nmasses:
+            p += [complex(-setup.dob_bandwidth)] * (setup.dob_order + 1)
+        return design_lag_compensated(chain, p, ts, form=form, hold="foh", dob=setup.dob, rfob=setup.rfob)
+    except ValueError as exc:
+        if pole_file:  # name the file whose poles were refused
+            raise ValueError(f"{poles}: {exc}") from None
+        raise
 
 
 @dataclass(frozen=True)
@@ -191,7 +197,9 @@ def design_summary(design: ObserverDesign) -> DesignSummary:
     eigvals, vecs = np.linalg.eig(err)
     k = design.predictor_gain
     # Error covariance of the prior estimate under unit white output noise: P = E P E' + K K'.
-    cov = scipy.linalg.solve_discrete_lyapunov(err, k @ k.T)
+    # Bilinear: the direct (Kronecker) solve warns of ill-conditioning on the encoder Kalman designs
+    # (states in m and m/s); both agree to 1e-12 there.
+    cov = scipy.linalg.solve_discrete_lyapunov(err, k @ k.T, method="bilinear")
     positions = [design.state_names.index(f"x{j}") for j in range(1, _nmasses(design) + 1)]
     gain = float(np.sqrt(max(cov[i, i] for i in positions)))
     return DesignSummary(np.asarray(design.achieved_poles_s, dtype=np.complex128), float(np.max(np.abs(eigvals))),

@@ -40,6 +40,8 @@ def check(args: argparse.Namespace) -> None:
         check_out_dir(args.c_dir, "--c")
     if args.poles not in ("modal", "paper") and not pathlib.Path(args.poles).is_file():
         raise Misuse(f"--poles {args.poles}: expected modal, paper or a file of poles (no such file)")
+    if args.c_dir is not None and args.method.startswith("kalman-encoder"):
+        raise Misuse(f"--c: the firmware runs reaction-force designs; {args.method} has no DOB/RFOB (use --rust)")
     if args.method.startswith("kalman") and args.poles != "modal":
         raise Misuse(f"--poles: the {args.method} design computes its gain from the noise model; give no poles")
 

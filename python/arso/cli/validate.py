@@ -66,10 +66,10 @@ def run(args: argparse.Namespace) -> int:
     with progress_bar(args, 2 if args.plot is None else 3, "arso validate") as bar:
         design, setup, log = load_inputs(args)
         bar.update(1)
-        say_log(args, log)
         if args.reference_scale is not None and all(c in log.si_columns for c, _ in args.reference):
             raise Misuse(f"--reference-scale: every reference column is declared in {args.setup}'s [log] section, "
                          f"which reads it in SI already; drop --reference-scale (or the [log] entry)")
+        say_log(args, log)
         v = validate(design, log, dict(args.reference), after=args.after, scale=args.reference_scale,
                      setup=setup if args.setup is not None else None)
         bar.update(1)

@@ -174,3 +174,17 @@ def test_identify_refuses_a_current_far_above_max_current(capsys: pytest.Capture
     right = dataclasses.replace(SETUP, max_current=0.1).save(d / "a.toml")
     with pytest.raises(AssertionError, match="the fit ran"):
         main(["identify", str(right), str(files["log"]), "--out", str(d / "id.toml")])
+
+
+def test_log_warnings_are_one_line_naming_the_command(capsys: pytest.CaptureFixture[str], files: dict) -> None:
+    """A stuck encoder is warned about in one line, without Python's file:line and source line."""
+    lines = files["log"].read_text().splitlines()
+    rows = [line.split(",") for line in lines[1:]]
+    for row in rows[300:500]:
+        row[1] = rows[300][1]
+    stuck = files["dir"] / "stuck.csv"
+    stuck.write_text("\n".join([lines[0], *(",".join(row) for row in rows)]) + "\n")
+    capsys.readouterr()
+    assert main(["estimate", str(files["design"]), str(stuck), "--out", str(files["dir"] / "e.csv"), "--quiet"]) == 0
+    err = capsys.readouterr().err
+    assert err.startswith("arso estimate: warning: ") and "is stuck at" in err and err.count("\n") == 1, err

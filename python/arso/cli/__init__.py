@@ -14,8 +14,10 @@ from __future__ import annotations
 
 import argparse
 import sys
-from collections.abc import Sequence
+import warnings
+from collections.abc import Callable, Sequence
 from types import ModuleType
+from typing import Any
 
 from arso.cli import compare, control, design, estimate, excite, identify, paper, robustness, validate
 from arso.cli._common import Misuse, Parser
@@ -50,6 +52,16 @@ def _parser() -> argparse.ArgumentParser:
     return parser
 
 
+def _one_line_warning(command: str) -> Callable[..., None]:
+    """A ``warnings.showwarning`` that writes one line naming the command, not the source line that warned."""
+
+    def show(message: Warning | str, category: type[Warning], filename: str, lineno: int, file: Any = None,
+             line: str | None = None) -> None:
+        print(f"arso {command}: warning: {message}", file=sys.stderr if file is None else file)
+
+    return show
+
+
 def main(argv: Sequence[str] | None = None) -> int:
     """Entry point of the ``arso`` console script.
 
@@ -74,7 +86,9 @@ def main(argv: Sequence[str] | None = None) -> int:
         print(f"arso {args.command}: error: {exc}", file=sys.stderr)
         return 2
     try:
-        return int(command.run(args))
+        with warnings.catch_warnings():
+            warnings.showwarning = _one_line_warning(args.command)
+            return int(command.run(args))
     except Misuse as exc:
         print(f"arso {args.command}: error: {exc}", file=sys.stderr)
         return 2

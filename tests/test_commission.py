@@ -232,8 +232,9 @@ def test_uninformative_data_are_refused_naming_the_log() -> None:
     rig = _rig(2, 1e-3)
     zeros = np.zeros(1500)
     log = Log("still.csv", np.arange(1500) * 1e-3, zeros, zeros, {}, 1e-3, 0.0, zeros.astype(bool))
-    with pytest.raises(ValueError, match=r"^still.csv: .*does not (excite|determine)"):
+    with pytest.raises(ValueError, match=r"^still.csv: .*does not (excite|determine)") as info:
         identify_setup(_setup(rig, 1.2), log)
+    assert "[log]" not in str(info.value)  # a log that never moves is not a scale error
     with pytest.raises(ValueError, match="still.csv: identification needs a log without gaps"):
         identify_setup(_setup(rig, 1.2), dataclasses.replace(log, rejected=np.arange(1500) == 7))
 

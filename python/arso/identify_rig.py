@@ -269,9 +269,10 @@ def identify_setup(setup: Setup, log: Log, free: Sequence[str] | None = None, *,
                           rfob_bandwidth=setup.rfob_bandwidth, order=_order(setup),
                           max_relative_std=MAX_RELATIVE_STD if max_relative_std is None else max_relative_std)
     except ValueError as exc:
-        # A log read in the wrong units (um as m, mA as A) fails here too: show the magnitudes to judge.
+        # A log read in the wrong units (um as m, mA as A) fails the fit too: show the magnitudes to judge.
         units = (f"; if the log's units are off (x_a spans {np.ptp(log.x_a):.3g} m peak-to-peak, |i_a| peaks at "
-                 f"{np.max(np.abs(log.i_a)):.3g} A), fix the scales in the set-up's [log] section")
+                 f"{np.max(np.abs(log.i_a)):.3g} A), fix the scales in the set-up's [log] section"
+                 if "does not excite the set-up" not in str(exc) else "")  # a flat signal is not a scale error
         raise ValueError(f"{log.path}: {exc}{units}") from None
     chain = result.chain
     assert result.validation is not None

@@ -6,6 +6,7 @@ from __future__ import annotations
 import dataclasses
 import pathlib
 
+import numpy as np
 import pytest
 
 import rigsim
@@ -188,3 +189,18 @@ def test_log_warnings_are_one_line_naming_the_command(capsys: pytest.CaptureFixt
     assert main(["estimate", str(files["design"]), str(stuck), "--out", str(files["dir"] / "e.csv"), "--quiet"]) == 0
     err = capsys.readouterr().err
     assert err.startswith("arso estimate: warning: ") and "is stuck at" in err and err.count("\n") == 1, err
+
+
+def test_estimate_counts_the_samples_clamped_to_the_setups_bounds(capsys: pytest.CaptureFixture[str],
+                                                                   files: dict) -> None:
+    """The log's current peaks at about 0.04 A: with max_current 0.01 A many samples are clamped, and said so."""
+    d = files["dir"]
+    tight = dataclasses.replace(SETUP, max_current=0.01).save(d / "tight.toml")
+    capsys.readouterr()
+    assert main(["estimate", str(files["design"]), str(files["log"]), "--setup", str(tight), "--out", str(d / "e.csv")]) == 0
+    out = capsys.readouterr().out
+    status = np.loadtxt(d / "e.csv", delimiter=",", skiprows=1)[:, -1]
+    clamped = int((status == 2).sum())
+    assert clamped > 0 and f"(0 rejected, {clamped} clamped to the set-up's bounds)" in out, out
+    assert main(["estimate", str(files["design"]), str(files["log"]), "--out", str(d / "e.csv")]) == 0
+    assert "clamped" not in capsys.readouterr().out

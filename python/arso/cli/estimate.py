@@ -84,6 +84,10 @@ def run(args: argparse.Namespace) -> int:
             plt.close(fig)
             written.append(str(args.plot))
             bar.update(1)
-    say(args, f"{log.nsamples} samples ({int(est.rejected.sum())} rejected), timing jitter {log.jitter:.3g} s: "
+    from arso import status_codes
+
+    clamped = int((est.status == status_codes()["Clamped"]).sum())  # a wrong [log] scale shows here too
+    bounds = f", {clamped} clamped to the set-up's bounds" if clamped else ""
+    say(args, f"{log.nsamples} samples ({int(est.rejected.sum())} rejected{bounds}), timing jitter {log.jitter:.3g} s: "
               f"wrote {', '.join(written)}")
     return 0

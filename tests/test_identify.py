@@ -163,6 +163,13 @@ def test_holdout_fits_the_start_and_validates_on_the_end(noisy):
     assert v.error_rms < 1.5 * res.residual_rms
     assert v.error_percent == pytest.approx(100.0 * v.error_rms / np.sqrt(np.mean(v.measured**2)))
     assert v.error_max == pytest.approx(np.max(np.abs(v.error)))
+    # The "measured" force is the reaction force a runtime on the identified actuator sees:
+    # close to the true actuator's filter, not inflated by the start's 20 % mass error.
+    rms = np.sqrt(np.mean(v.measured**2))
+    true_filter = validate_identification(res.chain, x, i, DT, start=7500, mass=TRUE.actuator_mass)
+    start_filter = validate_identification(res.chain, x, i, DT, start=7500, mass=1.2 * TRUE.actuator_mass)
+    assert rms == pytest.approx(np.sqrt(np.mean(true_filter.measured**2)), rel=0.01)
+    assert abs(np.sqrt(np.mean(start_filter.measured**2)) / rms - 1.0) > 0.05  # the check can tell them apart
     # ... and a chain 10 % off in one spring does visibly worse on the same window.
     wrong = validate_identification(with_parameters(res.chain, {"k1": 1.1 * res.chain.stiffness[1]}), x, i, DT,
                                     start=7500, mass=TRUE.actuator_mass)

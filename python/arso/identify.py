@@ -319,7 +319,11 @@ def identify(x_a: ArrayLike, i_a: ArrayLike, dt: float, initial: MassSpringChain
     holdout : float, optional
         Fraction of the record, at its end, left out of the fit and used to validate it
         (:func:`validate_identification`; the result's ``validation``). Default 0 (fit on
-        everything, no validation); the ``arso identify`` command uses 0.25.
+        everything, no validation); the ``arso identify`` command uses 0.25. Without
+        ``mass`` and ``force_constant`` given, the validation's filter assumes the
+        *identified* chain's actuator, as a runtime designed on the result does: a
+        data-sheet mass that is off would add its inertial error to the "measured" force
+        and shrink the error's percentage.
     max_relative_std : float or None, optional
         Refuse the fit (``ValueError``) when a parameter's standard deviation exceeds this
         fraction of its value, or the Jacobian is rank deficient: the record did not excite
@@ -452,8 +456,8 @@ def identify(x_a: ArrayLike, i_a: ArrayLike, dt: float, initial: MassSpringChain
     chain = with_parameters(initial, dict(zip(names, params)))
     validation = None
     if n_fit < x_all.size:
-        validation = validate_identification(chain, x_all, i_all, dt, start=n_fit, source=source, mass=f_mass,
-                                             force_constant=f_kf, bandwidth=bandwidth, rfob_bandwidth=rfob_bandwidth,
+        validation = validate_identification(chain, x_all, i_all, dt, start=n_fit, source=source, mass=mass,
+                                             force_constant=force_constant, bandwidth=bandwidth, rfob_bandwidth=rfob_bandwidth,
                                              order=order)
     return IdentificationResult(
         chain=chain, names=names, params=params, std=params * std_log, correlation=corr,

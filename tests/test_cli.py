@@ -105,6 +105,9 @@ def test_output_file_in_a_directory_not_yet_there(capsys: pytest.CaptureFixture[
     assert main(["design", str(setup), "--out", str(design), "--rust", str(rust), "--quiet"]) == 0
     assert "error" not in capsys.readouterr().err
     assert ref.stat().st_size > 0 and design.stat().st_size > 0 and rust.stat().st_size > 0
+    # A refused command creates no directory.
+    assert main(["design", str(setup), "--out", str(tmp_path / "d" / "d.json"), "--poles", "nofile"]) == 2
+    assert not (tmp_path / "d").exists()
 
 
 def test_a_pole_file_with_the_wrong_count_is_named(capsys: pytest.CaptureFixture[str], tmp_path: pathlib.Path) -> None:

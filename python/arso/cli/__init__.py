@@ -13,6 +13,7 @@ found an error above ``--max-error``.
 from __future__ import annotations
 
 import argparse
+import pathlib
 import sys
 import warnings
 from collections.abc import Callable, Sequence
@@ -29,6 +30,10 @@ COMMANDS: dict[str, ModuleType] = {
     "paper": paper, "compare": compare, "robustness": robustness, "excite": excite, "identify": identify,
     "design": design, "estimate": estimate, "validate": validate, "control": control,
 }
+
+
+#: Options naming an output file (or directory) whose parent directory may not exist yet.
+_OUTPUT_FILES = ("out", "plot", "rust", "c_dir", "report")
 
 
 def _version() -> str:
@@ -85,6 +90,11 @@ def main(argv: Sequence[str] | None = None) -> int:
     except Misuse as exc:
         print(f"arso {args.command}: error: {exc}", file=sys.stderr)
         return 2
+    # The checks let a missing directory pass as creatable; create it now, not before a refusal.
+    for option in _OUTPUT_FILES:
+        path = getattr(args, option, None)
+        if isinstance(path, pathlib.Path):
+            path.parent.mkdir(parents=True, exist_ok=True)
     try:
         with warnings.catch_warnings():
             warnings.showwarning = _one_line_warning(args.command)

@@ -94,8 +94,8 @@ def _writable_parent(path: pathlib.Path, option: str) -> None:
 def check_out_file(path: pathlib.Path | None, option: str = "--out", suffixes: tuple[str, ...] = ()) -> None:
     """Refuse, before any work, an output file that cannot be written (or has the wrong suffix).
 
-    A missing parent directory is created here, as ``check_out_dir``'s directories are when
-    written, so that every writer can open the file.
+    A missing parent directory passes as creatable: ``arso.cli.main`` creates it once every
+    check has passed, so that every writer can open the file.
     """
     if path is None:
         return
@@ -104,7 +104,6 @@ def check_out_file(path: pathlib.Path | None, option: str = "--out", suffixes: t
     if suffixes and path.suffix.lower() not in suffixes:
         raise Misuse(f"{option} {path}: expected a file ending in {' or '.join(suffixes)}")
     _writable_parent(path, option)
-    path.parent.mkdir(parents=True, exist_ok=True)
 
 
 def check_out_dir(path: pathlib.Path | None, option: str = "--out") -> None:

@@ -8,6 +8,7 @@ A log of exactly the needed number of samples is accepted, one sample fewer is r
 
 from __future__ import annotations
 
+import dataclasses
 import math
 import pathlib
 import re
@@ -160,9 +161,35 @@ def test_cli_excite_warns_of_a_reference_too_short_or_missing_a_mode(capsys: pyt
     short = 0.9 * NEEDED_IDENTIFICATION
     assert main(["excite", str(setup), "--out", str(tmp_path / "r.csv"), "--duration", f"{short:.4f}", "--band",
                  f"{1.2 * F1:.3f}", "60"]) == 0
-    out = capsys.readouterr().out
-    assert f"identification needs at least {NEEDED_IDENTIFICATION:.3g} s" in out
-    assert f"misses the chain's mode(s) at {F1:.3g} Hz" in out
+    err = capsys.readouterr().err
+    assert f"identification needs at least {NEEDED_IDENTIFICATION:.3g} s" in err
+    assert f"misses the chain's mode(s) at {F1:.3g} Hz" in err
     assert main(["excite", str(setup), "--out", str(tmp_path / "r.csv"), "--duration", f"{1.1 * NEEDED_IDENTIFICATION:.4f}",
                  "--band", f"{0.8 * F1:.3f}", "60"]) == 0
-    assert "warning" not in capsys.readouterr().out
+    out, err = capsys.readouterr()
+    assert "warning" not in out and "warning" not in err, (out, err)
+
+
+def test_cli_excite_warns_on_standard_error_one_line_each(capsys: pytest.CaptureFixture[str],
+                                                          tmp_path: pathlib.Path) -> None:
+    """Each of the three warnings is one line ``arso excite: warning: ...`` on standard error, as other
+    commands warn; standard output holds only the peak current and the note on the file written."""
+    setup = dataclasses.replace(SETUP, max_current=1e-3).save(tmp_path / "rig.toml")
+    ref = tmp_path / "r.csv"
+    assert main(["excite", str(setup), "--out", str(ref), "--duration", f"{0.9 * NEEDED_IDENTIFICATION:.4f}",
+                 "--band", f"{1.2 * F1:.3f}", "60"]) == 0
+    out, err = capsys.readouterr()
+    lines = err.splitlines()
+    assert len(lines) == 3 and err.endswith("\n"), err
+    assert all(line.startswith("arso excite: warning: ") for line in lines), err
+    assert "above the set-up's max_current 0.001 A" in lines[0], err
+    assert "is too short: identification needs at least" in lines[1], err
+    assert f"misses the chain's mode(s) at {F1:.3g} Hz" in lines[2], err
+    samples = len(ref.read_text().splitlines()) - 2  # less the comment and the header rows
+    assert re.fullmatch(r"peak current if the loop tracks the reference exactly: \S+ A \(\S+ N\)\n"
+                        rf"wrote {samples} samples \(.*\) to {re.escape(str(ref))}\n", out), out
+    # --quiet leaves out the note, not the warnings.
+    assert main(["excite", str(setup), "--out", str(ref), "--duration", f"{0.9 * NEEDED_IDENTIFICATION:.4f}",
+                 "--band", f"{1.2 * F1:.3f}", "60", "--quiet"]) == 0
+    out, err = capsys.readouterr()
+    assert out.count("\n") == 1 and out.startswith("peak current") and err.splitlines() == lines, (out, err)

@@ -5,6 +5,7 @@ from __future__ import annotations
 import argparse
 import math
 import pathlib
+import warnings
 
 from arso.cli._common import Misuse, add_output_options, check_out_file, existing_file, positive_float, progress_bar, say
 
@@ -51,17 +52,18 @@ def run(args: argparse.Namespace) -> int:
         bar.update(1)
     print(f"peak current if the loop tracks the reference exactly: {e.peak_current:.3g} A ({e.peak_force:.3g} N)")
     if setup.max_current is not None and e.peak_current > setup.max_current:
-        print(f"warning: above the set-up's max_current {setup.max_current:g} A: lower --amplitude or the band's top")
+        warnings.warn(f"above the set-up's max_current {setup.max_current:g} A: lower --amplitude or the band's top",
+                      stacklevel=1)
     needed = identification_duration(setup, HOLDOUT)
     if e.duration < needed.seconds:
-        print(f"warning: {e.duration:g} s is too short: {needed.purpose} needs at least {needed.seconds:.3g} s "
-              f"({needed.reason}); raise --duration")
+        warnings.warn(f"{e.duration:g} s is too short: {needed.purpose} needs at least {needed.seconds:.3g} s "
+                      f"({needed.reason}); raise --duration", stacklevel=1)
     modes = setup.chain.natural_frequencies("plant") / (2 * math.pi)
     missed = [f for f in modes if not e.band[0] <= f <= e.band[1]]
     if missed:
-        print(f"warning: the band {e.band[0]:g}-{e.band[1]:g} Hz misses the chain's mode(s) at "
-              f"{', '.join(f'{f:.3g}' for f in missed)} Hz (data sheet, actuator held): identification may not "
-              f"determine them; widen --band")
+        warnings.warn(f"the band {e.band[0]:g}-{e.band[1]:g} Hz misses the chain's mode(s) at "
+                      f"{', '.join(f'{f:.3g}' for f in missed)} Hz (data sheet, actuator held): identification may not "
+                      f"determine them; widen --band", stacklevel=1)
     say(args, f"wrote {len(e.t)} samples ({e.duration:g} s, chirp {e.band[0]:g}-{e.band[1]:g} Hz, "
               f"{1e3 * e.amplitude:g} mm) to {args.out}")
     return 0

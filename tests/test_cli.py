@@ -5,6 +5,7 @@ from __future__ import annotations
 
 import csv
 import pathlib
+import re
 import time
 
 import numpy as np
@@ -217,6 +218,23 @@ def test_compare_and_robustness_on_a_setup(capsys: pytest.CaptureFixture[str], t
     captured = capsys.readouterr()
     assert "loop stable in" in captured.out and "\r" not in captured.err and "arso robustness" in captured.err
     assert sorted(p.name for p in out.iterdir()) == ["eigenvalue_cloud.png", "error_gain_histogram.png"]
+
+
+@pytest.mark.parametrize("jobs", ["1", "2"])
+def test_robustness_progress_total_is_the_case_count_from_the_start(capsys: pytest.CaptureFixture[str],
+                                                                    tmp_path: pathlib.Path, jobs: str) -> None:
+    """The bar showed "0/SAMPLES" first and then jumped to the count with the vertices; every frame must show
+    the one total, the number of cases the command reports (here two chunks of cases, and one task a job)."""
+    setup = tmp_path / "rig.toml"
+    setup.write_text(RIG_TOML)
+    assert main(["robustness", "--setup", str(setup), "--samples", "300", "--out", str(tmp_path / "rob"), "--jobs", jobs,
+                 "--progress"]) == 0
+    out, err = capsys.readouterr()
+    cases = int(re.search(r"^cases: (\d+),", out, re.MULTILINE).group(1))  # type: ignore[union-attr]
+    frames = re.findall(r"\| *(\d+)/(\d+) \[", err)
+    assert cases > 300 and len(frames) >= 2, err  # the vertices are counted; a first frame and a last one
+    assert {int(total) for _, total in frames} == {cases}, err
+    assert int(frames[0][0]) == 0 and int(frames[-1][0]) == cases, err
 
 
 def test_estimate_gaps_dtype_and_all_states(capsys: pytest.CaptureFixture[str], tmp_path: pathlib.Path) -> None:

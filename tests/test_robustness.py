@@ -275,6 +275,16 @@ def test_results_are_bit_identical_for_any_number_of_jobs():
         robustness(design, SMALL, samples=2, jobs=0)
 
 
+@pytest.mark.parametrize("jobs", [1, 2])
+def test_on_case_gives_the_total_before_any_case_and_never_changes_it(jobs):
+    calls = []
+    res = robustness(DESIGNS["lag-compensated"], SMALL, samples=CHUNK + 40, seed=3, jobs=jobs,
+                     on_case=lambda done, total: calls.append((done, total)))
+    total = CHUNK + 40 + 2 ** len(SMALL)  # the draws and every vertex of the four intervals
+    assert res.samples.shape[0] == total
+    assert calls == [(0, total), (CHUNK, total), (total, total)]
+
+
 def test_batched_models_equal_the_chain_models():
     chains = [NOMINAL, with_parameters(NOMINAL, {"k2": 420.0, "m3": 0.015, "m_a": 0.05, "k_g": 12.0, "c_g": 0.3})]
     values = np.array([list(chain_parameters(c).values()) for c in chains])

@@ -234,8 +234,9 @@ def robustness(design: Any, intervals: Mapping[str, tuple[float, float]] | float
         The cases are split into fixed tasks of :data:`CHUNK`, so the result is the same,
         bit for bit, for any ``jobs``.
     on_case : callable, optional
-        ``on_case(done, total)`` each time a chunk of cases is evaluated (for a progress
-        display).
+        For a progress display: ``on_case(0, total)`` once the cases are drawn, before any
+        is evaluated, then ``on_case(done, total)`` each time a chunk of them is; ``total``
+        (the samples plus the vertices) is the same in every call.
 
     Returns
     -------
@@ -287,6 +288,8 @@ def robustness(design: Any, intervals: Mapping[str, tuple[float, float]] | float
     else:
         table = draws
     is_vertex = np.arange(table.shape[0]) >= samples
+    if on_case is not None:
+        on_case(0, table.shape[0])
     if loop == "auto":
         loop = pd_loop(chain)
 
@@ -299,10 +302,12 @@ def robustness(design: Any, intervals: Mapping[str, tuple[float, float]] | float
     _share(template)
     nom = _evaluate(nominal_values)
     parts = []
+    done = 0
     for part in parallel_map(_evaluate, chunks, jobs, initializer=_share, initargs=(template,)):
         parts.append(part)
+        done += len(part[0])
         if on_case is not None:
-            on_case(sum(len(q[0]) for q in parts), table.shape[0])
+            on_case(done, table.shape[0])
     radius = np.concatenate([q[0] for q in parts])
     est = np.concatenate([q[1] for q in parts])
     gain = np.concatenate([q[2] for q in parts])

@@ -3,7 +3,9 @@
 from __future__ import annotations
 
 import argparse
+import contextlib
 import pathlib
+from typing import Any
 
 import numpy as np
 
@@ -46,10 +48,15 @@ def run(args: argparse.Namespace) -> int:
     intervals = relative_intervals(chain, args.spread)
     say(args, f"{BEST_ARSO}: {len(intervals)} parameters ±{100 * args.spread:g}%, {args.samples} random cases plus the "
               f"interval vertices ...")
-    with progress_bar(args, args.samples, "arso robustness") as bar:
+    with contextlib.ExitStack() as stack:
+        bar: Any = None
 
         def on_case(done: int, total: int) -> None:
-            bar.total = total
+            # The bar is made at the first call, which gives the total (the vertices are counted
+            # by then), so the total it shows never changes.
+            nonlocal bar
+            if bar is None:
+                bar = stack.enter_context(progress_bar(args, total, "arso robustness"))
             bar.update(done - bar.n)
 
         r = robustness(best.design, intervals, nominal=chain, samples=args.samples, seed=args.seed, on_case=on_case,

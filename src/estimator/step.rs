@@ -20,7 +20,7 @@ impl<T: RealField + Copy, const NX: usize> EstimatorGains<T, NX> {
     /// **Faults.** A non-finite `x_a` or `i_a`, or a sample that would make the state
     /// non-finite, leaves the state exactly as it was (including the stored current) and
     /// is counted in [`EstimatorState::rejected`]; a run of state rejections may re-prime
-    /// the estimator, as its [`RecoveryPolicy`] says. Never panics, never allocates.
+    /// the estimator, as its [`RecoveryPolicy`](crate::RecoveryPolicy) says. Never panics, never allocates.
     ///
     /// ```
     /// # use arso::*;

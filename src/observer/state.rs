@@ -3,11 +3,11 @@
 use crate::fault::Status;
 use nalgebra::{RealField, SVector};
 
-/// Mutable state of a [`LinearObserver`].
+/// Mutable state of a [`LinearObserver`](crate::LinearObserver).
 ///
 /// It holds `ξ`, all of `x̂[k+1]` but the term `Γ₁ u[k+1]`, which is added when `u[k+1]`
 /// arrives, the initial estimate used by the first step, the last estimate, and what the
-/// last [`LinearObserver::step`] did (status and rejection counter).
+/// last [`LinearObserver::step`](crate::LinearObserver::step) did (status and rejection counter).
 ///
 /// ```
 /// use arso::ObserverState;
@@ -83,7 +83,7 @@ impl<T: RealField + Copy, const NX: usize> ObserverState<T, NX> {
         self.estimate
     }
 
-    /// What [`LinearObserver::step`] did with the last sample.
+    /// What [`LinearObserver::step`](crate::LinearObserver::step) did with the last sample.
     ///
     /// ```
     /// use arso::{ObserverState, Status};
@@ -93,7 +93,7 @@ impl<T: RealField + Copy, const NX: usize> ObserverState<T, NX> {
         self.status
     }
 
-    /// How many samples [`LinearObserver::step`] rejected since construction or the last
+    /// How many samples [`LinearObserver::step`](crate::LinearObserver::step) rejected since construction or the last
     /// [`reset`](Self::reset) (saturates at `u32::MAX`).
     ///
     /// ```

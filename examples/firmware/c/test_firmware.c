@@ -1,12 +1,14 @@
 /*
  * Host test of the firmware example: links libarso_firmware.a through include/arso.h.
  *
- *   cc -std=c11 -Wall -Wextra -Werror -Iexamples/firmware/include \
+ *   cc -std=c11 -Wall -Wextra -Werror -pedantic -DARSO_TEST_STABILITY_CHECK=0 -Iexamples/firmware/include \
  *      examples/firmware/c/test_firmware.c examples/firmware/target/release/libarso_firmware.a -lm
  *
- * Checks the error codes, the row-major matrix layout (against an open-loop reference
- * computed here), the rejection of NaN/infinite samples with the state left exactly as it
- * was, clamping, the intermediate signals and reset. Exits non-zero on any failure.
+ * (`make firmware` builds the library and runs this both ways.) Checks the error codes, the
+ * row-major matrix layout (against an open-loop reference computed here), the rejection of
+ * NaN/infinite samples and of samples that would overflow the state, with the state left
+ * exactly as it was, the re-priming after a run of the latter, clamping, the intermediate
+ * signals, reset and the state-feedback functions. Exits non-zero on any failure.
  *
  * Build with -DARSO_TEST_STABILITY_CHECK=1 against a library built with the cargo feature
  * `stability-check` (ARSO_INIT_REQUIRE_STABLE then refuses unstable designs), or with 0
@@ -125,6 +127,18 @@ static void test_init_errors(void) {
 
     bad_dob.mass = -0.059f;
     CHECK(arso_init(phi, gamma0, gamma1, c_row, d_row, k_closed, 1, &bad_dob, &rfob, NULL, 0) == ARSO_ERR_NOT_POSITIVE);
+    bad_dob = dob;
+    bad_dob.force_constant = 0.0f;
+    CHECK(arso_init(phi, gamma0, gamma1, c_row, d_row, k_closed, 1, &bad_dob, &rfob, NULL, 0) == ARSO_ERR_NOT_POSITIVE);
+    /* g Ts so small that a gain underflows to zero in f32. */
+    bad_dob = dob;
+    bad_dob.bandwidth = 1e-30f;
+    bad_dob.sample_time = 1e-20f;
+    bad_rfob.bandwidth = 1e-30f;
+    bad_rfob.sample_time = 1e-20f;
+    CHECK(arso_init(phi, gamma0, gamma1, c_row, d_row, k_closed, 1, &bad_dob, &bad_rfob, NULL, 0) ==
+          ARSO_ERR_INVALID_ARGUMENT);
+    bad_rfob = rfob;
     bad_dob = dob;
     bad_dob.order = 4;
     CHECK(arso_init(phi, gamma0, gamma1, c_row, d_row, k_closed, 1, &bad_dob, &rfob, NULL, 0) ==
@@ -276,6 +290,41 @@ static void test_refused_reconfiguration_keeps_the_estimator(void) {
                     ARSO_INIT_REQUIRE_STABLE) == (ARSO_TEST_STABILITY_CHECK ? ARSO_ERR_UNSTABLE : ARSO_ERR_UNSUPPORTED));
     CHECK(run(50, 50, got) == ARSO_STATUS_ACCEPTED);
     CHECK(memcmp(want, got, sizeof want) == 0);
+}
+
+/* Consecutive status-4 samples that re-prime the estimator (arso.h, ARSO_STATUS_REJECTED_STATE). */
+#define RECOVERY_AFTER 10
+
+/* Absurd but finite samples that would overflow the state: status 4, state unchanged and
+ * counted; fewer than RECOVERY_AFTER in a row are samples that never happened, the
+ * RECOVERY_AFTER-th re-primes the estimator (the next sample starts it afresh). */
+static void test_rejected_state_and_recovery(void) {
+    float x[NX], before[NX], reference[NX], got[NX];
+    CHECK(init_closed(NULL) == ARSO_OK);
+    CHECK(run(0, 300, reference) == ARSO_STATUS_ACCEPTED);
+
+    CHECK(init_closed(NULL) == ARSO_OK);
+    CHECK(run(0, 200, before) == ARSO_STATUS_ACCEPTED);
+    for (int n = 1; n < RECOVERY_AFTER; n++) {
+        CHECK(arso_step(3e38f, 0.0f, x) == ARSO_STATUS_REJECTED_STATE);
+        CHECK(memcmp(x, before, sizeof x) == 0); /* the last estimate is returned */
+        CHECK(arso_rejected() == (uint32_t)n);
+    }
+    CHECK(run(200, 100, got) == ARSO_STATUS_ACCEPTED);
+    CHECK(memcmp(got, reference, sizeof got) == 0); /* as if they never happened */
+
+    /* The RECOVERY_AFTER-th in a row re-primes: from the next sample on, the same
+     * estimates as after arso_reset (only the counters are kept). */
+    for (int n = 1; n <= RECOVERY_AFTER; n++) {
+        CHECK(arso_step(3e38f, 0.0f, x) == ARSO_STATUS_REJECTED_STATE);
+    }
+    CHECK(memcmp(x, got, sizeof x) == 0); /* held until the next sample */
+    CHECK(arso_rejected() == 2 * RECOVERY_AFTER - 1);
+    CHECK(run(300, 50, got) == ARSO_STATUS_ACCEPTED);
+    CHECK(arso_rejected() == 2 * RECOVERY_AFTER - 1);
+    CHECK(arso_reset() == ARSO_OK);
+    CHECK(run(300, 50, x) == ARSO_STATUS_ACCEPTED);
+    CHECK(memcmp(got, x, sizeof x) == 0);
 }
 
 static void test_bounds(void) {
@@ -431,6 +480,7 @@ int main(void) {
     test_open_loop_layout();
     test_rejection();
     test_refused_reconfiguration_keeps_the_estimator();
+    test_rejected_state_and_recovery();
     test_bounds();
     test_feedback();
     test_feedback_integral();

@@ -14,8 +14,9 @@
  * delay the law is designed for, as arso::ControlledEstimator in Rust). Do not mix
  * arso_step() and arso_control_step() on one run: arso_step() does not advance the law.
  *
- * Return codes: negative values are errors; 0 is success for the configuring functions;
- * arso_step() returns the step status 1..4.
+ * Return codes: negative values are errors; 0 (ARSO_OK) is success for the configuring
+ * functions, arso_signals() and arso_reset(); arso_step() and arso_control_step() return
+ * the step status 1..4.
  *
  * Concurrency: the estimator is a single static. A call that finds it in use by an
  * interrupted call returns ARSO_ERR_BUSY and does nothing (no undefined behaviour). On
@@ -42,25 +43,28 @@ extern "C" {
 /* Number of observer inputs: u = [x_a, v_hat_a, i_a]. */
 #define ARSO_NU 3
 
-/* Success (arso_init, arso_reset, arso_signals). */
+/* Success (arso_init, arso_set_bounds, arso_signals, arso_reset, arso_feedback_init,
+ * arso_feedback_integral). */
 #define ARSO_OK 0
 /* arso_step statuses. */
 #define ARSO_STATUS_ACCEPTED 1       /* sample used as given */
 #define ARSO_STATUS_CLAMPED 2        /* sample outside the bounds, clamped, then used */
 #define ARSO_STATUS_REJECTED_INPUT 3 /* x_a or i_a NaN/infinite: state unchanged, counted */
-#define ARSO_STATUS_REJECTED_STATE 4 /* would have made the state non-finite: unchanged, counted */
+#define ARSO_STATUS_REJECTED_STATE 4 /* would have made the state non-finite: unchanged, counted;
+                                      * the 10th in a row re-primes the estimator (see arso_step) */
 /* Errors. */
 #define ARSO_ERR_NULL (-1)             /* a required pointer was NULL */
 #define ARSO_ERR_NON_FINITE (-2)       /* a parameter or matrix entry NaN/infinite (or a derived gain overflowed) */
-#define ARSO_ERR_NOT_POSITIVE (-3)     /* mass, bandwidth or sample time not > 0 */
+#define ARSO_ERR_NOT_POSITIVE (-3)     /* mass, force constant, bandwidth, sample time or a limit not > 0 */
 #define ARSO_ERR_NEGATIVE (-4)         /* a friction parameter < 0 */
 #define ARSO_ERR_INVALID_BOUNDS (-5)   /* a bound with min > max */
-#define ARSO_ERR_INVALID_ARGUMENT (-6) /* form, DOB order or flags out of range, or a misaligned pointer */
+#define ARSO_ERR_INVALID_ARGUMENT (-6) /* form, DOB order or flags out of range, a misaligned pointer, or a
+                                        * bandwidth x sample time so small that a gain underflows to 0 */
 #define ARSO_ERR_NOT_INITIALISED (-7)  /* arso_init has not succeeded yet */
 #define ARSO_ERR_BUSY (-8)             /* re-entrant call: the estimator is in use */
 #define ARSO_ERR_UNSTABLE (-9)         /* ARSO_INIT_REQUIRE_STABLE given and the error matrix is unstable */
 #define ARSO_ERR_SAMPLE_TIME_MISMATCH (-10) /* DOB and RFOB sample times differ */
-#define ARSO_ERR_SIZE_MISMATCH (-11)   /* generated design's state count != arso_nx() */
+#define ARSO_ERR_SIZE_MISMATCH (-11)   /* generated design's state count != arso_nx() (arso_design_init, law init) */
 #define ARSO_ERR_NO_FEEDBACK (-12)     /* arso_control_step before arso_feedback_init succeeded */
 #define ARSO_ERR_UNSUPPORTED (-13)     /* ARSO_INIT_REQUIRE_STABLE, library built without stability-check */
 
@@ -75,7 +79,7 @@ extern "C" {
 /* Disturbance observer: nominal actuator m_n x'' = k_fn i - d. */
 typedef struct {
     float mass;           /* nominal actuator mass m_n (kg), > 0 */
-    float force_constant; /* nominal force constant k_fn (N/A) */
+    float force_constant; /* nominal force constant k_fn (N/A), > 0 */
     float bandwidth;      /* g (rad/s), > 0; poles at exp(-g Ts) */
     float sample_time;    /* Ts (s), > 0 */
     int32_t order;        /* 2: the paper's structure; 3: augmented disturbance state */
@@ -104,22 +108,24 @@ typedef struct {
  * Matrices are row-major float arrays for
  *     x_hat[k+1] = phi x_hat[k] + gamma0 u[k] + gamma1 u[k+1] + k (y[k] - c x_hat[k] - d u[k]),
  *     u = [x_a, v_hat_a, i_a],  y = f_hat_reac:
- * phi 8x8 (64 floats), gamma0 and gamma1 8x3 (24 each), c 1x8 (8), d 1x3 (3), k 8x1 (8).
- * phi NX x NX, gamma0 and gamma1 NX x 3, c 1 x NX, d 1 x 3, k NX x 1 (NX = ARSO_NX).
+ * phi NX x NX, gamma0 and gamma1 NX x 3, c 1 x NX, d 1 x 3, k NX x 1 (NX = ARSO_NX; at the
+ * default 8: 64, 24, 24, 8, 3 and 8 floats).
  * form: ARSO_FORM_PREDICTOR or ARSO_FORM_CURRENT. bounds may be NULL (no clamping).
  * dob->sample_time must equal rfob->sample_time (ARSO_ERR_SAMPLE_TIME_MISMATCH).
  * flags: 0, or ARSO_INIT_REQUIRE_STABLE to refuse (ARSO_ERR_UNSTABLE) a design whose error
  * matrix phi - k c (predictor) or phi (I - k c) (current) has spectral radius >= 1; the
  * check squares an NX x NX matrix 48 times, once, at init. It is compiled in only with the
- * cargo feature `stability-check` (about 9.5 KB of flash and 1.5 KB more stack at init on a
- * Cortex-M4F); the default build returns ARSO_ERR_UNSUPPORTED for the flag and configures
+ * cargo feature `stability-check` (about 8.5 KB more flash, and 2352 instead of 868 B of
+ * stack at init, on a Cortex-M4F at 8 states); the default build returns ARSO_ERR_UNSUPPORTED for the flag and configures
  * nothing, and does not check stability at all with flags 0: an unstable design is then
  * accepted and its estimate diverges. arso.to_c checks stability when it writes a design,
  * so generated code passes 0 unless asked to check again on the target.
  * Every input is validated before anything changes; on error the previous configuration
  * and state (if any) stay as they were. The new gains are then built in the estimator's own
  * memory: an arso_step from an interrupt meanwhile returns ARSO_ERR_BUSY.
- * Returns ARSO_OK or a negative ARSO_ERR_* code.
+ * Returns ARSO_OK or a negative ARSO_ERR_* code: ARSO_ERR_NULL, ARSO_ERR_NON_FINITE,
+ * ARSO_ERR_NOT_POSITIVE, ARSO_ERR_NEGATIVE, ARSO_ERR_INVALID_BOUNDS, ARSO_ERR_INVALID_ARGUMENT,
+ * ARSO_ERR_BUSY, ARSO_ERR_UNSTABLE, ARSO_ERR_SAMPLE_TIME_MISMATCH or ARSO_ERR_UNSUPPORTED.
  */
 int32_t arso_init(const float *phi, const float *gamma0, const float *gamma1, const float *c, const float *d,
                   const float *k, int32_t form, const arso_dob_params_t *dob, const arso_rfob_params_t *rfob,
@@ -135,8 +141,13 @@ int32_t arso_set_bounds(const arso_bounds_t *bounds);
  * until the next call (the estimator keeps it for the next sample's DOB/RFOB).
  * Writes the ARSO_NX estimated states to x_hat_out (the previous estimate if the sample is
  * rejected) and returns ARSO_STATUS_* (1..4), or ARSO_ERR_NULL / ARSO_ERR_NOT_INITIALISED /
- * ARSO_ERR_INVALID_ARGUMENT / ARSO_ERR_BUSY, in which case nothing is written and nothing
- * changes. Never allocates, never panics; constant time.
+ * ARSO_ERR_INVALID_ARGUMENT (misaligned) / ARSO_ERR_BUSY, in which case nothing is written and
+ * nothing changes. A rejected sample (3 or 4) is one that never happened: the next one
+ * continues from the state before it. Bounds, if set, clamp before the step (status 2).
+ * Recovery: on the 10th status-4 sample in a row the estimator re-primes itself, and the
+ * next sample starts it afresh, as after arso_reset() but with the counters kept (a state
+ * that absorbed absurd but finite samples could otherwise refuse every later one).
+ * Never allocates, never panics; constant time.
  */
 int32_t arso_step(float x_a, float i_a, float *x_hat_out);
 
@@ -150,8 +161,10 @@ uint32_t arso_rejected(void);
  * is running, as for arso_rejected(). */
 uint32_t arso_clamped(void);
 
-/* Intermediate signals of the last accepted sample: v_hat_a (m/s), d_hat (N), f_hat_reac (N).
- * Returns ARSO_OK or a negative code. */
+/* Intermediate signals of the last sample used (status 1 or 2): v_hat_a (m/s), d_hat (N),
+ * f_hat_reac (N); 0 after arso_init/arso_reset. Returns ARSO_OK, or ARSO_ERR_NULL /
+ * ARSO_ERR_INVALID_ARGUMENT (misaligned) / ARSO_ERR_NOT_INITIALISED / ARSO_ERR_BUSY, in which
+ * case nothing is written. */
 int32_t arso_signals(float *velocity, float *disturbance, float *reaction_force);
 
 /*
@@ -200,8 +213,9 @@ int32_t arso_feedback_integral(const float *integral_output, float integral_gain
  */
 int32_t arso_control_step(float x_a, float reference, float *current_out, float *x_hat_out);
 
-/* Starts over from the zero state with the same gains; counters restart; no command pending,
- * integral zero. */
+/* Starts over from the zero state with the same gains and bounds; counters restart; no
+ * command pending, integral zero (a configured law is kept). Returns ARSO_OK,
+ * ARSO_ERR_NOT_INITIALISED or ARSO_ERR_BUSY (then nothing changes). */
 int32_t arso_reset(void);
 
 /* Number of states the library was built for (its ARSO_NX). */

@@ -4,8 +4,9 @@
 //! The C interface is `include/arso.h`; `c/test_firmware.c` is a host test of it and
 //! `arm/` a bare-metal Cortex-M4F test image run in QEMU (`make firmware-arm`). Every
 //! function returns (or documents) an `int32_t` code: negative values are errors, `0` is
-//! success for the functions that configure, and `arso_step` returns the step status
-//! (`1` accepted, `2` clamped, `3` rejected input, `4` rejected state), see [`codes`].
+//! success for the functions that configure, `arso_signals` and `arso_reset`, and
+//! `arso_step` and `arso_control_step` return the step status (`1` accepted, `2` clamped,
+//! `3` rejected input, `4` rejected state), see [`codes`].
 //!
 //! The state-feedback law of `arso::StateFeedback` runs here too: `arso_feedback_init`
 //! configures it next to the estimator, and `arso_control_step` is the one call per sample
@@ -44,8 +45,8 @@
 //!
 //! `stability-check` (off by default) compiles in `ARSO_INIT_REQUIRE_STABLE`: `arso_init`
 //! then computes the spectral radius of the error matrix and refuses an unstable design.
-//! It costs about 8.5 KB of flash and 1.4 KB more stack at init on a Cortex-M4F (8 states,
-//! opt-level 2: 2.3 instead of 0.9 KB); without it the flag is refused with
+//! It costs about 8.5 KB more flash, and 2352 instead of 868 B of stack at init, on a
+//! Cortex-M4F (8 states, opt-level 2); without it the flag is refused with
 //! `ARSO_ERR_UNSUPPORTED` and stability is the designer's job (`arso.to_c` checks it when
 //! it writes a design).
 //!
@@ -99,7 +100,8 @@ type Law = StateFeedback<f32, NX>;
 
 /// The return codes (mirrored as `#define`s in `include/arso.h`).
 pub mod codes {
-    /// Success (`arso_init`, `arso_reset`, `arso_signals`, `arso_set_bounds`).
+    /// Success (`arso_init`, `arso_set_bounds`, `arso_signals`, `arso_reset`,
+    /// `arso_feedback_init`, `arso_feedback_integral`).
     pub const ARSO_OK: i32 = 0;
     /// `arso_step`: the sample was used as given.
     pub const ARSO_STATUS_ACCEPTED: i32 = 1;
@@ -108,18 +110,21 @@ pub mod codes {
     /// `arso_step`: `x_a` or `i_a` was NaN or infinite; the state is unchanged.
     pub const ARSO_STATUS_REJECTED_INPUT: i32 = 3;
     /// `arso_step`: the sample would have made the state non-finite; the state is unchanged.
+    /// The 10th in a row re-primes the estimator (`arso::RecoveryPolicy`'s default).
     pub const ARSO_STATUS_REJECTED_STATE: i32 = 4;
     /// A required pointer argument was NULL.
     pub const ARSO_ERR_NULL: i32 = -1;
     /// A parameter or matrix entry was NaN or infinite (or a derived gain overflowed).
     pub const ARSO_ERR_NON_FINITE: i32 = -2;
-    /// A parameter that must be > 0 (mass, bandwidth, sample time) was not.
+    /// A parameter that must be > 0 (mass, force constant, bandwidth, sample time, a
+    /// limit) was not.
     pub const ARSO_ERR_NOT_POSITIVE: i32 = -3;
     /// A parameter that must be >= 0 (friction terms) was negative.
     pub const ARSO_ERR_NEGATIVE: i32 = -4;
     /// A bound had its lower end above its upper end.
     pub const ARSO_ERR_INVALID_BOUNDS: i32 = -5;
-    /// An enum or flag argument out of range, or a misaligned pointer.
+    /// An enum or flag argument out of range, a misaligned pointer, or a bandwidth ×
+    /// sample time so small that a gain underflows to zero (`arso::Error::Underflow`).
     pub const ARSO_ERR_INVALID_ARGUMENT: i32 = -6;
     /// `arso_init` has not succeeded yet.
     pub const ARSO_ERR_NOT_INITIALISED: i32 = -7;
@@ -142,6 +147,9 @@ pub mod codes {
     pub const ARSO_INIT_REQUIRE_STABLE: u32 = 1;
 }
 use codes::*;
+
+// arso.h and the codes above say "the 10th in a row re-primes": keep them true.
+const _: () = assert!(arso::RecoveryPolicy::DEFAULT_REPRIME_AFTER == 10);
 
 /// DOB parameters as C passes them (`arso_dob_params_t`).
 #[repr(C)]
@@ -678,7 +686,9 @@ pub unsafe extern "C" fn arso_set_bounds(bounds: *const ArsoBounds) -> i32 {
 /// until the next call. Writes the NX estimated states to `x_hat_out` (the previous estimate
 /// if the sample is rejected) and returns the status (`ARSO_STATUS_*`, 1–4) or a negative
 /// error code (`ARSO_ERR_NULL`, `ARSO_ERR_INVALID_ARGUMENT`, `ARSO_ERR_NOT_INITIALISED`,
-/// `ARSO_ERR_BUSY`; then nothing is written and no state changes).
+/// `ARSO_ERR_BUSY`; then nothing is written and no state changes). The 10th
+/// `ARSO_STATUS_REJECTED_STATE` in a row re-primes the estimator: the next sample starts it
+/// afresh, counters kept (`arso::RecoveryPolicy`'s default).
 ///
 /// # Safety
 /// `x_hat_out` is NULL or points to NX writable `float`s.
@@ -721,8 +731,11 @@ pub extern "C" fn arso_clamped() -> u32 {
     SLOT.with(|est| est.state.clamped()).unwrap_or(0)
 }
 
-/// The intermediate signals of the last accepted sample: actuator velocity `v̂_a` (m/s),
-/// disturbance `d̂` (N) and reaction force `f̂_reac` (N). Returns `ARSO_OK` or a negative code.
+/// The intermediate signals of the last sample used (accepted or clamped; 0 after
+/// `arso_init` / `arso_reset`): actuator velocity `v̂_a` (m/s), disturbance `d̂` (N) and
+/// reaction force `f̂_reac` (N). Returns `ARSO_OK` or a negative code (`ARSO_ERR_NULL`,
+/// `ARSO_ERR_INVALID_ARGUMENT`, `ARSO_ERR_NOT_INITIALISED`, `ARSO_ERR_BUSY`; then nothing is
+/// written).
 ///
 /// # Safety
 /// Each pointer is NULL or points to a writable `float`.
@@ -755,8 +768,8 @@ pub unsafe extern "C" fn arso_signals(velocity: *mut f32, disturbance: *mut f32,
 }
 
 /// Starts over from the zero state with the same gains (counters restart) and no command
-/// pending and a zero integral (the law, if configured, is kept). Returns `ARSO_OK` or a
-/// negative code.
+/// pending and a zero integral (the law, if configured, is kept). Returns `ARSO_OK`,
+/// `ARSO_ERR_NOT_INITIALISED` or `ARSO_ERR_BUSY`.
 #[unsafe(no_mangle)]
 pub extern "C" fn arso_reset() -> i32 {
     SLOT.with_contents(|contents| {

@@ -77,6 +77,9 @@ def test_misuse_is_one_line_with_status_2(capsys: pytest.CaptureFixture[str], tm
         (["validate", str(setup), str(setup), "--reference", "laser3"], "expected COLUMN=STATE"),
         (["identify", str(setup), str(setup), "--out", str(tmp_path / "x.json")], "expected a file ending in .toml"),
         (["nonsense"], "invalid choice"),
+        (["robustness", "--seed", "-1"], "argument --seed: expected a whole number >= 0"),
+        (["control", "--seed", "-1"], "argument --seed: expected a whole number >= 0"),
+        (["control", "--duration", "0.1"], "--duration 0.1: must exceed --move-time 0.15 s"),
     ]:
         _one_line_misuse(capsys, argv, expected)
 
@@ -86,6 +89,16 @@ def test_samples_zero_means_vertices_only(capsys: pytest.CaptureFixture[str], tm
     blocker.write_text("")
     # Parsed (the help says "besides the vertices"): the refusal is about --out, checked before any work.
     _one_line_misuse(capsys, ["robustness", "--samples", "0", "--out", str(blocker)], "--out")
+
+
+@pytest.mark.skipif(not pathlib.Path("/proc/self").is_dir(), reason="needs Linux's /proc")
+def test_an_out_directory_that_cannot_be_made_is_refused_before_any_work(capsys: pytest.CaptureFixture[str]) -> None:
+    # Nothing can be created in /proc, even by root, for whom os.access says yes: the command used
+    # to run to its end and then fail with status 1 on "[Errno 2] No such file or directory".
+    for command in ("paper", "robustness", "control"):
+        _one_line_misuse(capsys, [command, "--out", "/proc/arso-out"], "--out /proc/arso-out: cannot create anything in /proc")
+    _one_line_misuse(capsys, ["compare", "--out", "/proc/arso-out", "--scenarios", "nominal", "--seeds", "1"],
+                     "--out /proc/arso-out: cannot create anything in /proc")
 
 
 def test_bad_setup_file_is_one_line_status_1(capsys: pytest.CaptureFixture[str], tmp_path: pathlib.Path) -> None:

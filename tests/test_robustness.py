@@ -263,6 +263,15 @@ def test_eigenvalue_cloud_plot():
         plot_eigenvalue_cloud(res, domain="w")  # type: ignore[arg-type]
 
 
+def test_eigenvalue_cloud_legend_keys_are_opaque():
+    # The cloud is drawn faint (alpha 0.3, size 4); its legend keys were as faint and could not be told apart.
+    res = robustness(DESIGNS["plant-predictor"], SMALL, samples=20)
+    legend = plot_eigenvalue_cloud(res).axes[0].get_legend()
+    keys = {text.get_text(): handle for text, handle in zip(legend.get_texts(), legend.legend_handles)}
+    for label in ("Monte Carlo", "vertices"):
+        assert keys[label].get_alpha() == 1.0 and keys[label].get_sizes()[0] >= 16.0, label
+
+
 def test_results_are_bit_identical_for_any_number_of_jobs():
     # More cases than one task holds, so two workers really split them.
     design = DESIGNS["lag-compensated"]

@@ -9,7 +9,7 @@ from arso.compare import estimators
 from arso.feedback_design import EstimateFeedback, lqr_design
 from arso.paper import BEST_ARSO, paper_chain
 from arso.simulate import Scenario, simulate_plant
-from arso.vibration import move_reference, vibration_study, zvd_shaper
+from arso.vibration import format_table, move_reference, vibration_study, zvd_shaper
 
 
 @pytest.fixture(scope="module")
@@ -67,6 +67,19 @@ def test_zvd_shaper_cancels_its_mode() -> None:
     drive0 = np.gradient(unshaped.position(t), t)
     residual0 = np.hypot(np.trapezoid(drive0 * impulse_sin, t), np.trapezoid(drive0 * impulse_cos, t))
     assert residual0 > 0.9 and residual < 1e-3 * residual0
+
+
+def test_table_says_never_and_gives_the_peak_in_ma() -> None:
+    # Like the comparison table (and the README), a run that never settles reads "never", not "inf";
+    # the peak current is in mA, since 3 decimals of A could not tell 5 mA from 6 mA apart.
+    rows = [{"controller": "PD", "scenario": "friction", "settling_time": float("inf"), "residual_vibration": 5e-5,
+             "peak_current": 0.0194},
+            {"controller": "PD + ZVD", "scenario": "nominal", "settling_time": 0.2214, "residual_vibration": 6.7e-7,
+             "peak_current": 0.00549}]
+    header, never, settled = format_table(rows).splitlines()
+    assert header.split()[-2:] == ["peak", "(mA)"]
+    assert never.split()[-3:] == ["never", "50.00", "19.4"] and "inf" not in never
+    assert settled.split()[-3:] == ["0.221", "0.67", "5.5"]
 
 
 def test_bad_arguments_are_refused() -> None:

@@ -151,6 +151,8 @@ def plot_eigenvalue_cloud(result: RobustnessResult, *, domain: Literal["z", "s"]
         z = z[np.abs(z) > 1e-12]
         return np.log(z) / result.dt
 
+    from matplotlib.collections import PathCollection
+
     fig, ax = _axes(ax)
     mc = mapped(result.eigenvalues[~result.is_vertex])
     vx = mapped(result.eigenvalues[result.is_vertex])
@@ -184,7 +186,12 @@ def plot_eigenvalue_cloud(result: RobustnessResult, *, domain: Literal["z", "s"]
         title += f"\n(zoomed to the slow ones; {hidden} of {everything.size} outside the view)"
     ax.set_title(title)
     drawn = everything if domain == "s" else np.concatenate([everything, np.exp(1j * t)])
-    ax.legend(loc=_emptiest_corner(ax, drawn.real, drawn.imag), fontsize="small")
+    legend = ax.legend(loc=_emptiest_corner(ax, drawn.real, drawn.imag), fontsize="small")
+    # The cloud's faint 4-point dots would make faint keys: draw the keys opaque and larger.
+    for handle in legend.legend_handles:
+        if isinstance(handle, PathCollection):
+            handle.set_alpha(1.0)
+            handle.set_sizes([20.0])
     return fig
 
 

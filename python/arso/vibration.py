@@ -248,7 +248,9 @@ def vibration_study(chain: MassSpringChain, arso_design: Any, *, move: float = 0
 
 
 def format_table(rows: Sequence[dict[str, Any]]) -> str:
-    """The study's table as text: settling time in s, residual vibration in µm, peak current in A.
+    """The study's table as text: settling time in s, residual vibration in µm, peak current in mA.
+
+    A run that never settles (``settling_time`` infinite) reads "never", as in the comparison table.
 
     Parameters
     ----------
@@ -258,11 +260,19 @@ def format_table(rows: Sequence[dict[str, Any]]) -> str:
     Returns
     -------
     str
+
+    Examples
+    --------
+    >>> print(format_table([{"controller": "PD", "scenario": "friction", "settling_time": float("inf"),
+    ...                      "residual_vibration": 51.48e-6, "peak_current": 0.0194}]))
+    controller        scenario   settling (s)  residual (um)  peak (mA)
+    PD                friction          never          51.48       19.4
     """
-    lines = [f"{'controller':<18}{'scenario':<10}{'settling (s)':>13}{'residual (um)':>15}{'peak (A)':>10}"]
+    lines = [f"{'controller':<18}{'scenario':<10}{'settling (s)':>13}{'residual (um)':>15}{'peak (mA)':>11}"]
     for r in rows:
-        lines.append(f"{r['controller']:<18}{r['scenario']:<10}{r['settling_time']:>13.3f}"
-                     f"{1e6 * r['residual_vibration']:>15.2f}{r['peak_current']:>10.3f}")
+        settling = f"{r['settling_time']:.3f}" if math.isfinite(r["settling_time"]) else "never"
+        lines.append(f"{r['controller']:<18}{r['scenario']:<10}{settling:>13}"
+                     f"{1e6 * r['residual_vibration']:>15.2f}{1e3 * r['peak_current']:>11.1f}")
     return "\n".join(lines)
 
 

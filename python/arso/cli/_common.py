@@ -7,6 +7,7 @@ import math
 import os
 import pathlib
 import sys
+import tempfile
 from collections.abc import Callable, Iterator
 from contextlib import contextmanager
 from typing import TYPE_CHECKING, Any, NoReturn, TypeVar
@@ -89,6 +90,16 @@ def _writable_parent(path: pathlib.Path, option: str) -> None:
         raise Misuse(f"{option} {path}: {probe} is a file, not a directory")
     if not os.access(probe, os.W_OK | os.X_OK):
         raise Misuse(f"{option} {path}: cannot write in {probe}")
+    _can_create_in(probe, path, option)
+
+
+def _can_create_in(directory: pathlib.Path, path: pathlib.Path, option: str) -> None:
+    """Create and remove a scratch directory in ``directory``: ``os.access`` says yes to root everywhere,
+    also on ``/proc`` or a read-only mount, and the command would then fail only after its work."""
+    try:
+        tempfile.TemporaryDirectory(dir=directory, prefix=".arso-probe-").cleanup()
+    except OSError as exc:
+        raise Misuse(f"{option} {path}: cannot create anything in {directory} ({exc.strerror or exc})") from None
 
 
 def check_out_file(path: pathlib.Path | None, option: str = "--out", suffixes: tuple[str, ...] = ()) -> None:
@@ -115,6 +126,7 @@ def check_out_dir(path: pathlib.Path | None, option: str = "--out") -> None:
     if path.is_dir():
         if not os.access(path, os.W_OK | os.X_OK):
             raise Misuse(f"{option} {path}: cannot write in this directory")
+        _can_create_in(path, path, option)
         return
     _writable_parent(path, option)
 

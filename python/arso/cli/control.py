@@ -7,8 +7,8 @@ from __future__ import annotations
 import argparse
 import pathlib
 
-from arso.cli._common import (add_output_options, best_arso_estimator, check_out_dir, existing_file, positive_float, positive_int,
-                              pyplot, say)
+from arso.cli._common import (Misuse, add_output_options, best_arso_estimator, check_out_dir, existing_file, non_negative_int, positive_float,
+                              positive_int, pyplot, say)
 
 __all__ = ["register", "run"]
 
@@ -22,7 +22,7 @@ def register(sub: argparse._SubParsersAction) -> None:
     p.add_argument("--move", type=positive_float, default=0.002, help="move of the last mass, m (default 0.002)")
     p.add_argument("--move-time", type=positive_float, default=0.15, help="duration of the reference move, s (default 0.15)")
     p.add_argument("--duration", type=positive_float, default=1.5, help="simulated time, s (default 1.5)")
-    p.add_argument("--seed", type=int, default=0, help="seed of the mismatch draw and the noise (default 0)")
+    p.add_argument("--seed", type=non_negative_int, default=0, help="seed of the mismatch draw and the noise (default 0)")
     p.add_argument("--mismatch-set", type=positive_int, default=20,
                    help="±10%% plants for the robust-stability check (default 20)")
     p.add_argument("--out", type=pathlib.Path, default=pathlib.Path("out/control"), help="where the figures go (default out/control)")
@@ -32,6 +32,8 @@ def register(sub: argparse._SubParsersAction) -> None:
 def check(args: argparse.Namespace) -> None:
     """Refuse bad options before any work."""
     check_out_dir(args.out)
+    if args.duration <= args.move_time:
+        raise Misuse(f"--duration {args.duration:g}: must exceed --move-time {args.move_time:g} s (the move must end within the run)")
 
 
 def run(args: argparse.Namespace) -> int:

@@ -23,7 +23,7 @@ def register(sub: argparse._SubParsersAction) -> None:
     p.add_argument("--samples", type=non_negative_int, default=1000,
                    help="Monte Carlo samples besides the interval vertices, 0 for the vertices only (default 1000)")
     p.add_argument("--spread", type=fraction, default=0.1, help="relative half-width of every parameter interval (default 0.1)")
-    p.add_argument("--seed", type=int, default=0, help="Monte Carlo seed (default 0)")
+    p.add_argument("--seed", type=non_negative_int, default=0, help="Monte Carlo seed (default 0)")
     p.add_argument("--out", type=pathlib.Path, default=pathlib.Path("out/robustness"), help="where the plots go (default out/robustness)")
     p.add_argument("--jobs", type=positive_int, default=None,
                    help="worker processes (default: the number of cores); results do not depend on it")

@@ -315,7 +315,11 @@ impl<T: RealField + Copy, const NX: usize> ControlledEstimator<T, NX> {
     /// One sample: returns the current to apply now (computed at the last sample), runs
     /// the estimator on the encoder reading `x_a` (m) and that current, and computes the
     /// command for the next sample from the estimate and `reference` (m). Never NaN: a
-    /// rejected sample holds the command.
+    /// non-finite `x_a` or `reference` holds the command and the integral
+    /// ([`StateFeedback::update`]). Otherwise the law takes `x_a` as given, with the
+    /// estimator's last estimate: in a sample the estimator clamps ([`Status::Clamped`](crate::Status::Clamped)) or
+    /// rejects for its state ([`Status::RejectedState`](crate::Status::RejectedState)) the actuator gain still sees the
+    /// unclamped `x_a`, and the command is not held.
     ///
     /// ```
     /// # use arso::*;

@@ -13,7 +13,8 @@
 //! 3. a [`LinearObserver`] ([`ArsoObserver`] in the estimator) uses that force as its output.
 //!
 //! [`EstimatorGains`] holds the three (read-only, may live in flash); [`EstimatorState`]
-//! holds what changes per sample (a few dozen bytes); [`ActionReactionEstimator`] holds both.
+//! holds what changes per sample (164 B for 8 `f32` states on x86-64);
+//! [`ActionReactionEstimator`] holds both.
 //! The crate is generic over the float type (`f32` for firmware, `f64` on a host) and the
 //! number of states (const generics on nalgebra's fixed-size matrices). It never allocates,
 //! and `step` never panics: a bad sample is rejected and held, never entering the state
@@ -68,7 +69,8 @@
 //! # Crate features
 //!
 //! * `std` (default): enables nalgebra's `std` feature. Without it the crate is `no_std` and
-//!   uses `libm` for `exp`, `ln` and `expm1`; nothing else changes.
+//!   uses `libm` for `exp`, `expm1`, `ln` and `sqrt` (in the constructors and
+//!   [`LinearObserver::spectral_radius`]; `step` uses none of them); nothing else changes.
 //! * `python`: the PyO3 bindings behind the Python package (`arso._core`). It implies `std`
 //!   and is never part of a firmware build; it is the only configuration that is not
 //!   `#![forbid(unsafe_code)]` (PyO3's generated code).

@@ -901,7 +901,9 @@ pub unsafe extern "C" fn arso_feedback_integral(
 /// which the law computed at the previous sample (0 at the first), runs the estimator on the
 /// encoder position `x_a` (m) and that current, and computes from the estimate and
 /// `reference` (m, the wanted position of the last mass) the command applied at the next
-/// call. A rejected sample holds the command (never NaN). Writes the NX estimated states to
+/// call. Never NaN: a non-finite `x_a` or `reference` holds the command and the integral;
+/// otherwise the law takes `x_a` as given, unclamped, even in a sample the estimator clamps
+/// or rejects for its state (as `arso::ControlledEstimator::step`). Writes the NX estimated states to
 /// `x_hat_out` unless it is NULL. Returns the step status (`ARSO_STATUS_*`, 1–4) or a
 /// negative code (`ARSO_ERR_NULL`, `ARSO_ERR_INVALID_ARGUMENT`, `ARSO_ERR_NOT_INITIALISED`,
 /// `ARSO_ERR_NO_FEEDBACK`, `ARSO_ERR_BUSY`; then nothing is written and nothing changes).

@@ -52,7 +52,7 @@ def test_plant_side_and_encoder_views_are_observable(n: int) -> None:
 
 
 def test_conditioning_of_three_mass_chain() -> None:
-    # docs/design.md ("Models") gives 1e10-1e11 for the 3-mass chain; with k = 100 N/m, c = 0.05 N s/m
+    # docs/design.md ("Models") quotes this chain: with k = 100 N/m, c = 0.05 N s/m
     # (the paper gives no springs) the raw plant-side matrix has cond 4.1e10 and the full
     # system seen by the encoder 1.9e13; scaling time and units brings both to single
     # digits, so the ill-conditioning is one of units, not of the physics.

@@ -327,6 +327,32 @@ static void test_rejected_state_and_recovery(void) {
     CHECK(memcmp(got, x, sizeof x) == 0);
 }
 
+/* Misaligned pointers are refused with ARSO_ERR_INVALID_ARGUMENT and change nothing (the
+ * pointer is only formed and passed here; the library checks it before any access). */
+static void test_misaligned(void) {
+    static union {
+        float f[NX * NX + 1];
+        unsigned char b[sizeof(float) * (NX * NX + 1)];
+    } buf;
+    float *odd = (float *)(void *)(buf.b + 1);
+    float x[NX], before[NX], d, f;
+    memcpy(buf.b + 1, phi, sizeof phi);
+    CHECK(arso_init(odd, gamma0, gamma1, c_row, d_row, k_closed, 1, &dob, &rfob, NULL, 0) == ARSO_ERR_INVALID_ARGUMENT);
+    CHECK(init_closed(NULL) == ARSO_OK);
+    CHECK(run(0, 100, before) == ARSO_STATUS_ACCEPTED);
+    CHECK(arso_step(x_a_at(100), i_a_at(100), odd) == ARSO_ERR_INVALID_ARGUMENT);
+    CHECK(arso_signals(odd, &d, &f) == ARSO_ERR_INVALID_ARGUMENT);
+    CHECK(arso_set_bounds((const arso_bounds_t *)(const void *)(buf.b + 1)) == ARSO_ERR_INVALID_ARGUMENT);
+    CHECK(arso_control_step(x_a_at(100), 0.0f, odd, NULL) == ARSO_ERR_INVALID_ARGUMENT);
+    CHECK(arso_feedback_init(odd, k_closed, 0.0f, 0.0f, NULL) == ARSO_ERR_INVALID_ARGUMENT);
+    /* Nothing changed: the next sample continues the run. */
+    float reference[NX];
+    CHECK(run(100, 1, x) == ARSO_STATUS_ACCEPTED);
+    CHECK(init_closed(NULL) == ARSO_OK);
+    CHECK(run(0, 101, reference) == ARSO_STATUS_ACCEPTED);
+    CHECK(memcmp(x, reference, sizeof x) == 0);
+}
+
 static void test_bounds(void) {
     arso_bounds_t bounds = {-2e-3f, 2e-3f, -1.0f, 1.0f};
     float x[NX];
@@ -481,6 +507,7 @@ int main(void) {
     test_rejection();
     test_refused_reconfiguration_keeps_the_estimator();
     test_rejected_state_and_recovery();
+    test_misaligned();
     test_bounds();
     test_feedback();
     test_feedback_integral();

@@ -98,3 +98,22 @@ def test_cli_runs_on_a_setup_chain(tmp_path) -> None:  # type: ignore[no-untyped
     out = tmp_path / "figures"
     assert main(["control", "--setup", str(setup), "--duration", "0.6", "--mismatch-set", "2", "--out", str(out), "--quiet"]) == 0
     assert sorted(p.name for p in out.iterdir()) == [f"move_{s}.png" for s in ("friction", "mismatch", "noise", "nominal")]
+
+
+def test_cli_progress_counts_every_run_and_every_plant(tmp_path, capsys) -> None:  # type: ignore[no-untyped-def]
+    # arso control accepted --progress and drew nothing for its 15 s; the bar counts the 24 runs and the plants.
+    import re
+
+    from arso.cli import main
+    from arso.models import MassSpringChain
+    from arso.setup_file import Setup
+    from arso.vibration import CONTROLLERS, vibration_runs
+
+    setup = Setup(5e-4, MassSpringChain(0.059, 6.43, [0.019, 0.019], [300.0] * 2, [0.1] * 2), 1e-6).save(tmp_path / "rig.toml")
+    assert main(["control", "--setup", str(setup), "--duration", "0.6", "--mismatch-set", "2", "--out",
+                 str(tmp_path / "figures"), "--progress"]) == 0
+    frames = re.findall(r"arso control:.*?\| *(\d+)/(\d+) \[", capsys.readouterr().err)
+    assert vibration_runs(2) == 4 * len(CONTROLLERS) + 2
+    assert frames and {int(total) for _, total in frames} == {vibration_runs(2)}
+    assert int(frames[-1][0]) == vibration_runs(2)
+

@@ -13,7 +13,7 @@ scenarios nominal, mismatch, friction and noise.
 from __future__ import annotations
 
 import math
-from collections.abc import Sequence
+from collections.abc import Callable, Sequence
 from dataclasses import dataclass
 from typing import Any
 
@@ -26,7 +26,7 @@ from arso.models import MassSpringChain
 from arso.simulate import PositionLoop, Record, Reference, Scenario, perturb, simulate_plant
 
 __all__ = ["CONTROLLERS", "MoveMetrics", "move_reference", "zvd_shaper", "move_metrics", "vibration_study",
-           "format_table", "plot_moves"]
+           "format_table", "plot_moves", "vibration_runs"]
 
 
 #: The controllers compared, in table order.
@@ -174,7 +174,8 @@ def _scenarios(chain: MassSpringChain, duration: float, sample_time: float, seed
 def vibration_study(chain: MassSpringChain, arso_design: Any, *, move: float = 0.002, move_time: float = 0.15,
                     duration: float = 1.5, sample_time: float = 1e-3, seed: int = 0, mismatch_set: int = 20,
                     feedback: StateFeedbackDesign | None = None,
-                    integral_feedback: StateFeedbackDesign | None = None) -> dict[str, Any]:
+                    integral_feedback: StateFeedbackDesign | None = None,
+                    on_run: Callable[[], None] | None = None) -> dict[str, Any]:
     """Runs the six controllers through the four scenarios and checks robust stability.
 
     Parameters
@@ -201,6 +202,10 @@ def vibration_study(chain: MassSpringChain, arso_design: Any, *, move: float = 0
         current_limit=...)`` with the PD loop's current limit).
     integral_feedback : StateFeedbackDesign, optional
         The law of (f) (default: the same with ``integral=True``).
+    on_run : callable, optional
+        Called with no argument after each simulated run (``len(CONTROLLERS)`` per
+        scenario, four scenarios) and after each plant of the robust-stability check
+        (``mismatch_set`` of them): :func:`vibration_runs` of them in all. For a progress bar.
 
     Returns
     -------
@@ -234,17 +239,35 @@ def vibration_study(chain: MassSpringChain, arso_design: Any, *, move: float = 0
                                        source=("true" if source is None else "estimate"), design=source, chain=chain)
                 record = simulate_plant(chain, run, controller=law)
             records[(controller, name)] = record
+            if on_run is not None:
+                on_run()
             m = move_metrics(record, move)
             table.append({"controller": controller, "scenario": name, "settling_time": m.settling_time,
                           "residual_vibration": m.residual_vibration, "peak_current": m.peak_current})
     plants = [perturb(chain, 0.1, np.random.default_rng(seed + j)) for j in range(mismatch_set)]
     robust: dict[str, dict[str, float]] = {}
-    for controller, sf, design in (("SF on ARSO", fb, arso_design), ("SF on Kalman", fb, kalman),
-                                    ("SF + I on ARSO", fb_i, arso_design)):
-        radii = [closed_loop(sf, design, chain, plant=p).spectral_radius for p in plants]
-        robust[controller] = {"stable_fraction": float(np.mean(np.array(radii) < 1)), "worst_spectral_radius": float(max(radii))}
+    laws = (("SF on ARSO", fb, arso_design), ("SF on Kalman", fb, kalman), ("SF + I on ARSO", fb_i, arso_design))
+    radii: dict[str, list[float]] = {controller: [] for controller, _, _ in laws}
+    for plant in plants:
+        for controller, sf, design in laws:
+            radii[controller].append(closed_loop(sf, design, chain, plant=plant).spectral_radius)
+        if on_run is not None:
+            on_run()
+    for controller, r in radii.items():
+        robust[controller] = {"stable_fraction": float(np.mean(np.array(r) < 1)), "worst_spectral_radius": float(max(r))}
     return {"table": table, "records": records, "robust": robust, "feedback": fb, "integral_feedback": fb_i,
             "shaper": {"frequency_hz": frequency / (2 * math.pi), "damping": damping}}
+
+
+def vibration_runs(mismatch_set: int = 20) -> int:
+    """How often :func:`vibration_study` calls ``on_run``: every controller in the four scenarios, then every plant.
+
+    Examples
+    --------
+    >>> vibration_runs(20)
+    44
+    """
+    return 4 * len(CONTROLLERS) + mismatch_set
 
 
 def format_table(rows: Sequence[dict[str, Any]]) -> str:

@@ -8,7 +8,7 @@ import argparse
 import pathlib
 
 from arso.cli._common import (Misuse, add_output_options, best_arso_estimator, check_out_dir, existing_file, non_negative_int, positive_float,
-                              positive_int, pyplot, say)
+                              positive_int, progress_bar, pyplot, say)
 
 __all__ = ["register", "run"]
 
@@ -39,14 +39,15 @@ def check(args: argparse.Namespace) -> None:
 def run(args: argparse.Namespace) -> int:
     """Run the command."""
     from arso.paper import BEST_ARSO
-    from arso.vibration import format_table, plot_moves, vibration_study
+    from arso.vibration import format_table, plot_moves, vibration_runs, vibration_study
 
     plt = pyplot()
     chain, ts, best = best_arso_estimator(args)
     design = getattr(best, "design")  # noqa: B009 - a DesignEstimator; the Estimator protocol has no design
     say(args, f"moving the last mass {1e3 * args.move:g} mm in {args.move_time:g} s; state feedback on {BEST_ARSO} ...")
-    study = vibration_study(chain, design, move=args.move, move_time=args.move_time, duration=args.duration,
-                            sample_time=ts, seed=args.seed, mismatch_set=args.mismatch_set)
+    with progress_bar(args, vibration_runs(args.mismatch_set), "arso control") as bar:
+        study = vibration_study(chain, design, move=args.move, move_time=args.move_time, duration=args.duration,
+                                sample_time=ts, seed=args.seed, mismatch_set=args.mismatch_set, on_run=lambda: bar.update(1))
     print(format_table(study["table"]))
     fb_i = study["integral_feedback"]
     print(f"SF + I: integral gain K_i = {fb_i.K_i:.4g} A/(m s) on the last mass's estimated position error, "

@@ -29,7 +29,8 @@
 use nalgebra::{RealField, SVector, Vector2};
 
 use crate::error::{finite, positive, Error};
-use crate::estimator::ActionReactionEstimator;
+use crate::estimator::{ActionReactionEstimator, EstimatorGains, EstimatorState};
+use crate::fault::Status;
 
 /// The gains of a state-feedback law; no state (the pending command and the integral are
 /// the caller's, see the module docs for the law).
@@ -263,6 +264,49 @@ impl<T: RealField + Copy, const NX: usize> StateFeedback<T, NX> {
         }
         (clip(raw), if next.is_finite() { next } else { held })
     }
+
+    /// [`update`](Self::update) after the estimator's step on the encoder reading `x_a`
+    /// with the current `pending`: a sample the estimator rejected holds the command and
+    /// the integral, and in one it clamped the law takes `x_a` clamped as the estimator did
+    /// (the actuator gain would otherwise feed back the reading the bounds refused). The
+    /// velocity and the estimate are the state's. What [`ControlledEstimator::step`] and the
+    /// firmware's controlled step run.
+    ///
+    /// ```
+    /// # use arso::*;
+    /// # use arso::nalgebra::{Matrix1, Vector1, Vector2};
+    /// # let m = ObserverMatrices { phi: Matrix1::new(0.5), c: Matrix1::new(1.0), k: Vector1::new(0.1), ..ObserverMatrices::zeros() };
+    /// # let observer = ArsoObserver::<f64, 1>::new(&m, Form::Current).unwrap();
+    /// # let dob = Dob::new(&DobParams::new(0.059, 6.43, 628.0, 1e-3, DobOrder::Second)).unwrap();
+    /// # let rfob = Rfob::new(&RfobParams::new(628.0, 1e-3)).unwrap();
+    /// let bounds = Bounds::new((-0.01, 0.01), (-5.0, 5.0)).unwrap();
+    /// let gains = EstimatorGains::new(dob, rfob, observer).unwrap().with_bounds(bounds);
+    /// let law = StateFeedback::new(Vector2::new(100.0, 0.0), Vector1::new(0.0), 0.0).unwrap();
+    /// let mut state = EstimatorState::default();
+    /// // A reading beyond the bounds is clamped to 0.01 m, for the law too: −100 · 0.01 A.
+    /// assert_eq!(gains.step(&mut state, 0.5, 0.0), Status::Clamped);
+    /// let (i, _) = law.update_after_step(&gains, &state, 0.5, 0.0, 0.0, 0.0);
+    /// assert!((i + 1.0).abs() < 1e-12);
+    /// // A rejected sample holds the command that is being applied, and the integral.
+    /// assert_eq!(gains.step(&mut state, f64::NAN, i), Status::RejectedInput);
+    /// assert_eq!(law.update_after_step(&gains, &state, f64::NAN, i, 0.0, 0.25), (i, 0.25));
+    /// ```
+    pub fn update_after_step(
+        &self,
+        gains: &EstimatorGains<T, NX>,
+        state: &EstimatorState<T, NX>,
+        x_a: T,
+        pending: T,
+        reference: T,
+        integral: T,
+    ) -> (T, T) {
+        let x_a = match state.status() {
+            Status::RejectedInput | Status::RejectedState => return (pending, integral),
+            Status::Clamped => gains.bounds().map_or(x_a, |bounds| bounds.clamp(x_a, pending).0),
+            Status::Idle | Status::Accepted => x_a,
+        };
+        self.update(x_a, state.velocity(), &state.estimate(), pending, reference, integral)
+    }
 }
 
 /// The estimator and a state feedback as one step: what firmware calls once per sample.
@@ -315,11 +359,9 @@ impl<T: RealField + Copy, const NX: usize> ControlledEstimator<T, NX> {
     /// One sample: returns the current to apply now (computed at the last sample), runs
     /// the estimator on the encoder reading `x_a` (m) and that current, and computes the
     /// command for the next sample from the estimate and `reference` (m). Never NaN: a
-    /// non-finite `x_a` or `reference` holds the command and the integral
-    /// ([`StateFeedback::update`]). Otherwise the law takes `x_a` as given, with the
-    /// estimator's last estimate: in a sample the estimator clamps ([`Status::Clamped`](crate::Status::Clamped)) or
-    /// rejects for its state ([`Status::RejectedState`](crate::Status::RejectedState)) the actuator gain still sees the
-    /// unclamped `x_a`, and the command is not held.
+    /// sample the estimator rejects, or a non-finite `reference`, holds the command and the
+    /// integral; in a sample it clamps, the law takes `x_a` clamped as the estimator did
+    /// ([`StateFeedback::update_after_step`]).
     ///
     /// ```
     /// # use arso::*;
@@ -336,14 +378,18 @@ impl<T: RealField + Copy, const NX: usize> ControlledEstimator<T, NX> {
     /// assert!((held + 0.1).abs() < 1e-12);
     /// assert_eq!(axis.step(f64::NAN, 0.0), held);
     /// assert_eq!(axis.pending(), held);
+    /// // A finite reading that would make the estimator's state overflow is rejected too.
+    /// axis.step(1e306, 0.0); // −100 A/m · 1e306 m is finite: the law alone would not hold
+    /// assert_eq!(axis.estimator().state().status(), Status::RejectedState);
+    /// assert_eq!(axis.pending(), held);
     /// ```
     pub fn step(&mut self, x_a: T, reference: T) -> T {
         let applied = self.pending;
-        let x_hat = self.estimator.step(x_a, applied);
-        let velocity = self.estimator.state().velocity();
-        (self.pending, self.integral) = self
-            .law
-            .update(x_a, velocity, &x_hat, applied, reference, self.integral);
+        self.estimator.step(x_a, applied);
+        let (gains, state) = (self.estimator.gains(), self.estimator.state());
+        (self.pending, self.integral) =
+            self.law
+                .update_after_step(gains, state, x_a, applied, reference, self.integral);
         applied
     }
 

@@ -16,6 +16,7 @@ import os
 import re
 import shutil
 import subprocess
+import warnings
 from pathlib import Path
 
 import numpy as np
@@ -321,3 +322,16 @@ def test_feedback_header_refuses_another_size(tmp_path: Path, lag_design: arso.O
     result = subprocess.run([cc, "-std=c11", f"-I{INCLUDE}", f"-I{tmp_path}", "-c", str(wrong), "-o",
                              str(tmp_path / "wrong.o")], capture_output=True, text=True)
     assert result.returncode != 0 and "law for 9 states" in result.stderr
+
+
+def test_to_c_warns_of_a_dob_outside_the_f32_range(tmp_path: Path) -> None:
+    # The firmware runs in f32 only, so to_c warns as build("float32") does: g·Ts = 2e-3 < 3e-3.
+    chain = arso.paper_chain()
+    slow = arso.design_lag_compensated(chain, list(arso.modal_poles(chain)) + [-2.0] * 3, 1e-3,
+                                       dob=arso.DOBParams(0.059, 6.43, 2.0), rfob=arso.RFOBParams(2.0))
+    with pytest.warns(UserWarning, match="float32 DOB at g·Ts = 0.002"):
+        arso.to_c(slow, tmp_path)
+    (tmp_path / "ok").mkdir()
+    with warnings.catch_warnings():
+        warnings.simplefilter("error")  # the paper's 628 rad/s DOB at 1 ms is inside the range
+        arso.to_c(arso.design_lag_compensated(chain, arso.modal_poles(chain), 1e-3), tmp_path / "ok")

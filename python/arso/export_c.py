@@ -21,7 +21,7 @@ from typing import Any
 import numpy as np
 from numpy.typing import ArrayLike
 
-from .runtime import RuntimeConfig
+from .runtime import RuntimeConfig, warn_f32_range
 
 __all__ = ["to_c", "feedback_to_c"]
 
@@ -184,6 +184,13 @@ def to_c(design: object, directory: str | os.PathLike[str], *, name: str = "arso
         that reaches the files (``method``, ``state_names``, ``metadata``) holds a control
         character or ``*/``, or if ``name``, ``bounds`` or ``directory`` is invalid.
 
+    Warns
+    -----
+    UserWarning
+        If the DOB runs below the float32 accuracy range (``bandwidth · Ts`` under
+        :data:`arso.runtime.F32_MIN_BANDWIDTH_SAMPLE_TIME`), as ``build("float32")`` does:
+        the firmware runs in float32 only.
+
     Examples
     --------
     >>> import tempfile
@@ -205,6 +212,7 @@ def to_c(design: object, directory: str | os.PathLike[str], *, name: str = "arso
         raise ValueError("design.x0 must be zero (or None): the C API starts every estimator from the zero state")
     if not np.float32(cfg.sample_time) > 0:
         raise ValueError(f"sample_time = {cfg.sample_time!r} s rounds to zero in f32")
+    warn_f32_range(cfg.dob, cfg.sample_time, "float32")  # the firmware runs in f32 only
     method = _check_text(cfg.method, "method")
     states = [_check_text(s, f"state_names[{j}]") for j, s in enumerate(cfg.state_names)]
     meta = [(_check_text(k, "metadata key"), _check_text(str(v), f"metadata[{k!r}]")) for k, v in
@@ -349,7 +357,8 @@ def feedback_to_c(feedback: Any, design: object, directory: str | os.PathLike[st
         *([f"extern const float {p}_integral_output[{n}], {p}_integral_gain, {p}_sample_time;"] if feedback.integral else []),
     ], [
         "/* Configures the law (no command pending). Returns ARSO_ERR_SIZE_MISMATCH if the library",
-        " * was built for another ARSO_NX, otherwise what arso_feedback_init returns. */",
+        " * was built for another ARSO_NX, otherwise what arso_feedback_init returns"
+        + (" (and, once it succeeds, what arso_feedback_integral returns). */" if feedback.integral else ". */"),
     ])
     parts = [
         "\n".join([f"/*\n * {p}.c: gains of one arso state-feedback law (f32).", *comment, " */",

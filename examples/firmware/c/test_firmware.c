@@ -499,6 +499,38 @@ static void test_feedback_integral(void) {
     CHECK(i_now == 0.0f);
 }
 
+/* The law after the estimator: a sample the estimator rejects for its state holds the
+ * command (the reading is finite, so the law alone would not hold it), and in a clamped
+ * sample the law sees the reading clamped, as the estimator did. */
+static void test_feedback_after_the_estimator(void) {
+    float act[2] = {100.0f, 0.0f}, gain[NX], x[NX], i_now = -1.0f, limit = 2.0f;
+    for (int r = 0; r < NX; r++) gain[r] = 0.0f;
+    arso_bounds_t bounds = {-1e-3f, 1e-3f, -5.0f, 5.0f};
+
+    CHECK(init_closed(NULL) == ARSO_OK);
+    CHECK(arso_feedback_init(act, gain, 0.0f, 0.0f, &limit) == ARSO_OK);
+    for (int k = 0; k < 20; k++) CHECK(arso_control_step(0.0f, 0.0f, &i_now, x) == ARSO_STATUS_ACCEPTED);
+    CHECK(i_now == 0.0f);
+    /* 1e35 m overflows the DOB's state (status 4); -100 A/m * 1e35 m would be clipped to -2 A. */
+    CHECK(arso_control_step(1e35f, 0.0f, &i_now, x) == ARSO_STATUS_REJECTED_STATE);
+    CHECK(arso_control_step(0.0f, 0.0f, &i_now, x) == ARSO_STATUS_ACCEPTED);
+    CHECK(i_now == 0.0f); /* held */
+
+    /* The same history twice, with 2 mm (clamped to 1 mm) and with 1 mm: the same command. */
+    float command[2];
+    const float reading[2] = {2e-3f, 1e-3f};
+    const int status[2] = {ARSO_STATUS_CLAMPED, ARSO_STATUS_ACCEPTED};
+    for (int run = 0; run < 2; run++) {
+        CHECK(init_closed(&bounds) == ARSO_OK);
+        CHECK(arso_feedback_init(act, gain, 0.0f, 0.0f, &limit) == ARSO_OK);
+        for (int k = 0; k < 20; k++) CHECK(arso_control_step(0.0f, 0.0f, &i_now, x) == ARSO_STATUS_ACCEPTED);
+        CHECK(arso_control_step(reading[run], 0.0f, &i_now, x) == status[run]);
+        CHECK(arso_control_step(0.0f, 0.0f, &command[run], x) == ARSO_STATUS_ACCEPTED);
+    }
+    CHECK(command[0] == command[1]);                                        /* bit for bit */
+    CHECK(fabs((double)command[1] + 0.1) < 0.05); /* about -100 A/m * 1 mm: the law did act */
+}
+
 int main(void) {
     make_design();
     test_before_init();
@@ -511,6 +543,7 @@ int main(void) {
     test_bounds();
     test_feedback();
     test_feedback_integral();
+    test_feedback_after_the_estimator();
     printf("static estimator: %u bytes\n", arso_footprint());
     printf("%d passed, %d failed\n", passed, failed);
     return failed == 0 ? 0 : 1;

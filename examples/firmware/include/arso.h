@@ -205,10 +205,9 @@ int32_t arso_feedback_integral(const float *integral_output, float integral_gain
  * hold until the next call: the law's output of the previous call (0 at the first call
  * after arso_init, arso_reset or arso_feedback_init). Then runs the estimator on x_a and
  * that current and computes the next command from the estimate. The current is never NaN:
- * a non-finite x_a or reference (status 3 for x_a) holds the command and the integral.
- * Otherwise the law takes x_a as given (its actuator_gain term) with the estimator's last
- * estimate: a clamped sample (2) moves the command by the unclamped x_a, and one rejected
- * for the state (4) with a finite x_a is not held. x_hat_out may be NULL; otherwise
+ * a sample the estimator rejects (status 3 or 4) or a non-finite reference holds the
+ * command and the integral; in a clamped sample (2) the law's actuator_gain term takes x_a
+ * clamped, as the estimator did. x_hat_out may be NULL; otherwise
  * the ARSO_NX estimated states are written to it. Returns ARSO_STATUS_* (1..4), or
  * ARSO_ERR_NULL (current_out) / ARSO_ERR_INVALID_ARGUMENT / ARSO_ERR_NOT_INITIALISED /
  * ARSO_ERR_NO_FEEDBACK / ARSO_ERR_BUSY, in which case nothing is written and nothing

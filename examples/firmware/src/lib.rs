@@ -901,9 +901,10 @@ pub unsafe extern "C" fn arso_feedback_integral(
 /// which the law computed at the previous sample (0 at the first), runs the estimator on the
 /// encoder position `x_a` (m) and that current, and computes from the estimate and
 /// `reference` (m, the wanted position of the last mass) the command applied at the next
-/// call. Never NaN: a non-finite `x_a` or `reference` holds the command and the integral;
-/// otherwise the law takes `x_a` as given, unclamped, even in a sample the estimator clamps
-/// or rejects for its state (as `arso::ControlledEstimator::step`). Writes the NX estimated states to
+/// call. Never NaN: a sample the estimator rejects (status 3 or 4), or a non-finite
+/// `reference`, holds the command and the integral; in a sample it clamps (status 2) the law
+/// takes `x_a` clamped as the estimator did (`arso::StateFeedback::update_after_step`, as
+/// `arso::ControlledEstimator::step`). Writes the NX estimated states to
 /// `x_hat_out` unless it is NULL. Returns the step status (`ARSO_STATUS_*`, 1–4) or a
 /// negative code (`ARSO_ERR_NULL`, `ARSO_ERR_INVALID_ARGUMENT`, `ARSO_ERR_NOT_INITIALISED`,
 /// `ARSO_ERR_NO_FEEDBACK`, `ARSO_ERR_BUSY`; then nothing is written and nothing changes).
@@ -929,7 +930,7 @@ pub unsafe extern "C" fn arso_control_step(
         let applied = *pending;
         let status = est.gains.step(est.state, x_a, applied);
         let x_hat = est.state.estimate();
-        (*pending, *integral) = law.update(x_a, est.state.velocity(), &x_hat, applied, reference, *integral);
+        (*pending, *integral) = law.update_after_step(est.gains, est.state, x_a, applied, reference, *integral);
         (applied, <[f32; NX]>::from(x_hat), status)
     });
     match stepped {

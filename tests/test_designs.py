@@ -525,6 +525,7 @@ def test_design_lag_compensated_random_chains(chain: arso.MassSpringChain, dt: f
 @FAST
 @given(physical_chains(), SAMPLE_TIMES, st.sampled_from(["predictor", "current"]), st.sampled_from(["float64", "float32"]),
        st.sampled_from(["reaction", "reaction-lag", "encoder", "encoder-disturbance"]))
+@pytest.mark.filterwarnings("error::scipy.linalg.LinAlgWarning")  # the noise model solves well on every chain
 def test_kalman_designs_random_chains(chain: arso.MassSpringChain, dt: float, form: str, dtype: str,
                                       which: str) -> None:
     if which.startswith("reaction"):

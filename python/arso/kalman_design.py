@@ -365,7 +365,9 @@ def reaction_noise_variance(model: RuntimeModel, noise: NoiseModel) -> float:
     a = model.phi[blk, blk]
     g = model.gw[blk][:, [ix, ii]]
     w = np.diag([noise.encoder_variance, noise.current_noise**2])
-    X = scipy.linalg.solve_discrete_lyapunov(a, g @ w @ g.T)
+    # Bilinear: the direct (Kronecker) solve is ill-conditioned for these filter states (a
+    # DOB at hundreds of rad/s over a millisecond) and warns on some physical chains.
+    X = scipy.linalg.solve_discrete_lyapunov(a, g @ w @ g.T, method="bilinear")
     return float(X[-1, -1])
 
 

@@ -105,6 +105,23 @@ def test_paper_form_equals_state_form(convention: str, view: str) -> None:
     np.testing.assert_allclose(state_gain_to_paper_gain(Mp, c, obs).ravel(), M, rtol=1e-14, atol=1e-16)
 
 
+@pytest.mark.filterwarnings("error::scipy.linalg.LinAlgWarning")
+def test_paper_error_matrix_with_a_large_gain_is_exact_and_quiet() -> None:
+    """Fast poles on a soft chain give M entries of 1e8, so I - c M L has a condition number of
+    7e15 although 1 - c L M = 0.18: a general solve printed scipy's LinAlgWarning (rcond 1.4e-16)
+    for this chain, found by the random-chain test below."""
+    ch = MassSpringChain(0.08, 5.004567604971146, (0.05736126991895466, 0.059, 0.04428592671349045), (50.0,) * 3,
+                         (0.20894200580604722, 2.1469187818419696e-52, 0.13840424868316428))
+    s = np.array([-395.07168232065885, -566.1894268994602, -811.4235504040732])
+    poles = np.concatenate([s + 0.1571121j * s, s - 0.1571121j * s])
+    d = design_paper_form(ch, poles)
+    assert float(np.max(np.abs(d.M))) > 1e8
+    E = paper_error_matrix(ch, d.M)
+    np.testing.assert_allclose(E, d.A - d.state_gain @ d.C, rtol=0, atol=1e-14 * np.abs(E).max())
+    lam = match_poles(scipy.linalg.eigvals(E), poles)
+    np.testing.assert_allclose(lam, poles, rtol=1e-9)
+
+
 def test_gain_transform_round_trip_numerically() -> None:
     rng = np.random.default_rng(2)
     for _ in range(50):
@@ -491,6 +508,7 @@ def test_design_arso_random_chains(chain: arso.MassSpringChain, dt: float, form:
 
 @FAST
 @given(physical_chains(), st.data())
+@pytest.mark.filterwarnings("error::scipy.linalg.LinAlgWarning")  # 45 of 3000 chains printed it before the closed form
 def test_design_paper_form_random_chains(chain: arso.MassSpringChain, data: st.DataObject) -> None:
     _, poles = data.draw(stable_pole_sets(2 * chain.nmasses))
     d = arso.design_paper_form(chain, poles)

@@ -21,7 +21,6 @@ from __future__ import annotations
 from typing import Any
 
 import numpy as np
-import scipy.linalg
 from numpy.typing import ArrayLike
 
 from ._common import FloatArray
@@ -190,7 +189,12 @@ def paper_error_matrix(system: Any, M: ArrayLike, *, stiffness: float | None = N
     ks, cs = signed_coefficients(k, c, convention)
     n = m.size
     row = unit_row(obs, n)
-    left = np.eye(n) - cs * np.outer(m, row)
-    if abs(1.0 - cs * float(row @ m)) <= 1e-14:
+    pivot = 1.0 - cs * float(row @ m)
+    if abs(pivot) <= 1e-14:
         raise ValueError("M: I - c M L is singular (c L M = 1)")
-    return np.asarray(scipy.linalg.solve(left, A + ks * np.outer(m, row)), dtype=np.float64)
+    # I - c M L is the identity less a rank-one term, so its inverse is exact in closed form
+    # (Sherman-Morrison): I + c M L / (1 - c L M). Its only ill-conditioning is a small
+    # 1 - c L M, refused above; a general solve instead saw the large entries of M (1e8 for
+    # fast poles) as an ill-conditioned matrix and printed scipy's LinAlgWarning.
+    right = A + ks * np.outer(m, row)
+    return np.asarray(right + np.outer(cs * m / pivot, row @ right), dtype=np.float64)

@@ -377,6 +377,22 @@ def test_kalman_gain_solves_the_riccati_equation() -> None:
     np.testing.assert_allclose(kp, rm.phi @ kc, rtol=1e-12)
 
 
+@pytest.mark.parametrize(("function", "a", "where"), [
+    # A velocity output cannot see the position of a double integrator: the mode at s = 0
+    # (z = 1) keeps its eigenvalue under any gain. scipy's continuous solver returned a
+    # finite P (1e15 on the position) and lqe a gain that left the pole at 0.
+    (arso.lqe, [[0.0, 1.0], [0.0, 0.0]], r"eigenvalue s = 0\+0j \(Re >= 0\)"),
+    (arso.dlqe, [[1.0, 1e-3], [0.0, 1.0]], r"eigenvalue z = 1\+0j \(\|z\| = 1 >= 1\)"),
+])
+def test_lqe_and_dlqe_refuse_an_undetectable_pair_naming_the_mode(function: Callable[..., Any], a: list[list[float]],
+                                                                  where: str) -> None:
+    raises_naming(ValueError, r"^A, C: the pair is not detectable: the static mode, " + where,
+                  lambda: function(a, [[0.0], [1.0]], [[0.0, 1.0]], [[1.0]], [[1.0]]))
+    # The same pair with the position seen is detectable and the gain stabilises.
+    _, _, poles = function(a, [[0.0], [1.0]], [[1.0, 0.0]], [[1.0]], [[1.0]])
+    assert np.all(poles.real < 0.0) if function is arso.lqe else np.all(np.abs(poles) < 1.0)
+
+
 @pytest.mark.parametrize("disturbance", [False, True])
 def test_kalman_encoder(disturbance: bool) -> None:
     ch = chain(3)

@@ -88,6 +88,17 @@ def test_pbh_names_an_oscillatory_mode() -> None:
         assert abs(C @ m.shape) < 1e-12 and np.allclose(A @ m.shape, m.eigenvalue * m.shape)
 
 
+def test_an_unnamed_static_mode_reads_as_one_phrase() -> None:
+    # A double integrator seen through its velocity: without state names the hidden mode
+    # at s = 0 cannot be called rigid-body; its name and eigenvalue read once each.
+    rep = observability(([[0.0, 1.0], [0.0, 0.0]], [[0.0], [1.0]], [[0.0, 1.0]], [[0.0]]))
+    assert [m.name for m in rep.unobservable] == ["static mode"]
+    assert rep.summary().endswith("; unobservable: static mode (eigenvalue 0+0j)")
+    with pytest.raises(ValueError, match=r"^\(A, C\) is unobservable: the static mode \(eigenvalue 0\+0j\) is "
+                                         r"invisible to the output, so no gain can move it$"):
+        arso.place([[0.0, 1.0], [0.0, 0.0]], [[0.0, 1.0]], [-1.0, -2.0])
+
+
 def test_bad_tol() -> None:
     with pytest.raises(ValueError, match="tol"):
         observability(PAPER.plant_model(), tol=2.0)

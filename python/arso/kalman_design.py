@@ -110,18 +110,29 @@ def _noise_problem(names: tuple[str, str, str, str, str, str], A: Any, C: Any, G
     return a, c, g, q, r, cross
 
 
-def _undetectable(phi: FloatArray, c: FloatArray, state_names: tuple[str, ...] | None) -> str | None:
-    """Text naming the first mode of ``phi`` on or outside the unit circle that ``c`` cannot see."""
+def _undetectable(phi: FloatArray, c: FloatArray, state_names: tuple[str, ...] | None, *,
+                  discrete: bool = True, names: str = "phi, c") -> str | None:
+    """Text naming the first mode of ``phi`` that ``c`` cannot see and that does not decay.
+
+    Discrete: a mode on or outside the unit circle; continuous (``discrete=False``, ``phi``
+    a state matrix): a mode with ``Re >= 0``. ``names`` are the arguments the text blames.
+    """
     n = phi.shape[0]
-    names = state_names if state_names is not None and len(state_names) == n else None
-    report = observability(LinearModel(phi, np.zeros((n, 1)), c, np.zeros((c.shape[0], 1)), 1.0, names))
-    bad = [m for m in report.unobservable if abs(m.eigenvalue) >= 1.0 - 1e-9]
+    labels = state_names if state_names is not None and len(state_names) == n else None
+    report = observability(LinearModel(phi, np.zeros((n, 1)), c, np.zeros((c.shape[0], 1)), 1.0 if discrete else None,
+                                       labels))
+    if discrete:
+        bad = [m for m in report.unobservable if abs(m.eigenvalue) >= 1.0 - 1e-9]
+    else:
+        scale = max(float(np.linalg.norm(phi, 2)), 1.0)
+        bad = [m for m in report.unobservable if complex(m.eigenvalue).real >= -1e-9 * scale]
     if not bad:
         return None
     m = bad[0]
-    return (f"phi, c: the pair is not detectable: the {m.name}, eigenvalue z = {complex(m.eigenvalue):.6g} "
-            f"(|z| = {abs(m.eigenvalue):.6g} >= 1), is invisible to the output and does not decay by itself, so no "
-            "gain makes the estimation error converge")
+    where = (f"eigenvalue z = {complex(m.eigenvalue):.6g} (|z| = {abs(m.eigenvalue):.6g} >= 1)" if discrete
+             else f"eigenvalue s = {complex(m.eigenvalue):.6g} (Re >= 0)")
+    return (f"{names}: the pair is not detectable: the {m.name}, {where}, is invisible to the output and does not "
+            "decay by itself, so no gain makes the estimation error converge")
 
 
 def kalman_gain(phi: FloatArray, c: FloatArray, Q: FloatArray, R: FloatArray, *,
@@ -221,8 +232,34 @@ def _lqe_riccati(solve_are: Callable[..., FloatArray], A: ArrayLike, G: ArrayLik
     try:
         P = solve_are(a.T, c.T, g @ q @ g.T, r, s=s)
     except (np.linalg.LinAlgError, ValueError) as exc:
-        raise ValueError(f"QN, RN: the Riccati equation has no stabilising solution ({exc})") from exc
+        discrete = solve_are is scipy.linalg.solve_discrete_are
+        raise ValueError(_undetectable(a, c, None, discrete=discrete, names="A, C")
+                         or f"QN, RN: the Riccati equation has no stabilising solution ({exc})") from exc
     return a, c, r, s, P
+
+
+def _check_stabilising(a: FloatArray, c: FloatArray, P: FloatArray, poles: NDArray[np.complex128], *,
+                       discrete: bool) -> None:
+    """ValueError unless the Riccati solution is finite and ``poles`` (of ``a - L c``) are stable.
+
+    scipy's Riccati solvers can return a finite-looking ``P`` for an undetectable pair
+    (a mode at ``s = 0`` invisible to the output): the gain then leaves that mode in place.
+    """
+    if discrete:
+        margin = float(np.max(np.abs(poles))) - 1.0
+        near = margin > -1e-6
+    else:
+        margin = float(np.max(poles.real))
+        near = margin > -1e-6 * max(float(np.linalg.norm(a, 2)), 1.0)
+    finite = bool(np.all(np.isfinite(P)))
+    if finite and not near:
+        return
+    why = _undetectable(a, c, None, discrete=discrete, names="A, C")
+    if why is not None:
+        raise ValueError(why)
+    if not (finite and margin < 0.0):
+        what = f"spectral radius {margin + 1.0:.6g}" if discrete else f"largest real part {margin:.6g}"
+        raise ValueError(f"QN, RN: the Riccati solution does not stabilise the error ({what})")
 
 
 def lqe(A: ArrayLike, G: ArrayLike, C: ArrayLike, QN: ArrayLike, RN: ArrayLike,
@@ -260,8 +297,9 @@ def lqe(A: ArrayLike, G: ArrayLike, C: ArrayLike, QN: ArrayLike, RN: ArrayLike,
     Raises
     ------
     ValueError
-        If a matrix is not finite, shapes do not match, ``RN`` is not positive definite or
-        the Riccati equation has no stabilising solution.
+        If a matrix is not finite, shapes do not match, ``RN`` is not positive definite,
+        the pair ``(A, C)`` is not detectable (a mode with ``Re >= 0`` is invisible to the
+        output; the message names it) or the Riccati equation has no stabilising solution.
     TypeError
         If a matrix is not real numbers.
 
@@ -275,7 +313,9 @@ def lqe(A: ArrayLike, G: ArrayLike, C: ArrayLike, QN: ArrayLike, RN: ArrayLike,
     """
     a, c, r, s, P = _lqe_riccati(scipy.linalg.solve_continuous_are, A, G, C, QN, RN, NN)
     gain = scipy.linalg.solve(r, (P @ c.T + s).T, assume_a="pos").T
-    return gain, P, scipy.linalg.eigvals(a - gain @ c)
+    poles = scipy.linalg.eigvals(a - gain @ c)
+    _check_stabilising(a, c, P, poles, discrete=False)
+    return gain, P, poles
 
 
 def dlqe(A: ArrayLike, G: ArrayLike, C: ArrayLike, QN: ArrayLike, RN: ArrayLike,
@@ -316,8 +356,10 @@ def dlqe(A: ArrayLike, G: ArrayLike, C: ArrayLike, QN: ArrayLike, RN: ArrayLike,
     Raises
     ------
     ValueError
-        If a matrix is not finite, shapes do not match, ``RN`` is not positive definite or
-        the Riccati equation has no stabilising solution.
+        If a matrix is not finite, shapes do not match, ``RN`` is not positive definite,
+        the pair ``(A, C)`` is not detectable (a mode on or outside the unit circle is
+        invisible to the output; the message names it) or the Riccati equation has no
+        stabilising solution.
     TypeError
         If a matrix is not real numbers.
 
@@ -332,7 +374,9 @@ def dlqe(A: ArrayLike, G: ArrayLike, C: ArrayLike, QN: ArrayLike, RN: ArrayLike,
     a, c, r, s, P = _lqe_riccati(scipy.linalg.solve_discrete_are, A, G, C, QN, RN, NN)
     innovation = c @ P @ c.T + r
     gain = scipy.linalg.solve(innovation.T, (a @ P @ c.T + s).T).T
-    return gain, P, scipy.linalg.eigvals(a - gain @ c)
+    poles = scipy.linalg.eigvals(a - gain @ c)
+    _check_stabilising(a, c, P, poles, discrete=True)
+    return gain, P, poles
 
 
 def reaction_noise_variance(model: RuntimeModel, noise: NoiseModel) -> float:

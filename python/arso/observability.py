@@ -145,7 +145,7 @@ def _mode_name(lam: complex, v: NDArray[np.complex128], names: tuple[str, ...] |
         if big > 0 and np.allclose(xs, xs[0], rtol=1e-6, atol=1e-9 * big) and np.all(np.abs(others) <= 1e-6 * big):
             return "rigid-body translation"
     if at_rest:
-        return "static mode (eigenvalue at rest)"
+        return "static mode"
     if abs(np.imag(s)) > 1e-12 * abs(s):
         wn = abs(s)
         zeta = -np.real(s) / wn

@@ -714,6 +714,11 @@ def test_discrete_poles_without_pole_domain_get_a_hint() -> None:
     with pytest.raises(ValueError, match=r"poles must be stable: got \[300\] with Re >= 0 \(continuous poles "
                                          r"need Re < 0\)$"):
         design_arso(SMALL, [300.0, -320.0], TS)
+    # And the reverse: continuous poles in rad/s given with pole_domain="z".
+    with pytest.raises(ValueError, match=r"with \|z\| >= 1 \(discrete poles must lie inside the unit circle\); they "
+                                         r"all have Re < 0, like continuous poles in rad/s: for continuous poles "
+                                         r"pass pole_domain='s' \(the default\)$"):
+        design_arso(SMALL, [-300.0, -320.0], TS, pole_domain="z")
 
 
 def test_a_sample_time_too_short_for_double_precision() -> None:

@@ -172,6 +172,21 @@ def test_place_observer_rejects_invalid_pole_sets(chain: arso.MassSpringChain, d
         raises_naming(TypeError, "poles must be", lambda: arso.place_observer(model.A, model.C, ["fast"] * n))
 
 
+def test_continuous_poles_given_as_discrete_get_a_hint() -> None:
+    model = arso.paper_chain().plant_model()
+    phi = arso.c2d_hold(model, 1e-3)[0]
+    s_poles = [-200.0 - 10.0 * j for j in range(model.nstates)]
+    raises_naming(ValueError, r"with \|z\| >= 1 \(discrete poles must lie inside the unit circle\); they all have "
+                              r"Re < 0, like continuous poles in rad/s: the discrete poles are z = exp\(p Ts\)$",
+                  lambda: arso.place_observer(phi, model.C, s_poles, domain="discrete"))
+    # One unstable z-pole among stable ones, or an unstable set not all in the left half
+    # plane, is a plain error: no hint.
+    z_poles = list(np.exp(np.asarray(s_poles) * 1e-3))
+    for bad in ([-2.0] + z_poles[1:], [-300.0, 2.0] + z_poles[2:]):
+        raises_naming(ValueError, r"inside the unit circle\)$",
+                      lambda: arso.place_observer(phi, model.C, bad, domain="discrete"))
+
+
 @QUICK
 @given(physical_chains())
 def test_place_observer_names_the_unobservable_mode(chain: arso.MassSpringChain) -> None:

@@ -36,7 +36,7 @@ def _discrete_poles(poles: ArrayLike, dt: float, pole_domain: str) -> tuple[Comp
                                  "pole_domain='z'") from None
             raise
         return np.exp(p * dt), p
-    check_stable(p, "discrete")
+    check_stable(p, "discrete", continuous_remedy="for continuous poles pass pole_domain='s' (the default)")
     return p, None
 
 

@@ -80,11 +80,13 @@ def pole_array(poles: ArrayLike, name: str = "poles") -> ComplexArray:
         raise TypeError(f"{name} must be an array of real or complex numbers, got {poles!r}") from exc
 
 
-def check_stable(poles: ArrayLike, domain: str, name: str = "poles") -> None:
+def check_stable(poles: ArrayLike, domain: str, name: str = "poles",
+                 continuous_remedy: str = "the discrete poles are z = exp(p Ts)") -> None:
     """Raise ValueError naming ``name`` if ``poles`` are not strictly stable in ``domain``.
 
     ``domain`` is ``"continuous"`` (every ``Re p < 0``) or ``"discrete"`` (every
-    ``|z| < 1``); the message lists the offending poles.
+    ``|z| < 1``); the message lists the offending poles. Discrete poles that all lie in
+    the left half plane outside the unit circle get ``continuous_remedy`` as a hint.
     """
     p = pole_array(poles, name)
     if domain == "continuous":
@@ -95,8 +97,12 @@ def check_stable(poles: ArrayLike, domain: str, name: str = "poles") -> None:
     elif domain == "discrete":
         bad = p[~(np.abs(p) < 1.0)]
         if bad.size:
+            # Every pole in the left half plane and none inside the circle: continuous poles
+            # in rad/s passed where z is expected.
+            looks_continuous = bad.size == p.size and bool(np.all(p.real < 0.0))
+            hint = f"; they all have Re < 0, like continuous poles in rad/s: {continuous_remedy}" if looks_continuous else ""
             raise ValueError(f"{name} must be stable: got {format_poles(bad)} with |z| >= 1 "
-                             "(discrete poles must lie inside the unit circle)")
+                             f"(discrete poles must lie inside the unit circle){hint}")
     else:
         raise ValueError(f"domain must be 'continuous', 'discrete' or None, got {domain!r}")
 

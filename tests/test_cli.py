@@ -75,6 +75,9 @@ def test_misuse_is_one_line_with_status_2(capsys: pytest.CaptureFixture[str], tm
         (["design", str(setup), "--out", str(tmp_path / "d.json"), "--method", "kalman-encoder", "--c", str(tmp_path / "fw")],
          "kalman-encoder has no DOB/RFOB"),
         (["validate", str(setup), str(setup), "--reference", "laser3"], "expected COLUMN=STATE"),
+        # A laser measures a position: v3 was accepted and scored 1666 % against the laser's position.
+        (["validate", str(setup), str(setup), "--reference", "laser3=v3"], "--reference laser3=v3: expected a mass position"),
+        (["validate", str(setup), str(setup), "--reference", "laser3=x3", "laser1=f_hat"], "--reference laser1=f_hat:"),
         (["identify", str(setup), str(setup), "--out", str(tmp_path / "x.json")], "expected a file ending in .toml"),
         (["nonsense"], "invalid choice"),
         (["robustness", "--seed", "-1"], "argument --seed: expected a whole number >= 0"),

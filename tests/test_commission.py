@@ -136,6 +136,10 @@ def test_validate_reports_error_and_convergence_against_a_laser(tmp_path: pathli
         validate(design_setup(setup), read_log(path, setup), {"laser1": "x1"}, setup=setup)
     with pytest.raises(ValueError, match="unknown state 'x7'"):
         validate(design_setup(setup), read_log(path, setup), {"laser2": "x7"}, setup=setup)
+    # A velocity (or a filter state) is estimated but no laser measures it.
+    for state in ("v2", "f_hat"):
+        with pytest.raises(ValueError, match=f"laser2={state}: '{state}' is not a mass position; .* one of x1, x2$"):
+            validate(design_setup(setup), read_log(path, setup), {"laser2": state}, setup=setup)
 
 
 

@@ -476,7 +476,7 @@ def validate(design: ObserverDesign, log: Log, references: Mapping[str, str], *,
         The log, with the reference columns among its other columns.
     references : mapping of str to str
         ``{column: state}``, e.g. ``{"laser3": "x3"}``: the log column measures that
-        estimated state. A column the set-up's ``[log]`` section declares
+        estimated mass position (``x1`` to ``xN``; a velocity or another state is refused). A column the set-up's ``[log]`` section declares
         (``laser3 = { column = ..., scale = ... }``, listed in ``log.si_columns``) is
         already in SI and used as it is.
     after : float, optional
@@ -495,7 +495,8 @@ def validate(design: ObserverDesign, log: Log, references: Mapping[str, str], *,
     Raises
     ------
     ValueError
-        If a column is not in the log, a state is not estimated, the reference does not
+        If a column is not in the log, a state is not estimated or is not a mass
+        position, the reference does not
         move, the window after ``after`` is empty, ``scale`` is given but every
         reference is declared in ``[log]`` (it would apply to none of them), the log's
         sample time is not the design's, or the log is too short: shorter than the window
@@ -524,6 +525,7 @@ def validate(design: ObserverDesign, log: Log, references: Mapping[str, str], *,
     _check_timing(design, log)
     validation_duration(design, CONVERGENCE_BAND_PCT, setup.chain if setup is not None else None, after).check(log)
     # Every pair is checked before the runtime runs: a typo fails at once.
+    positions = [design.state_names[i] for i in design.plant_columns()[::2]]
     for col, state in references.items():
         if col not in log.columns:
             renamed = [name for name, c in (setup.log.columns.items() if setup is not None else ()) if c.column == col]
@@ -533,6 +535,11 @@ def validate(design: ObserverDesign, log: Log, references: Mapping[str, str], *,
         if state not in design.state_names:
             raise ValueError(f"reference {col}={state}: unknown state '{state}'; the design estimates "
                              f"{', '.join(design.state_names)}")
+        if state not in positions:
+            # Scaled like the encoder and judged against a position's peak-to-peak: a velocity or
+            # a filter state would score a large error that says nothing.
+            raise ValueError(f"reference {col}={state}: '{state}' is not a mass position; a reference sensor "
+                             f"measures one of {', '.join(positions)}")
     est = _run(design, log, "float64", setup)
     if scale is None:
         scale = setup.log.x_a.scale if setup is not None else 1.0

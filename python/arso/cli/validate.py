@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import argparse
 import pathlib
+import re
 
 from arso.cli._common import (Misuse, add_output_options, check_out_file, existing_file, positive_float, progress_bar,
                               pyplot, say, say_log)
@@ -33,7 +34,7 @@ def register(sub: argparse._SubParsersAction) -> None:
     p.add_argument("design", type=existing_file, metavar="DESIGN", help="design file (.json, from arso design)")
     p.add_argument("log", type=existing_file, metavar="LOG", help="log with reference columns (.csv or .npz)")
     p.add_argument("--reference", type=_pair, nargs="+", required=True, metavar="COLUMN=STATE",
-                   help="a log column and the state it measures, e.g. laser3=x3")
+                   help="a log column and the mass position it measures, e.g. laser3=x3")
     p.add_argument("--max-error", type=positive_float, metavar="PCT",
                    help="fail (exit status 3) when the worst error exceeds this, in %% of peak-to-peak")
     p.add_argument("--after", type=float, metavar="S",
@@ -57,6 +58,11 @@ def check(args: argparse.Namespace) -> None:
     columns = [c for c, _ in args.reference]
     if len(set(columns)) != len(columns):
         raise Misuse("--reference: a column is given twice")
+    for column, state in args.reference:
+        # The reference is read in the encoder's unit and judged against its peak-to-peak.
+        if not re.fullmatch(r"x[1-9][0-9]*", state):
+            raise Misuse(f"--reference {column}={state}: expected a mass position x1, x2, ... as the state "
+                         f"(a reference sensor measures a position), got '{state}'")
 
 
 def run(args: argparse.Namespace) -> int:

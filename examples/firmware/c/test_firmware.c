@@ -544,7 +544,8 @@ int main(void) {
     test_feedback();
     test_feedback_integral();
     test_feedback_after_the_estimator();
-    printf("static estimator: %u bytes\n", arso_footprint());
+    /* This host's layout: 960 B on x86-64 against 920 B on the Cortex-M4F (arso.h). */
+    printf("static estimator (arso_footprint, this host's layout): %u bytes\n", arso_footprint());
     printf("%d passed, %d failed\n", passed, failed);
     return failed == 0 ? 0 : 1;
 }

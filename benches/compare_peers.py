@@ -6,7 +6,10 @@ the same samples in this one process; the script checks that they agree, then pr
 median ns/sample over repeats (wall and user-CPU time) and the ratios to arso writing into a
 preallocated array (``run(..., out=...)``), with the machine's load average before and after.
 
-    .venv/bin/python benches/compare_peers.py [--samples 1000000] [--repeats 5]
+    .venv/bin/python benches/compare_peers.py [--samples 1000000] [--repeats 5] [--slow-samples 200000]
+
+For a quick check that it runs: ``--samples 20000 --repeats 1 --slow-samples 2000`` (a few
+seconds; the per-sample times of such short runs are dominated by the fixed costs).
 """
 
 from __future__ import annotations
@@ -27,11 +30,23 @@ from arso.kalman_design import kalman_encoder
 from arso.paper import paper_chain
 
 
+def positive_int(text: str) -> int:
+    """argparse type: an integer of at least 1."""
+    value = int(text)
+    if value < 1:
+        raise argparse.ArgumentTypeError(f"must be at least 1, got {value}")
+    return value
+
+
 def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    parser.add_argument("--samples", type=int, default=1_000_000)
-    parser.add_argument("--repeats", type=int, default=5)
-    parser.add_argument("--slow-samples", type=int, default=200_000, help="samples for the per-step Python peers (their ns/sample does not depend on it)")
+    parser.add_argument("--samples", type=positive_int, default=1_000_000,
+                        help="samples of the batch runs (arso, dlsim; default 1000000)")
+    parser.add_argument("--repeats", type=positive_int, default=5,
+                        help="timed runs of each peer; the median is printed (default 5)")
+    parser.add_argument("--slow-samples", type=positive_int, default=200_000,
+                        help="samples for the per-step Python peers (their ns/sample does not depend on it; "
+                             "default 200000)")
     args = parser.parse_args()
 
     design = kalman_encoder(paper_chain(), 1e-3, form="predictor")

@@ -28,9 +28,17 @@ DT = 1e-3
 MASSES, STIFFNESS, DAMPING = (0.019,) * 4, (300.0, 250.0, 350.0, 280.0), (0.10, 0.08, 0.15, 0.12)
 
 
+def positive_int(text: str) -> int:
+    """argparse type: an integer of at least 1."""
+    value = int(text)
+    if value < 1:
+        raise argparse.ArgumentTypeError(f"must be at least 1, got {value}")
+    return value
+
+
 def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    parser.add_argument("--repeat", type=int, default=5)
+    parser.add_argument("--repeat", type=positive_int, default=5, help="fits to time; medians are printed (default 5)")
     args = parser.parse_args()
     run = rigsim.run(rigsim.Rig(0.059, 6.43, MASSES, STIFFNESS, DAMPING), rigsim.chirp(2e-3, 0.5, 60.0, 3.0, DT))
     true = MassSpringChain(0.059, 6.43, MASSES, STIFFNESS, DAMPING)

@@ -8,6 +8,9 @@ comparison suite (six scenarios, 2 s runs) per seed.
 
     .venv/bin/python benches/sweep_scale.py [--jobs 2] [--robustness 1000 10000 100000]
                                             [--compare 3 10 30] [--no-identify]
+
+For a quick check that it runs: ``--jobs 1 --robustness 100 --compare 1 --no-identify``
+(a few seconds).
 """
 
 from __future__ import annotations
@@ -41,11 +44,30 @@ def _one(kind: str, size: int, jobs: int | None, identify: bool) -> dict[str, fl
             "peak_mb": max(own.ru_maxrss, kids.ru_maxrss) / 1024.0, "cases": cases}
 
 
+def non_negative_int(text: str) -> int:
+    """argparse type: an integer of at least 0."""
+    value = int(text)
+    if value < 0:
+        raise argparse.ArgumentTypeError(f"must be at least 0, got {value}")
+    return value
+
+
+def positive_int(text: str) -> int:
+    """argparse type: an integer of at least 1."""
+    value = int(text)
+    if value < 1:
+        raise argparse.ArgumentTypeError(f"must be at least 1, got {value}")
+    return value
+
+
 def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--jobs", type=int, default=None, help="worker processes (default: the number of cores)")
-    parser.add_argument("--robustness", type=int, nargs="*", default=[1000, 10000, 100000])
-    parser.add_argument("--compare", type=int, nargs="*", default=[3, 10, 30])
+    parser.add_argument("--robustness", type=non_negative_int, nargs="*", default=[1000, 10000, 100000],
+                        metavar="SAMPLES", help="Monte Carlo sample counts of the robustness sweep, each run besides "
+                                                "the 2048 vertices (default 1000 10000 100000; none: skip)")
+    parser.add_argument("--compare", type=positive_int, nargs="*", default=[3, 10, 30], metavar="SEEDS",
+                        help="seed counts of the comparison (default 3 10 30; none: skip)")
     parser.add_argument("--no-identify", action="store_true", help="compare without the identified methods")
     parser.add_argument("--one", nargs=2, metavar=("KIND", "SIZE"), help=argparse.SUPPRESS)
     args = parser.parse_args()

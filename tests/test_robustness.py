@@ -191,6 +191,25 @@ def test_robustness_result():
     assert res.eigenvalues.shape == (res.samples.shape[0], augmented_system(design, NOMINAL).nstates)
 
 
+def test_robustness_result_prints_short_with_units():
+    design = DESIGNS["plant-predictor"]
+    res = robustness(design, SMALL, samples=500, seed=7)
+    # The repr of a dataclass printed every array: 516 cases made thousands of lines.
+    text = repr(res)
+    assert "\n" not in text and len(text) < 300
+    assert text.startswith("RobustnessResult(516 cases (16 vertices) of 4 parameters k0, m1, k_f, c1; stable 100.0%")
+    lines = res.summary().splitlines()
+    assert lines[0] == "cases: 516, loop stable in 100.0%"
+    assert lines[1].endswith("(mismatch cannot move it: the estimator does not act on the plant)")
+    worst = res.worst_error_parameters
+    assert lines[-1] == (f"worst error-gain case: k0={worst['k0']:.4g} N/m, m1={worst['m1']:.4g} kg, "
+                         f"k_f={worst['k_f']:.4g} N/A, c1={worst['c1']:.4g} N s/m")
+    F = np.zeros(design.nstates)
+    F[1::2] = 0.5
+    coupled = robustness(design, SMALL, samples=0, feedback=F)
+    assert coupled.summary().splitlines()[1].endswith("(the estimate acts on the plant: largest over the cases)")
+
+
 def test_lag_compensation_removes_the_error_at_the_nominal_parameters():
     plain = robustness(DESIGNS["plant-predictor"], SMALL, samples=5, vertices=False)
     lag = robustness(DESIGNS["lag-compensated"], SMALL, samples=5, vertices=False)

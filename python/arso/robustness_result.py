@@ -12,7 +12,14 @@ from ._common import ComplexArray, FloatArray
 __all__ = ["RobustnessResult"]
 
 
-@dataclass(frozen=True, eq=False)
+def parameter_unit(name: str) -> str:
+    """SI unit of a parameter named as in :func:`arso.identify.chain_parameters`."""
+    if name == "k_f":
+        return "N/A"
+    return {"m": "kg", "k": "N/m", "c": "N s/m"}[name[0]]
+
+
+@dataclass(frozen=True, eq=False, repr=False)
 class RobustnessResult:
     """Result of :func:`robustness`: one row per evaluated parameter set.
 
@@ -106,6 +113,40 @@ class RobustnessResult:
     def worst_error_parameters(self) -> dict[str, float]:
         """Parameters of the case with the largest ``error_gain``."""
         return self._parameters_of(self.worst_error_index)
+
+    def summary(self) -> str:
+        """What ``arso robustness`` prints: stability, radii, error gain and its worst case.
+
+        Returns
+        -------
+        str
+            Five lines; the worst case's parameters with their units.
+
+        Examples
+        --------
+        >>> import arso
+        >>> chain = arso.MassSpringChain(0.059, 6.43, masses=[0.03], stiffness=[700.0], damping=[0.5])
+        >>> design = arso.design_lag_compensated(chain, [-300.0, -320.0], dt=1e-3)
+        >>> print(arso.robustness(design, 0.1, samples=0, jobs=1).summary().splitlines()[0])
+        cases: 32, loop stable in 100.0%
+        """
+        moved = ("mismatch cannot move it: the estimator does not act on the plant" if self.cascade
+                 else "the estimate acts on the plant: largest over the cases")
+        worst = ", ".join(f"{k}={v:.4g} {parameter_unit(k)}" for k, v in self.worst_error_parameters.items())
+        return "\n".join([
+            f"cases: {self.radius.size}, loop stable in {100 * self.fraction_stable:.1f}%",
+            f"estimator error matrix spectral radius: {float(self.estimator_radius.max()):.6f} ({moved})",
+            f"loop spectral radius: nominal {self.nominal_radius:.6f}, worst {self.worst_radius:.6f}",
+            f"error gain (worst steady-state estimation error / response): nominal {self.nominal_error_gain:.4f}, "
+            f"median {float(np.median(self.error_gain)):.4f}, worst {self.worst_error_gain:.4f}",
+            f"worst error-gain case: {worst}",
+        ])
+
+    def __repr__(self) -> str:
+        # The arrays run to thousands of rows: the repr says what was evaluated and the worst.
+        return (f"RobustnessResult({self.radius.size} cases ({int(np.sum(self.is_vertex))} vertices) of "
+                f"{len(self.names)} parameters {', '.join(self.names)}; stable {100 * self.fraction_stable:.1f}%, "
+                f"worst radius {self.worst_radius:.6g}, worst error gain {self.worst_error_gain:.4g})")
 
     def _parameters_of(self, case: int) -> dict[str, float]:
         """Parameter name to value of row ``case`` of ``samples``."""

@@ -7,8 +7,6 @@ import contextlib
 import pathlib
 from typing import Any
 
-import numpy as np
-
 from arso.cli._common import (add_output_options, best_arso_estimator, check_out_dir, existing_file, fraction, non_negative_int,
                               positive_int, progress_bar, pyplot, say)
 
@@ -61,12 +59,7 @@ def run(args: argparse.Namespace) -> int:
 
         r = robustness(best.design, intervals, nominal=chain, samples=args.samples, seed=args.seed, on_case=on_case,
                        jobs=args.jobs)
-    print(f"cases: {len(r.radius)}, loop stable in {100 * r.fraction_stable:.1f}%")
-    print(f"estimator error matrix spectral radius: {r.estimator_radius.max():.6f} (mismatch cannot move it: the estimator does not act on the plant)")
-    print(f"loop spectral radius: nominal {r.nominal_radius:.6f}, worst {r.worst_radius:.6f}")
-    print(f"error gain (worst steady-state estimation error / response): nominal {r.nominal_error_gain:.4f}, "
-          f"median {float(np.median(r.error_gain)):.4f}, worst {r.worst_error_gain:.4f}")
-    print("worst error-gain case: " + ", ".join(f"{k}={v:.4g}" for k, v in r.worst_error_parameters.items()))
+    print(r.summary())
     args.out.mkdir(parents=True, exist_ok=True)
     for name, fig in (("error_gain_histogram.png", plot_histogram(r, "error_gain")), ("eigenvalue_cloud.png", plot_eigenvalue_cloud(r))):
         fig.savefig(args.out / name, dpi=110)

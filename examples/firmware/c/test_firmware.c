@@ -8,15 +8,26 @@
  * row-major matrix layout (against an open-loop reference computed here), the rejection of
  * NaN/infinite samples and of samples that would overflow the state, with the state left
  * exactly as it was, the re-priming after a run of the latter, clamping, the intermediate
- * signals, reset and the state-feedback functions. Exits non-zero on any failure.
+ * signals, reset and the state-feedback functions, and (on Linux) ARSO_ERR_BUSY from a call
+ * made while another holds the estimator. Exits non-zero on any failure.
  *
  * Build with -DARSO_TEST_STABILITY_CHECK=1 against a library built with the cargo feature
  * `stability-check` (ARSO_INIT_REQUIRE_STABLE then refuses unstable designs), or with 0
  * (the default build, which refuses the flag itself with ARSO_ERR_UNSUPPORTED).
  */
+#if defined(__linux__)
+/* sigaction, siginfo_t, mmap and mprotect for the ARSO_ERR_BUSY test. */
+#define _DEFAULT_SOURCE
+#endif
 #include <math.h>
 #include <stdio.h>
 #include <string.h>
+
+#if defined(__linux__)
+#include <signal.h>
+#include <sys/mman.h>
+#include <unistd.h>
+#endif
 
 #include "arso.h"
 
@@ -531,6 +542,133 @@ static void test_feedback_after_the_estimator(void) {
     CHECK(fabs((double)command[1] + 0.1) < 0.05); /* about -100 A/m * 1 mm: the law did act */
 }
 
+#if defined(__linux__)
+/* ARSO_ERR_BUSY, as arso.h documents it: a call from an interrupt that preempted another
+ * call. The "interrupt" here is a SIGSEGV raised inside the library while it holds the
+ * estimator, at a point the test chooses: the memory the interrupted call reads (arso_init's
+ * phi) or writes (arso_step's x_hat_out) is on a page without that access. The handler makes
+ * every call of the C API, each of which must return ARSO_ERR_BUSY (the counters 0) and
+ * change nothing, then gives the page its access back and returns, and the interrupted
+ * call finishes. */
+enum busy_scene { SCENE_NONE, SCENE_STEP, SCENE_INIT };
+static volatile enum busy_scene scene = SCENE_NONE;
+static char *page;
+static size_t page_size;
+static volatile int faults;
+/* What the calls from the handler returned, and their output buffers (left untouched). */
+static int32_t in_handler[9];
+static uint32_t counters_in_handler[2];
+static float handler_x[NX], handler_signals[3], handler_current;
+
+static void on_fault(int sig, siginfo_t *info, void *context) {
+    (void)sig;
+    (void)context;
+    char *addr = (char *)info->si_addr;
+    if (scene == SCENE_NONE || addr < page || addr >= page + page_size) {
+        signal(SIGSEGV, SIG_DFL); /* a real fault: crash on the retried access */
+        return;
+    }
+    faults++;
+    float act[2] = {1.0f, 0.0f}, gain[NX] = {0}, one_hot[NX] = {0};
+    const arso_bounds_t bounds = {-1.0f, 1.0f, -1.0f, 1.0f};
+    in_handler[0] = arso_step(1e-3f, 0.1f, handler_x);
+    in_handler[1] = arso_control_step(1e-3f, 0.0f, &handler_current, handler_x);
+    in_handler[2] = init_closed(NULL);
+    in_handler[3] = arso_set_bounds(&bounds);
+    in_handler[4] = arso_signals(&handler_signals[0], &handler_signals[1], &handler_signals[2]);
+    in_handler[5] = arso_reset();
+    in_handler[6] = arso_feedback_init(act, gain, 0.0f, 0.0f, NULL);
+    in_handler[7] = arso_feedback_integral(one_hot, 1.0f, TS, NULL);
+    in_handler[8] = (int32_t)arso_nx(); /* needs no estimator: answers */
+    counters_in_handler[0] = arso_rejected();
+    counters_in_handler[1] = arso_clamped();
+    mprotect(page, page_size, PROT_READ | PROT_WRITE);
+}
+
+static void check_every_call_was_busy(void) {
+    for (int i = 0; i < 8; i++) CHECK(in_handler[i] == ARSO_ERR_BUSY);
+    CHECK(in_handler[8] == NX);
+    CHECK(counters_in_handler[0] == 0 && counters_in_handler[1] == 0); /* "0 while busy": not counts */
+    for (int i = 0; i < NX; i++) CHECK(handler_x[i] == -7.0f);       /* nothing written */
+    CHECK(handler_signals[0] == -7.0f && handler_signals[1] == -7.0f && handler_signals[2] == -7.0f);
+    CHECK(handler_current == -7.0f);
+}
+
+static void reset_handler_outputs(void) {
+    for (int i = 0; i < 9; i++) in_handler[i] = 12345;
+    for (int i = 0; i < NX; i++) handler_x[i] = -7.0f;
+    handler_signals[0] = handler_signals[1] = handler_signals[2] = handler_current = -7.0f;
+    counters_in_handler[0] = counters_in_handler[1] = 99;
+    faults = 0;
+}
+
+static void test_busy(void) {
+    page_size = (size_t)sysconf(_SC_PAGESIZE);
+    void *mapped = mmap(NULL, page_size, PROT_READ | PROT_WRITE, MAP_PRIVATE | MAP_ANONYMOUS, -1, 0);
+    CHECK(mapped != MAP_FAILED);
+    if (mapped == MAP_FAILED) return;
+    page = mapped;
+    struct sigaction action, previous;
+    memset(&action, 0, sizeof action);
+    action.sa_sigaction = on_fault;
+    action.sa_flags = SA_SIGINFO;
+    sigemptyset(&action.sa_mask);
+    CHECK(sigaction(SIGSEGV, &action, &previous) == 0);
+
+    /* The reference: 40 clamped and accepted samples, then two more, uninterrupted. */
+    const arso_bounds_t bounds = {-5e-4f, 5e-4f, -1.0f, 1.0f};
+    float expected[2][NX], x[NX];
+    CHECK(init_closed(&bounds) == ARSO_OK);
+    for (int k = 0; k < 40; k++) arso_step(x_a_at(k), i_a_at(k), x);
+    uint32_t clamped = arso_clamped();
+    CHECK(clamped > 0);
+    for (int j = 0; j < 2; j++) CHECK(arso_step(x_a_at(40 + j), i_a_at(40 + j), expected[j]) > 0);
+
+    /* arso_step interrupted while it writes the estimate: the calls in the interrupt are
+     * refused, the step finishes with the reference's estimate, and the refused reset,
+     * bounds and init changed nothing (the next step is the reference's too). */
+    float *out = (float *)(void *)page;
+    CHECK(init_closed(&bounds) == ARSO_OK);
+    for (int k = 0; k < 40; k++) arso_step(x_a_at(k), i_a_at(k), x);
+    reset_handler_outputs();
+    scene = SCENE_STEP;
+    CHECK(mprotect(page, page_size, PROT_READ) == 0);
+    int32_t status = arso_step(x_a_at(40), i_a_at(40), out);
+    scene = SCENE_NONE;
+    CHECK(faults == 1);
+    CHECK(status == ARSO_STATUS_ACCEPTED || status == ARSO_STATUS_CLAMPED);
+    CHECK(memcmp(out, expected[0], sizeof expected[0]) == 0);
+    check_every_call_was_busy();
+    CHECK(arso_step(x_a_at(41), i_a_at(41), x) > 0);
+    CHECK(memcmp(x, expected[1], sizeof x) == 0);
+    CHECK(arso_clamped() >= clamped); /* no reset happened */
+
+    /* arso_init interrupted while it copies phi (the header's case: an arso_step from an
+     * interrupt meanwhile): refused, and the init then completes with the new design. */
+    float *phi_copy = (float *)(void *)page;
+    memcpy(phi_copy, phi, sizeof phi);
+    reset_handler_outputs();
+    scene = SCENE_INIT;
+    CHECK(mprotect(page, page_size, PROT_NONE) == 0);
+    status = arso_init(phi_copy, gamma0, gamma1, c_row, d_row, k_closed, ARSO_FORM_CURRENT, &dob, &rfob, &bounds, 0);
+    scene = SCENE_NONE;
+    CHECK(faults == 1);
+    CHECK(status == ARSO_OK);
+    check_every_call_was_busy();
+    for (int k = 0; k < 40; k++) arso_step(x_a_at(k), i_a_at(k), x);
+    for (int j = 0; j < 2; j++) {
+        CHECK(arso_step(x_a_at(40 + j), i_a_at(40 + j), x) > 0);
+        CHECK(memcmp(x, expected[j], sizeof x) == 0);
+    }
+
+    CHECK(sigaction(SIGSEGV, &previous, NULL) == 0);
+    munmap(mapped, page_size);
+}
+#else
+/* Elsewhere ARSO_ERR_BUSY needs a real interrupt (the QEMU test image does not provoke it). */
+static void test_busy(void) {}
+#endif
+
 int main(void) {
     make_design();
     test_before_init();
@@ -544,6 +682,7 @@ int main(void) {
     test_feedback();
     test_feedback_integral();
     test_feedback_after_the_estimator();
+    test_busy();
     /* This host's layout: 960 B on x86-64 against 920 B on the Cortex-M4F (arso.h). */
     printf("static estimator (arso_footprint, this host's layout): %u bytes\n", arso_footprint());
     printf("%d passed, %d failed\n", passed, failed);

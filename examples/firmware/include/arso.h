@@ -19,8 +19,14 @@
  * the step status 1..4.
  *
  * Concurrency: the estimator is a single static. A call that finds it in use by an
- * interrupted call returns ARSO_ERR_BUSY and does nothing (no undefined behaviour). On
- * cores without compare-and-swap (Cortex-M0/M0+) this guard is sound on a single core only.
+ * interrupted call returns ARSO_ERR_BUSY and does nothing (no undefined behaviour). It is
+ * in use only inside another arso_* call (all but arso_nx and arso_footprint take it), so
+ * ARSO_ERR_BUSY needs a preempting caller: an interrupt handler (or, on a host, a signal
+ * handler or a second thread) that calls while an arso_init, arso_step, ... of the code it
+ * interrupted has not returned. A program that calls from one context only never sees it.
+ * The host test provokes it from a signal raised inside arso_step and inside arso_init
+ * (c/test_firmware.c, test_busy). On cores without compare-and-swap (Cortex-M0/M0+) this
+ * guard is sound on a single core only.
  *
  * Units: SI (m, m/s, A, N, kg, s, rad/s).
  */
@@ -61,7 +67,7 @@ extern "C" {
 #define ARSO_ERR_INVALID_ARGUMENT (-6) /* form, DOB order or flags out of range, a misaligned pointer, or a
                                         * bandwidth x sample time so small that a gain underflows to 0 */
 #define ARSO_ERR_NOT_INITIALISED (-7)  /* arso_init has not succeeded yet */
-#define ARSO_ERR_BUSY (-8)             /* re-entrant call: the estimator is in use */
+#define ARSO_ERR_BUSY (-8)             /* re-entrant call: another call holds the estimator (Concurrency) */
 #define ARSO_ERR_UNSTABLE (-9)         /* ARSO_INIT_REQUIRE_STABLE given and the error matrix is unstable */
 #define ARSO_ERR_SAMPLE_TIME_MISMATCH (-10) /* DOB and RFOB sample times differ */
 #define ARSO_ERR_SIZE_MISMATCH (-11)   /* generated design's state count != arso_nx() (arso_design_init, law init) */

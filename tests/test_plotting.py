@@ -177,3 +177,34 @@ def test_histogram_formats_like_the_cli() -> None:
     assert 0.0 < x0 < 1.0 < x1 < 1.1, "zoomed to the slow eigenvalues around z = 1, not the whole circle"
     assert "outside the view" in ax.get_title()
     assert {"nominal", "unit circle"} <= set(legend_texts(ax))
+
+
+@pytest.mark.parametrize("figure", ["fig4", "fig5", "reaction_force", "reaction_force_lag", "summary"])
+def test_every_label_and_tick_lies_inside_the_figure(run, figure) -> None:
+    # Margins are fixed in inches: a tick label wider than they allow (0.15 needs five
+    # characters with its minus sign) pushed the reaction-force error's y label off the
+    # left edge, where a saved PNG cuts it.
+    def summary():
+        methods = estimators(CHAIN, include=["open-loop model", BEST_ARSO])
+        return plot_summary(compare(CHAIN, scenario_suite(Scenario(duration=0.6), seeds=(0,), names=("nominal",)), methods))
+
+    design = estimators(CHAIN, include=[BEST_ARSO])[0].design
+    make = {"fig4": lambda: plot_estimates(run, BEST_ARSO), "fig5": lambda: plot_experiments([("a", run)], BEST_ARSO),
+            "reaction_force": lambda: plot_reaction_force(run, BEST_ARSO),
+            "reaction_force_lag": lambda: plot_reaction_force(run, BEST_ARSO, design.dob, design.rfob),
+            "summary": summary}[figure]
+    fig = make()
+    if figure.startswith("reaction_force"):  # the lag is named only where it is drawn
+        assert fig.axes[1].get_title() == "(b) estimation error" + (" and the modelled lag" if "lag" in figure else "")
+    if figure == "summary":  # the paper's 1.2 % line, in the legend, is in view
+        assert fig.axes[0].get_ylim()[0] < 1.2 < fig.axes[0].get_ylim()[1]
+    renderer = fig.canvas.get_renderer()
+    fig.draw(renderer)
+    page = fig.bbox
+    for ax in fig.axes:
+        for axis in (ax.xaxis, ax.yaxis):
+            box = axis.get_tightbbox(renderer)
+            if box is None:
+                continue
+            assert page.x0 - 0.5 <= box.x0 and box.x1 <= page.x1 + 0.5 and page.y0 - 0.5 <= box.y0, \
+                f"{figure}: {axis.get_label_text()!r} reaches outside the figure ({box} in {page})"

@@ -156,7 +156,7 @@ def plot_estimates(result: SimulationResult, method: str, transient: float = 0.3
     >>> chain = arso.paper_chain()
     >>> result = arso.simulate(chain, arso.estimators(chain, include=["ARSO lag-compensated"]),
     ...                        arso.Scenario(duration=0.6))
-    >>> fig = plot_estimates(result, "ARSO lag-compensated")
+    >>> fig = arso.plot_estimates(result, "ARSO lag-compensated")
     >>> fig.axes[5].get_yscale()
     'log'
     """
@@ -221,7 +221,7 @@ def plot_experiments(results: Sequence[tuple[str, SimulationResult]], method: st
     >>> chain = arso.paper_chain()
     >>> run = arso.simulate(chain, arso.estimators(chain, include=["ARSO lag-compensated"]),
     ...                     arso.Scenario(duration=0.6))
-    >>> fig = plot_experiments([("short", run)], "ARSO lag-compensated")
+    >>> fig = arso.plot_experiments([("short", run)], "ARSO lag-compensated")
     >>> len(fig.axes)
     4
     """
@@ -312,7 +312,7 @@ def plot_reaction_force(result: SimulationResult, method: str, dob: DOBParams | 
     >>> chain = arso.paper_chain()
     >>> result = arso.simulate(chain, arso.estimators(chain, include=["ARSO lag-compensated"]),
     ...                        arso.Scenario(duration=0.6))
-    >>> fig = plot_reaction_force(result, "ARSO lag-compensated", arso.DOBParams(0.059, 6.43))
+    >>> fig = arso.plot_reaction_force(result, "ARSO lag-compensated", arso.DOBParams(0.059, 6.43))
     >>> len(fig.axes[0].lines), fig.axes[1].get_ylabel()
     (3, 'force error (N)')
     """
@@ -322,7 +322,7 @@ def plot_reaction_force(result: SimulationResult, method: str, dob: DOBParams | 
     plt = _pyplot()
     t, f = result.t, result.record.f_reac
     fig, (top, bottom) = plt.subplots(2, 1, figsize=(10, 6.5), sharex=True, gridspec_kw={"height_ratios": [3, 2]})
-    _fixed_layout(fig, left=0.68, right=0.1, bottom=0.76, top=0.25, hspace=0.71)
+    _fixed_layout(fig, left=0.8, right=0.1, bottom=0.76, top=0.25, hspace=0.71)
     top.plot(t, f, color="black", linewidth=1.6, label=f"actual {_F}")
     top.plot(t, f_hat, color="tab:red", linewidth=1.0, linestyle="--", label=f"estimate {_F_HAT} ({method})")
     bottom.plot(t, f_hat - f, color="tab:red", linewidth=1.0, label=f"{_F_HAT} − {_F}")
@@ -335,7 +335,7 @@ def plot_reaction_force(result: SimulationResult, method: str, dob: DOBParams | 
     top.set(ylabel="reaction force (N)")
     _title(top, f"(a) Reaction force of the plant on the actuator: {result.record.scenario.name}")
     bottom.set(xlabel="time (s)", ylabel="force error (N)")
-    _title(bottom, "(b) estimation error and the modelled lag")
+    _title(bottom, "(b) estimation error and the modelled lag" if dob is not None else "(b) estimation error")
     for ax in (top, bottom):
         ax.grid(alpha=0.3)
         ax.legend(fontsize=8, loc="upper center", bbox_to_anchor=(0.5, -0.04 if ax is top else -0.22), ncol=3)
@@ -378,7 +378,7 @@ def plot_summary(comparison: Comparison) -> Figure:
     >>> chain = arso.paper_chain()
     >>> suite = arso.scenario_suite(arso.Scenario(duration=0.6), seeds=(0,), names=("nominal",))
     >>> c = arso.compare(chain, suite, arso.estimators(chain, include=["ARSO lag-compensated"]))
-    >>> fig = plot_summary(c)
+    >>> fig = arso.plot_summary(c)
     >>> fig.axes[0].get_yscale()
     'log'
     """
@@ -400,7 +400,11 @@ def plot_summary(comparison: Comparison) -> Figure:
     rank["#arso"] -= 1
     values = np.array([[summary[(m, s)][0] for s in scenarios] for m in methods], dtype=np.float64)
     finite = values[np.isfinite(values)]
-    top = 3.0 * float(np.max(finite[finite < 1e3])) if np.any(finite < 1e3) else 1e3
+    # The paper's 1.2 % line (in the legend) always in view, and at least 1.5 decades shown:
+    # over less than a decade matplotlib labels the minor ticks (2x10^-1, ...), wider than
+    # the fixed left margin.
+    top = max(3.0 * float(np.max(finite[finite < 1e3])) if np.any(finite < 1e3) else 1e3, 3.0)
+    bottom = min(0.3 * float(np.min(finite[finite > 0.0])) if np.any(finite > 0.0) else top, top / 30.0)
     for i, m in enumerate(methods):
         shown = np.where(np.isfinite(values[i]) & (values[i] <= top), values[i], top)
         xs = x + (i - (len(methods) - 1) / 2) * width
@@ -411,7 +415,7 @@ def plot_summary(comparison: Comparison) -> Figure:
                         va="top", fontsize=7, color="white")
     ax.axhline(1.2, color="black", linestyle=":", linewidth=1.2, label="paper's claim: 1.2 %")
     ax.set_yscale("log")
-    ax.set_ylim(top=top)
+    ax.set_ylim(bottom=bottom, top=top)
     ax.set_xticks(x, scenarios)
     ax.set(ylabel=f"worst position error {after} (% of peak-to-peak)")
     _title(ax, f"Every estimator on every scenario (worst over seeds, {after})")

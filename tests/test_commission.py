@@ -64,6 +64,15 @@ def test_poles_file_and_bad_options(tmp_path: pathlib.Path) -> None:
     p.write_text("-30+60j\nminus thirty\n")
     with pytest.raises(ValueError, match="entry 2 must be a pole in rad/s"):
         design_setup(s, "arso", str(p))
+    # Discrete poles in the file: the hint is about units, not about a pole_domain argument
+    # that neither design_setup nor arso design has.
+    p.write_text("0.9\n0.9\n0.8\n0.8\n")
+    with pytest.raises(ValueError, match=r"they lie inside the unit circle: poles here are continuous, in rad/s "
+                                         r"\(a discrete pole z is s = ln\(z\)/Ts, Ts = 0.001 s\)$") as info:
+        design_setup(s, "arso", str(p))
+    assert str(info.value).startswith(f"{p}: poles must be stable") and "pole_domain" not in str(info.value)
+    with pytest.raises(ValueError, match=r"^poles must be stable: .*poles here are continuous, in rad/s"):
+        design_setup(s, "arso", [0.9, 0.9, 0.8, 0.8])
 
 
 @pytest.mark.parametrize(("n", "ts", "units"), [

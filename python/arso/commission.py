@@ -126,8 +126,14 @@ def design_setup(setup: Setup, method: str = "lag-compensated", poles: str | Seq
             p += [complex(-setup.dob_bandwidth)] * (setup.dob_order + 1)
         return design_lag_compensated(chain, p, ts, form=form, hold="foh", dob=setup.dob, rfob=setup.rfob)
     except ValueError as exc:
+        text = str(exc)
+        # design_setup has no pole_domain: discrete-looking poles are a units mistake here.
+        text = text.replace("for discrete poles pass pole_domain='z'",
+                            f"poles here are continuous, in rad/s (a discrete pole z is s = ln(z)/Ts, Ts = {ts:g} s)")
         if pole_file:  # name the file whose poles were refused
-            raise ValueError(f"{poles}: {exc}") from None
+            raise ValueError(f"{poles}: {text}") from None
+        if text != str(exc):
+            raise ValueError(text) from None
         raise
 
 

@@ -151,6 +151,13 @@ class TestChain:
         np.testing.assert_allclose(ch.natural_frequencies(), [0.0, np.sqrt(50.0 * (1 / 0.1 + 1 / 0.2))], atol=1e-6)
         np.testing.assert_allclose(ch.natural_frequencies("plant"), [np.sqrt(50.0 / 0.2)], rtol=1e-12)
 
+    def test_natural_frequencies_of_a_free_chain_start_at_exactly_zero(self) -> None:
+        # The docstring's "a zero for the rigid-body mode": eigh returned 1.1e-6 rad/s here.
+        free = MassSpringChain(0.12, 8.0, [0.05, 0.04], [800.0, 500.0], [0.2, 0.1])
+        assert free.natural_frequencies()[0] == 0.0 and free.natural_frequencies()[1] > 90.0
+        grounded = MassSpringChain(0.12, 8.0, [0.05, 0.04], [800.0, 500.0], [0.2, 0.1], ground_stiffness=10.0)
+        assert grounded.natural_frequencies()[0] > 1.0
+
     @settings(max_examples=30, deadline=None)
     @given(chains())
     def test_undamped_frequencies_are_eigenvalues(self, ch: MassSpringChain) -> None:

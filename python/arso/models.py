@@ -596,4 +596,8 @@ class MassSpringChain:
         elif view != "full":
             raise ValueError(f"view must be 'full' or 'plant', got {view!r}")
         w2 = scipy.linalg.eigh(K, Mm, eigvals_only=True)
+        if view == "full" and self.ground_stiffness == 0.0:
+            # K is singular (every spring between bodies): the rigid-body mode is exactly 0,
+            # which eigh returns as rounding of order eps ||K|| / m, 1e-6 rad/s after the root.
+            w2[0] = 0.0
         return np.sqrt(np.clip(w2, 0.0, None))

@@ -141,3 +141,17 @@ def test_observability_of_random_chains(chain: arso.MassSpringChain) -> None:
         # ground damper makes the uniform velocity decay (then only the position).
         expected_rank = 2 * n + 2 - (1 if chain.ground_damping > 0.0 else 2)
         assert full.rank == expected_rank, full.summary()
+
+
+def test_rank_of_a_slow_mode_beside_fast_ones() -> None:
+    # A ground damper slows the uniform velocity to -0.37 rad/s while the first spring rings
+    # at ~200 rad/s. A has ten distinct eigenvalues here, so the rank is the number of
+    # eigenvectors v with C v != 0: all but the translation's (numpy's eig: the smallest
+    # other |C v| is 8e-7 of |C|, the translation's 3e-16), i.e. 9 of 10. The rank of
+    # obsv(A, C) loses the slow mode below the rounding of the fast ones' tenth powers (it
+    # read 8; a hypothesis example of test_observability_of_random_chains found it).
+    chain = MassSpringChain(0.0234375, 1.0, [0.0625] * 4, [1172.0, 50.0, 50.0, 50.0], [0.0] * 4, 0.0, 0.1)
+    for model in (chain.full_model(outputs=("f_reac",)), c2d(chain.full_model(outputs=("f_reac",)), 1e-3)):
+        rep = observability(model)
+        assert [m.name for m in rep.unobservable] == ["rigid-body translation"]
+        assert rep.rank == 9, rep.summary()

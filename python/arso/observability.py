@@ -89,7 +89,10 @@ class ObservabilityReport:
     nstates : int
         Number of states ``n``.
     rank : int
-        Numerical rank of the scaled observability matrix.
+        Dimension of the observable subspace: the numerical rank found by the orthogonal
+        staircase of the balanced pair, which stays reliable where the powers of ``A`` in
+        the observability matrix span too many decades for its rank (a slow mode beside
+        fast ones).
     is_observable : bool
         True when the PBH test finds no unobservable mode.
     cond : float
@@ -168,6 +171,26 @@ def _cluster(eigs: NDArray[np.complex128], tol: float) -> list[complex]:
     return [complex(np.mean(g)) for g in groups]
 
 
+def _staircase_rank(A: FloatArray, C: FloatArray, tol: float) -> int:
+    # Observable-subspace dimension by the orthogonal staircase of the dual pair (A^T, C^T):
+    # each step adds the numerical rank of the block coupling the part found so far into the
+    # rest. Unlike the rank of obsv(A, C), no power of A is formed, so a mode much slower than
+    # the others is not lost below the rounding of the fast ones.
+    n = A.shape[0]
+    a, b = A.T.copy(), C.T.copy()
+    scale = max(float(np.linalg.norm(np.hstack([a, b]), 2)), 1e-300)
+    found = 0
+    while found < n and b.size:
+        u, s, _ = scipy.linalg.svd(b)
+        r = int(np.sum(s > tol * scale))
+        if r == 0:
+            break
+        found += r
+        t = u.T @ a @ u
+        a, b = t[r:, r:], t[r:, :r]
+    return found
+
+
 def observability(model: Any, tol: float = 1e-9) -> ObservabilityReport:
     """Rank and PBH observability test with the unobservable modes named.
 
@@ -180,7 +203,7 @@ def observability(model: Any, tol: float = 1e-9) -> ObservabilityReport:
     tol : float, optional
         Relative tolerance: a mode is unobservable when the smallest singular value of its
         scaled PBH matrix is below ``tol`` times the largest; also the rank tolerance
-        of the scaled observability matrix. Default ``1e-9``.
+        of each step of the staircase that gives ``rank``. Default ``1e-9``.
 
     Returns
     -------
@@ -220,7 +243,6 @@ def observability(model: Any, tol: float = 1e-9) -> ObservabilityReport:
     scaled = scaled / np.where(colnorm > 0, colnorm, 1.0)
     sv = scipy.linalg.svdvals(scaled)
     cond_scaled = float(sv[0] / sv[-1]) if sv[-1] > 0 else float("inf")
-    rank = int(np.sum(sv > tol * sv[0])) if sv.size and sv[0] > 0 else 0
 
     # PBH in balanced coordinates (same eigenvectors up to the diagonal scaling).
     _, (sc, _perm) = scipy.linalg.matrix_balance(A, permute=False, separate=True)
@@ -229,6 +251,8 @@ def observability(model: Any, tol: float = 1e-9) -> ObservabilityReport:
     cn = np.linalg.norm(Cb, axis=1)
     Cb = Cb / np.where(cn > 0, cn, 1.0)[:, None]
     anorm = max(float(np.linalg.norm(Ab, 2)), 1e-300)
+    shifted = Ab - np.eye(n) if discrete else Ab  # a discrete A near I: its part that moves
+    rank = _staircase_rank(shifted / max(float(np.linalg.norm(shifted, 2)), 1e-300), Cb, tol)
     modes: list[UnobservableMode] = []
     for lam in _cluster(np.asarray(eigs), 1e-6 * anorm):
         pbh = np.vstack([(lam * np.eye(n) - Ab) / anorm, Cb])

@@ -119,7 +119,16 @@ class ObservabilityReport:
         Returns
         -------
         str
-            E.g. ``"observable (rank 6/6, cond 3.1e+11, scaled 4.2e+02)"``.
+            Verdict, rank, both condition numbers and the unobservable modes, if any.
+
+        Examples
+        --------
+        >>> import arso
+        >>> arso.observability(arso.paper_chain().plant_model()).summary()
+        'observable (rank 6/6, cond 1.31e+12, scaled 3.95)'
+        >>> free = arso.observability(arso.paper_chain().full_model(outputs=("f_reac",)))
+        >>> free.summary().split(";")[1].split(" (")[0]  # its condition numbers are rounding: infinite
+        ' unobservable: rigid-body translation'
         """
         head = "observable" if self.is_observable else "NOT observable"
         text = f"{head} (rank {self.rank}/{self.nstates}, cond {self.cond:.3g}, scaled {self.cond_scaled:.3g})"

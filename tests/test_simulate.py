@@ -155,7 +155,13 @@ def test_metrics_on_known_errors() -> None:
 @pytest.mark.parametrize(
     ("changes", "message"),
     [({"duration": 0.0}, "duration must be a positive"), ({"mismatch": 1.5}, "mismatch must be < 1"),
-     ({"current_noise": -1.0}, "current_noise must be a non-negative"), ({"sample_time": math.nan}, "sample_time")],
+     ({"current_noise": -1.0}, "current_noise must be a non-negative"), ({"sample_time": math.nan}, "sample_time"),
+     # Both used to simulate: 1 s sampling ran the PD loop unstable (4.8 m after 3 s), a
+     # duration under one sample gave an empty record.
+     ({"sample_time": 1.0}, r"^sample_time must be in s \(at most 0.1 s\), got 1.0 \(milliseconds typed as seconds\? "
+                            r"1 kHz is 0.001\)$"),
+     ({"duration": 1e-4}, r"^duration must be at least one sample_time \(0.001 s\), got 0.0001 s: the record would "
+                          r"have no samples$")],
 )
 def test_scenario_validates(changes: dict, message: str) -> None:
     with pytest.raises(ValueError, match=message):

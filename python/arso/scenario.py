@@ -73,6 +73,14 @@ class Scenario:
             value = getattr(self, name)
             if not (math.isfinite(value) and value > 0):
                 raise ValueError(f"{name} must be a positive number, got {value}")
+        from .setup_file import MAX_SAMPLE_TIME  # here: setup_file imports the designs, which import this
+
+        if self.sample_time > MAX_SAMPLE_TIME:
+            raise ValueError(f"sample_time must be in s (at most {MAX_SAMPLE_TIME} s), got {self.sample_time!r} "
+                             "(milliseconds typed as seconds? 1 kHz is 0.001)")
+        if self.duration < self.sample_time:
+            raise ValueError(f"duration must be at least one sample_time ({self.sample_time:g} s), got "
+                             f"{self.duration:g} s: the record would have no samples")
         for name in ("mismatch", "viscous_friction", "fade_in", "coulomb_friction", "current_noise", "encoder_resolution"):
             value = getattr(self, name)
             if not (math.isfinite(value) and value >= 0):

@@ -118,6 +118,15 @@ def test_reaction_force_needs_a_reaction_force_estimate(run) -> None:
         plot_reaction_force(encoder, "Kalman on encoder", DOBParams(0.059, 6.43))
 
 
+def test_a_method_that_was_not_run_is_named_with_the_ones_that_were(run) -> None:
+    # A bare KeyError('ARSO') used to come from deep inside the figure code.
+    for plot in (lambda: plot_estimates(run, "ARSO"), lambda: plot_reaction_force(run, "ARSO")):
+        with pytest.raises(KeyError, match=rf"method 'ARSO' was not run \(the result has '{BEST_ARSO}'\)"):
+            plot()
+    with pytest.raises(KeyError, match=rf"method 'ARSO' was not run in 'short' \(the result has '{BEST_ARSO}'\)"):
+        plot_experiments([("short", run)], "ARSO")
+
+
 def test_summary_legend_outside_no_cap_text_and_time_in_labels() -> None:
     methods = estimators(CHAIN, include=["open-loop model", BEST_ARSO, "Kalman on encoder"])
     c = compare(CHAIN, scenario_suite(Scenario(duration=0.6), seeds=(0,), names=("nominal", "mismatch")), methods)

@@ -252,6 +252,17 @@ def test_relative_intervals_and_errors():
         augmented_system(object(), NOMINAL)
     with pytest.raises(ValueError, match="feedback must have 6 entries"):
         augmented_system(design, NOMINAL, feedback=[1.0])
+    # Frequencies beyond Nyquist alias (a grid in rad/s typed as Hz was evaluated silently),
+    # and a loop that is not two gains failed in tuple unpacking.
+    with pytest.raises(ValueError, match=r"^frequencies must be in Hz, from 0 to the Nyquist frequency 1/\(2 Ts\) = "
+                                         r"500 Hz, got 600, -1 \(rad/s given as Hz\? divide by 2 pi\)$"):
+        robustness(design, SMALL, samples=2, frequencies=[10.0, 600.0, -1.0, 400.0])
+    robustness(design, SMALL, samples=2, vertices=False, frequencies=[0.0, 500.0])  # both ends are fine
+    with pytest.raises(ValueError, match=r"^loop must be 'auto', None or the PD gains \(k_p, k_d\) in A/m and A s/m, "
+                                         r"got \(1.0,\)$"):
+        robustness(design, SMALL, samples=2, loop=(1.0,))
+    with pytest.raises(ValueError, match=r"^loop gains \(k_p, k_d\) must be finite"):
+        augmented_system(design, NOMINAL, loop=(1.0, float("nan")))
 
 
 @pytest.mark.parametrize("quantity", ["radius", "abscissa", "estimator_radius", "error_gain"])

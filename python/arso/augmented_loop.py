@@ -203,9 +203,9 @@ def augmented_system(design: Any, chain: MassSpringChain, *,
     TypeError
         If ``design`` lacks a needed attribute or ``chain`` is not a MassSpringChain.
     ValueError
-        If shapes are inconsistent, no observer state is shared with the physics, an
-        encoder-output design uses the velocity input column, or the loop through the
-        estimate is algebraic and singular.
+        If shapes are inconsistent, ``loop`` is not ``"auto"``, None or two finite gains,
+        no observer state is shared with the physics, an encoder-output design uses the
+        velocity input column, or the loop through the estimate is algebraic and singular.
     """
     return augmented_system_and_current(design, chain, loop, feedback)[0]
 
@@ -248,7 +248,12 @@ def augmented_system_and_current(design: Any, chain: MassSpringChain, loop: tupl
     elif loop is None:
         kp = kd = 0.0
     else:
-        kp, kd = (float(v) for v in loop)
+        try:
+            kp, kd = (float(v) for v in loop)
+        except (TypeError, ValueError):
+            raise ValueError(f"loop must be 'auto', None or the PD gains (k_p, k_d) in A/m and A s/m, got {loop!r}") from None
+        if not (math.isfinite(kp) and math.isfinite(kd)):
+            raise ValueError(f"loop gains (k_p, k_d) must be finite, got {loop!r}")
     F = np.zeros(nx) if feedback is None else np.asarray(feedback, dtype=np.float64).ravel()
     if F.size != nx:
         raise ValueError(f"feedback must have {nx} entries (one per observer state), got {F.size}")

@@ -78,6 +78,13 @@ def _state_label(index: int) -> tuple[str, str, float]:
     return f"v{mass} (mass {mass} velocity)", "mm/s", 1e3
 
 
+def _check_method(result: SimulationResult, method: str, label: str | None = None) -> None:
+    """KeyError naming ``method`` and the methods ``result`` ran, if it is not one of them."""
+    if method not in result.estimates:
+        where = f"in {label!r} " if label is not None else ""
+        raise KeyError(f"method {method!r} was not run {where}(the result has {', '.join(map(repr, result.estimates))})")
+
+
 def _position_errors_pct(result: SimulationResult, method: str) -> tuple[np.ndarray, np.ndarray]:
     """|estimate - actual| of every mass position, % of its peak-to-peak after ``t_eval``
     (the normalisation of :func:`arso.simulate.metrics`), shape (n_samples, n_masses), and
@@ -160,6 +167,7 @@ def plot_estimates(result: SimulationResult, method: str, transient: float = 0.3
     >>> fig.axes[5].get_yscale()
     'log'
     """
+    _check_method(result, method)
     plt = _pyplot()
     t = result.t
     truth = result.record.plant_states
@@ -215,6 +223,11 @@ def plot_experiments(results: Sequence[tuple[str, SimulationResult]], method: st
         position error in % of peak-to-peak, the convergence band and the evaluation
         window. The legends are outside the panels, at the bottom of the figure.
 
+    Raises
+    ------
+    KeyError
+        If ``method`` was not run in one of ``results`` (the message names it).
+
     Examples
     --------
     >>> import arso
@@ -225,6 +238,8 @@ def plot_experiments(results: Sequence[tuple[str, SimulationResult]], method: st
     >>> len(fig.axes)
     4
     """
+    for label, res in results:
+        _check_method(res, method, label)
     plt = _pyplot()
     rows = len(results)
     nmasses = max(r.record.true_chain.nmasses for _, r in results)
@@ -303,6 +318,8 @@ def plot_reaction_force(result: SimulationResult, method: str, dob: DOBParams | 
 
     Raises
     ------
+    KeyError
+        If ``method`` was not run.
     ValueError
         If ``method`` has no reaction-force estimate.
 
@@ -316,6 +333,7 @@ def plot_reaction_force(result: SimulationResult, method: str, dob: DOBParams | 
     >>> len(fig.axes[0].lines), fig.axes[1].get_ylabel()
     (3, 'force error (N)')
     """
+    _check_method(result, method)
     f_hat = result.estimates[method].reaction_force
     if f_hat is None:
         raise ValueError(f"method {method!r} has no reaction-force estimate")

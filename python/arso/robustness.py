@@ -249,8 +249,9 @@ def robustness(design: Any, intervals: Mapping[str, tuple[float, float]] | float
     TypeError
         If ``design`` lacks a needed attribute, or no nominal chain is available.
     ValueError
-        If an interval is empty, non-positive or names an unknown parameter, or ``samples``
-        is negative, or nothing would be evaluated.
+        If an interval is empty, non-positive or names an unknown parameter, ``samples``
+        is negative, nothing would be evaluated, a frequency is outside 0 to the Nyquist
+        frequency ``1/(2 Ts)`` Hz, or ``loop`` is not two finite gains.
     """
     chain = nominal if nominal is not None else getattr(design, "chain", None)
     if not isinstance(chain, MassSpringChain):
@@ -276,6 +277,11 @@ def robustness(design: Any, intervals: Mapping[str, tuple[float, float]] | float
     dt = float(design_attribute(design, "sample_time"))
     freqs = (np.geomspace(0.5, 0.25 / dt, 200) if frequencies is None
              else np.atleast_1d(np.asarray(frequencies, dtype=np.float64)).ravel())
+    nyquist = 0.5 / dt
+    if freqs.size == 0 or not np.all(np.isfinite(freqs) & (freqs >= 0.0) & (freqs <= nyquist)):
+        bad = freqs[~(np.isfinite(freqs) & (freqs >= 0.0) & (freqs <= nyquist))][:3] if freqs.size else freqs
+        raise ValueError(f"frequencies must be in Hz, from 0 to the Nyquist frequency 1/(2 Ts) = {nyquist:g} Hz, got "
+                         f"{', '.join(f'{f:g}' for f in bad) or 'none'} (rad/s given as Hz? divide by 2 pi)")
     names = tuple(bounds)
     low = np.array([bounds[n][0] for n in names])
     high = np.array([bounds[n][1] for n in names])

@@ -174,7 +174,7 @@ def design_arso(system: Any, poles: ArrayLike, dt: float, form: Form = "current"
     >>> design = arso.design_arso(chain, [-300.0, -320.0], dt=1e-3)
     >>> design.method, design.nstates
     ('arso', 2)
-    >>> np.abs(design.achieved_poles).round(4)  # exp(-300 Ts), exp(-320 Ts)
+    >>> np.abs(design.achieved_poles).round(4)  # exp(-320 Ts), exp(-300 Ts)
     array([0.7261, 0.7408])
     """
     dob, rfob = default_filters(system, dob, rfob)

@@ -8,7 +8,7 @@ import pathlib
 import numpy as np
 import pytest
 
-from arso.compare import SCENARIOS, compare, estimators, scenario_levels, scenario_suite
+from arso.compare import SCENARIOS, compare, estimators, modal_poles, paper_poles, scenario_levels, scenario_suite
 from arso.models import MassSpringChain
 from arso.paper import paper_chain
 from arso.simulate import Record, Scenario
@@ -52,6 +52,13 @@ def test_each_identification_experiment_runs_once_and_the_result_does_not_depend
         assert fitted == sorted({r.record.true_chain.actuator_mass for r in results[-1].results})
         assert len(fitted) == 3
     assert results[0].rows == results[1].rows
+
+
+@pytest.mark.parametrize("poles", [modal_poles, paper_poles])
+def test_pole_specifications_take_a_chain_only(poles) -> None:
+    # A plant-side model (no masses to speak of) failed with an AttributeError on plant_model.
+    with pytest.raises(TypeError, match=r"^chain must be a MassSpringChain, got LinearModel$"):
+        poles(paper_chain().plant_model())
 
 
 def test_jobs_must_be_a_positive_whole_number() -> None:

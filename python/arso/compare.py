@@ -53,6 +53,8 @@ PAPER_SLOWEST_POLES = (-18.51 + 1.92j, -18.51 - 1.92j)
 
 def _plant_modes(chain: MassSpringChain) -> NDArray[np.complex128]:
     """Open-loop plant-side poles (actuator held), slowest mode first."""
+    if not isinstance(chain, MassSpringChain):
+        raise TypeError(f"chain must be a MassSpringChain, got {type(chain).__name__}")
     poles = np.linalg.eigvals(chain.plant_model().A).astype(np.complex128)
     return poles[np.lexsort((poles.imag, np.abs(poles)))]
 
@@ -78,8 +80,18 @@ def modal_poles(chain: MassSpringChain, slowest_real: float = PAPER_SLOWEST_POLE
 
     Raises
     ------
+    TypeError
+        If ``chain`` is not a MassSpringChain.
     ValueError
         If ``slowest_real`` is not negative.
+
+    Examples
+    --------
+    >>> import numpy as np
+    >>> import arso
+    >>> chain = arso.MassSpringChain(0.12, 8.0, masses=[0.05, 0.04], stiffness=[800.0, 500.0], damping=[0.2, 0.1])
+    >>> np.round(arso.modal_poles(chain, slowest_real=-30.0), 2)
+    array([-30. -78.67j, -30. +78.67j, -30.-179.71j, -30.+179.71j])
     """
     if not slowest_real < 0:
         raise ValueError(f"slowest_real must be negative, got {slowest_real}")
@@ -107,6 +119,11 @@ def paper_poles(chain: MassSpringChain, slowest: Sequence[complex] = PAPER_SLOWE
     -------
     list of complex
         ``2N`` continuous poles, rad/s.
+
+    Raises
+    ------
+    TypeError
+        If ``chain`` is not a MassSpringChain.
 
     Examples
     --------

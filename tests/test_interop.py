@@ -105,3 +105,15 @@ def test_kalman_gain_g_and_n_match_python_control_dlqe() -> None:
         kalman_gain(A, C, np.eye(3), RN, G=G)
     with pytest.raises(ValueError, match=r"N must have shape \(2, 1\)"):
         kalman_gain(A, C, QN, RN, G=G, N=np.zeros((3, 1)))
+
+
+def test_place_is_the_observer_counterpart_of_python_control_place() -> None:
+    # arso.place's docstring: equal to control.place(A.T, C.T, p).T where both succeed.
+    import arso
+
+    model = MassSpringChain(0.059, 6.43, [0.019] * 2, [300.0, 250.0], [0.1, 0.08]).plant_model()
+    poles = [-60.0 + 40.0j, -60.0 - 40.0j, -90.0, -120.0]
+    ours = arso.place(model.A, model.C, poles)
+    theirs = control.place(model.A.T, model.C.T, poles).T
+    np.testing.assert_allclose(ours, theirs, rtol=1e-8)
+    assert ours.shape == (4, 1)

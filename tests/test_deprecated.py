@@ -125,6 +125,19 @@ def test_lqe_dlqe_match_python_control(function_name: str, cross: np.ndarray | N
         np.testing.assert_allclose(gain, predictor, rtol=1e-10)
 
 
+@pytest.mark.parametrize("function_name", ["lqe", "dlqe"])
+def test_lqe_dlqe_read_scalars_and_rows_as_python_control_does(function_name: str) -> None:
+    # python-control takes RN = 1.0 and C = [1, 0]; arso refused them as "must be 2-D".
+    control = pytest.importorskip("control")
+    a = [[0.0, 1.0], [0.0, 0.0]] if function_name == "lqe" else [[1.0, 1e-3], [0.0, 1.0]]
+    ours = getattr(arso, function_name)(a, [[0.0], [1.0]], [1.0, 0.0], 1.0, 1.0)
+    theirs = getattr(control, function_name)(a, [[0.0], [1.0]], [1.0, 0.0], 1.0, 1.0)
+    np.testing.assert_allclose(ours[0], theirs[0], rtol=1e-9)
+    np.testing.assert_allclose(ours[1], theirs[1], rtol=1e-9, atol=1e-12)
+    with pytest.raises(ValueError, match=r"G must have shape \(2, m\) to match A, got \(1, 2\)"):
+        getattr(arso, function_name)(a, [0.0, 1.0], [1.0, 0.0], 1.0, 1.0)  # a 1-D G is a row, as there
+
+
 def test_lqe_names_the_bad_argument() -> None:
     with pytest.raises(ValueError, match=r"QN must have shape \(2, 2\)"):
         arso.lqe(CASE_A, CASE_G, CASE_C, np.eye(3), CASE_R)

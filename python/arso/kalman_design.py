@@ -75,8 +75,13 @@ class NoiseModel:
 
 
 def _matrix(value: Any, name: str) -> FloatArray:
-    """A finite real 2-D array (TypeError for complex or non-numeric input)."""
-    return real_array(value, name, ndim=2)
+    """A finite real 2-D array (TypeError for complex or non-numeric input).
+
+    As python-control reads its matrices: a scalar is 1 x 1, a 1-D sequence one row.
+    """
+    arr = real_array(value, name)
+    return arr.reshape(1, -1) if arr.ndim == 1 else arr.reshape(1, 1) if arr.ndim == 0 else \
+        real_array(arr, name, ndim=2)
 
 
 def _noise_problem(names: tuple[str, str, str, str, str, str], A: Any, C: Any, G: Any, Q: Any, R: Any,
@@ -141,7 +146,7 @@ def kalman_gain(phi: FloatArray, c: FloatArray, Q: FloatArray, R: FloatArray, *,
     """Steady-state Kalman gains of ``x[k+1] = phi x[k] + G w``, ``y = c x + v``.
 
     ``G`` and ``N`` follow python-control's ``dlqe``: ``E[w w^T] = Q``, ``E[v v^T] = R``,
-    ``E[w v^T] = N``.
+    ``E[w v^T] = N``; so does the reading of a scalar (1 x 1) and a 1-D sequence (a row).
 
     Parameters
     ----------
@@ -268,7 +273,8 @@ def lqe(A: ArrayLike, G: ArrayLike, C: ArrayLike, QN: ArrayLike, RN: ArrayLike,
 
     For ``dx/dt = A x + G w``, ``y = C x + v`` with ``E[w w^T] = QN``, ``E[v v^T] = RN`` and
     ``E[w v^T] = NN`` (white, intensities), ``L = (P C^T + G NN) RN^{-1}`` where ``P``
-    solves the filter Riccati equation (scipy ``solve_continuous_are``).
+    solves the filter Riccati equation (scipy ``solve_continuous_are``). As in
+    python-control, a scalar is read as a 1 x 1 matrix and a 1-D sequence as one row.
 
     Parameters
     ----------
@@ -327,7 +333,8 @@ def dlqe(A: ArrayLike, G: ArrayLike, C: ArrayLike, QN: ArrayLike, RN: ArrayLike,
     ``L = (A P C^T + G NN)(C P C^T + RN)^{-1}``, the gain of the predictor
     ``x[k+1|k] = A x[k|k-1] + L (y[k] - C x[k|k-1])``, with ``P`` the prior covariance from
     scipy ``solve_discrete_are``. Without ``NN`` this is the ``K_pred`` of
-    :func:`kalman_gain` with ``Q = G QN G^T``.
+    :func:`kalman_gain` with ``Q = G QN G^T``. As in python-control, a scalar is read as a
+    1 x 1 matrix and a 1-D sequence as one row.
 
     Parameters
     ----------

@@ -88,6 +88,21 @@ def test_pbh_names_an_oscillatory_mode() -> None:
         assert abs(C @ m.shape) < 1e-12 and np.allclose(A @ m.shape, m.eigenvalue * m.shape)
 
 
+def test_a_disconnected_mass_is_named() -> None:
+    # No spring to mass 2: it can sit anywhere, unseen; the mode says which mass, where
+    # "static mode" alone left the user to find it.
+    chain = MassSpringChain(0.059, 6.43, [0.019, 0.019], [300.0, 0.0], [0.1, 0.0])
+    rep = observability(chain.plant_model())
+    assert [m.name for m in rep.unobservable] == ["static mode moving x2 only"]
+    with pytest.raises(ValueError, match=r"^system: the design model \(Phi, C\) is unobservable: the static mode "
+                                         r"moving x2 only \(eigenvalue z = 1\+0j"):
+        arso.design_arso(chain, [-50.0, -60.0, -70.0, -80.0], 1e-3)
+    for design in (arso.kalman_reaction, arso.kalman_encoder):
+        with pytest.raises(ValueError, match=r"^system: the design model \(Phi, C\) is not detectable: the static "
+                                             r"mode moving x2 only, eigenvalue z = 1\+0j"):
+            design(chain, 1e-3)
+
+
 def test_an_unnamed_static_mode_reads_as_one_phrase() -> None:
     # A double integrator seen through its velocity: without state names the hidden mode
     # at s = 0 cannot be called rigid-body; its name and eigenvalue read once each.

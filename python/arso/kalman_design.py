@@ -116,11 +116,12 @@ def _noise_problem(names: tuple[str, str, str, str, str, str], A: Any, C: Any, G
 
 
 def _undetectable(phi: FloatArray, c: FloatArray, state_names: tuple[str, ...] | None, *,
-                  discrete: bool = True, names: str = "phi, c") -> str | None:
+                  discrete: bool = True, subject: str = "phi, c: the pair") -> str | None:
     """Text naming the first mode of ``phi`` that ``c`` cannot see and that does not decay.
 
     Discrete: a mode on or outside the unit circle; continuous (``discrete=False``, ``phi``
-    a state matrix): a mode with ``Re >= 0``. ``names`` are the arguments the text blames.
+    a state matrix): a mode with ``Re >= 0``. ``subject`` starts the text, naming the
+    argument it blames.
     """
     n = phi.shape[0]
     labels = state_names if state_names is not None and len(state_names) == n else None
@@ -136,7 +137,7 @@ def _undetectable(phi: FloatArray, c: FloatArray, state_names: tuple[str, ...] |
     m = bad[0]
     where = (f"eigenvalue z = {complex(m.eigenvalue):.6g} (|z| = {abs(m.eigenvalue):.6g} >= 1)" if discrete
              else f"eigenvalue s = {complex(m.eigenvalue):.6g} (Re >= 0)")
-    return (f"{names}: the pair is not detectable: the {m.name}, {where}, is invisible to the output and does not "
+    return (f"{subject} is not detectable: the {m.name}, {where}, is invisible to the output and does not "
             "decay by itself, so no gain makes the estimation error converge")
 
 
@@ -238,7 +239,7 @@ def _lqe_riccati(solve_are: Callable[..., FloatArray], A: ArrayLike, G: ArrayLik
         P = solve_are(a.T, c.T, g @ q @ g.T, r, s=s)
     except (np.linalg.LinAlgError, ValueError) as exc:
         discrete = solve_are is scipy.linalg.solve_discrete_are
-        raise ValueError(_undetectable(a, c, None, discrete=discrete, names="A, C")
+        raise ValueError(_undetectable(a, c, None, discrete=discrete, subject="A, C: the pair")
                          or f"QN, RN: the Riccati equation has no stabilising solution ({exc})") from exc
     return a, c, r, s, P
 
@@ -259,7 +260,7 @@ def _check_stabilising(a: FloatArray, c: FloatArray, P: FloatArray, poles: NDArr
     finite = bool(np.all(np.isfinite(P)))
     if finite and not near:
         return
-    why = _undetectable(a, c, None, discrete=discrete, names="A, C")
+    why = _undetectable(a, c, None, discrete=discrete, subject="A, C: the pair")
     if why is not None:
         raise ValueError(why)
     if not (finite and margin < 0.0):
@@ -425,7 +426,14 @@ def reaction_noise_variance(model: RuntimeModel, noise: NoiseModel) -> float:
 def _kalman_design(model: RuntimeModel, Q: FloatArray, R: float, *, method: str, form: Form, dob: DOBParams | None,
                    rfob: RFOBParams | None, chain: MassSpringChain | None, output: str) -> ObserverDesign:
     check_form(form)
-    predictor, filter_gain, P = kalman_gain(model.phi, model.c, Q, np.array([[R]]), state_names=model.state_names)
+    try:
+        predictor, filter_gain, P = kalman_gain(model.phi, model.c, Q, np.array([[R]]), state_names=model.state_names)
+    except ValueError:
+        # Named as the designs name an unobservable model: the caller passed a system, not phi, c.
+        why = _undetectable(model.phi, model.c, model.state_names, subject="system: the design model (Phi, C)")
+        if why is not None:
+            raise ValueError(why) from None
+        raise
     poles = scipy.linalg.eigvals(model.phi - predictor @ model.c)
     poles = match_poles(poles, np.sort_complex(poles))
     k = predictor if form == "predictor" else filter_gain

@@ -156,6 +156,10 @@ def _mode_name(lam: complex, v: NDArray[np.complex128], names: tuple[str, ...] |
         big = np.max(np.abs(xs))
         if big > 0 and np.allclose(xs, xs[0], rtol=1e-6, atol=1e-9 * big) and np.all(np.abs(others) <= 1e-6 * big):
             return "rigid-body translation"
+        if big > 0 and np.all(np.abs(others) <= 1e-6 * big) and names is not None:
+            # Part of the chain at rest with nothing holding it (a spring of zero stiffness).
+            moving = [names[i] for i, x in zip(pos, xs) if abs(x) > 1e-6 * big]
+            return f"static mode moving {', '.join(moving)} only"
     if at_rest:
         return "static mode"
     if abs(np.imag(s)) > 1e-12 * abs(s):

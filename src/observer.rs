@@ -90,6 +90,9 @@ impl<T: RealField + Copy, const NX: usize, const NU: usize, const NY: usize> Obs
 #[cfg_attr(any(target_arch = "x86", target_arch = "x86_64"), repr(C, align(16)))]
 pub struct LinearObserver<T: RealField + Copy, const NX: usize, const NU: usize, const NY: usize> {
     phi: SMatrix<T, NX, NX>,
+    /// `[Γ₁[:, j], Γ₀[:, j]]` for each input `j`, for a step that forms both products of
+    /// `u[j]` in one pass (see [`stacks_held_inputs`]); empty where no step does.
+    held: HeldColumns<T, NX, NU>,
     gamma0: SMatrix<T, NX, NU>,
     gamma1: SMatrix<T, NX, NU>,
     c: SMatrix<T, NY, NX>,
@@ -121,12 +124,9 @@ impl<T: RealField + Copy, const NX: usize, const NU: usize, const NY: usize> Def
             c: SMatrix::zeros(),
             d: SMatrix::zeros(),
             k: SMatrix::zeros(),
+            held: core::array::from_fn(|_| [[T::zero(); NX]; 2]),
             form: Form::Predictor,
-            used: InputColumns {
-                gamma0: [false; NU],
-                gamma1: [false; NU],
-                d: [false; NU],
-            },
+            used: InputColumns::none(),
         }
     }
 }
@@ -153,6 +153,7 @@ impl<T: RealField + Copy, const NX: usize, const NU: usize, const NY: usize> Lin
             c: m.c,
             d: m.d,
             k: m.k,
+            held: held(&m.gamma0, &m.gamma1),
             form,
             used: InputColumns::of(&m.gamma0, &m.gamma1, &m.d),
         })
@@ -191,6 +192,7 @@ impl<T: RealField + Copy, const NX: usize, const NU: usize, const NY: usize> Lin
         self.c.copy_from(&m.c);
         self.d.copy_from(&m.d);
         self.k.copy_from(&m.k);
+        self.held = held(&m.gamma0, &m.gamma1);
         self.form = form;
         self.used = InputColumns::of(&m.gamma0, &m.gamma1, &m.d);
     }
@@ -360,13 +362,38 @@ impl<T: RealField + Copy, const NX: usize, const NU: usize, const NY: usize> Lin
         let [u] = &u.data.0;
         let [y] = &y.data.0;
         let used = &self.used;
-        let prior = if state.primed {
-            let [mut prior] = state.next.data.0;
-            kernel::mul_add_used(&mut prior, &self.gamma1.data.0, u, &used.gamma1);
-            prior
-        } else {
-            let [initial] = state.initial.data.0;
-            initial
+        let mut next = [-T::zero(); NX];
+        let prior = match () {
+            #[cfg(any(target_arch = "x86", target_arch = "x86_64"))]
+            () if stacks_held_inputs::<T, NX>() && used.first_order && state.primed => {
+                // `[prior; Γ₀ u]` in one accumulator of `2·NX` entries: 12 `f32` lanes at 6
+                // states are three 4-lane registers, where the two products apart are 4 + 2 each.
+                let mut acc = [state.next.data.0[0], next];
+                for ((column, &x), &used) in self.held.iter().zip(u).zip(&used.held) {
+                    if used {
+                        for (a, &mij) in acc.as_flattened_mut().iter_mut().zip(column.as_flattened()) {
+                            *a += mij * x;
+                        }
+                    }
+                }
+                let [prior, partial] = acc;
+                next = partial;
+                prior
+            }
+            () => {
+                let prior = if state.primed {
+                    let [mut prior] = state.next.data.0;
+                    kernel::mul_add_used(&mut prior, &self.gamma1.data.0, u, &used.gamma1);
+                    prior
+                } else {
+                    let [initial] = state.initial.data.0;
+                    initial
+                };
+                if stacks_held_inputs::<T, NX>() {
+                    kernel::mul_add_used(&mut next, &self.gamma0.data.0, u, &used.gamma0);
+                }
+                prior
+            }
         };
         // The terms in `u` first: they do not depend on the state, so they stay off the
         // chain from one sample's state to the next. Sums start from −0, which adding `x`
@@ -392,8 +419,9 @@ impl<T: RealField + Copy, const NX: usize, const NU: usize, const NY: usize> Lin
                 kernel::add(acc, &correction);
             }
         };
-        let mut next = [-T::zero(); NX];
-        kernel::mul_add_used(&mut next, &self.gamma0.data.0, u, &used.gamma0);
+        if !stacks_held_inputs::<T, NX>() {
+            kernel::mul_add_used(&mut next, &self.gamma0.data.0, u, &used.gamma0);
+        }
         // One `Φ` product for both forms. In the predictor form `K r` is added after it:
         // `Φ x̂` needs only the prior, so it does not wait for the residual, and the
         // correction stays off the chain from one state to the next.
@@ -416,6 +444,33 @@ impl<T: RealField + Copy, const NX: usize, const NU: usize, const NY: usize> Lin
 /// Whether [`LinearObserver::advance`] computes `K r` where it adds it rather than up front
 /// (see there).
 const CORRECTION_WHERE_ADDED: bool = cfg!(target_arch = "arm");
+
+/// Whether `advance` forms a first-order hold's `Γ₁ u` and `Γ₀ u` in one pass: on x86-64,
+/// where an `NX`-entry column is not a whole number of 16-byte SSE registers (6 states in
+/// `f32`: 4 + 2 lanes, where two stacked columns are three whole registers). Where the
+/// columns fill whole registers it only adds work (see docs/performance.md).
+const fn stacks_held_inputs<T, const NX: usize>() -> bool {
+    cfg!(any(target_arch = "x86", target_arch = "x86_64")) && (NX * core::mem::size_of::<T>()) % 16 != 0
+}
+
+/// `[Γ₁[:, j], Γ₀[:, j]]` for each input `j` (none off x86-64, which does not stack them: the
+/// Cortex-M4F's RAM is not spent on a copy).
+#[cfg(any(target_arch = "x86", target_arch = "x86_64"))]
+type HeldColumns<T, const NX: usize, const NU: usize> = [[[T; NX]; 2]; NU];
+#[cfg(not(any(target_arch = "x86", target_arch = "x86_64")))]
+type HeldColumns<T, const NX: usize, const NU: usize> = [[[T; NX]; 2]; 0];
+
+/// The [`HeldColumns`] of `Γ₀` and `Γ₁`.
+fn held<T: RealField + Copy, const NX: usize, const NU: usize>(
+    gamma0: &SMatrix<T, NX, NU>,
+    gamma1: &SMatrix<T, NX, NU>,
+) -> HeldColumns<T, NX, NU> {
+    let mut held: HeldColumns<T, NX, NU> = core::array::from_fn(|_| [[T::zero(); NX]; 2]);
+    for ((h, g0), g1) in held.iter_mut().zip(&gamma0.data.0).zip(&gamma1.data.0) {
+        *h = [*g1, *g0];
+    }
+    held
+}
 
 /// `Err(Error::NonFinite(name))` for the first of the six matrices with a NaN or infinite
 /// entry. One out-of-line loop called per matrix: it runs once, at construction, and six

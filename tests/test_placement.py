@@ -172,6 +172,21 @@ def test_place_observer_rejects_invalid_pole_sets(chain: arso.MassSpringChain, d
         raises_naming(TypeError, "poles must be", lambda: arso.place_observer(model.A, model.C, ["fast"] * n))
 
 
+def test_discrete_poles_given_as_continuous_get_a_hint() -> None:
+    # place_observer(domain="continuous") and the continuous paper form, which have no
+    # pole_domain to point at, say how the two kinds relate.
+    chain = arso.paper_chain()
+    model = chain.plant_model()
+    z_poles = [0.9, 0.85, 0.8, 0.75, 0.7, 0.65]
+    hint = (r"with Re >= 0 \(continuous poles need Re < 0\); they lie inside the unit circle: continuous poles in "
+            r"rad/s are s = ln\(z\)/Ts$")
+    raises_naming(ValueError, hint, lambda: arso.place_observer(model.A, model.C, z_poles, domain="continuous"))
+    raises_naming(ValueError, hint, lambda: arso.design_paper_form(chain, z_poles))
+    raises_naming(ValueError, r"\(continuous poles need Re < 0\)$",  # one bad pole among good ones: no hint
+                  lambda: arso.place_observer(model.A, model.C, [0.9, -1.0, -2.0, -3.0, -4.0, -5.0],
+                                              domain="continuous"))
+
+
 def test_continuous_poles_given_as_discrete_get_a_hint() -> None:
     model = arso.paper_chain().plant_model()
     phi = arso.c2d_hold(model, 1e-3)[0]

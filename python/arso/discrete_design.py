@@ -28,13 +28,7 @@ def _discrete_poles(poles: ArrayLike, dt: float, pole_domain: str) -> tuple[Comp
         raise ValueError(f"poles must be finite, got {format_poles(p[~np.isfinite(p)])}")
     paired_poles(p, p.size)  # conjugate pairs, checked on the poles as given (not after exp)
     if pole_domain == "s":
-        try:
-            check_stable(p, "continuous")
-        except ValueError as exc:
-            if np.all((np.abs(p) < 1.0) & (p.real > 0.0)):
-                raise ValueError(f"{exc}; they lie inside the unit circle: for discrete poles pass "
-                                 "pole_domain='z'") from None
-            raise
+        check_stable(p, "continuous", discrete_remedy="for discrete poles pass pole_domain='z'")
         return np.exp(p * dt), p
     check_stable(p, "discrete", continuous_remedy="for continuous poles pass pole_domain='s' (the default)")
     return p, None

@@ -81,19 +81,26 @@ def pole_array(poles: ArrayLike, name: str = "poles") -> ComplexArray:
 
 
 def check_stable(poles: ArrayLike, domain: str, name: str = "poles",
-                 continuous_remedy: str = "the discrete poles are z = exp(p Ts)") -> None:
+                 continuous_remedy: str = "the discrete poles are z = exp(p Ts)",
+                 discrete_remedy: str = "continuous poles in rad/s are s = ln(z)/Ts") -> None:
     """Raise ValueError naming ``name`` if ``poles`` are not strictly stable in ``domain``.
 
     ``domain`` is ``"continuous"`` (every ``Re p < 0``) or ``"discrete"`` (every
     ``|z| < 1``); the message lists the offending poles. Discrete poles that all lie in
-    the left half plane outside the unit circle get ``continuous_remedy`` as a hint.
+    the left half plane outside the unit circle get ``continuous_remedy`` as a hint;
+    continuous poles that all lie inside the unit circle with ``Re > 0``,
+    ``discrete_remedy``.
     """
     p = pole_array(poles, name)
     if domain == "continuous":
         bad = p[~(p.real < 0.0)]
         if bad.size:
+            # Every pole inside the unit circle, right of the imaginary axis: z poles passed
+            # where rad/s are expected.
+            looks_discrete = bool(np.all((np.abs(p) < 1.0) & (p.real > 0.0)))
+            hint = f"; they lie inside the unit circle: {discrete_remedy}" if looks_discrete else ""
             raise ValueError(f"{name} must be stable: got {format_poles(bad)} with Re >= 0 "
-                             "(continuous poles need Re < 0)")
+                             f"(continuous poles need Re < 0){hint}")
     elif domain == "discrete":
         bad = p[~(np.abs(p) < 1.0)]
         if bad.size:

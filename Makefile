@@ -38,7 +38,7 @@ help:
 	@awk '/^# / && !/^# ---/ { doc = doc " " substr($$0, 3); next } \
 	     /^[A-Z_]+ *[:?]?=/ { next } \
 	     /^[a-z][a-z-]*:/ && doc { split($$0, t, ":"); s = substr(doc, 2); \
-	         if (match(s, /\. /)) s = substr(s, 1, RSTART); printf "  %-14s %s\n", t[1], s } \
+	         if (match(s, /\. /)) s = substr(s, 1, RSTART); printf "  %-18s  %s\n", t[1], s } \
 	     { doc = "" }' $(MAKEFILE_LIST)
 
 # Everything CI runs: Rust tests, the no_std and firmware builds, the benches built, the

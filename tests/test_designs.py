@@ -707,6 +707,17 @@ def test_a_sample_time_in_milliseconds_gets_a_units_hint(design: Callable[[float
         design(0.5)
 
 
+def test_the_encoder_kalman_filter_refuses_a_sample_time_in_milliseconds() -> None:
+    # It has no DOB bandwidth to check against Nyquist: dt=1 designed a filter of the chain
+    # aliased at 1 Hz, without a word.
+    with pytest.raises(ValueError, match=r"^dt must be in s \(at most 0.1 s\), got 1.0 \(milliseconds typed as "
+                                         r"seconds\? 1 kHz is 0.001\)$"):
+        kalman_encoder(SMALL, 1.0)
+    with pytest.raises(ValueError, match=r"^dt must be finite and positive \(in s\), got 0.0$"):
+        kalman_encoder(SMALL, 0.0)
+    assert kalman_encoder(SMALL, 0.1).sample_time == 0.1
+
+
 def test_discrete_poles_without_pole_domain_get_a_hint() -> None:
     with pytest.raises(ValueError, match=r"inside the unit circle: for discrete poles pass pole_domain='z'"):
         design_arso(SMALL, [0.9, 0.8], TS)

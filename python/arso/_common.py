@@ -81,6 +81,17 @@ def sample_time(value: Any, name: str = "dt") -> float:
     return positive_number(value, name, "s")
 
 
+#: Largest plausible sample time, s: above it the value is usually milliseconds typed as seconds.
+MAX_SAMPLE_TIME = 0.1
+
+
+def check_plausible_sample_time(value: float, name: str = "dt") -> None:
+    """ValueError with a units hint if the sample time ``value`` (s) exceeds :data:`MAX_SAMPLE_TIME`."""
+    if value > MAX_SAMPLE_TIME:
+        raise ValueError(f"{name} must be in s (at most {MAX_SAMPLE_TIME} s), got {value!r} "
+                         "(milliseconds typed as seconds? 1 kHz is 0.001)")
+
+
 def check_nyquist(bandwidth: float, dt: float, what: str, name: str = "dt") -> None:
     """ValueError with a units hint if ``bandwidth`` (rad/s) is above the Nyquist rate ``pi / dt``.
 

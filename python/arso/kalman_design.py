@@ -16,7 +16,7 @@ import numpy as np
 import scipy.linalg
 from numpy.typing import ArrayLike, NDArray
 
-from ._common import NU, FloatArray, Form, Hold, check_form, real_array
+from ._common import NU, FloatArray, Form, Hold, check_form, check_plausible_sample_time, real_array, sample_time
 from .design_model import RuntimeModel, runtime_model
 from .discretize import c2d_hold
 from .lag import chain_force_inputs, lag_model
@@ -544,7 +544,8 @@ def kalman_encoder(system: MassSpringChain, dt: float, form: Form = "current", *
     TypeError
         If ``system`` is not a MassSpringChain.
     ValueError
-        If an option is unknown or the Riccati equation has no stabilising solution.
+        If an option is unknown, ``dt`` is not a plausible sample time in s (above 0.1 s), or
+        the Riccati equation has no stabilising solution.
 
     Examples
     --------
@@ -556,6 +557,9 @@ def kalman_encoder(system: MassSpringChain, dt: float, form: Form = "current", *
     """
     if not isinstance(system, MassSpringChain):
         raise TypeError(f"system must be a MassSpringChain, got {type(system).__name__}")
+    # Without a DOB there is no bandwidth to check against Nyquist: dt=1 (1 ms typed as 1 s)
+    # designed a filter of the aliased chain.
+    check_plausible_sample_time(sample_time(dt))
     noise = noise or NoiseModel()
     full = system.full_model(outputs=("x_a",))
     n = full.nstates

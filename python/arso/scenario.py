@@ -12,7 +12,7 @@ from typing import Any
 
 import numpy as np
 
-from arso._common import FloatArray
+from arso._common import FloatArray, check_plausible_sample_time
 from arso.models import MassSpringChain
 from arso.reference_motion import Reference, multisine
 
@@ -73,11 +73,7 @@ class Scenario:
             value = getattr(self, name)
             if not (math.isfinite(value) and value > 0):
                 raise ValueError(f"{name} must be a positive number, got {value}")
-        from .setup_file import MAX_SAMPLE_TIME  # here: setup_file imports the designs, which import this
-
-        if self.sample_time > MAX_SAMPLE_TIME:
-            raise ValueError(f"sample_time must be in s (at most {MAX_SAMPLE_TIME} s), got {self.sample_time!r} "
-                             "(milliseconds typed as seconds? 1 kHz is 0.001)")
+        check_plausible_sample_time(self.sample_time, "sample_time")
         if self.duration < self.sample_time:
             raise ValueError(f"duration must be at least one sample_time ({self.sample_time:g} s), got "
                              f"{self.duration:g} s: the record would have no samples")

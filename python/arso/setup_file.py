@@ -48,15 +48,13 @@ from collections.abc import Mapping
 from dataclasses import dataclass, field
 from typing import Any
 
-from arso._common import positive_value
+from arso._common import MAX_SAMPLE_TIME, positive_value
 from arso.designs import DOBParams, RFOBParams
 from arso.kalman_design import NoiseModel
 from arso.models import MassSpringChain
 
 __all__ = ["LogColumn", "LogFormat", "Setup", "MAX_SAMPLE_TIME"]
 
-#: Largest plausible sample time, s: above it the value is usually milliseconds typed as seconds.
-MAX_SAMPLE_TIME = 0.1
 # Largest plausible encoder resolution, m: above it the value is usually micrometres typed as metres.
 _MAX_ENCODER_RESOLUTION = 1e-3
 # Keys of [log] that are not extra columns.

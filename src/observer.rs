@@ -92,12 +92,15 @@ pub struct LinearObserver<T: RealField + Copy, const NX: usize, const NU: usize,
     phi: SMatrix<T, NX, NX>,
     /// `[Γ₁[:, j], Γ₀[:, j]]` for each input `j`, for a step that forms both products of
     /// `u[j]` in one pass (see [`stacks_held_inputs`]); empty where no step does.
-    held: HeldColumns<T, NX, NU>,
+    held: HeldColumns<T, NX, NU, 2>,
     gamma0: SMatrix<T, NX, NU>,
     gamma1: SMatrix<T, NX, NU>,
     c: SMatrix<T, NY, NX>,
     k: SMatrix<T, NX, NY>,
     d: SMatrix<T, NY, NU>,
+    /// `−D` column by column, added in the same stacked pass as `held` (negation is exact:
+    /// `r + (−d) u` is `r − d u` bit for bit); empty where no step makes that pass.
+    minus_d: HeldColumns<T, NY, NU, 1>,
     form: Form,
     /// Which input columns of `Γ₀`, `Γ₁` and `D` are non-zero: a step skips the zero ones
     /// (a zero-order hold has `Γ₁ = 0`; the full-system design feeds only the current).
@@ -125,6 +128,7 @@ impl<T: RealField + Copy, const NX: usize, const NU: usize, const NY: usize> Def
             d: SMatrix::zeros(),
             k: SMatrix::zeros(),
             held: core::array::from_fn(|_| [[T::zero(); NX]; 2]),
+            minus_d: core::array::from_fn(|_| [[T::zero(); NY]]),
             form: Form::Predictor,
             used: InputColumns::none(),
         }
@@ -154,6 +158,7 @@ impl<T: RealField + Copy, const NX: usize, const NU: usize, const NY: usize> Lin
             d: m.d,
             k: m.k,
             held: held(&m.gamma0, &m.gamma1),
+            minus_d: core::array::from_fn(|j| [m.d.data.0[j].map(|x| -x)]),
             form,
             used: InputColumns::of(&m.gamma0, &m.gamma1, &m.d),
         })
@@ -193,6 +198,7 @@ impl<T: RealField + Copy, const NX: usize, const NU: usize, const NY: usize> Lin
         self.d.copy_from(&m.d);
         self.k.copy_from(&m.k);
         self.held = held(&m.gamma0, &m.gamma1);
+        self.minus_d = core::array::from_fn(|j| [m.d.data.0[j].map(|x| -x)]);
         self.form = form;
         self.used = InputColumns::of(&m.gamma0, &m.gamma1, &m.d);
     }
@@ -363,15 +369,21 @@ impl<T: RealField + Copy, const NX: usize, const NU: usize, const NY: usize> Lin
         let [y] = &y.data.0;
         let used = &self.used;
         let mut next = [-T::zero(); NX];
+        let mut residual = *y;
         let prior = match () {
             #[cfg(any(target_arch = "x86", target_arch = "x86_64"))]
             () if stacks_held_inputs::<T, NX>() && used.first_order && state.primed => {
-                // `[prior; Γ₀ u]` in one accumulator of `2·NX` entries: 12 `f32` lanes at 6
-                // states are three 4-lane registers, where the two products apart are 4 + 2 each.
+                // `[prior; Γ₀ u]` in one accumulator of `2·NX` entries, and `D u` into the
+                // residual, in one pass over the inputs: one column test an input instead of
+                // three (an unused column of one matrix adds `0 · u[j]`, which can only change
+                // the sign of a zero sum).
                 let mut acc = [state.next.data.0[0], next];
-                for ((column, &x), &used) in self.held.iter().zip(u).zip(&used.held) {
+                for (((column, [minus_d]), &x), &used) in self.held.iter().zip(&self.minus_d).zip(u).zip(&used.held) {
                     if used {
                         for (a, &mij) in acc.as_flattened_mut().iter_mut().zip(column.as_flattened()) {
+                            *a += mij * x;
+                        }
+                        for (a, &mij) in residual.iter_mut().zip(minus_d) {
                             *a += mij * x;
                         }
                     }
@@ -391,6 +403,7 @@ impl<T: RealField + Copy, const NX: usize, const NU: usize, const NY: usize> Lin
                 };
                 if stacks_held_inputs::<T, NX>() {
                     kernel::mul_add_used(&mut next, &self.gamma0.data.0, u, &used.gamma0);
+                    kernel::mul_sub_used(&mut residual, &self.d.data.0, u, &used.d);
                 }
                 prior
             }
@@ -398,8 +411,9 @@ impl<T: RealField + Copy, const NX: usize, const NU: usize, const NY: usize> Lin
         // The terms in `u` first: they do not depend on the state, so they stay off the
         // chain from one sample's state to the next. Sums start from −0, which adding `x`
         // leaves exactly `x` (the compiler drops that addition; it cannot drop `0 + x`).
-        let mut residual = *y;
-        kernel::mul_sub_used(&mut residual, &self.d.data.0, u, &used.d);
+        if !stacks_held_inputs::<T, NX>() {
+            kernel::mul_sub_used(&mut residual, &self.d.data.0, u, &used.d);
+        }
         kernel::mul_sub_split(&mut residual, &self.c.data.0, &prior);
         // `K r`, added to the prior (current form) or to `Φ x̂` (predictor form). Computed
         // once, up front, on x86-64, where its products vectorise (callgrind: 17 instructions
@@ -456,16 +470,16 @@ const fn stacks_held_inputs<T, const NX: usize>() -> bool {
 /// `[Γ₁[:, j], Γ₀[:, j]]` for each input `j` (none off x86-64, which does not stack them: the
 /// Cortex-M4F's RAM is not spent on a copy).
 #[cfg(any(target_arch = "x86", target_arch = "x86_64"))]
-type HeldColumns<T, const NX: usize, const NU: usize> = [[[T; NX]; 2]; NU];
+type HeldColumns<T, const NX: usize, const NU: usize, const K: usize> = [[[T; NX]; K]; NU];
 #[cfg(not(any(target_arch = "x86", target_arch = "x86_64")))]
-type HeldColumns<T, const NX: usize, const NU: usize> = [[[T; NX]; 2]; 0];
+type HeldColumns<T, const NX: usize, const NU: usize, const K: usize> = [[[T; NX]; K]; 0];
 
 /// The [`HeldColumns`] of `Γ₀` and `Γ₁`.
 fn held<T: RealField + Copy, const NX: usize, const NU: usize>(
     gamma0: &SMatrix<T, NX, NU>,
     gamma1: &SMatrix<T, NX, NU>,
-) -> HeldColumns<T, NX, NU> {
-    let mut held: HeldColumns<T, NX, NU> = core::array::from_fn(|_| [[T::zero(); NX]; 2]);
+) -> HeldColumns<T, NX, NU, 2> {
+    let mut held: HeldColumns<T, NX, NU, 2> = core::array::from_fn(|_| [[T::zero(); NX]; 2]);
     for ((h, g0), g1) in held.iter_mut().zip(&gamma0.data.0).zip(&gamma1.data.0) {
         *h = [*g1, *g0];
     }

@@ -97,8 +97,8 @@ pub(super) struct InputColumns<const NU: usize> {
     pub(super) gamma0: [bool; NU],
     pub(super) gamma1: [bool; NU],
     pub(super) d: [bool; NU],
-    /// The columns used in `Γ₀` or `Γ₁`, and whether `Γ₁` has a non-zero entry: for the
-    /// stacked pass over both, which only x86-64 makes (on the Cortex-M4F they would cost
+    /// The columns used in `Γ₀`, `Γ₁` or `D`, and whether `Γ₁` has a non-zero entry: for the
+    /// stacked pass over the three, which only x86-64 makes (on the Cortex-M4F they would cost
     /// RAM, flash and two instructions a step).
     #[cfg(any(target_arch = "x86", target_arch = "x86_64"))]
     pub(super) held: [bool; NU],
@@ -113,12 +113,13 @@ impl<const NU: usize> InputColumns<NU> {
         d: &SMatrix<T, NY, NU>,
     ) -> Self {
         let (gamma0, gamma1) = (used_columns(&gamma0.data.0), used_columns(&gamma1.data.0));
+        let d_used = used_columns(&d.data.0);
         Self {
             gamma0,
             gamma1,
-            d: used_columns(&d.data.0),
+            d: d_used,
             #[cfg(any(target_arch = "x86", target_arch = "x86_64"))]
-            held: core::array::from_fn(|j| gamma0[j] || gamma1[j]),
+            held: core::array::from_fn(|j| gamma0[j] || gamma1[j] || d_used[j]),
             #[cfg(any(target_arch = "x86", target_arch = "x86_64"))]
             first_order: gamma1.iter().any(|&u| u),
         }

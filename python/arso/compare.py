@@ -27,7 +27,7 @@ from arso.lag import design_lag_compensated
 from arso.models import MassSpringChain
 from arso.parallel import check_jobs, parallel_calls, parallel_map
 from arso.simulate import EstimateTrace, Estimator, PositionLoop, Record, Scenario, SimulationResult, simulate
-from arso.scenario import seeded_plant
+from arso.scenario import NOMINAL, describe, seeded_plant
 
 
 __all__ = [
@@ -484,9 +484,14 @@ def scenario_suite(base: Scenario | None = None, seeds: Sequence[int] = (0, 1, 2
     Raises
     ------
     ValueError
-        If a name is unknown.
+        If a name is unknown, or ``base`` has a departure (mismatch, friction, noise,
+        offset) of its own.
     """
     base = base if base is not None else Scenario()
+    if describe(base) != NOMINAL:
+        # Each scenario is named for what it adds to the base; a departure in the base would go unnamed.
+        raise ValueError(f"base departs from the nominal experiment ({describe(base)}); give it only the motion, "
+                         f"duration, sample time and sensors, and choose the departures by name")
     changes = scenario_levels(chain)
     selected = list(SCENARIOS) if names is None else list(names)
     unknown = [n for n in selected if n not in changes]

@@ -25,8 +25,11 @@ class Scenario:
 
     Parameters
     ----------
-    name : str
-        Label used in tables.
+    name : str, optional
+        Label used in tables and plot titles. By default it says how the experiment departs
+        from the nominal one: ``"nominal"`` when it does not, otherwise the departures, e.g.
+        ``"mismatch ±10%, current noise 0.01 A"`` (:meth:`with_` keeps such a label up to
+        date). ``"nominal"`` given with a departure is refused.
     reference : Reference
         Motion imposed on the actuator.
     duration : float
@@ -55,7 +58,7 @@ class Scenario:
         Seed of the parameter draw and the noise.
     """
 
-    name: str = "nominal"
+    name: str = ""
     reference: Reference = field(default_factory=lambda: multisine([0.004, 0.0015, 0.0005], [1.5, 6.0, 17.0]))
     duration: float = 2.0
     sample_time: float = 1e-3
@@ -85,9 +88,19 @@ class Scenario:
             raise ValueError(f"mismatch must be < 1 (a relative error), got {self.mismatch}")
         if not math.isfinite(self.initial_offset):
             raise ValueError(f"initial_offset must be finite, got {self.initial_offset}")
+        label = describe(self)
+        if not self.name:
+            object.__setattr__(self, "name", label)
+        elif self.name == NOMINAL and label != NOMINAL:
+            raise ValueError(f"a scenario with {label} is not nominal: give it another name, or leave name out "
+                             f"for {label!r}")
 
     def with_(self, **changes: Any) -> Scenario:
         """A copy with some fields changed (``dataclasses.replace``).
+
+        A name that described the departures (the default) is made anew for the copy, so
+        ``Scenario().with_(mismatch=0.1).name`` is ``"mismatch ±10%"``; a name of one's own
+        is kept unless ``name`` is among the changes.
 
         Parameters
         ----------
@@ -98,7 +111,27 @@ class Scenario:
         -------
         Scenario
         """
+        if "name" not in changes and self.name == describe(self):
+            changes["name"] = ""
         return dataclasses.replace(self, **changes)
+
+
+#: Name of a scenario without departures from the nominal experiment.
+NOMINAL = "nominal"
+
+
+def describe(scenario: Scenario) -> str:
+    """How ``scenario`` departs from the nominal experiment (a plant that is its model, no
+    friction, no current noise, starting at rest), or ``"nominal"``; motion, duration,
+    sample time, encoder, fade-in and seed are the experiment's settings, not departures."""
+    departures = [
+        (scenario.mismatch, f"mismatch ±{100 * scenario.mismatch:g}%"),
+        (scenario.viscous_friction, f"viscous friction {scenario.viscous_friction:g} N s/m"),
+        (scenario.coulomb_friction, f"Coulomb friction {scenario.coulomb_friction:g} N"),
+        (scenario.current_noise, f"current noise {scenario.current_noise:g} A"),
+        (scenario.initial_offset, f"initial offset {scenario.initial_offset:g} m"),
+    ]
+    return ", ".join(text for value, text in departures if value != 0) or NOMINAL
 
 
 @dataclass(frozen=True)

@@ -168,7 +168,7 @@ def _scenarios(chain: MassSpringChain, duration: float, sample_time: float, seed
 
     base = Scenario(duration=duration, sample_time=sample_time, fade_in=0.0, seed=seed)
     levels = scenario_levels(chain)
-    return {name: base.with_(**levels[name]) for name in ("nominal", "mismatch", "friction", "noise")}
+    return {name: base.with_(name=name, **levels[name]) for name in ("nominal", "mismatch", "friction", "noise")}
 
 
 def vibration_study(chain: MassSpringChain, arso_design: Any, *, move: float = 0.002, move_time: float = 0.15,

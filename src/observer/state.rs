@@ -133,7 +133,7 @@ impl<T: RealField + Copy, const NX: usize> ObserverState<T, NX> {
         self.estimate
     }
 
-    /// Stores the estimate and the next `ξ` computed by [`LinearObserver::advance`].
+    /// Stores the estimate and the next `ξ` computed by [`LinearObserver::advance`](super::LinearObserver::advance).
     #[inline]
     pub(crate) fn commit(&mut self, estimate: SVector<T, NX>, next: SVector<T, NX>) {
         self.estimate = estimate;

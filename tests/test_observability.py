@@ -170,3 +170,22 @@ def test_rank_of_a_slow_mode_beside_fast_ones() -> None:
         rep = observability(model)
         assert [m.name for m in rep.unobservable] == ["rigid-body translation"]
         assert rep.rank == 9, rep.summary()
+
+
+def test_readme_scaled_condition_number_is_the_measured_one() -> None:
+    # Recomputed in plain NumPy (time by the spectral radius of A, output row and columns to unit norm).
+    import pathlib
+    import re
+
+    m = arso.paper_chain().plant_model()
+    A, C = np.asarray(m.A), np.asarray(m.C)
+    a = A / np.max(np.abs(np.linalg.eigvals(A)))
+    rows = [C / np.linalg.norm(C)]
+    for _ in range(A.shape[0] - 1):
+        rows.append(rows[-1] @ a)
+    o = np.vstack(rows)
+    measured = np.linalg.cond(o / np.linalg.norm(o, axis=0))
+    readme = (pathlib.Path(__file__).resolve().parents[1] / "README.md").read_text(encoding="utf-8")
+    stated = re.search(r"scaled, the condition number is ([0-9]+(?:\.[0-9]+)?)", readme)
+    assert stated is not None
+    assert stated.group(1) == f"{measured:.2g}", measured

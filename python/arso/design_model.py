@@ -17,7 +17,7 @@ from .models import LinearModel, MassSpringChain, as_model
 __all__ = ["RuntimeModel", "runtime_model"]
 
 
-@dataclass(frozen=True, eq=False)
+@dataclass(frozen=True, eq=False, repr=False)
 class RuntimeModel:
     """A discrete model in the runtime's form, with the estimator's input columns.
 
@@ -57,6 +57,12 @@ class RuntimeModel:
     state_names: tuple[str, ...]
     gw: FloatArray = field(default_factory=lambda: np.zeros((0, 0)))
     noise_names: tuple[str, ...] = ()
+
+    def __repr__(self) -> str:
+        # The matrices would run to dozens of lines: the repr names the states; the fields hold the data.
+        noise = f", noise inputs {', '.join(self.noise_names)}" if self.noise_names else ""
+        return (f"RuntimeModel({self.phi.shape[0]} states {', '.join(self.state_names)}, dt={self.dt:g} s, "
+                f"{self.hold} hold{noise})")
 
     @property
     def nstates(self) -> int:

@@ -48,7 +48,7 @@ def _plant_zoh(chain: MassSpringChain, dt: float) -> tuple[FloatArray, FloatArra
     return zoh(model.A, model.B, dt)
 
 
-@dataclass(frozen=True)
+@dataclass(frozen=True, repr=False)
 class StateFeedbackDesign:
     """A discrete state-feedback law ``i[k] = −K x̂[k] − k_delay p[k] + N r[k] + K_i z[k]``.
 
@@ -90,6 +90,15 @@ class StateFeedbackDesign:
     state_names: tuple[str, ...]
     K_i: float = 0.0
     integral_limit: float | None = None
+
+    def __repr__(self) -> str:
+        # K and the poles would take several lines: the repr says what the law is; the fields hold the data.
+        radius = float(np.max(np.abs(self.poles))) if self.poles.size else 0.0
+        limit = "no current limit" if self.current_limit is None else f"current limit {self.current_limit:g} A"
+        integral = f", K_i={self.K_i:g} A/(m s)" if self.integral else ""
+        return (f"StateFeedbackDesign({len(self.state_names)} states, dt={self.sample_time:g} s, "
+                f"{'with' if self.delay else 'no'} computation delay, {limit}{integral}, N={self.N:.6g} A/m, "
+                f"spectral radius {radius:.6g})")
 
     @property
     def integral(self) -> bool:
@@ -432,7 +441,7 @@ def _full_estimate(design: Any, chain: MassSpringChain) -> _FullEstimate:
 # ---------------------------------------------------------------- the true closed loop
 
 
-@dataclass(frozen=True)
+@dataclass(frozen=True, repr=False)
 class ClosedLoop:
     """Plant, estimator and controller as one discrete system driven by the reference.
 
@@ -467,6 +476,12 @@ class ClosedLoop:
     modulus_margin: float
     gain_margin_db: float
     phase_margin_deg: float
+
+    def __repr__(self) -> str:
+        # A is the whole loop (over a hundred lines): the repr gives its stability and margins.
+        return (f"ClosedLoop({self.A.shape[0]} states, spectral radius {self.spectral_radius:.6g} "
+                f"({'stable' if self.spectral_radius < 1 else 'not stable'}), modulus margin {self.modulus_margin:.3g}, "
+                f"gain margin {self.gain_margin_db:.3g} dB, phase margin {self.phase_margin_deg:.3g} deg)")
 
     @property
     def stable(self) -> bool:

@@ -28,7 +28,7 @@ __all__ = ["DOBErrorModel", "dob_error_model", "lag_model", "design_lag_compensa
 
 
 
-@dataclass(frozen=True, eq=False)
+@dataclass(frozen=True, eq=False, repr=False)
 class DOBErrorModel:
     """Error recursion of the runtime's DOB, driven by the reaction force only.
 
@@ -66,6 +66,11 @@ class DOBErrorModel:
     def nz(self) -> int:
         """Number of DOB error states (2 or 3)."""
         return int(self.F.shape[0])
+
+    def __repr__(self) -> str:
+        # The matrices and gains would take several lines: the repr says what the recursion is.
+        return (f"DOBErrorModel({self.nz} error states, encoder-noise weight dn={self.dn:.6g}, "
+                f"DOB constants {', '.join(self.gains)})")
 
 
 def dob_error_model(dob: DOBParams, dt: float) -> DOBErrorModel:

@@ -40,7 +40,7 @@ def default_filters(system: Any, dob: DOBParams | None, rfob: RFOBParams | None)
 
 
 @json_class
-@dataclass(frozen=True, eq=False)
+@dataclass(frozen=True, eq=False, repr=False)
 class ObserverDesign:
     """A designed observer, ready for the runtime.
 
@@ -108,6 +108,13 @@ class ObserverDesign:
     def nstates(self) -> int:
         """Number of observer states."""
         return int(self.phi.shape[0])
+
+    def __repr__(self) -> str:
+        # Every matrix would run to dozens of lines: the repr says what the design is; the fields hold the data.
+        poles = "Kalman gain" if self.requested_poles is None else f"{self.requested_poles.size} poles placed"
+        radius = float(np.max(np.abs(np.linalg.eigvals(self.error_matrix)))) if self.nstates else 0.0
+        return (f"ObserverDesign({self.method!r}, {self.nstates} states, {self.form} form, {self.hold} hold, "
+                f"dt={self.sample_time:g} s, y={self.output}, {poles}, error spectral radius {radius:.6g})")
 
     def plant_columns(self) -> list[int]:
         """Indices of the chain's states ``[x1, v1, ..., xN, vN]`` in the observer state (and ``x_hat``).

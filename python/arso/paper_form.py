@@ -23,7 +23,7 @@ __all__ = ["PaperFormDesign", "design_paper_form"]
 
 
 @json_class
-@dataclass(frozen=True, eq=False)
+@dataclass(frozen=True, eq=False, repr=False)
 class PaperFormDesign:
     """Continuous ARSO gain in the paper's form (eq. 11), from :func:`design_paper_form`.
 
@@ -75,6 +75,13 @@ class PaperFormDesign:
     def method(self) -> str:
         """Always ``"arso-paper-form"``."""
         return "arso-paper-form"
+
+    def __repr__(self) -> str:
+        # The matrices would run to dozens of lines: the repr says what the design is; the fields hold the data.
+        slowest = float(np.max(self.achieved_poles.real)) if self.achieved_poles.size else float("nan")
+        return (f"PaperFormDesign({self.method!r}, {self.A.shape[0]} states, {self.requested_poles.size} poles placed, "
+                f"slowest achieved real part {slowest:.6g} rad/s, observed={self.observed}, "
+                f"k={self.stiffness:g} N/m, c={self.damping:g} N s/m, convention={self.convention!r})")
 
     def discretize(self, dt: float, hold: Hold = "zoh", form: Form = "current", *, dob: DOBParams | None = None,
                    rfob: RFOBParams | None = None) -> ObserverDesign:

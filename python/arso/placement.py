@@ -23,7 +23,7 @@ from .observability import observability
 __all__ = ["ObserverPlacement", "place_observer", "place", "match_poles", "pole_error_bound"]
 
 
-@dataclass(frozen=True, eq=False)
+@dataclass(frozen=True, eq=False, repr=False)
 class ObserverPlacement:
     """Result of :func:`place_observer`.
 
@@ -61,6 +61,12 @@ class ObserverPlacement:
     cond_obsv: float
     cond_eigvec: float
     gain_norm: float
+
+    def __repr__(self) -> str:
+        # The gain and pole arrays would take several lines: the repr gives the placement's quality.
+        return (f"ObserverPlacement({self.requested.size} poles, pole error {self.pole_error:.3g}, spread "
+                f"{self.spread:.3g}, cond_obsv {self.cond_obsv:.3g}, cond_eigvec {self.cond_eigvec:.3g}, "
+                f"gain norm {self.gain_norm:.3g})")
 
 
 def format_poles(p: ArrayLike) -> str:

@@ -31,7 +31,7 @@ CALLGRIND_N2 ?= 110000
 PYTHON ?= python3
 STAMP := $(VENV)/.requirements-installed
 
-.PHONY: help test venv develop pytest doctest lint typecheck stubtest paper package-check
+.PHONY: help test venv develop pytest doctest lint typecheck stubtest paper figures package-check
 
 # This list: each documented target with the first sentence of the comment above it.
 help:
@@ -90,6 +90,15 @@ stubtest: develop
 # The paper's experiment in simulation: figures, tables and report in out/paper.
 paper: develop
 	$(VENV)/bin/arso paper --out out/paper
+
+# The figures README.md shows, docs/figures, made anew: `make paper`'s and `arso control`'s.
+figures: paper
+	$(VENV)/bin/arso control --quiet --out out/control
+	cp out/paper/fig4.png docs/figures/fig4.png
+	cp out/paper/fig5.png docs/figures/fig5.png
+	cp out/paper/reaction_force.png docs/figures/reaction_force.png
+	cp out/paper/summary_plot.png docs/figures/summary_plot.png
+	cp out/control/move_friction.png docs/figures/control_friction.png
 
 # --- Rust ----------------------------------------------------------------------------------
 

@@ -683,7 +683,7 @@ int main(void) {
     test_feedback_integral();
     test_feedback_after_the_estimator();
     test_busy();
-    /* This host's layout: 960 B on x86-64 against 920 B on the Cortex-M4F (arso.h). */
+    /* This host's layout: 1168 B on x86-64 against 920 B on the Cortex-M4F (arso.h). */
     printf("static estimator (arso_footprint, this host's layout): %u bytes\n", arso_footprint());
     printf("%d passed, %d failed\n", passed, failed);
     return failed == 0 ? 0 : 1;

@@ -231,8 +231,8 @@ uint32_t arso_nx(void);
 
 /* Bytes of static RAM the estimator occupies (gains, state, law and guard; all in .bss), in
  * the layout of the target the library was built for: 920 at 8 states (1040 at 9) on the
- * Cortex-M4F, 960 (1072) on x86-64, where the observer's matrices are 16-byte aligned for
- * SSE2 and the padding adds 40 B (docs/firmware.md, "Static RAM"). */
+ * Cortex-M4F, 1168 (1312) on x86-64, where the observer's matrices are 16-byte aligned for
+ * SSE2 and its step keeps a stacked copy of the input matrices (docs/firmware.md, "Static RAM"). */
 uint32_t arso_footprint(void);
 
 #ifdef __cplusplus

@@ -94,6 +94,21 @@ def test_fig5_has_error_panels_and_legends_outside_the_axes(run) -> None:
     assert {"actual", "estimated", "x1 error", "x3 error", f"{band:g} % convergence band"} <= set(labels)
 
 
+def test_fig5_legend_keys_the_convergence_line_and_the_evaluation_window(run) -> None:
+    fig = plot_experiments([("first", run), ("second", run)], BEST_ARSO)
+    m = run.metrics[BEST_ARSO]
+    (legend,) = fig.legends
+    keys = dict(zip((t.get_text() for t in legend.get_texts()), legend.legend_handles))
+    # Each error panel draws a convergence line and a grey window: the legend keys both, in their style.
+    err = fig.axes[3]
+    (line,) = [ln for ln in err.get_lines() if ln.get_label().startswith("converged")]
+    (window,) = [p for p in err.patches if p.get_label().startswith("t ≥")]
+    conv = keys["convergence time (value in the title)"]
+    assert (conv.get_color(), conv.get_linestyle()) == (line.get_color(), line.get_linestyle())
+    win = keys[f"t ≥ {m.t_eval:g} s: where the worst error is measured"]
+    assert tuple(win.get_facecolor()) == pytest.approx(tuple(window.get_facecolor()))
+
+
 def test_reaction_force_shows_truth_estimate_and_modelled_lag(run) -> None:
     design = estimators(CHAIN, include=[BEST_ARSO])[0].design
     fig = plot_reaction_force(run, BEST_ARSO, design.dob, design.rfob)

@@ -31,6 +31,9 @@ _F = r"$f_\mathrm{reac}$"
 _F_HAT = r"$\hat{f}_\mathrm{reac}$"
 _TRUE = {"color": "black", "linewidth": 1.4, "label": "actual"}
 _EST = {"color": "tab:red", "linewidth": 1.1, "linestyle": "--", "label": "estimated"}
+# The error panels' convergence time and evaluation window (the window of the worst error).
+_CONVERGED = {"color": "tab:purple", "linestyle": ":", "linewidth": 1.2}
+_EVAL_WINDOW = {"color": "0.85", "alpha": 0.5, "linewidth": 0}
 
 
 def _pyplot() -> Any:
@@ -110,10 +113,8 @@ def _error_panel(ax: Axes, result: SimulationResult, method: str, legend: bool =
         ax.semilogy(t, err[:, col], linewidth=0.7, alpha=0.85, color=f"C{col}", label=f"x{index // 2 + 1} error")
     ax.axhline(m.band, color="black", linestyle="--", linewidth=1.0, label=f"{m.band:g} % convergence band")
     if math.isfinite(m.convergence_time):
-        ax.axvline(m.convergence_time, color="tab:purple", linestyle=":", linewidth=1.2,
-                   label=f"converged at {m.convergence_time:.3f} s")
-    ax.axvspan(m.t_eval, t[-1], color="0.85", alpha=0.5, linewidth=0,
-               label=f"t ≥ {m.t_eval:g} s: worst {m.worst_position_pct:.2g} %")
+        ax.axvline(m.convergence_time, **_CONVERGED, label=f"converged at {m.convergence_time:.3f} s")
+    ax.axvspan(m.t_eval, t[-1], **_EVAL_WINDOW, label=f"t ≥ {m.t_eval:g} s: worst {m.worst_position_pct:.2g} %")
     finite = err[np.isfinite(err)]
     top = max(float(np.max(finite)) if finite.size else 1.0, 2.0 * m.band)
     ax.set_ylim(_ERROR_FLOOR_PCT, 3.0 * top)
@@ -241,6 +242,9 @@ def plot_experiments(results: Sequence[tuple[str, SimulationResult]], method: st
     for label, res in results:
         _check_method(res, method, label)
     plt = _pyplot()
+    from matplotlib.lines import Line2D
+    from matplotlib.patches import Patch
+
     rows = len(results)
     nmasses = max(r.record.true_chain.nmasses for _, r in results)
     fig, axes = plt.subplots(rows, nmasses + 1, figsize=(4.0 * (nmasses + 1), 2.9 * rows + 0.8), squeeze=False)
@@ -262,10 +266,15 @@ def plot_experiments(results: Sequence[tuple[str, SimulationResult]], method: st
         _title(ax, f"{label}: position errors (converged at {conv})", fontsize=9)
     handles, labels = axes[0, 0].get_legend_handles_labels()
     err_handles, err_labels = axes[0, nmasses].get_legend_handles_labels()
-    # Per-row labels (convergence time, worst error) are in the titles; the legend keeps the kinds.
+    # Per-row labels (convergence time, worst error) are in the titles; the legend keeps the
+    # kinds, with keys of their own (a row that never converged has no convergence line).
     kinds = [(h, lab) for h, lab in zip(err_handles, err_labels) if not lab.startswith(("converged", "t ≥"))]
+    t_evals = {r.metrics[method].t_eval for _, r in results}
+    window = f"t ≥ {t_evals.pop():g} s" if len(t_evals) == 1 else "t ≥ t_eval"
+    kinds += [(Line2D([], [], **_CONVERGED), "convergence time (value in the title)"),
+              (Patch(**_EVAL_WINDOW), f"{window}: where the worst error is measured")]
     fig.legend(handles + [h for h, _ in kinds], labels + [lab for _, lab in kinds], loc="lower center",
-               ncol=len(handles) + len(kinds), fontsize=9)
+               ncol=math.ceil((len(handles) + len(kinds)) / 2), fontsize=9)
     fig.suptitle(f"{method}: other amplitudes and frequencies", fontsize=13, y=0.995)
     return fig
 

@@ -29,6 +29,8 @@ def test_make_figures_makes_every_figure_the_docs_show() -> None:
     shown = {s if s.startswith("docs/") else f"docs/{s}" for s in shown}
     assert shown <= on_disk, shown - on_disk
     assert set(copies) == on_disk, set(copies) ^ on_disk
+    # ... and no figure is made that no page shows.
+    assert set(copies) <= shown, set(copies) - shown
     # Each source is written by a command the recipe (or the target it depends on) runs.
     runs = " ".join(body + recipe("paper"))
     for source in copies.values():

@@ -227,3 +227,50 @@ def test_nan_in_an_extra_column_is_kept_as_nan(tmp_path: pathlib.Path) -> None:
     log = read_log(_csv(tmp_path, "\n".join(lines) + "\n"), setup)
     assert np.flatnonzero(np.isnan(log.columns["laser"])).tolist() == [7] and not log.rejected.any()
     assert np.nanmax(log.columns["laser"]) == pytest.approx(1e-3)
+
+
+def _same_log(a: pathlib.Path, b: pathlib.Path) -> None:
+    la, lb = read_log(a, SETUP_1K), read_log(b, SETUP_1K)
+    for name in ("t", "x_a", "i_a"):
+        np.testing.assert_array_equal(getattr(la, name), getattr(lb, name))
+
+
+@pytest.mark.parametrize("variant", ["bom", "crlf", "semicolon", "semicolon_decimal_comma", "tab_decimal_comma",
+                                     "trailing_empty_columns", "comments"])
+def test_spreadsheet_and_logger_formats_read_like_plain_csv(tmp_path: pathlib.Path, variant: str) -> None:
+    rows = _rows()
+    plain = _csv(tmp_path, _table(rows))
+    text = _table(rows)
+    if variant == "bom":
+        text = "\ufeff" + text
+    elif variant == "crlf":
+        text = text.replace("\n", "\r\n")
+    elif variant == "semicolon":
+        text = text.replace(",", ";")
+    elif variant == "semicolon_decimal_comma":
+        text = text.replace(",", ";").replace(".", ",")
+    elif variant == "tab_decimal_comma":
+        text = text.replace(",", "\t").replace(".", ",")
+    elif variant == "trailing_empty_columns":
+        text = text.replace("\n", ",,\n")
+    else:
+        text = "# drive logger 2.1\n# axis 1\n" + text
+    other = tmp_path / f"{variant}.csv"
+    other.write_bytes(text.encode())
+    _same_log(other, plain)
+
+
+def test_an_unnamed_column_with_values_is_refused(tmp_path: pathlib.Path) -> None:
+    text = _table([(*r, 1.0) for r in _rows()], header="t,x_a,i_a,")
+    with pytest.raises(ValueError, match="column 4 has values but no name"):
+        read_log(_csv(tmp_path, text), SETUP_1K)
+
+
+def test_a_cut_off_last_line_is_dropped_with_a_warning(tmp_path: pathlib.Path) -> None:
+    rows = _rows(51)
+    text = _table(rows)
+    cut = text[: text.rindex(",") + 3]  # the last current cut to two characters, no line end
+    with pytest.warns(LogWarning, match="last line has no line end"):
+        log = read_log(_csv(tmp_path, cut), SETUP_1K)
+    assert log.nsamples == 50
+    np.testing.assert_array_equal(log.i_a, [r[2] for r in rows[:50]])

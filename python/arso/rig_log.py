@@ -183,7 +183,7 @@ def read_log(path: str | os.PathLike[str], setup: Setup, *, allow_gaps: bool = F
     path = pathlib.Path(path)
     fmt = setup.log
     specs = {"t": fmt.t, "x_a": fmt.x_a, "i_a": fmt.i_a}
-    raw, rows = _read_table(path)
+    raw, rows, table_notes = _read_table(path)
     extra = dict(fmt.columns)
     missing = [f"'{s.column}' ({name})" for name, s in {**specs, **extra}.items() if s.column not in raw]
     if missing:
@@ -248,7 +248,7 @@ def read_log(path: str | os.PathLike[str], setup: Setup, *, allow_gaps: bool = F
     jitter = float(np.max(np.abs(regular - median))) if regular.size else 0.0
     x = np.where(bad, np.nan, x)
     i = np.where(bad, np.nan, i)
-    notes = _suspicions(t, x, i, bad, median, jitter, setup, rows, fmt.x_a.column, fmt.i_a.column)
+    notes = table_notes + _suspicions(t, x, i, bad, median, jitter, setup, rows, fmt.x_a.column, fmt.i_a.column)
     for note in notes:
         warnings.warn(f"{path}: {note}", LogWarning, stacklevel=2)
     log = Log(str(path), t, x, i, other, median, jitter, bad, tuple(notes), frozenset(extra))
@@ -257,8 +257,8 @@ def read_log(path: str | os.PathLike[str], setup: Setup, *, allow_gaps: bool = F
     return log
 
 
-def _read_table(path: pathlib.Path) -> tuple[dict[str, list[str] | FloatArray], list[int]]:
-    """Columns of the file (CSV cells as text, ``.npz`` arrays as floats) and the file row of each sample."""
+def _read_table(path: pathlib.Path) -> tuple[dict[str, list[str] | FloatArray], list[int], list[str]]:
+    """Columns of the file (CSV cells as text, ``.npz`` arrays as floats), the file row of each sample, notes."""
     if path.suffix.lower() == ".npz":
         with np.load(path, allow_pickle=False) as z:
             data: dict[str, list[str] | FloatArray] = {}
@@ -270,26 +270,46 @@ def _read_table(path: pathlib.Path) -> tuple[dict[str, list[str] | FloatArray], 
         lengths = {len(v) for v in data.values()}
         if len(lengths) > 1:
             raise ValueError(f"{path}: the arrays have different lengths {sorted(lengths)}")
-        return data, list(range(1, (lengths.pop() if lengths else 0) + 1))
-    with path.open(newline="", encoding="utf-8") as fh:
-        reader = csv.reader(row for row in fh if not row.lstrip().startswith("#"))
-        try:
-            header = [h.strip() for h in next(reader)]
-        except StopIteration:
-            raise ValueError(f"{path}: empty file (expected a header row)") from None
-        if any(_is_number(h) for h in header):
-            raise ValueError(f"{path}: the first row must be a header with column names, got {','.join(header)}")
-        cols: list[list[str]] = [[] for _ in header]
-        rows: list[int] = []
-        for line, row in enumerate(reader, start=2):
-            if not row:
-                continue
-            if len(row) != len(header):
-                raise ValueError(f"{path}: row {line} has {len(row)} cells, the header has {len(header)}")
-            for col, cell in zip(cols, row):
-                col.append(cell.strip())
-            rows.append(line)
-    return dict(zip(header, cols)), rows
+        return data, list(range(1, (lengths.pop() if lengths else 0) + 1)), []
+    # utf-8-sig: a byte-order mark (spreadsheet exports) is not part of the first column's name.
+    with path.open(newline="", encoding="utf-8-sig") as fh:
+        lines = [line for line in fh if not line.lstrip().startswith("#")]
+    if not lines:
+        raise ValueError(f"{path}: empty file (expected a header row)")
+    # The header names the delimiter: ',' unless it holds ';' or tabs instead; then a
+    # comma in a cell is a decimal comma.
+    delimiter = max((",", ";", "\t"), key=lines[0].count)
+    delimiter = delimiter if delimiter in lines[0] else ","
+    notes: list[str] = []
+    if len(lines) > 1 and not lines[-1].endswith(("\n", "\r")):
+        # A logger stopped mid-write: the last line may hold a cut-off number.
+        notes.append(f"the last line has no line end (cut off while writing?); dropped it: {lines[-1].strip()!r}")
+        lines = lines[:-1]
+    reader = csv.reader(lines, delimiter=delimiter)
+    header = [h.strip() for h in next(reader)]
+    if any(_is_number(h) for h in header):
+        raise ValueError(f"{path}: the first row must be a header with column names, got {delimiter.join(header)}")
+    cols: list[list[str]] = [[] for _ in header]
+    rows: list[int] = []
+    for line, row in enumerate(reader, start=2):
+        if not row:
+            continue
+        if len(row) != len(header):
+            raise ValueError(f"{path}: row {line} has {len(row)} cells, the header has {len(header)} "
+                             f"(delimiter {delimiter!r})")
+        for col, cell in zip(cols, row):
+            col.append(cell.strip() if delimiter == "," else cell.strip().replace(",", "."))
+        rows.append(line)
+    table: dict[str, list[str] | FloatArray] = {}
+    for j, (name, col) in enumerate(zip(header, cols)):
+        if not name:
+            if any(col):
+                raise ValueError(f"{path}: column {j + 1} has values but no name in the header (name it)")
+            continue  # trailing delimiters: an empty column without a name
+        if name in table:
+            raise ValueError(f"{path}: the header names column '{name}' twice")
+        table[name] = col
+    return table, rows, notes
 
 
 def _is_number(text: str) -> bool:

@@ -274,3 +274,19 @@ def test_a_cut_off_last_line_is_dropped_with_a_warning(tmp_path: pathlib.Path) -
         log = read_log(_csv(tmp_path, cut), SETUP_1K)
     assert log.nsamples == 50
     np.testing.assert_array_equal(log.i_a, [r[2] for r in rows[:50]])
+
+
+@pytest.mark.parametrize("flipped", ["x_a", "i_a"])
+def test_a_flipped_sign_is_refused_and_a_negative_scale_undoes_it(tmp_path: pathlib.Path, runs: dict,
+                                                                   flipped: str) -> None:
+    run = runs[(2, 1e-3)]
+    setup = _setup(_rig(2, 1e-3))
+    x = -run.x_enc if flipped == "x_a" else run.x_enc
+    i = -run.i_cmd if flipped == "i_a" else run.i_cmd
+    p = _csv(tmp_path, _table(list(zip(run.t, x, i))))
+    with pytest.raises(ValueError, match=r"column 'x_a' accelerates against column 'i_a' .*negate log.x_a.scale"):
+        read_log(p, setup)
+    fixed = dataclasses.replace(setup.log, **{flipped: LogColumn(flipped, -1.0)})
+    log = read_log(p, dataclasses.replace(setup, log=fixed))
+    np.testing.assert_array_equal(log.x_a, run.x_enc)
+    np.testing.assert_array_equal(log.i_a, run.i_cmd)

@@ -86,7 +86,8 @@ def test_optional_sections_default(tmp_path: pathlib.Path) -> None:
     ("encoder_range = [-0.1, 0.1]", "encoder_range = [0.1, -0.1]", "'sensors.encoder_range' must be [min, max] in m"),
     ("dob_order = 2", "dob_order = 4", "'observers.dob_order' must be 2 or 3"),
     ("current_shift = 0 ", "current_shift = -1 ", "'log.current_shift' must be a whole number of samples"),
-    ("x_a = { column = \"enc\", scale = 1e-6 }", "x_a = { column = \"enc\", scale = -1e-6 }", "'log.x_a.scale' must be a positive number in m per file unit"),
+    ("x_a = { column = \"enc\", scale = 1e-6 }", "x_a = { column = \"enc\", scale = 0 }", "'log.x_a.scale' must be a non-zero number in m per file unit (negative flips the sign)"),
+    ("t = { column = \"time\", scale = 1.0 }", "t = { column = \"time\", scale = -1.0 }", "'log.t.scale' must be a positive number in s per file unit"),
     ("dob_order = 2", "dob_order = 2\nbandwith = 3", "unknown key 'observers.bandwith'"),
     ("[sensors]", "[sensor]", "unknown key 'sensor'"),
 ])
@@ -135,7 +136,7 @@ def test_extra_log_columns_are_read_and_round_trip(tmp_path: pathlib.Path) -> No
 
 
 @pytest.mark.parametrize(("line", "expected"), [
-    ('laser3 = { column = "L3", scale = -1e-6 }', "'log.laser3.scale' must be a positive number in SI unit per file unit"),
+    ('laser3 = { column = "L3", scale = 0.0 }', "'log.laser3.scale' must be a non-zero number in SI unit per file unit"),
     ("laser3 = 5", "'log.laser3' must be { column = \"NAME\", scale = FACTOR } (an extra column"),
     ('laser3 = { column = "" }', "'log.laser3' must be { column"),
     ('laser3 = { column = "L3", unit = "um" }', "unknown key 'log.laser3.unit' (expected column, scale)"),
@@ -156,8 +157,11 @@ def test_log_format_constructor_validates() -> None:
         LogFormat(columns={"laser": LogColumn("t")})
     with pytest.raises(ValueError, match="three different columns"):
         LogFormat(x_a=LogColumn("t"))
-    with pytest.raises(ValueError, match="scale must be a positive number in SI unit per file unit"):
+    with pytest.raises(ValueError, match="scale must be a non-zero number in SI unit per file unit"):
         LogColumn("L3", 0.0)
+    with pytest.raises(ValueError, match="t.scale must be a positive number in s"):
+        LogFormat(t=LogColumn("t", -1.0))
+    assert LogColumn("enc", -1e-6).scale == -1e-6  # an encoder counting the other way round
     with pytest.raises(ValueError, match="current_shift must be a whole number of samples"):
         LogFormat(current_shift=-1)
     fmt = LogFormat(columns={"laser": LogColumn("L")})

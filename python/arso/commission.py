@@ -548,7 +548,8 @@ def validate(design: ObserverDesign, log: Log, references: Mapping[str, str], *,
                              f"measures one of {', '.join(positions)}")
     est = _run(design, log, "float64", setup)
     if scale is None:
-        scale = setup.log.x_a.scale if setup is not None else 1.0
+        # The encoder's unit, not its sign: a reference sensor has its own direction.
+        scale = abs(setup.log.x_a.scale) if setup is not None else 1.0
     refs, errors, pct, conv = {}, {}, {}, {}
     t_rel = log.t - log.t[0]
     for col, state in references.items():

@@ -34,6 +34,8 @@ MIN_SAMPLES = 10
 _GAP_FACTOR = 1.5
 # Encoder unchanged this long (s) while the current moves: a stuck encoder.
 _STUCK_SECONDS = 0.1
+# Correlation of the encoder's acceleration with the current below this: a flipped sign.
+_FLIPPED_CORRELATION = -0.5
 # Current at its extreme for this many consecutive samples: a saturation plateau.
 _PLATEAU_SAMPLES = 5
 
@@ -248,6 +250,11 @@ def read_log(path: str | os.PathLike[str], setup: Setup, *, allow_gaps: bool = F
     jitter = float(np.max(np.abs(regular - median))) if regular.size else 0.0
     x = np.where(bad, np.nan, x)
     i = np.where(bad, np.nan, i)
+    r = _sign_agreement(x, i)
+    if r < _FLIPPED_CORRELATION:
+        raise ValueError(f"{path}: column '{fmt.x_a.column}' accelerates against column '{fmt.i_a.column}' (correlation "
+                         f"{r:.2f} of x_a's second difference with i_a): the encoder's or the current's sign is "
+                         f"flipped; negate log.x_a.scale or log.i_a.scale so that a positive current pushes x_a up")
     notes = table_notes + _suspicions(t, x, i, bad, median, jitter, setup, rows, fmt.x_a.column, fmt.i_a.column)
     for note in notes:
         warnings.warn(f"{path}: {note}", LogWarning, stacklevel=2)
@@ -368,6 +375,24 @@ def _fill_gaps(t: FloatArray, x: FloatArray, i: FloatArray, bad: NDArray[np.bool
         pieces_o[k].append(v[start:])
     return (np.concatenate(pieces_t), np.concatenate(pieces_x), np.concatenate(pieces_i), np.concatenate(pieces_b),
             {k: np.concatenate(v) for k, v in pieces_o.items()})
+
+
+def _sign_agreement(x: FloatArray, i: FloatArray) -> float:
+    """Correlation of ``x_a``'s second difference with the current that drove it (NaN-free samples); 0 if undefined.
+
+    ``m_a`` times the actuator's acceleration is the drive force ``k_f i_a`` less the
+    reaction force; over a log that moves the axis the two agree in sign, at low
+    frequencies (the whole chain follows) and at high ones (the chain stays behind).
+    ``x[k+1] - 2 x[k] + x[k-1]`` integrates the currents ``i[k-1]`` and ``i[k]``.
+    """
+    acc = x[2:] - 2.0 * x[1:-1] + x[:-2]
+    cur = i[:-2] + i[1:-1]
+    ok = np.isfinite(acc) & np.isfinite(cur)
+    if not ok.any():
+        return 0.0
+    acc, cur = acc[ok] - acc[ok].mean(), cur[ok] - cur[ok].mean()
+    norm = math.sqrt(float(np.dot(acc, acc)) * float(np.dot(cur, cur)))
+    return float(np.dot(acc, cur)) / norm if norm > 0.0 else 0.0
 
 
 def _runs(mask: NDArray[np.bool_]) -> list[tuple[int, int]]:

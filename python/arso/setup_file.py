@@ -70,7 +70,9 @@ class LogColumn:
     column : str
         Column name in the CSV header (or array name in an ``.npz`` file).
     scale : float, optional
-        Factor from the file's unit to the SI unit (for example 1e-6 for µm). Default 1.
+        Factor from the file's unit to the SI unit (for example 1e-6 for µm), non-zero; a
+        negative factor also flips the sign (an encoder or a current logged the other way
+        round). Default 1.
     """
 
     column: str
@@ -79,7 +81,11 @@ class LogColumn:
     def __post_init__(self) -> None:
         if not isinstance(self.column, str) or not self.column:
             raise ValueError(f"column must be a non-empty column name, got {self.column!r}")
-        object.__setattr__(self, "scale", _positive_number(self.scale, "scale", "SI unit per file unit"))
+        scale = self.scale
+        if isinstance(scale, bool) or not isinstance(scale, (int, float)) or not math.isfinite(scale) or scale == 0:
+            raise ValueError(f"scale must be a non-zero number in SI unit per file unit (negative flips the sign), "
+                             f"got {scale!r}")
+        object.__setattr__(self, "scale", float(scale))
 
 
 @dataclass(frozen=True)
@@ -122,6 +128,8 @@ class LogFormat:
         for name in ("t", "x_a", "i_a"):
             if not isinstance(getattr(self, name), LogColumn):
                 raise ValueError(f"{name} must be a LogColumn, got {getattr(self, name)!r}")
+        if self.t.scale < 0:
+            raise ValueError(f"t.scale must be a positive number in s per file unit, got {self.t.scale!r}")
         if isinstance(self.current_shift, bool) or not isinstance(self.current_shift, int) or self.current_shift < 0:
             raise ValueError(f"current_shift must be a whole number of samples >= 0, got {self.current_shift!r}")
         if not isinstance(self.columns, Mapping):
@@ -476,8 +484,13 @@ def _log_format(r: _Reader, table: dict[str, Any]) -> LogFormat:
         if bad:
             raise ValueError(f"{r.where}: unknown key 'log.{name}.{bad[0]}' (expected column, scale)")
         unit = units.get(name, "SI unit")
-        scale = r.number(spec, f"log.{name}.scale", f"{unit} per file unit", required=False, default=1.0)
-        cols[name] = LogColumn(spec["column"], _req(scale))
+        scale = spec.get("scale", 1.0)
+        if name == "t":
+            scale = r.value(scale, "log.t.scale", "s per file unit")
+        elif isinstance(scale, bool) or not isinstance(scale, (int, float)) or not math.isfinite(scale) or scale == 0:
+            raise r.fail(f"log.{name}.scale", f"a non-zero number in {unit} per file unit (negative flips the sign)",
+                         scale)
+        cols[name] = LogColumn(spec["column"], float(scale))
     shift = table.get("current_shift", 0)
     if isinstance(shift, bool) or not isinstance(shift, int) or shift < 0:
         raise r.fail("log.current_shift", "a whole number of samples >= 0", shift)

@@ -101,6 +101,13 @@ def test_median_interval_must_match_the_sample_time(tmp_path: pathlib.Path) -> N
     read_log(_csv(tmp_path, _table(_rows(ts=1.005e-3))), SETUP_1K)  # within 1 %
 
 
+@pytest.mark.parametrize(("ts", "scale"), [(1.0, "0.001"), (1000.0, "1e-06"), (1e-6, "1000")])
+def test_a_time_column_off_by_a_power_of_ten_names_the_scale(tmp_path: pathlib.Path, ts: float, scale: str) -> None:
+    path = _csv(tmp_path, _table(_rows(ts=ts)))
+    with pytest.raises(ValueError, match=rf"times the sample time: set log.t.scale = {scale}\)$"):
+        read_log(path, SETUP_1K)
+
+
 def test_jitter_is_the_largest_deviation(tmp_path: pathlib.Path) -> None:
     rows = _rows()
     rows[10] = (rows[10][0] + 3e-5, *rows[10][1:])

@@ -226,8 +226,8 @@ def read_log(path: str | os.PathLike[str], setup: Setup, *, allow_gaps: bool = F
     ts = setup.sample_time
     if abs(median - ts) > SAMPLE_TIME_TOLERANCE * ts:
         raise ValueError(f"{path}: the median sample interval is {median:.6g} s, the set-up's sample_time is {ts:g} s "
-                         f"(must agree within {100 * SAMPLE_TIME_TOLERANCE:g} %; is the time column in the unit its "
-                         f"scale says, log.t.scale = {fmt.t.scale:g}?)")
+                         f"(must agree within {100 * SAMPLE_TIME_TOLERANCE:g} %; "
+                         f"{_time_unit_hint(median / ts, fmt.t.scale)})")
     gaps = np.flatnonzero(dt > _GAP_FACTOR * median)
     read = {s.column for s in (*specs.values(), *extra.values())}
     other = {c: _column(v, LogColumn(c), rows)[0][: len(t)] for c, v in raw.items() if c not in read}
@@ -317,6 +317,14 @@ def _read_table(path: pathlib.Path) -> tuple[dict[str, list[str] | FloatArray], 
             raise ValueError(f"{path}: the header names column '{name}' twice")
         table[name] = col
     return table, rows, notes
+
+
+def _time_unit_hint(ratio: float, scale: float) -> str:
+    """For a time column off by a power of ten (ms or µs read as s): the scale that fixes it."""
+    power = round(math.log10(ratio)) if ratio > 0 else 0
+    if power == 0 or abs(ratio / 10.0**power - 1.0) > SAMPLE_TIME_TOLERANCE:
+        return f"is the time column in the unit its scale says, log.t.scale = {scale:g}?"
+    return f"the time column reads 1e{power:+d} times the sample time: set log.t.scale = {scale * 10.0**-power:g}"
 
 
 def _is_number(text: str) -> bool:

@@ -160,8 +160,21 @@ def test_at_rest_is_not_a_stuck_encoder(tmp_path: pathlib.Path) -> None:
 
 def test_current_plateau_warns_as_saturation(tmp_path: pathlib.Path) -> None:
     rows = [(k * 1e-3, 1e-6 * k, float(np.clip(8 * np.sin(0.05 * k), -5, 5))) for k in range(200)]
-    with pytest.warns(LogWarning, match=r"column 'i_a' stays at \+5 A for \d+ samples .* looks like current saturation"):
+    with pytest.warns(LogWarning, match=r"column 'i_a' stays at \|i_a\| = 5 A for \d+ samples .* looks like current saturation"):
         read_log(_csv(tmp_path, _table(rows)), SETUP_1K)
+
+
+def test_a_clipped_oscillation_warns_as_saturation(tmp_path: pathlib.Path) -> None:
+    # 60 Hz at 1 kHz clipped at 80 % of its peak: flats of 2 to 4 samples, none of 5.
+    k = np.arange(300)
+    current = np.clip(np.sin(2 * np.pi * 60e-3 * k), -0.8, 0.8)
+    rows = [(j * 1e-3, 1e-6 * j, float(c)) for j, c in zip(k, current)]
+    with pytest.warns(LogWarning, match=r"stays at \|i_a\| = 0.8 A for \d+ samples in \d+ stretch\(es\), the longest [234] "):
+        read_log(_csv(tmp_path, _table(rows)), SETUP_1K)
+    unclipped = [(j * 1e-3, 1e-6 * j, float(np.sin(2 * np.pi * 60e-3 * j))) for j in k]
+    with warnings.catch_warnings():
+        warnings.simplefilter("error", LogWarning)
+        read_log(_csv(tmp_path, _table(unclipped)), SETUP_1K)
 
 
 def test_too_short_logs_are_refused(tmp_path: pathlib.Path) -> None:

@@ -430,15 +430,18 @@ def _suspicions(t: FloatArray, x: FloatArray, i: FloatArray, bad: NDArray[np.boo
             notes.append(f"column '{x_col}' is stuck at {x[a]:.9g} m for {length} samples from {_where(rows, a)} "
                          f"(t = {t[a]:.6g} s) while the current changes: encoder fault or lost counts?")
             break
-    # Saturation: the current sits at its extreme value for several samples.
+    # Saturation: the current sits at its extreme magnitude (either sign, a drive limits
+    # both) for several samples, in one stretch or in the short flats of a clipped oscillation.
     peak = float(np.max(np.abs(i[good]))) if good.any() else 0.0
     if peak > 0.0:
         limit = setup.max_current
         at_peak = good & (np.abs(np.abs(i) - peak) <= 1e-9 * peak)
-        for start, length in _runs(at_peak):
-            if length >= _PLATEAU_SAMPLES:
-                known = f" (max_current = {limit:g} A)" if limit is not None else ""
-                notes.append(f"column '{i_col}' stays at {i[start]:+.6g} A for {length} samples from {_where(rows, start)} "
-                             f"(t = {t[start]:.6g} s): looks like current saturation{known}")
-                break
+        flats = [(start, length) for start, length in _runs(at_peak) if length >= 2]
+        total = sum(length for _, length in flats)
+        if total >= _PLATEAU_SAMPLES:
+            start, length = max(flats, key=lambda run: run[1])
+            known = f" (max_current = {limit:g} A)" if limit is not None else ""
+            notes.append(f"column '{i_col}' stays at |i_a| = {peak:.6g} A for {total} samples in {len(flats)} "
+                         f"stretch(es), the longest {length} from {_where(rows, start)} (t = {t[start]:.6g} s): "
+                         f"looks like current saturation{known}")
     return notes

@@ -232,3 +232,42 @@ def test_every_label_and_tick_lies_inside_the_figure(run, figure) -> None:
                 continue
             assert page.x0 - 0.5 <= box.x0 and box.x1 <= page.x1 + 0.5 and page.y0 - 0.5 <= box.y0, \
                 f"{figure}: {axis.get_label_text()!r} reaches outside the figure ({box} in {page})"
+
+
+def _boxes_a_legend_must_not_cover(fig, legend, renderer) -> list:
+    """The axes' tick labels and axis labels, and every plot area but the legend's own
+    when the legend sits inside it (a loc="upper right" legend in its panel)."""
+    own = legend.axes if legend in [ax.get_legend() for ax in fig.axes] else None
+    box = legend.get_window_extent(renderer)
+    boxes = []
+    for ax in fig.axes:
+        boxes += [b for b in (ax.xaxis.get_tightbbox(renderer), ax.yaxis.get_tightbbox(renderer)) if b is not None]
+        area = ax.get_window_extent(renderer)
+        inside = ax is own and area.x0 <= box.x0 and box.x1 <= area.x1 and area.y0 <= box.y0 and box.y1 <= area.y1
+        if not inside:
+            boxes.append(area)
+    return boxes
+
+
+@pytest.mark.parametrize("figure", ["fig4", "fig5", "fig5_two_rows", "reaction_force_lag", "summary"])
+def test_legends_cover_no_panel_and_no_label(run, figure) -> None:
+    # A legend outside the panels must leave the panels, their ticks and axis labels free:
+    # fig5's two-row legend once covered the bottom row's "time (s)".
+    def summary():
+        methods = estimators(CHAIN, include=["open-loop model", BEST_ARSO])
+        return plot_summary(compare(CHAIN, scenario_suite(Scenario(duration=0.6), seeds=(0,), names=("nominal",)), methods))
+
+    design = estimators(CHAIN, include=[BEST_ARSO])[0].design
+    make = {"fig4": lambda: plot_estimates(run, BEST_ARSO), "fig5": lambda: plot_experiments([("a", run)], BEST_ARSO),
+            "fig5_two_rows": lambda: plot_experiments([("a", run), ("b", run)], BEST_ARSO),
+            "reaction_force_lag": lambda: plot_reaction_force(run, BEST_ARSO, design.dob, design.rfob),
+            "summary": summary}[figure]
+    fig = make()
+    renderer = fig.canvas.get_renderer()
+    fig.draw(renderer)
+    legends = list(fig.legends) + [ax.get_legend() for ax in fig.axes if ax.get_legend() is not None]
+    assert legends
+    for legend in legends:
+        box = legend.get_window_extent(renderer).shrunk(0.999, 0.999)
+        for other in _boxes_a_legend_must_not_cover(fig, legend, renderer):
+            assert not box.overlaps(other), f"{figure}: legend {[t.get_text() for t in legend.get_texts()][:2]} covers {other}"

@@ -247,8 +247,8 @@ def plot_experiments(results: Sequence[tuple[str, SimulationResult]], method: st
 
     rows = len(results)
     nmasses = max(r.record.true_chain.nmasses for _, r in results)
-    fig, axes = plt.subplots(rows, nmasses + 1, figsize=(4.0 * (nmasses + 1), 2.9 * rows + 0.8), squeeze=False)
-    _fixed_layout(fig, left=0.63, right=0.1, bottom=0.79, top=0.49, wspace=0.68, hspace=0.69)
+    fig, axes = plt.subplots(rows, nmasses + 1, figsize=(4.0 * (nmasses + 1), 2.9 * rows + 1.1), squeeze=False)
+    _fixed_layout(fig, left=0.63, right=0.1, bottom=1.09, top=0.49, wspace=0.68, hspace=0.69)
     for i, (label, res) in enumerate(results):
         truth = res.record.plant_states
         est = res.estimates[method].plant_states

@@ -125,6 +125,13 @@ def test_reaction_force_shows_truth_estimate_and_modelled_lag(run) -> None:
     late = run.t >= 0.2
     assert np.std((estimate - lagged)[late]) < 0.5 * np.std((estimate - truth)[late])
     assert len(legend_texts(bottom)) == 3
+    # The lag lies on the estimate: it is drawn wider and beneath it, in both panels, so both show.
+    for ax, (est_label, lag_label) in ((top, (rf"estimate $\hat{{f}}_\mathrm{{reac}}$ ({BEST_ARSO})",
+                                              r"actual $f_\mathrm{reac}$ through the modelled DOB + RFOB lag")),
+                                       (bottom, (r"$\hat{f}_\mathrm{reac}$ − $f_\mathrm{reac}$", r"modelled lag − $f_\mathrm{reac}$"))):
+        lines = {ln.get_label(): ln for ln in ax.get_lines()}
+        est, lag = lines[est_label], lines[lag_label]
+        assert lag.get_linewidth() >= 2.5 * est.get_linewidth() and lag.get_zorder() < est.get_zorder()
 
 
 def test_reaction_force_needs_a_reaction_force_estimate(run) -> None:

@@ -302,6 +302,9 @@ def _modelled_lag(result: SimulationResult, dob: DOBParams, rfob: RFOBParams | N
     return np.asarray(ReactionForceObserver(bandwidth, dt).run(d_hat, v_hat, zero), dtype=np.float64)
 
 
+_LAGGED = {"color": "tab:blue", "linewidth": 4.0, "alpha": 0.35, "solid_capstyle": "butt", "zorder": 1.5}
+
+
 def plot_reaction_force(result: SimulationResult, method: str, dob: DOBParams | None = None,
                         rfob: RFOBParams | None = None) -> Figure:
     """True reaction force against one method's estimate ``f̂_reac``, with the modelled lag.
@@ -355,9 +358,9 @@ def plot_reaction_force(result: SimulationResult, method: str, dob: DOBParams | 
     bottom.plot(t, f_hat - f, color="tab:red", linewidth=1.0, label=f"{_F_HAT} − {_F}")
     if dob is not None:
         lagged = _modelled_lag(result, dob, rfob)
-        top.plot(t, lagged, color="tab:blue", linewidth=1.0, linestyle=":",
-                 label=f"actual {_F} through the modelled DOB + RFOB lag")
-        bottom.plot(t, lagged - f, color="tab:blue", linewidth=1.0, linestyle=":", label=f"modelled lag − {_F}")
+        # It lies on the estimate almost everywhere: drawn wide and light beneath it, so both show.
+        top.plot(t, lagged, **_LAGGED, label=f"actual {_F} through the modelled DOB + RFOB lag")
+        bottom.plot(t, lagged - f, **_LAGGED, label=f"modelled lag − {_F}")
         bottom.plot(t, f_hat - lagged, color="0.4", linewidth=0.8, label=f"{_F_HAT} − modelled lag (not explained)")
     top.set(ylabel="reaction force (N)")
     _title(top, f"(a) Reaction force of the plant on the actuator: {result.record.scenario.name}")

@@ -32,8 +32,8 @@ _F_HAT = r"$\hat{f}_\mathrm{reac}$"
 _TRUE = {"color": "black", "linewidth": 1.4, "label": "actual"}
 _EST = {"color": "tab:red", "linewidth": 1.1, "linestyle": "--", "label": "estimated"}
 # The error panels' convergence time and evaluation window (the window of the worst error).
-_CONVERGED = {"color": "tab:purple", "linestyle": ":", "linewidth": 1.2}
-_EVAL_WINDOW = {"color": "0.85", "alpha": 0.5, "linewidth": 0}
+_CONVERGED: dict[str, Any] = {"color": "tab:purple", "linestyle": ":", "linewidth": 1.2}
+_EVAL_WINDOW: dict[str, Any] = {"color": "0.85", "alpha": 0.5, "linewidth": 0}
 
 
 def _pyplot() -> Any:
@@ -302,7 +302,7 @@ def _modelled_lag(result: SimulationResult, dob: DOBParams, rfob: RFOBParams | N
     return np.asarray(ReactionForceObserver(bandwidth, dt).run(d_hat, v_hat, zero), dtype=np.float64)
 
 
-_LAGGED = {"color": "tab:blue", "linewidth": 4.0, "alpha": 0.35, "solid_capstyle": "butt", "zorder": 1.5}
+_LAGGED: dict[str, Any] = {"color": "tab:blue", "linewidth": 4.0, "alpha": 0.35, "solid_capstyle": "butt", "zorder": 1.5}
 
 
 def plot_reaction_force(result: SimulationResult, method: str, dob: DOBParams | None = None,

@@ -27,7 +27,7 @@ from arso.robustness import relative_intervals, robustness  # noqa: E402
 from arso.simulate import Scenario, simulate  # noqa: E402
 
 CHAIN = paper_chain()
-UNIT = re.compile(r"\((mm|mm/s|s|N|% of p2p|-|rad/s|1/s|fraction, -|% of peak-to-peak)\)$")
+UNIT = re.compile(r"\((mm|mm/s|mA|s|N|% of p2p|-|rad/s|1/s|fraction, -|% of peak-to-peak)\)$")
 
 
 @pytest.fixture(scope="module")
@@ -278,3 +278,48 @@ def test_legends_cover_no_panel_and_no_label(run, figure) -> None:
         box = legend.get_window_extent(renderer).shrunk(0.999, 0.999)
         for other in _boxes_a_legend_must_not_cover(fig, legend, renderer):
             assert not box.overlaps(other), f"{figure}: legend {[t.get_text() for t in legend.get_texts()][:2]} covers {other}"
+
+
+@pytest.fixture(scope="module")
+def study():
+    from arso.vibration import vibration_study
+
+    return vibration_study(CHAIN, estimators(CHAIN, include=[BEST_ARSO])[0].design, duration=0.4, mismatch_set=1)
+
+
+def test_control_figure_names_the_scenario_inside_the_figure(study) -> None:
+    from arso.vibration import plot_moves
+
+    fig = plot_moves(study, "friction")
+    top, bottom = fig.axes
+    assert_units(top, x=False)  # shares the time axis of the panel below
+    assert_units(bottom)
+    title = top.get_title()
+    assert title.startswith("Point-to-point move of the last mass: friction")
+    assert "viscous friction 0.5 N s/m, Coulomb friction 0.05 N" in title
+    renderer = fig.canvas.get_renderer()
+    fig.draw(renderer)
+    box, page = top.title.get_window_extent(renderer), fig.bbox
+    assert page.x0 <= box.x0 and box.x1 <= page.x1 and box.y1 <= page.y1, f"title cut off: {box} in {page}"
+    assert top.get_legend() is not None and bottom.get_legend() is None
+
+
+def test_an_estimator_keeps_its_family_colour_from_the_comparison_to_the_control_figure(study) -> None:
+    from arso.vibration import plot_moves
+
+    lines = {ln.get_label(): ln for ln in plot_moves(study, "nominal").axes[0].get_lines()}
+    methods = estimators(CHAIN, include=["open-loop model", BEST_ARSO, "Kalman on encoder"])
+    summary = plot_summary(compare(CHAIN, scenario_suite(Scenario(duration=0.6), seeds=(0,), names=("nominal",)), methods))
+    bars = {c.get_label(): c.patches[0].get_facecolor() for c in summary.axes[0].containers}
+    kalman = matplotlib.colors.to_rgba(lines["SF on Kalman"].get_color())
+    assert kalman == pytest.approx(bars["Kalman on encoder"])
+    # The ARSO feedbacks take colours of the summary's ARSO family (viridis), none of the Kalman's (Oranges).
+    def nearest(colour, cmap: str) -> float:
+        shades = matplotlib.colormaps[cmap](np.linspace(0.0, 1.0, 1001))[:, :3]
+        return float(np.min(np.linalg.norm(shades - np.asarray(matplotlib.colors.to_rgb(colour)), axis=1)))
+
+    for colour in [lines["SF on ARSO"].get_color(), lines["SF + I on ARSO"].get_color(), bars[BEST_ARSO]]:
+        assert nearest(colour, "viridis") < 1e-2 < nearest(colour, "Oranges"), colour
+    assert nearest(kalman, "Oranges") < 1e-2
+    # The feedback on the true state is drawn as the truth is in Fig. 4 and 5: black.
+    assert matplotlib.colors.to_hex(lines["SF on true state"].get_color()) == "#000000"

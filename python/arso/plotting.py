@@ -372,19 +372,35 @@ def plot_reaction_force(result: SimulationResult, method: str, dob: DOBParams | 
     return fig
 
 
-def _method_style(name: str, rank: dict[str, int]) -> dict[str, Any]:
-    """Colours by family (open loop grey, ARSO blues/greens, Kalman oranges), hatched when
-    the set-up was identified, so ten bars stay apart."""
+def _family_colour(name: str, shade: float = 0.5) -> Any:
+    """Colour of an estimator by its family, the same in every figure that compares them:
+    the open-loop model grey, Kalman filters on the encoder oranges, ARSO blues and greens.
+
+    ``shade`` (0 to 1) picks a member within the family.
+
+    Examples
+    --------
+    >>> _family_colour("open-loop model")
+    '0.55'
+    >>> bool(_family_colour("Kalman on encoder")[0] > _family_colour("ARSO lag-compensated")[0])  # more red
+    True
+    """
     from matplotlib import colormaps
 
     if name.startswith("open-loop"):
-        color: Any = "0.55"
-    elif "Kalman on encoder" in name:
-        color = colormaps["Oranges"](0.45 + 0.5 * rank[name] / max(rank["#kalman"], 1))
-    else:
-        color = colormaps["viridis"](0.05 + 0.85 * rank[name] / max(rank["#arso"], 1))
-    return {"color": color, "hatch": "///" if name.startswith("identified") else None, "edgecolor": "white",
-            "linewidth": 0.4}
+        return "0.55"
+    if "Kalman on encoder" in name:
+        return colormaps["Oranges"](0.45 + 0.5 * shade)
+    return colormaps["viridis"](0.05 + 0.85 * shade)
+
+
+def _method_style(name: str, rank: dict[str, int]) -> dict[str, Any]:
+    """Colours by family (:func:`_family_colour`), hatched when the set-up was identified, so
+    ten bars stay apart."""
+    family = "#kalman" if "Kalman on encoder" in name else "#arso"
+    shade = 0.0 if name.startswith("open-loop") else rank[name] / max(rank[family], 1)
+    return {"color": _family_colour(name, shade), "hatch": "///" if name.startswith("identified") else None,
+            "edgecolor": "white", "linewidth": 0.4}
 
 
 def plot_summary(comparison: Comparison) -> Figure:

@@ -315,14 +315,32 @@ def plot_moves(study: dict[str, Any], scenario: str = "nominal") -> Any:
     """
     import matplotlib.pyplot as plt
 
+    from arso.scenario import describe
+
+    styles = _controller_styles()
     fig, (top, bottom) = plt.subplots(2, 1, sharex=True, figsize=(8, 6), layout="constrained")
     for controller in CONTROLLERS:
         record = study["records"][(controller, scenario)]
-        top.plot(record.t, 1e3 * record.x_true[:, -2], label=controller)
-        bottom.plot(record.t, 1e3 * record.i_command, label=controller)
+        style = styles[controller]
+        top.plot(record.t, 1e3 * record.x_true[:, -2], label=controller, **style)
+        bottom.plot(record.t, 1e3 * record.i_command, label=controller, **{**style, "linewidth": 0.8})
     top.set_ylabel("last mass position (mm)")
     bottom.set_ylabel("commanded current (mA)")
     bottom.set_xlabel("time (s)")
-    top.set_title(f"point-to-point move of the last mass, {scenario}")
+    what = describe(record.scenario)
+    # The scenario's description on a line of its own: a long one (friction) ran off the figure.
+    top.set_title(f"Point-to-point move of the last mass: {scenario}" + (f"\n({what})" if what != scenario else ""))
     top.legend(loc="lower right", fontsize="small")
     return fig
+
+
+def _controller_styles() -> dict[str, dict[str, Any]]:
+    """A colour per controller; the estimate feedbacks in their estimator's family colour of
+    the comparison figures (ARSO blue-green, Kalman orange), the true state black as the
+    truth is elsewhere, the PD loops (no estimator) grey."""
+    from arso.plotting import _family_colour
+
+    return {"PD": {"color": "0.6"}, "PD + ZVD": {"color": "0.3", "linestyle": "--"},
+            "SF on ARSO": {"color": _family_colour("ARSO", 0.35)},
+            "SF on Kalman": {"color": _family_colour("Kalman on encoder", 0.0)},
+            "SF on true state": {"color": "black"}, "SF + I on ARSO": {"color": _family_colour("ARSO", 0.85)}}

@@ -17,6 +17,7 @@ import pytest
 matplotlib.use("Agg")
 
 import matplotlib.pyplot as plt  # noqa: E402
+from matplotlib.backends.backend_agg import FigureCanvasAgg  # noqa: E402
 
 from arso.compare import compare, estimators, scenario_suite  # noqa: E402
 from arso.designs import DOBParams  # noqa: E402
@@ -206,7 +207,8 @@ def test_histogram_formats_like_the_cli() -> None:
     assert_units(ax)
     x0, x1 = ax.get_xlim()
     assert 0.0 < x0 < 1.0 < x1 < 1.1, "zoomed to the slow eigenvalues around z = 1, not the whole circle"
-    assert "outside the view" in ax.get_title()
+    hidden = re.search(r"zoomed to the slow ones, (\d+) of (\d+) outside\)$", ax.get_title())
+    assert hidden and int(hidden[2]) == res.eigenvalues.size + res.nominal_eigenvalues.size
     assert {"nominal", "unit circle"} <= set(legend_texts(ax))
 
 
@@ -323,3 +325,26 @@ def test_an_estimator_keeps_its_family_colour_from_the_comparison_to_the_control
     assert nearest(kalman, "Oranges") < 1e-2
     # The feedback on the true state is drawn as the truth is in Fig. 4 and 5: black.
     assert matplotlib.colors.to_hex(lines["SF on true state"].get_color()) == "#000000"
+
+
+def test_robustness_titles_say_the_spread_and_fit_in_the_figure() -> None:
+    design = estimators(CHAIN, include=[BEST_ARSO])[0].design
+    two = dict(list(relative_intervals(CHAIN, 0.05).items())[:2])
+    res = robustness(design, two, nominal=CHAIN, samples=8, seed=1)
+    for fig in (plot_histogram(res, "error_gain"), plot_eigenvalue_cloud(res)):
+        ax = fig.axes[0]
+        assert "2 parameters within ±5 %" in ax.get_title()
+        assert f"({res.radius.size} cases" in ax.get_title()
+        renderer = FigureCanvasAgg(fig).get_renderer()  # made without pyplot: no canvas of its own
+        fig.draw(renderer)
+        box, page = ax.title.get_window_extent(renderer), fig.bbox
+        assert page.x0 <= box.x0 and box.x1 <= page.x1 and box.y1 <= page.y1, f"title cut off: {box} in {page}"
+    # All eleven parameters at ±10 %, the `arso robustness` default, make the longest titles.
+    res = robustness(design, relative_intervals(CHAIN, 0.1), nominal=CHAIN, samples=0, seed=1)
+    for fig in (plot_histogram(res, "error_gain"), plot_eigenvalue_cloud(res)):
+        ax = fig.axes[0]
+        assert "11 parameters within ±10 %" in ax.get_title()
+        renderer = FigureCanvasAgg(fig).get_renderer()  # made without pyplot: no canvas of its own
+        fig.draw(renderer)
+        box, page = ax.title.get_window_extent(renderer), fig.bbox
+        assert page.x0 <= box.x0 and box.x1 <= page.x1, f"title cut off: {box} in {page}"

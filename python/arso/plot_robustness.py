@@ -44,6 +44,17 @@ def _axes(ax: Axes | None) -> tuple[Figure, Axes]:
     return fig, fig.add_subplot()
 
 
+def _spread(result: RobustnessResult) -> str:
+    """How far the cases depart from the nominal parameters, for the titles ("11 parameters within ±10 %")."""
+    nominal = np.asarray(result.nominal, dtype=np.float64)
+    samples = np.asarray(result.samples, dtype=np.float64)
+    with np.errstate(divide="ignore", invalid="ignore"):
+        rel = np.abs(samples / nominal - 1.0)
+    finite = rel[np.isfinite(rel)]
+    count = f"{len(result.names)} parameter{'s' if len(result.names) != 1 else ''}"
+    return f"{count} within ±{100.0 * float(np.max(finite)):.3g} %" if finite.size else count
+
+
 def plot_histogram(result: RobustnessResult, quantity: Quantity = "radius", *, bins: int = 40,
                    ax: Axes | None = None) -> Figure:
     """Histogram of one robustness quantity over the evaluated cases.
@@ -103,7 +114,7 @@ def plot_histogram(result: RobustnessResult, quantity: Quantity = "radius", *, b
     label, title = _LABELS[quantity]
     ax.set_xlabel(label)
     ax.set_ylabel("number of cases")
-    ax.set_title(f"{title} ({100.0 * result.fraction_stable:.1f} % stable)")
+    ax.set_title(f"{title}, {_spread(result)}\n({result.radius.size} cases, {100.0 * result.fraction_stable:.1f} % stable)")
     ax.legend(loc="best", fontsize="small")
     return fig
 
@@ -176,15 +187,16 @@ def plot_eigenvalue_cloud(result: RobustnessResult, *, domain: Literal["z", "s"]
         ax.axvline(0.0, color="C3", linewidth=0.8, label="stability limit")
         ax.set_xlabel("Re s (1/s)")
         ax.set_ylabel("Im s (rad/s)")
-    title = f"Eigenvalues of the true loop over {result.radius.size} cases"
+    title = f"Eigenvalues of the true loop, {_spread(result)}"
+    cases = f"{result.radius.size} cases"
     if view is not None:
         (x0, x1), (y0, y1) = view
         ax.set_xlim(x0, x1)
         ax.set_ylim(y0, y1)
         hidden = int(np.sum((everything.real < x0) | (everything.real > x1) | (everything.imag < y0)
                             | (everything.imag > y1)))
-        title += f"\n(zoomed to the slow ones; {hidden} of {everything.size} outside the view)"
-    ax.set_title(title)
+        cases += f"; zoomed to the slow ones, {hidden} of {everything.size} outside"
+    ax.set_title(f"{title}\n({cases})")
     drawn = everything if domain == "s" else np.concatenate([everything, np.exp(1j * t)])
     legend = ax.legend(loc=_emptiest_corner(ax, drawn.real, drawn.imag), fontsize="small")
     # The cloud's faint 4-point dots would make faint keys: draw the keys opaque and larger.

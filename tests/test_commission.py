@@ -5,6 +5,7 @@ from __future__ import annotations
 import csv
 import dataclasses
 import pathlib
+import warnings
 
 import numpy as np
 import pytest
@@ -231,6 +232,20 @@ def test_estimator_on_the_identified_setup_meets_the_target_on_separate_runs(ide
         path = rigsim.write_log(_separate_run(rig, 1.5, seed), tmp_path / f"run{seed}.csv", laser=lasers, **units)
         v = validate(design, read_log(path, setup), {f"laser{j}": f"x{j}" for j in lasers}, after=1.0, setup=setup)
         assert v.worst_error_pct <= 0.3
+
+
+def test_a_current_offset_warns(identified: tuple) -> None:
+    """A constant 0.5 % of the current's rms on i_a (a drive's offset) is warned about; the clean log is not."""
+    from arso.rig_log import LogWarning
+
+    _, start, ident, _ = identified
+    log = ident.log
+    with warnings.catch_warnings():
+        warnings.simplefilter("error", LogWarning)
+        identify_setup(start, log)
+    offset = 0.006 * float(np.std(log.i_a))
+    with pytest.warns(LogWarning, match=r"i_a averages \+.* A \(0.6\d? % of its rms\).*current offset"):
+        identify_setup(start, dataclasses.replace(log, i_a=log.i_a + offset))
 
 
 def test_report_files(identified: tuple, tmp_path: pathlib.Path) -> None:

@@ -16,6 +16,7 @@ import datetime
 import math
 import os
 import pathlib
+import warnings
 from collections.abc import Sequence
 from dataclasses import dataclass
 from typing import Literal
@@ -26,7 +27,7 @@ from arso._common import FloatArray
 from arso._log_duration import identification_duration
 from arso.identify import (IdentificationResult, IdentificationValidation, chain_parameters, identify,
                            predicted_reaction_force, reaction_force)
-from arso.rig_log import Log
+from arso.rig_log import Log, LogWarning
 from arso.setup_file import Setup
 
 __all__ = ["RigIdentification", "identify_setup", "HOLDOUT"]
@@ -34,6 +35,8 @@ __all__ = ["RigIdentification", "identify_setup", "HOLDOUT"]
 
 #: Fraction of the log kept for validation (its end).
 HOLDOUT = 0.25
+# Mean current above this share of its rms: a constant force the chain model does not have.
+_OFFSET_SHARE = 0.005
 
 
 @dataclass(frozen=True, eq=False)
@@ -208,6 +211,21 @@ def _order(setup: Setup) -> Literal[2, 3]:
     return 3 if setup.dob_order == 3 else 2
 
 
+def _warn_on_offset(log: Log) -> None:
+    """Warn when the current has a mean that the model cannot explain.
+
+    Over a log that starts and ends at rest (``arso excite``'s reference does), the drive
+    force averages the momentum change over the duration, zero; the chain model has no
+    constant force, so a current offset (or gravity, or a friction bias) goes into the
+    fitted parameters and the held-out error.
+    """
+    mean, rms = float(np.mean(log.i_a)), float(np.std(log.i_a))
+    if rms > 0.0 and abs(mean) > _OFFSET_SHARE * rms:
+        warnings.warn(f"{log.path}: i_a averages {mean:+.3g} A ({100 * abs(mean) / rms:.2g} % of its rms) over a log "
+                      f"that should average about 0 when it starts and ends at rest: a current offset (zero it in the "
+                      f"drive, or subtract it from the log) or a constant force biases the fit", LogWarning, stacklevel=3)
+
+
 def identify_setup(setup: Setup, log: Log, free: Sequence[str] | None = None, *, holdout: float = HOLDOUT,
                    max_relative_std: float | None = None) -> RigIdentification:
     """Identify a set-up's chain from a log, validate on the held-out end of the log.
@@ -234,6 +252,12 @@ def identify_setup(setup: Setup, log: Log, free: Sequence[str] | None = None, *,
     RigIdentification
         The set-up with the identified chain (its ``comment`` says what was fitted from
         which file and how well it predicts the held-out data), the fit and the log.
+
+    Warns
+    -----
+    LogWarning
+        When ``i_a`` averages more than 0.5 % of its rms (a current offset or a constant
+        force, which the chain model does not have).
 
     Raises
     ------
@@ -263,6 +287,7 @@ def identify_setup(setup: Setup, log: Log, free: Sequence[str] | None = None, *,
         raise ValueError(f"{log.path}: |i_a| peaks at {peak:.3g} A, {peak / setup.max_current:.3g} times "
                          f"sensors.max_current ({setup.max_current:g} A): check the scale of i_a in the set-up's "
                          "[log] section (a current logged in mA needs scale = 1e-3)")
+    _warn_on_offset(log)
     ts = setup.sample_time
     try:
         result = identify(log.x_a, log.i_a, ts, setup.chain, free=free, holdout=holdout, bandwidth=setup.dob_bandwidth,

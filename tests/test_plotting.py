@@ -348,3 +348,50 @@ def test_robustness_titles_say_the_spread_and_fit_in_the_figure() -> None:
         fig.draw(renderer)
         box, page = ax.title.get_window_extent(renderer), fig.bbox
         assert page.x0 <= box.x0 and box.x1 <= page.x1, f"title cut off: {box} in {page}"
+
+
+def _rig_estimate(rejected: int = 3):
+    """A two-mass log's estimate whose last samples reach the panels' corners (where a legend inside went)."""
+    from arso.commission import Estimate
+
+    t = np.arange(0.0, 1.5, 5e-4)
+    swing = np.sin(2 * np.pi * 1.3 * t) * (1.0 + 4.0 * (t > 1.4))
+    states = np.column_stack([3e-3 * swing, 0.1 * swing, 3.2e-3 * swing, 0.12 * swing])
+    status = np.zeros(t.size, dtype=np.uint8)
+    status[100:100 + rejected] = 3
+    return Estimate(t, states, 0.2 * swing, status, ("x1", "v1", "x2", "v2"), np.zeros((t.size, 0)), ())
+
+
+@pytest.mark.parametrize("figure", ["estimate", "validation", "validation_after"])
+def test_rig_figures_units_titles_and_legends_beside_the_data(figure) -> None:
+    from arso.commission import Validation
+    from arso.rig_plots import plot_estimate, plot_validation
+
+    est = _rig_estimate()
+    if figure == "estimate":
+        fig = plot_estimate(est)
+        assert [ax.get_ylabel() for ax in fig.axes] == ["position (mm)", "velocity (mm/s)", "reaction force (N)"]
+        assert fig.axes[0].get_title() == "Estimates from the log (3 rejected samples)"
+        assert legend_texts(fig.axes[2]) == [r"$\hat{f}_\mathrm{reac}$", "rejected sample"]
+        # The velocities are drawn in mm/s, as the label says.
+        np.testing.assert_allclose(fig.axes[1].get_lines()[0].get_ydata(), 1e3 * est.states[:, 1])
+    else:
+        after = 1.0 if figure == "validation_after" else None
+        ref = est.states[:, 2] + 1e-6
+        v = Validation(est, {"laser2": ("x2", ref)}, {"laser2": est.states[:, 2] - ref}, {"laser2": 0.03},
+                       {"laser2": 0.0}, after)
+        fig = plot_validation(v)
+        window = "after 1 s" if after else "after convergence"
+        assert fig.axes[0].get_title() == f"Validation against reference sensors: worst error 0.030 % of peak-to-peak {window}"
+    for ax in fig.axes:
+        assert_units(ax, x=ax is fig.axes[-1])
+    fig.draw(fig.canvas.get_renderer())
+    renderer = fig.canvas.get_renderer()
+    page = fig.bbox
+    for ax in fig.axes:
+        legend = ax.get_legend()
+        assert legend is not None
+        box = legend.get_window_extent(renderer)
+        assert box.x1 <= page.x1 + 0.5, f"legend cut off: {box} in {page}"
+        for other in fig.axes:  # beside the panels: no plot area is covered, its own neither
+            assert not box.shrunk(0.999, 0.999).overlaps(other.get_window_extent(renderer))

@@ -10,6 +10,9 @@ from arso.commission import CONVERGENCE_BAND_PCT, Estimate, Validation
 
 __all__ = ["plot_estimate", "plot_validation"]
 
+# Legends beside the panels, where no data is (a log's last samples reach any corner).
+_BESIDE = {"loc": "upper left", "bbox_to_anchor": (1.01, 1.0), "borderaxespad": 0.0, "fontsize": 8}
+
 
 def _mark_rejected(ax: Any, est: Estimate) -> None:
     bad = est.rejected
@@ -33,22 +36,22 @@ def plot_estimate(est: Estimate) -> Any:
     """
     import matplotlib.pyplot as plt
 
-    fig, ax = plt.subplots(3, 1, figsize=(8, 7), sharex=True)
+    fig, ax = plt.subplots(3, 1, figsize=(9, 7), sharex=True, layout="constrained")
     n = est.states.shape[1] // 2
     for j in range(n):
         ax[0].plot(est.t, 1e3 * est.states[:, 2 * j], label=f"x{j + 1}")
-        ax[1].plot(est.t, est.states[:, 2 * j + 1], label=f"v{j + 1}")
-    ax[2].plot(est.t, est.f_reac, color="C3", label="f̂_reac")
+        ax[1].plot(est.t, 1e3 * est.states[:, 2 * j + 1], label=f"v{j + 1}")
+    # Mathtext: a combining hat (f̂) is lost in most fonts.
+    ax[2].plot(est.t, est.f_reac, color="C3", label=r"$\hat{f}_\mathrm{reac}$")
     ax[0].set_ylabel("position (mm)")
-    ax[1].set_ylabel("velocity (m/s)")
+    ax[1].set_ylabel("velocity (mm/s)")
     ax[2].set_ylabel("reaction force (N)")
     ax[2].set_xlabel("time (s)")
     for a in ax:
         _mark_rejected(a, est)
-        a.legend(loc="upper right", fontsize=8, ncol=min(n, 4))
+        a.legend(**_BESIDE)
         a.grid(alpha=0.3)
-    ax[0].set_title(f"estimates ({int(est.rejected.sum())} rejected samples)")
-    fig.tight_layout()
+    ax[0].set_title(f"Estimates from the log ({int(est.rejected.sum())} rejected samples)")
     return fig
 
 
@@ -67,7 +70,7 @@ def plot_validation(v: Validation) -> Any:
     import matplotlib.pyplot as plt
 
     est = v.estimate
-    fig, ax = plt.subplots(2, 1, figsize=(8, 6), sharex=True)
+    fig, ax = plt.subplots(2, 1, figsize=(10, 6), sharex=True, layout="constrained")
     for j, (col, (state, ref)) in enumerate(v.references.items()):
         ax[0].plot(est.t, 1e3 * ref, color=f"C{j}", label=f"{col} (reference)")
         ax[0].plot(est.t, 1e3 * est.state(state), "--", color=f"C{j}", label=f"{state} estimate")
@@ -86,10 +89,10 @@ def plot_validation(v: Validation) -> Any:
                   for e, (_, r) in zip(v.errors.values(), v.references.values()))
     limit = min(1.3 * max(largest, 1e-3), 1.3 * CONVERGENCE_BAND_PCT)
     ax[1].set_ylim(-limit, limit)
-    ax[0].legend(loc="upper right", fontsize=8, ncol=2)
-    ax[1].legend(loc="upper right", fontsize=8)
-    ax[0].set_title(f"validation against reference sensors: worst error {v.worst_error_pct:.3f} % of peak-to-peak")
+    ax[0].legend(**_BESIDE)
+    ax[1].legend(**_BESIDE)
+    window = " after convergence" if v.after is None else f" after {v.after:g} s"
+    ax[0].set_title(f"Validation against reference sensors: worst error {v.worst_error_pct:.3f} % of peak-to-peak{window}")
     for a in ax:
         a.grid(alpha=0.3)
-    fig.tight_layout()
     return fig

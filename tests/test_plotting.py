@@ -395,3 +395,16 @@ def test_rig_figures_units_titles_and_legends_beside_the_data(figure) -> None:
         assert box.x1 <= page.x1 + 0.5, f"legend cut off: {box} in {page}"
         for other in fig.axes:  # beside the panels: no plot area is covered, its own neither
             assert not box.shrunk(0.999, 0.999).overlaps(other.get_window_extent(renderer))
+
+
+def test_summary_fits_the_readme_width_with_its_legend_below() -> None:
+    # All six scenarios: the README shows the figure at about 9 in (110 dpi, a 1000 px column);
+    # with the legend at the right it was 15.6 in wide and its 8 pt keys shrank to 4 pt.
+    methods = estimators(CHAIN, include=["open-loop model", BEST_ARSO, "Kalman on encoder"])
+    fig = plot_summary(compare(CHAIN, scenario_suite(Scenario(duration=0.6), seeds=(0,)), methods))
+    assert fig.get_size_inches()[0] <= 9.5
+    renderer = fig.canvas.get_renderer()
+    fig.draw(renderer)
+    (legend,) = fig.legends
+    box, area = legend.get_window_extent(renderer), fig.axes[0].get_window_extent(renderer)
+    assert box.y1 < area.y0 and fig.bbox.y0 <= box.y0, "the legend lies below the bars, inside the figure"

@@ -415,7 +415,7 @@ def plot_summary(comparison: Comparison) -> Figure:
     -------
     matplotlib.figure.Figure
         Grouped bars (one group per scenario), coloured by estimator family; the legend is
-        outside the axes. A value beyond the axis (diverged) is drawn at the top with its
+        below the axes. A value beyond the axis (diverged) is drawn at the top with its
         number written on it.
 
     Examples
@@ -433,7 +433,8 @@ def plot_summary(comparison: Comparison) -> Figure:
     methods, scenarios = comparison.methods, comparison.scenarios
     t_evals = {m.t_eval for r in comparison.results for m in r.metrics.values()}
     after = f"after {t_evals.pop():g} s" if len(t_evals) == 1 else "after t_eval"
-    fig, ax = plt.subplots(figsize=(max(10, 1.6 * len(scenarios) + 6), 5.5))
+    # README width (about 9 in at 110 dpi) shows it unscaled: the legend goes below the bars.
+    fig, ax = plt.subplots(figsize=(max(9.0, 1.2 * len(scenarios) + 2.0), 5.5))
     width = 0.8 / len(methods)
     x = np.arange(len(scenarios))
     rank: dict[str, int] = {"#kalman": 0, "#arso": 0}
@@ -465,9 +466,11 @@ def plot_summary(comparison: Comparison) -> Figure:
     ax.set_xticks(x, scenarios)
     ax.set(ylabel=f"worst position error {after} (% of peak-to-peak)")
     _title(ax, f"Every estimator on every scenario (worst over seeds, {after})")
-    legend = fig.legend(loc="upper right", fontsize=8, borderaxespad=0.3)
-    # The right margin is the legend's width (the method names), measured once.
-    legend_w = legend.get_window_extent(fig.canvas.get_renderer()).width / fig.dpi
-    _fixed_layout(fig, left=0.75, right=legend_w + 0.2, bottom=0.4, top=0.35)
+    legend = fig.legend(loc="lower center", fontsize=8, borderaxespad=0.3, ncol=3)
+    # The bottom margin is the legend's height (the number of methods), measured once, and
+    # the scenario names above it.
+    legend_h = legend.get_window_extent(fig.canvas.get_renderer()).height / fig.dpi
+    fig.set_size_inches(fig.get_size_inches()[0], 4.6 + legend_h)
+    _fixed_layout(fig, left=0.75, right=0.15, bottom=legend_h + 0.45, top=0.35)
     ax.grid(alpha=0.3, axis="y", which="both")
     return fig

@@ -248,6 +248,28 @@ def test_a_current_offset_warns(identified: tuple) -> None:
         identify_setup(start, dataclasses.replace(log, i_a=log.i_a + offset))
 
 
+def test_a_current_logged_late_is_named_when_shifting_cures_the_fit(identified: tuple) -> None:
+    """i_a written one row late: the refusal (1 kHz) or the held-out warning (2 kHz) names current_shift = 1.
+
+    At 1 kHz the fit fails; at 2 kHz it converges to masses 6-19 % off with a held-out
+    error of 80 %, which only the warning tells apart from a good fit.
+    """
+    _, start, ident, _ = identified
+    log = ident.log
+    late = np.concatenate(([0.0], log.i_a[:-1]))
+    with warnings.catch_warnings(record=True) as caught:
+        warnings.simplefilter("always")
+        try:
+            identify_setup(start, dataclasses.replace(log, i_a=late))
+            message = " ".join(str(w.message) for w in caught if "held-out" in str(w.message))
+        except ValueError as exc:
+            message = str(exc)
+    assert message.endswith("the logger writes the current a sample late, set log.current_shift = 1"), message
+    cured = identify_setup(start, dataclasses.replace(log, x_a=log.x_a[:-1], i_a=late[1:], t=log.t[:-1],
+                                                      rejected=log.rejected[:-1]))
+    assert cured.setup.chain.actuator_mass == pytest.approx(ident.setup.chain.actuator_mass, rel=1e-3)
+
+
 def test_report_files(identified: tuple, tmp_path: pathlib.Path) -> None:
     files = identified[2].write_report(tmp_path / "report")
     assert [f.name for f in files] == ["parameters.md", "residual.png", "frequency_response.png"]

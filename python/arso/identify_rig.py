@@ -17,7 +17,7 @@ import math
 import os
 import pathlib
 import warnings
-from collections.abc import Sequence
+from collections.abc import Callable, Sequence
 from dataclasses import dataclass
 from typing import Literal
 
@@ -30,13 +30,17 @@ from arso.identify import (IdentificationResult, IdentificationValidation, chain
 from arso.rig_log import Log, LogWarning
 from arso.setup_file import Setup
 
-__all__ = ["RigIdentification", "identify_setup", "HOLDOUT"]
+__all__ = ["RigIdentification", "identify_setup", "HOLDOUT", "HOLDOUT_WARN_PERCENT"]
 
 
 #: Fraction of the log kept for validation (its end).
 HOLDOUT = 0.25
+#: Held-out reaction-force error (% of its rms) above which the fit is warned about.
+HOLDOUT_WARN_PERCENT = 5.0
 # Mean current above this share of its rms: a constant force the chain model does not have.
 _OFFSET_SHARE = 0.005
+# The actuator is at rest at an end of the log when its speed there stays below this share of its peak.
+_REST_SHARE = 0.02
 
 
 @dataclass(frozen=True, eq=False)
@@ -211,14 +215,30 @@ def _order(setup: Setup) -> Literal[2, 3]:
     return 3 if setup.dob_order == 3 else 2
 
 
+_LATE = "the logger writes the current a sample late, set log.current_shift = 1"
+
+
+def _fit_shifted(fit: Callable[[FloatArray, FloatArray], IdentificationResult], log: Log) -> IdentificationResult | None:
+    """The fit with ``i_a`` read one row later (``log.current_shift = 1``), or None if it fails too."""
+    try:
+        return fit(log.x_a[:-1], log.i_a[1:])
+    except ValueError:
+        return None
+
+
 def _warn_on_offset(log: Log) -> None:
-    """Warn when the current has a mean that the model cannot explain.
+    """Warn when the current of a log that starts and ends at rest has a mean that the model cannot explain.
 
     Over a log that starts and ends at rest (``arso excite``'s reference does), the drive
     force averages the momentum change over the duration, zero; the chain model has no
     constant force, so a current offset (or gravity, or a friction bias) goes into the
     fitted parameters and the held-out error.
     """
+    v = np.diff(log.x_a)
+    ends = max(2, round(0.01 / log.sample_time))  # 10 ms at each end
+    peak = float(np.max(np.abs(v)))
+    if not peak > 0.0 or max(np.max(np.abs(v[:ends])), np.max(np.abs(v[-ends:]))) > _REST_SHARE * peak:
+        return  # not at rest at both ends: the mean drive force is the momentum change, not zero
     mean, rms = float(np.mean(log.i_a)), float(np.std(log.i_a))
     if rms > 0.0 and abs(mean) > _OFFSET_SHARE * rms:
         warnings.warn(f"{log.path}: i_a averages {mean:+.3g} A ({100 * abs(mean) / rms:.2g} % of its rms) over a log "
@@ -257,7 +277,9 @@ def identify_setup(setup: Setup, log: Log, free: Sequence[str] | None = None, *,
     -----
     LogWarning
         When ``i_a`` averages more than 0.5 % of its rms (a current offset or a constant
-        force, which the chain model does not have).
+        force, which the chain model does not have), and when the held-out error exceeds
+        :data:`HOLDOUT_WARN_PERCENT` (naming ``log.current_shift = 1`` if the fit with the
+        current one row later halves it).
 
     Raises
     ------
@@ -289,18 +311,38 @@ def identify_setup(setup: Setup, log: Log, free: Sequence[str] | None = None, *,
                          "[log] section (a current logged in mA needs scale = 1e-3)")
     _warn_on_offset(log)
     ts = setup.sample_time
+    limit = MAX_RELATIVE_STD if max_relative_std is None else max_relative_std
+
+    def fit(x_a: FloatArray, i_a: FloatArray) -> IdentificationResult:
+        return identify(x_a, i_a, ts, setup.chain, free=free, holdout=holdout, bandwidth=setup.dob_bandwidth,
+                        rfob_bandwidth=setup.rfob_bandwidth, order=_order(setup), max_relative_std=limit)
+
     try:
-        result = identify(log.x_a, log.i_a, ts, setup.chain, free=free, holdout=holdout, bandwidth=setup.dob_bandwidth,
-                          rfob_bandwidth=setup.rfob_bandwidth, order=_order(setup),
-                          max_relative_std=MAX_RELATIVE_STD if max_relative_std is None else max_relative_std)
+        result = fit(log.x_a, log.i_a)
     except ValueError as exc:
+        if "does not excite the set-up" in str(exc):  # a flat signal is not a scale or timing error
+            raise ValueError(f"{log.path}: {exc}") from None
+        # A current logged a sample late fails the fit as an uninformative log does: say so if shifting cures it.
+        late = (f"; the fit succeeds with i_a read one row later: {_LATE}"
+                if setup.log.current_shift == 0 and _fit_shifted(fit, log) is not None else "")
         # A log read in the wrong units (um as m, mA as A) fails the fit too: show the magnitudes to judge.
         units = (f"; if the log's units are off (x_a spans {np.ptp(log.x_a):.3g} m peak-to-peak, |i_a| peaks at "
-                 f"{np.max(np.abs(log.i_a)):.3g} A), fix the scales in the set-up's [log] section"
-                 if "does not excite the set-up" not in str(exc) else "")  # a flat signal is not a scale error
-        raise ValueError(f"{log.path}: {exc}{units}") from None
-    chain = result.chain
+                 f"{np.max(np.abs(log.i_a)):.3g} A), fix the scales in the set-up's [log] section")
+        raise ValueError(f"{log.path}: {exc}{late or units}") from None
     assert result.validation is not None
+    error = result.validation.error_percent
+    if error > HOLDOUT_WARN_PERCENT:
+        # Or a fit that went wrong quietly: at 2 kHz a current one row late still converges, to masses 6-19 % off.
+        shifted = _fit_shifted(fit, log) if setup.log.current_shift == 0 else None
+        cause = (f"with i_a read one row later it is {shifted.validation.error_percent:.3g} %: {_LATE}"
+                 if shifted is not None and shifted.validation is not None
+                 and shifted.validation.error_percent < 0.5 * error else
+                 "a saturated or offset current, a current logged late (log.current_shift) or a chain "
+                 "with other modes than the set-up's does this")
+        warnings.warn(f"{log.path}: the held-out reaction-force error is {error:.3g} % of its rms (above "
+                      f"{HOLDOUT_WARN_PERCENT:g} %): the identified model does not predict the rest of the log; "
+                      f"{cause}", LogWarning, stacklevel=2)
+    chain = result.chain
     values = chain_parameters(chain)
     kept = ", ".join(n for n in values if n not in result.names and values[n] > 0)
     split = result.validation.start

@@ -290,7 +290,7 @@ def test_a_cut_off_last_line_is_dropped_with_a_warning(tmp_path: pathlib.Path) -
     rows = _rows(51)
     text = _table(rows)
     cut = text[: text.rindex(",") + 3]  # the last current cut to two characters, no line end
-    with pytest.warns(LogWarning, match="last line has no line end"):
+    with pytest.warns(LogWarning, match=r"the last line \(row 52\) has no line end"):
         log = read_log(_csv(tmp_path, cut), SETUP_1K)
     assert log.nsamples == 50
     np.testing.assert_array_equal(log.i_a, [r[2] for r in rows[:50]])
@@ -310,3 +310,13 @@ def test_a_flipped_sign_is_refused_and_a_negative_scale_undoes_it(tmp_path: path
     log = read_log(p, dataclasses.replace(setup, log=fixed))
     np.testing.assert_array_equal(log.x_a, run.x_enc)
     np.testing.assert_array_equal(log.i_a, run.i_cmd)
+
+
+def test_rows_are_the_files_line_numbers_with_comment_lines(tmp_path: pathlib.Path) -> None:
+    rows = [tuple(repr(float(v)) for v in r) for r in _rows()]
+    rows[20] = (rows[20][0], "nan", rows[20][2])
+    text = "# logger 2.1\n# axis 1\nt,x_a,i_a\n" + "".join(",".join(r) + "\n" for r in rows[:10]) + "# resumed\n" + \
+        "".join(",".join(r) + "\n" for r in rows[10:])
+    assert text.splitlines()[24].split(",")[1] == "nan"  # line 25 of the file
+    with pytest.raises(ValueError, match="row 25, column 'x_a': NaN"):
+        read_log(_csv(tmp_path, text), SETUP_1K)

@@ -280,25 +280,27 @@ def _read_table(path: pathlib.Path) -> tuple[dict[str, list[str] | FloatArray], 
         return data, list(range(1, (lengths.pop() if lengths else 0) + 1)), []
     # utf-8-sig: a byte-order mark (spreadsheet exports) is not part of the first column's name.
     with path.open(newline="", encoding="utf-8-sig") as fh:
-        lines = [line for line in fh if not line.lstrip().startswith("#")]
+        # File line numbers (1-based) are kept so that messages name the line an editor shows.
+        lines = [(n, line) for n, line in enumerate(fh, start=1) if not line.lstrip().startswith("#")]
     if not lines:
         raise ValueError(f"{path}: empty file (expected a header row)")
     # The header names the delimiter: ',' unless it holds ';' or tabs instead; then a
     # comma in a cell is a decimal comma.
-    delimiter = max((",", ";", "\t"), key=lines[0].count)
-    delimiter = delimiter if delimiter in lines[0] else ","
+    delimiter = max((",", ";", "\t"), key=lines[0][1].count)
+    delimiter = delimiter if delimiter in lines[0][1] else ","
     notes: list[str] = []
-    if len(lines) > 1 and not lines[-1].endswith(("\n", "\r")):
+    if len(lines) > 1 and not lines[-1][1].endswith(("\n", "\r")):
         # A logger stopped mid-write: the last line may hold a cut-off number.
-        notes.append(f"the last line has no line end (cut off while writing?); dropped it: {lines[-1].strip()!r}")
+        notes.append(f"the last line (row {lines[-1][0]}) has no line end (cut off while writing?); dropped it: "
+                     f"{lines[-1][1].strip()!r}")
         lines = lines[:-1]
-    reader = csv.reader(lines, delimiter=delimiter)
-    header = [h.strip() for h in next(reader)]
+    header = [h.strip() for h in next(csv.reader([lines[0][1]], delimiter=delimiter))]
     if any(_is_number(h) for h in header):
         raise ValueError(f"{path}: the first row must be a header with column names, got {delimiter.join(header)}")
     cols: list[list[str]] = [[] for _ in header]
     rows: list[int] = []
-    for line, row in enumerate(reader, start=2):
+    for line, text in lines[1:]:
+        row = next(csv.reader([text], delimiter=delimiter), [])
         if not row:
             continue
         if len(row) != len(header):

@@ -320,3 +320,11 @@ def test_rows_are_the_files_line_numbers_with_comment_lines(tmp_path: pathlib.Pa
     assert text.splitlines()[24].split(",")[1] == "nan"  # line 25 of the file
     with pytest.raises(ValueError, match="row 25, column 'x_a': NaN"):
         read_log(_csv(tmp_path, text), SETUP_1K)
+
+
+def test_a_repeated_timestamp_names_both_rows(tmp_path: pathlib.Path) -> None:
+    rows = _rows()
+    rows.insert(21, rows[20])  # the row written twice: file lines 22 and 23
+    with pytest.raises(ValueError, match=r"row 23, column 't': time must increase strictly, got 0.02 s after 0.02 s "
+                                         r"\(row 22 has the same time: a repeated row or timestamp\? delete it\)$"):
+        read_log(_csv(tmp_path, _table(rows)), SETUP_1K)

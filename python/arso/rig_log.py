@@ -220,8 +220,9 @@ def read_log(path: str | os.PathLike[str], setup: Setup, *, allow_gaps: bool = F
     nonincreasing = np.flatnonzero(dt <= 0.0)
     if nonincreasing.size:
         k = int(nonincreasing[0]) + 1
+        again = f" (row {rows[k - 1]} has the same time: a repeated row or timestamp? delete it)" if t[k] == t[k - 1] else ""
         raise ValueError(f"{path}: row {rows[k]}, column '{fmt.t.column}': time must increase strictly, "
-                         f"got {t[k]:.9g} s after {t[k - 1]:.9g} s")
+                         f"got {t[k]:.9g} s after {t[k - 1]:.9g} s{again}")
     median = float(np.median(dt))
     ts = setup.sample_time
     if abs(median - ts) > SAMPLE_TIME_TOLERANCE * ts:

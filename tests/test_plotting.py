@@ -104,9 +104,9 @@ def test_fig5_legend_keys_the_convergence_line_and_the_evaluation_window(run) ->
     err = fig.axes[3]
     (line,) = [ln for ln in err.get_lines() if ln.get_label().startswith("converged")]
     (window,) = [p for p in err.patches if p.get_label().startswith("t ≥")]
-    conv = keys["convergence time (value in the title)"]
+    conv = keys["convergence time (in the title)"]
     assert (conv.get_color(), conv.get_linestyle()) == (line.get_color(), line.get_linestyle())
-    win = keys[f"t ≥ {m.t_eval:g} s: where the worst error is measured"]
+    win = keys[f"t ≥ {m.t_eval:g} s: where the worst error (in the title) is measured"]
     assert tuple(win.get_facecolor()) == pytest.approx(tuple(window.get_facecolor()))
 
 
@@ -408,3 +408,13 @@ def test_summary_fits_the_readme_width_with_its_legend_below() -> None:
     (legend,) = fig.legends
     box, area = legend.get_window_extent(renderer), fig.axes[0].get_window_extent(renderer)
     assert box.y1 < area.y0 and fig.bbox.y0 <= box.y0, "the legend lies below the bars, inside the figure"
+
+
+def test_fig5_text_stays_readable_at_readme_width(run) -> None:
+    # The README shows Fig. 5 about 9 in wide: at 16 in its 9 pt titles shrank to 5 pt.
+    fig = plot_experiments([("a", run), ("b", run)], BEST_ARSO)
+    width = fig.get_size_inches()[0]
+    assert width <= 14.0
+    sizes = [ax.title.get_fontsize() for ax in fig.axes] + [t.get_fontsize() for t in fig.legends[0].get_texts()]
+    assert min(sizes) >= 10.0
+    assert min(sizes) * 9.0 / width >= 6.4, "text at README width, pt"

@@ -247,8 +247,9 @@ def plot_experiments(results: Sequence[tuple[str, SimulationResult]], method: st
 
     rows = len(results)
     nmasses = max(r.record.true_chain.nmasses for _, r in results)
-    fig, axes = plt.subplots(rows, nmasses + 1, figsize=(4.0 * (nmasses + 1), 2.9 * rows + 1.1), squeeze=False)
-    _fixed_layout(fig, left=0.63, right=0.1, bottom=1.09, top=0.49, wspace=0.68, hspace=0.69)
+    # Narrow panels, short titles and 10 pt text: the README shows the figure about 9 in wide.
+    fig, axes = plt.subplots(rows, nmasses + 1, figsize=(3.4 * (nmasses + 1), 2.6 * rows + 1.1), squeeze=False)
+    _fixed_layout(fig, left=0.72, right=0.1, bottom=1.09, top=0.49, wspace=0.72, hspace=0.69)
     for i, (label, res) in enumerate(results):
         truth = res.record.plant_states
         est = res.estimates[method].plant_states
@@ -258,12 +259,12 @@ def plot_experiments(results: Sequence[tuple[str, SimulationResult]], method: st
             ax.plot(res.t, 1e3 * truth[:, 2 * j], **_TRUE)
             ax.plot(res.t, 1e3 * est[:, 2 * j], **_EST)
             ax.set(xlabel="time (s)", ylabel=f"x{j + 1} (mm)")
-            _title(ax, f"{label}: x{j + 1} (worst after {m.t_eval:g} s: {m.max_error_pct[2 * j]:.2g} %)", fontsize=9)
+            _title(ax, f"{label}: x{j + 1}, worst {m.max_error_pct[2 * j]:.2g} %", fontsize=10)
             ax.grid(alpha=0.3)
         ax = axes[i, nmasses]
         _error_panel(ax, res, method, legend=False)
         conv = "never" if not math.isfinite(m.convergence_time) else f"{m.convergence_time:.3f} s"
-        _title(ax, f"{label}: position errors (converged at {conv})", fontsize=9)
+        _title(ax, f"{label}: converged at {conv}", fontsize=10)
     handles, labels = axes[0, 0].get_legend_handles_labels()
     err_handles, err_labels = axes[0, nmasses].get_legend_handles_labels()
     # Per-row labels (convergence time, worst error) are in the titles; the legend keeps the
@@ -271,10 +272,10 @@ def plot_experiments(results: Sequence[tuple[str, SimulationResult]], method: st
     kinds = [(h, lab) for h, lab in zip(err_handles, err_labels) if not lab.startswith(("converged", "t ≥"))]
     t_evals = {r.metrics[method].t_eval for _, r in results}
     window = f"t ≥ {t_evals.pop():g} s" if len(t_evals) == 1 else "t ≥ t_eval"
-    kinds += [(Line2D([], [], **_CONVERGED), "convergence time (value in the title)"),
-              (Patch(**_EVAL_WINDOW), f"{window}: where the worst error is measured")]
+    kinds += [(Line2D([], [], **_CONVERGED), "convergence time (in the title)"),
+              (Patch(**_EVAL_WINDOW), f"{window}: where the worst error (in the title) is measured")]
     fig.legend(handles + [h for h, _ in kinds], labels + [lab for _, lab in kinds], loc="lower center",
-               ncol=math.ceil((len(handles) + len(kinds)) / 2), fontsize=9)
+               ncol=math.ceil((len(handles) + len(kinds)) / 2), fontsize=10)
     fig.suptitle(f"{method}: other amplitudes and frequencies", fontsize=13, y=0.995)
     return fig
 

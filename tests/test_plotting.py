@@ -278,7 +278,8 @@ def test_legends_cover_no_panel_and_no_label(run, figure) -> None:
     assert legends
     for legend in legends:
         box = legend.get_window_extent(renderer).shrunk(0.999, 0.999)
-        for other in _boxes_a_legend_must_not_cover(fig, legend, renderer):
+        others = [o.get_window_extent(renderer) for o in legends if o is not legend]
+        for other in _boxes_a_legend_must_not_cover(fig, legend, renderer) + others:
             assert not box.overlaps(other), f"{figure}: legend {[t.get_text() for t in legend.get_texts()][:2]} covers {other}"
 
 
@@ -418,3 +419,12 @@ def test_fig5_text_stays_readable_at_readme_width(run) -> None:
     sizes = [ax.title.get_fontsize() for ax in fig.axes] + [t.get_fontsize() for t in fig.legends[0].get_texts()]
     assert min(sizes) >= 10.0
     assert min(sizes) * 9.0 / width >= 6.4, "text at README width, pt"
+
+
+def test_fig4_legends_stay_readable_at_readme_width(run) -> None:
+    # Fig. 4 is 12 in wide and shown about 9 in wide: its panels' 7 pt legends became 5 pt.
+    fig = plot_estimates(run, BEST_ARSO)
+    width = fig.get_size_inches()[0]
+    legends = list(fig.legends) + [ax.get_legend() for ax in fig.axes if ax.get_legend() is not None]
+    assert len(legends) == 3
+    assert min(t.get_fontsize() for leg in legends for t in leg.get_texts()) * 9.0 / width >= 6.7

@@ -270,6 +270,14 @@ def test_a_current_logged_late_is_named_when_shifting_cures_the_fit(identified: 
     assert cured.setup.chain.actuator_mass == pytest.approx(ident.setup.chain.actuator_mass, rel=1e-3)
 
 
+def test_identify_setup_refuses_a_current_far_above_max_current(identified: tuple) -> None:
+    """A Log built in Python skips read_log's unit check; identify_setup still refuses mA read as A."""
+    _, start, ident, _ = identified
+    log = dataclasses.replace(ident.log, i_a=1e3 * ident.log.i_a)
+    with pytest.raises(ValueError, match=r"times sensors.max_current \(0.1 A\): check the scale of i_a"):
+        identify_setup(dataclasses.replace(start, max_current=0.1), log)
+
+
 def test_report_files(identified: tuple, tmp_path: pathlib.Path) -> None:
     files = identified[2].write_report(tmp_path / "report")
     assert [f.name for f in files] == ["parameters.md", "residual.png", "frequency_response.png"]

@@ -151,16 +151,20 @@ def test_validate_reports_the_logs_timing(capsys: pytest.CaptureFixture[str], fi
 
 def test_identify_names_the_units_of_a_log_read_at_the_wrong_scale(capsys: pytest.CaptureFixture[str],
                                                                    files: dict) -> None:
-    """An encoder in m read as if in um (scale 1e6): the fit fails, and the line shows the magnitudes read."""
+    """An encoder in m read as if in um (scale 1e6): refused when read, naming the mass it implies and both scales."""
     d = files["dir"]
     wrong = dataclasses.replace(SETUP, log=LogFormat(x_a=LogColumn("x_a", 1e6))).save(d / "um_as_m.toml")
     _one_line_failure(capsys, ["identify", str(wrong), str(files["log"]), "--out", str(d / "id.toml")],
-                      "x_a spans ", " m peak-to-peak", "fix the scales in the set-up's [log] section")
+                      "columns 'x_a' and 'i_a' imply a moving mass of ", "check log.x_a.scale = 1e+06 (to m) and "
+                      "log.i_a.scale = 1 (to A)")
 
 
 def test_identify_refuses_a_current_far_above_max_current(capsys: pytest.CaptureFixture[str], files: dict,
                                                           monkeypatch: pytest.MonkeyPatch) -> None:
-    """A current in A read as if in mA (scale 1e3) with max_current set: refused before the fit, naming i_a's scale."""
+    """A current in A read as if in mA (scale 1e3) with max_current set: refused before the fit, naming i_a's scale.
+
+    The log is refused when read (the mass its x_a and i_a imply), before identify's own max_current check.
+    """
     import arso.identify_rig
 
     def boom(*args: object, **kwargs: object) -> None:
@@ -170,7 +174,7 @@ def test_identify_refuses_a_current_far_above_max_current(capsys: pytest.Capture
     d = files["dir"]
     wrong = dataclasses.replace(SETUP, max_current=0.1, log=LogFormat(i_a=LogColumn("i_a", 1e3))).save(d / "ma.toml")
     _one_line_failure(capsys, ["identify", str(wrong), str(files["log"]), "--out", str(d / "id.toml")],
-                      "times sensors.max_current (0.1 A)", "check the scale of i_a")
+                      "imply a moving mass of 118 kg", "log.i_a.scale = 1000 (to A)")
     # The same current within the limit's reach is not refused by this check (the fit runs).
     right = dataclasses.replace(SETUP, max_current=0.1).save(d / "a.toml")
     with pytest.raises(AssertionError, match="the fit ran"):

@@ -328,3 +328,17 @@ def test_a_repeated_timestamp_names_both_rows(tmp_path: pathlib.Path) -> None:
     with pytest.raises(ValueError, match=r"row 23, column 't': time must increase strictly, got 0.02 s after 0.02 s "
                                          r"\(row 22 has the same time: a repeated row or timestamp\? delete it\)$"):
         read_log(_csv(tmp_path, _table(rows)), SETUP_1K)
+
+
+@pytest.mark.parametrize(("x_scale", "i_scale"), [(1e-6, 1.0), (1.0, 1e3), (1.0, 1e-3), (1e6, 1.0)])
+def test_a_log_read_in_the_wrong_units_is_refused_by_the_mass_it_implies(tmp_path: pathlib.Path, runs: dict,
+                                                                        x_scale: float, i_scale: float) -> None:
+    """um-as-m, mA-as-A and the reverse: k_f i_a against x_a's acceleration gives a mass 1e3 to 1e6 off."""
+    run = runs[(2, 1e-3)]
+    setup = _setup(_rig(2, 1e-3))
+    p = _csv(tmp_path, _table(list(zip(run.t, run.x_enc, run.i_cmd))))
+    read_log(p, setup)  # the right units pass
+    fmt = dataclasses.replace(setup.log, x_a=LogColumn("x_a", x_scale), i_a=LogColumn("i_a", i_scale))
+    with pytest.raises(ValueError, match=r"imply a moving mass of .* kg .*the set-up's actuator is 0.059 kg and the "
+                                         r"whole chain 0.097 kg: check log.x_a.scale"):
+        read_log(p, dataclasses.replace(setup, log=fmt))

@@ -36,6 +36,8 @@ _GAP_FACTOR = 1.5
 _STUCK_SECONDS = 0.1
 # Correlation of the encoder's acceleration with the current below this: a flipped sign.
 _FLIPPED_CORRELATION = -0.5
+# A log whose drive force and acceleration imply a mass this far outside m_a .. the whole chain: a unit error.
+_MASS_FACTOR = 30.0
 # Current at its extreme for this many consecutive samples: a saturation plateau.
 _PLATEAU_SAMPLES = 5
 
@@ -251,11 +253,18 @@ def read_log(path: str | os.PathLike[str], setup: Setup, *, allow_gaps: bool = F
     jitter = float(np.max(np.abs(regular - median))) if regular.size else 0.0
     x = np.where(bad, np.nan, x)
     i = np.where(bad, np.nan, i)
-    r = _sign_agreement(x, i)
+    r, mass = _drive_response(x, i, setup)
     if r < _FLIPPED_CORRELATION:
         raise ValueError(f"{path}: column '{fmt.x_a.column}' accelerates against column '{fmt.i_a.column}' (correlation "
                          f"{r:.2f} of x_a's second difference with i_a): the encoder's or the current's sign is "
                          f"flipped; negate log.x_a.scale or log.i_a.scale so that a positive current pushes x_a up")
+    chain = setup.chain
+    total = chain.actuator_mass + float(np.sum(chain.masses))
+    if r > -_FLIPPED_CORRELATION and not chain.actuator_mass / _MASS_FACTOR <= mass <= _MASS_FACTOR * total:
+        raise ValueError(f"{path}: columns '{fmt.x_a.column}' and '{fmt.i_a.column}' imply a moving mass of {mass:.3g} kg "
+                         f"(k_f i_a against x_a's acceleration), the set-up's actuator is {chain.actuator_mass:g} kg and "
+                         f"the whole chain {total:.3g} kg: check log.x_a.scale = {fmt.x_a.scale:g} (to m) and "
+                         f"log.i_a.scale = {fmt.i_a.scale:g} (to A)")
     notes = table_notes + _suspicions(t, x, i, bad, median, jitter, setup, rows, fmt.x_a.column, fmt.i_a.column)
     for note in notes:
         warnings.warn(f"{path}: {note}", LogWarning, stacklevel=2)
@@ -388,22 +397,28 @@ def _fill_gaps(t: FloatArray, x: FloatArray, i: FloatArray, bad: NDArray[np.bool
             {k: np.concatenate(v) for k, v in pieces_o.items()})
 
 
-def _sign_agreement(x: FloatArray, i: FloatArray) -> float:
-    """Correlation of ``x_a``'s second difference with the current that drove it (NaN-free samples); 0 if undefined.
+def _drive_response(x: FloatArray, i: FloatArray, setup: Setup) -> tuple[float, float]:
+    """Correlation of ``x_a``'s acceleration with the drive force, and the mass that relates them (NaN-free samples).
 
     ``m_a`` times the actuator's acceleration is the drive force ``k_f i_a`` less the
     reaction force; over a log that moves the axis the two agree in sign, at low
-    frequencies (the whole chain follows) and at high ones (the chain stays behind).
-    ``x[k+1] - 2 x[k] + x[k-1]`` integrates the currents ``i[k-1]`` and ``i[k]``.
+    frequencies (the whole chain follows) and at high ones (the chain stays behind), and
+    their ratio lies between ``m_a`` and the whole chain's mass (0.047 kg on the README's
+    rig of 0.050 kg and 0.098 kg). ``x[k+1] - 2 x[k] + x[k-1]`` integrates the currents
+    ``i[k-1]`` and ``i[k]``. Returns (0, nan) when either signal is constant.
     """
-    acc = x[2:] - 2.0 * x[1:-1] + x[:-2]
-    cur = i[:-2] + i[1:-1]
-    ok = np.isfinite(acc) & np.isfinite(cur)
+    ts = setup.sample_time
+    acc = (x[2:] - 2.0 * x[1:-1] + x[:-2]) / ts**2
+    force = 0.5 * setup.chain.force_constant * (i[:-2] + i[1:-1])
+    ok = np.isfinite(acc) & np.isfinite(force)
     if not ok.any():
-        return 0.0
-    acc, cur = acc[ok] - acc[ok].mean(), cur[ok] - cur[ok].mean()
-    norm = math.sqrt(float(np.dot(acc, acc)) * float(np.dot(cur, cur)))
-    return float(np.dot(acc, cur)) / norm if norm > 0.0 else 0.0
+        return 0.0, math.nan
+    acc, force = acc[ok] - acc[ok].mean(), force[ok] - force[ok].mean()
+    cross = float(np.dot(acc, force))
+    norm = math.sqrt(float(np.dot(acc, acc)) * float(np.dot(force, force)))
+    if not norm > 0.0:
+        return 0.0, math.nan
+    return cross / norm, float(np.dot(force, force)) / cross
 
 
 def _runs(mask: NDArray[np.bool_]) -> list[tuple[int, int]]:

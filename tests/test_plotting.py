@@ -57,6 +57,19 @@ def band_lines(ax, band: float) -> list:
     return [ln for ln in ax.get_lines() if np.allclose(ln.get_ydata(), band) and len(set(ln.get_xdata())) == 2]
 
 
+def draw(figure: str, run):
+    """One of the paper's figures by name, from short runs."""
+    if figure == "summary":
+        methods = estimators(CHAIN, include=["open-loop model", BEST_ARSO])
+        return plot_summary(compare(CHAIN, scenario_suite(Scenario(duration=0.6), seeds=(0,), names=("nominal",)), methods))
+    if figure == "reaction_force_lag":
+        design = estimators(CHAIN, include=[BEST_ARSO])[0].design
+        return plot_reaction_force(run, BEST_ARSO, design.dob, design.rfob)
+    return {"fig4": lambda: plot_estimates(run, BEST_ARSO), "fig5": lambda: plot_experiments([("a", run)], BEST_ARSO),
+            "fig5_two_rows": lambda: plot_experiments([("a", run), ("b", run)], BEST_ARSO),
+            "reaction_force": lambda: plot_reaction_force(run, BEST_ARSO)}[figure]()
+
+
 def test_fig4_error_panel_log_scale_band_and_title(run) -> None:
     m = run.metrics[BEST_ARSO]
     fig = plot_estimates(run, BEST_ARSO)
@@ -169,13 +182,7 @@ def test_titles_where_automatic_placement_would_leave_them(run, figure) -> None:
     # The titles sit at the panels' top edge instead of being placed on each draw. That
     # placement moves a title only when the x axis's ticks or label reach above its bottom,
     # or when the y axis's offset text overlaps it; neither may happen here.
-    def summary():
-        methods = estimators(CHAIN, include=["open-loop model", BEST_ARSO])
-        return plot_summary(compare(CHAIN, scenario_suite(Scenario(duration=0.6), seeds=(0,), names=("nominal",)), methods))
-
-    make = {"fig4": lambda: plot_estimates(run, BEST_ARSO), "fig5": lambda: plot_experiments([("a", run)], BEST_ARSO),
-            "reaction_force": lambda: plot_reaction_force(run, BEST_ARSO), "summary": summary}[figure]
-    fig = make()
+    fig = draw(figure, run)
     renderer = fig.canvas.get_renderer()
     fig.draw(renderer)
     titled = [ax for ax in fig.axes if ax.get_title()]
@@ -217,16 +224,7 @@ def test_every_label_and_tick_lies_inside_the_figure(run, figure) -> None:
     # Margins are fixed in inches: a tick label wider than they allow (0.15 needs five
     # characters with its minus sign) pushed the reaction-force error's y label off the
     # left edge, where a saved PNG cuts it.
-    def summary():
-        methods = estimators(CHAIN, include=["open-loop model", BEST_ARSO])
-        return plot_summary(compare(CHAIN, scenario_suite(Scenario(duration=0.6), seeds=(0,), names=("nominal",)), methods))
-
-    design = estimators(CHAIN, include=[BEST_ARSO])[0].design
-    make = {"fig4": lambda: plot_estimates(run, BEST_ARSO), "fig5": lambda: plot_experiments([("a", run)], BEST_ARSO),
-            "reaction_force": lambda: plot_reaction_force(run, BEST_ARSO),
-            "reaction_force_lag": lambda: plot_reaction_force(run, BEST_ARSO, design.dob, design.rfob),
-            "summary": summary}[figure]
-    fig = make()
+    fig = draw(figure, run)
     if figure.startswith("reaction_force"):  # the lag is named only where it is drawn
         assert fig.axes[1].get_title() == "(b) estimation error" + (" and the modelled lag" if "lag" in figure else "")
     if figure == "summary":  # the paper's 1.2 % line, in the legend, is in view
@@ -262,16 +260,7 @@ def _boxes_a_legend_must_not_cover(fig, legend, renderer) -> list:
 def test_legends_cover_no_panel_and_no_label(run, figure) -> None:
     # A legend outside the panels must leave the panels, their ticks and axis labels free:
     # fig5's two-row legend once covered the bottom row's "time (s)".
-    def summary():
-        methods = estimators(CHAIN, include=["open-loop model", BEST_ARSO])
-        return plot_summary(compare(CHAIN, scenario_suite(Scenario(duration=0.6), seeds=(0,), names=("nominal",)), methods))
-
-    design = estimators(CHAIN, include=[BEST_ARSO])[0].design
-    make = {"fig4": lambda: plot_estimates(run, BEST_ARSO), "fig5": lambda: plot_experiments([("a", run)], BEST_ARSO),
-            "fig5_two_rows": lambda: plot_experiments([("a", run), ("b", run)], BEST_ARSO),
-            "reaction_force_lag": lambda: plot_reaction_force(run, BEST_ARSO, design.dob, design.rfob),
-            "summary": summary}[figure]
-    fig = make()
+    fig = draw(figure, run)
     renderer = fig.canvas.get_renderer()
     fig.draw(renderer)
     legends = list(fig.legends) + [ax.get_legend() for ax in fig.axes if ax.get_legend() is not None]

@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import csv
 import dataclasses
+import re
 import pathlib
 import warnings
 
@@ -244,8 +245,13 @@ def test_a_current_offset_warns(identified: tuple) -> None:
         warnings.simplefilter("error", LogWarning)
         identify_setup(start, log)
     offset = 0.006 * float(np.std(log.i_a))
-    with pytest.warns(LogWarning, match=r"i_a averages \+.* A \(0.6\d? % of its rms\).*current offset"):
+    with warnings.catch_warnings(record=True) as caught:
+        warnings.simplefilter("always", LogWarning)
         identify_setup(start, dataclasses.replace(log, i_a=log.i_a + offset))
+    messages = [str(w.message) for w in caught if issubclass(w.category, LogWarning)]
+    assert any(re.search(r"i_a averages \+.* A \(0.6\d? % of its rms\).*current offset", m) for m in messages), messages
+    # The offset also spoils the held-out prediction on some rigs; that warning names an offset current as a cause.
+    assert all("current offset" in m or "offset current" in m for m in messages), messages
 
 
 def test_a_current_logged_late_is_named_when_shifting_cures_the_fit(identified: tuple) -> None:

@@ -158,7 +158,7 @@ impl<T: RealField + Copy, const NX: usize, const NU: usize, const NY: usize> Lin
             d: m.d,
             k: m.k,
             held: held(&m.gamma0, &m.gamma1),
-            minus_d: core::array::from_fn(|j| [m.d.data.0[j].map(|x| -x)]),
+            minus_d: minus_columns(&m.d),
             form,
             used: InputColumns::of(&m.gamma0, &m.gamma1, &m.d),
         })
@@ -198,7 +198,7 @@ impl<T: RealField + Copy, const NX: usize, const NU: usize, const NY: usize> Lin
         self.d.copy_from(&m.d);
         self.k.copy_from(&m.k);
         self.held = held(&m.gamma0, &m.gamma1);
-        self.minus_d = core::array::from_fn(|j| [m.d.data.0[j].map(|x| -x)]);
+        self.minus_d = minus_columns(&m.d);
         self.form = form;
         self.used = InputColumns::of(&m.gamma0, &m.gamma1, &m.d);
     }
@@ -484,6 +484,13 @@ fn held<T: RealField + Copy, const NX: usize, const NU: usize>(
         *h = [*g1, *g0];
     }
     held
+}
+
+/// The [`HeldColumns`] of `−D`, column by column (negation is exact).
+fn minus_columns<T: RealField + Copy, const NY: usize, const NU: usize>(
+    d: &SMatrix<T, NY, NU>,
+) -> HeldColumns<T, NY, NU, 1> {
+    core::array::from_fn(|j| [d.data.0[j].map(|x| -x)])
 }
 
 /// `Err(Error::NonFinite(name))` for the first of the six matrices with a NaN or infinite

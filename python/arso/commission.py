@@ -95,6 +95,7 @@ def design_setup(setup: Setup, method: str = "lag-compensated", poles: str | Seq
     """
     from arso.compare import modal_poles, paper_poles
     from arso.designs import design_arso
+    from arso.discrete_design import DISCRETE_POLES_REMEDY
     from arso.kalman_design import kalman_encoder, kalman_reaction
     from arso.lag import design_lag_compensated
 
@@ -128,7 +129,7 @@ def design_setup(setup: Setup, method: str = "lag-compensated", poles: str | Seq
     except ValueError as exc:
         text = str(exc)
         # design_setup has no pole_domain: discrete-looking poles are a units mistake here.
-        text = text.replace("for discrete poles pass pole_domain='z'",
+        text = text.replace(DISCRETE_POLES_REMEDY,
                             f"poles here are continuous, in rad/s (a discrete pole z is s = ln(z)/Ts, Ts = {ts:g} s)")
         if pole_file:  # name the file whose poles were refused
             raise ValueError(f"{poles}: {text}") from None

@@ -19,6 +19,10 @@ from .runtime import DOBParams, RFOBParams
 __all__ = ["design_arso"]
 
 
+#: The hint for poles given in ``z`` where the design expects rad/s (its default ``pole_domain``).
+DISCRETE_POLES_REMEDY = "for discrete poles pass pole_domain='z'"
+
+
 def _discrete_poles(poles: ArrayLike, dt: float, pole_domain: str) -> tuple[ComplexArray, ComplexArray | None]:
     """Validate requested poles (finite, stable in their domain) and map them to ``z``."""
     if pole_domain not in ("s", "z"):
@@ -28,7 +32,7 @@ def _discrete_poles(poles: ArrayLike, dt: float, pole_domain: str) -> tuple[Comp
         raise ValueError(f"poles must be finite, got {format_poles(p[~np.isfinite(p)])}")
     paired_poles(p, p.size)  # conjugate pairs, checked on the poles as given (not after exp)
     if pole_domain == "s":
-        check_stable(p, "continuous", discrete_remedy="for discrete poles pass pole_domain='z'")
+        check_stable(p, "continuous", discrete_remedy=DISCRETE_POLES_REMEDY)
         return np.exp(p * dt), p
     check_stable(p, "discrete", continuous_remedy="for continuous poles pass pole_domain='s' (the default)")
     return p, None

@@ -27,6 +27,7 @@ from arso._common import FloatArray
 from arso._log_duration import identification_duration
 from arso.identify import (IdentificationResult, IdentificationValidation, chain_parameters, identify,
                            predicted_reaction_force, reaction_force)
+from arso.parameter_names import parameter_unit
 from arso.rig_log import Log, LogWarning
 from arso.setup_file import Setup
 
@@ -113,7 +114,7 @@ class RigIdentification:
         """
         out = [f"{'parameter':<10}{'initial':>12}{'identified':>14}{'std':>12}{'std %':>8}"]
         for n, a, b, s, rs in self.table():
-            out.append(f"{n + ' (' + _unit(n) + ')':<10}{a:>12.6g}{b:>14.6g}{s:>12.3g}{rs:>8.3f}")
+            out.append(f"{n + ' (' + parameter_unit(n) + ')':<10}{a:>12.6g}{b:>14.6g}{s:>12.3g}{rs:>8.3f}")
         out.append(f"held-out validation (last {100 * len(self.measured) / self.log.nsamples:.3g} %, {len(self.measured)} samples): reaction-force error "
                    f"{self.validation_error:.4g} N rms = {self.validation_error_pct:.3f} % of its rms")
         return out
@@ -146,7 +147,7 @@ class RigIdentification:
         out.mkdir(parents=True, exist_ok=True)
         md = out / "parameters.md"
         rows = ["| parameter | unit | initial | identified | std | std % |", "|---|---|---:|---:|---:|---:|"]
-        rows += [f"| {n} | {_unit(n)} | {a:.6g} | {b:.6g} | {s:.3g} | {rs:.3f} |" for n, a, b, s, rs in self.table()]
+        rows += [f"| {n} | {parameter_unit(n)} | {a:.6g} | {b:.6g} | {s:.3g} | {rs:.3f} |" for n, a, b, s, rs in self.table()]
         md.write_text(f"# Identification of {self.log.path}\n\n" + "\n".join(rows) + "\n\n"
                       + "\n".join(self.lines()[-1:]) + "\n\n" + f"Optimiser: {self.result.message}\n", encoding="utf-8")
 
@@ -204,11 +205,6 @@ class RigIdentification:
         fig.savefig(fr_png, dpi=110)
         plt.close(fig)
         return [md, res_png, fr_png]
-
-
-def _unit(name: str) -> str:
-    """The unit of a fitted parameter, from its name (m_a, m1, k0, c2, k_f)."""
-    return "N/A" if name == "k_f" else {"m": "kg", "k": "N/m", "c": "N s/m"}.get(name[0], "")
 
 
 def _order(setup: Setup) -> Literal[2, 3]:

@@ -80,8 +80,7 @@ def _matrix(value: Any, name: str) -> FloatArray:
     As python-control reads its matrices: a scalar is 1 x 1, a 1-D sequence one row.
     """
     arr = real_array(value, name)
-    return arr.reshape(1, -1) if arr.ndim == 1 else arr.reshape(1, 1) if arr.ndim == 0 else \
-        real_array(arr, name, ndim=2)
+    return np.atleast_2d(arr) if arr.ndim < 2 else real_array(arr, name, ndim=2)
 
 
 def _noise_problem(names: tuple[str, str, str, str, str, str], A: Any, C: Any, G: Any, Q: Any, R: Any,

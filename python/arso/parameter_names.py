@@ -10,6 +10,11 @@ from .models import MassSpringChain
 __all__ = ["chain_parameters", "with_parameters"]
 
 
+def parameter_unit(name: str) -> str:
+    """SI unit of a parameter named as :func:`chain_parameters` names it ("" for another name)."""
+    return "N/A" if name == "k_f" else {"m": "kg", "k": "N/m", "c": "N s/m"}.get(name[0], "")
+
+
 def chain_parameters(chain: MassSpringChain) -> dict[str, float]:
     """All physical parameters of a chain by name.
 

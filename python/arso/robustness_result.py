@@ -8,15 +8,9 @@ import numpy as np
 from numpy.typing import NDArray
 
 from ._common import ComplexArray, FloatArray
+from .parameter_names import parameter_unit
 
 __all__ = ["RobustnessResult"]
-
-
-def parameter_unit(name: str) -> str:
-    """SI unit of a parameter named as in :func:`arso.identify.chain_parameters`."""
-    if name == "k_f":
-        return "N/A"
-    return {"m": "kg", "k": "N/m", "c": "N s/m"}[name[0]]
 
 
 @dataclass(frozen=True, eq=False, repr=False)

@@ -373,7 +373,7 @@ def plot_reaction_force(result: SimulationResult, method: str, dob: DOBParams | 
     return fig
 
 
-def _family_colour(name: str, shade: float = 0.5) -> Any:
+def family_colour(name: str, shade: float = 0.5) -> Any:
     """Colour of an estimator by its family, the same in every figure that compares them:
     the open-loop model grey, Kalman filters on the encoder oranges, ARSO blues and greens.
 
@@ -381,9 +381,9 @@ def _family_colour(name: str, shade: float = 0.5) -> Any:
 
     Examples
     --------
-    >>> _family_colour("open-loop model")
+    >>> family_colour("open-loop model")
     '0.55'
-    >>> bool(_family_colour("Kalman on encoder")[0] > _family_colour("ARSO lag-compensated")[0])  # more red
+    >>> bool(family_colour("Kalman on encoder")[0] > family_colour("ARSO lag-compensated")[0])  # more red
     True
     """
     from matplotlib import colormaps
@@ -396,11 +396,11 @@ def _family_colour(name: str, shade: float = 0.5) -> Any:
 
 
 def _method_style(name: str, rank: dict[str, int]) -> dict[str, Any]:
-    """Colours by family (:func:`_family_colour`), hatched when the set-up was identified, so
+    """Colours by family (:func:`family_colour`), hatched when the set-up was identified, so
     ten bars stay apart."""
     family = "#kalman" if "Kalman on encoder" in name else "#arso"
     shade = 0.0 if name.startswith("open-loop") else rank[name] / max(rank[family], 1)
-    return {"color": _family_colour(name, shade), "hatch": "///" if name.startswith("identified") else None,
+    return {"color": family_colour(name, shade), "hatch": "///" if name.startswith("identified") else None,
             "edgecolor": "white", "linewidth": 0.4}
 
 

@@ -338,9 +338,9 @@ def _controller_styles() -> dict[str, dict[str, Any]]:
     """A colour per controller; the estimate feedbacks in their estimator's family colour of
     the comparison figures (ARSO blue-green, Kalman orange), the true state black as the
     truth is elsewhere, the PD loops (no estimator) grey."""
-    from arso.plotting import _family_colour
+    from arso.plotting import family_colour
 
     return {"PD": {"color": "0.6"}, "PD + ZVD": {"color": "0.3", "linestyle": "--"},
-            "SF on ARSO": {"color": _family_colour("ARSO", 0.35)},
-            "SF on Kalman": {"color": _family_colour("Kalman on encoder", 0.0)},
-            "SF on true state": {"color": "black"}, "SF + I on ARSO": {"color": _family_colour("ARSO", 0.85)}}
+            "SF on ARSO": {"color": family_colour("ARSO", 0.35)},
+            "SF on Kalman": {"color": family_colour("Kalman on encoder", 0.0)},
+            "SF on true state": {"color": "black"}, "SF + I on ARSO": {"color": family_colour("ARSO", 0.85)}}

@@ -236,6 +236,37 @@ def test_compare_and_robustness_on_a_setup(capsys: pytest.CaptureFixture[str], t
     assert sorted(p.name for p in out.iterdir()) == ["eigenvalue_cloud.png", "error_gain_histogram.png"]
 
 
+FIGURE_COMMANDS = {
+    "robustness": (["--samples", "0", "--jobs", "1"], "loop stable in"),
+    "control": (["--duration", "0.6", "--mismatch-set", "2"], "SF + I: integral gain"),
+    "paper": (["--seeds", "1", "--duration", "0.8", "--no-identify", "--jobs", "1"], "| method |"),
+}
+
+
+@pytest.mark.parametrize("command", sorted(FIGURE_COMMANDS))
+def test_no_figures_writes_no_figure_and_prints_the_results(command: str, capsys: pytest.CaptureFixture[str],
+                                                            tmp_path: pathlib.Path) -> None:
+    """The long commands that draw figures by default take one option, --no-figures, named so in --help."""
+    assert main([command, "--help"]) == 0
+    assert "--no-figures" in capsys.readouterr().out
+    setup = tmp_path / "rig.toml"
+    setup.write_text(RIG_TOML)
+    out = tmp_path / "out"
+    extra, printed = FIGURE_COMMANDS[command]
+    setup_option = [] if command == "paper" else ["--setup", str(setup)]
+    assert main([command, *setup_option, *extra, "--out", str(out), "--no-figures", "--quiet"]) == 0
+    assert printed in capsys.readouterr().out
+    written = sorted(p.name for p in out.iterdir()) if out.exists() else []
+    # The paper's tables and report are still written; robustness and control write only figures.
+    assert written == (["report.md", "summary.json", "table.csv", "table.md"] if command == "paper" else [])
+
+
+def test_compare_draws_no_figures_so_takes_no_figures_option(capsys: pytest.CaptureFixture[str]) -> None:
+    assert main(["compare", "--help"]) == 0
+    help_text = capsys.readouterr().out
+    assert "--no-figures" not in help_text and "table.md and table.csv" in help_text
+
+
 @pytest.mark.parametrize("jobs", ["1", "2"])
 def test_robustness_progress_total_is_the_case_count_from_the_start(capsys: pytest.CaptureFixture[str],
                                                                     tmp_path: pathlib.Path, jobs: str) -> None:

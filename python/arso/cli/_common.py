@@ -19,7 +19,7 @@ if TYPE_CHECKING:
     from arso.rig_log import Log
     from arso.simulate import Estimator
 
-__all__ = ["T_EVAL", "Misuse", "Parser", "add_output_options", "add_experiment_options", "best_arso_estimator", "check_experiment_options", "check_out_dir", "check_out_file", "existing_file",
+__all__ = ["T_EVAL", "Misuse", "Parser", "add_output_options", "add_experiment_options", "add_figures_option", "best_arso_estimator", "check_experiment_options", "check_out_dir", "check_out_file", "existing_file",
            "fraction", "non_negative_int", "positive_float", "positive_int", "progress_bar", "progress_output", "pyplot", "show_progress", "say", "say_log"]
 
 _Number = TypeVar("_Number", int, float)
@@ -136,6 +136,12 @@ def add_output_options(parser: argparse.ArgumentParser) -> None:
     parser.add_argument("--quiet", action="store_true", help="no progress bar and no notes; only results and errors")
     parser.add_argument("--progress", action="store_true",
                         help="draw a progress bar even when standard error is not a terminal")
+
+
+def add_figures_option(parser: argparse.ArgumentParser, figures: str) -> None:
+    """``--no-figures``, one name on every command that draws figures by default (``figures`` says which)."""
+    parser.add_argument("--no-figures", action="store_true",
+                        help=f"draw and write no figures ({figures}); the printed results are the same")
 
 
 def add_experiment_options(parser: argparse.ArgumentParser) -> None:

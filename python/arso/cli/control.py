@@ -7,7 +7,7 @@ from __future__ import annotations
 import argparse
 import pathlib
 
-from arso.cli._common import (Misuse, add_output_options, best_arso_estimator, check_out_dir, existing_file, non_negative_int, positive_float,
+from arso.cli._common import (Misuse, add_figures_option, add_output_options, best_arso_estimator, check_out_dir, existing_file, non_negative_int, positive_float,
                               positive_int, progress_bar, pyplot, say)
 
 __all__ = ["register", "run"]
@@ -26,12 +26,14 @@ def register(sub: argparse._SubParsersAction) -> None:
     p.add_argument("--mismatch-set", type=positive_int, default=20,
                    help="±10%% plants for the robust-stability check (default 20)")
     p.add_argument("--out", type=pathlib.Path, default=pathlib.Path("out/control"), help="where the figures go (default out/control)")
+    add_figures_option(p, "move_nominal.png, move_mismatch.png, move_friction.png, move_noise.png")
     add_output_options(p)
 
 
 def check(args: argparse.Namespace) -> None:
     """Refuse bad options before any work."""
-    check_out_dir(args.out)
+    if not args.no_figures:  # --out holds the figures only
+        check_out_dir(args.out)
     if args.duration <= args.move_time:
         raise Misuse(f"--duration {args.duration:g}: must exceed --move-time {args.move_time:g} s (the move must end within the run)")
 
@@ -41,7 +43,6 @@ def run(args: argparse.Namespace) -> int:
     from arso.paper import BEST_ARSO
     from arso.vibration import format_table, plot_moves, vibration_runs, vibration_study
 
-    plt = pyplot()
     chain, ts, best = best_arso_estimator(args)
     design = getattr(best, "design")  # noqa: B009 - a DesignEstimator; the Estimator protocol has no design
     say(args, f"moving the last mass {1e3 * args.move:g} mm in {args.move_time:g} s; state feedback on {BEST_ARSO} ...")
@@ -57,10 +58,12 @@ def run(args: argparse.Namespace) -> int:
     for controller, r in study["robust"].items():
         print(f"{controller}: true closed loop stable on {100 * r['stable_fraction']:.0f}% of {args.mismatch_set} "
               f"±10% plants, worst spectral radius {r['worst_spectral_radius']:.6f}")
-    args.out.mkdir(parents=True, exist_ok=True)
-    for scenario in ("nominal", "mismatch", "friction", "noise"):
-        fig = plot_moves(study, scenario)
-        fig.savefig(args.out / f"move_{scenario}.png", dpi=110)
-        plt.close(fig)
-    say(args, f"wrote move_{{nominal,mismatch,friction,noise}}.png to {args.out}")
+    if not args.no_figures:
+        plt = pyplot()
+        args.out.mkdir(parents=True, exist_ok=True)
+        for scenario in ("nominal", "mismatch", "friction", "noise"):
+            fig = plot_moves(study, scenario)
+            fig.savefig(args.out / f"move_{scenario}.png", dpi=110)
+            plt.close(fig)
+        say(args, f"wrote move_{{nominal,mismatch,friction,noise}}.png to {args.out}")
     return 0

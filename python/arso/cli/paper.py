@@ -5,7 +5,7 @@ from __future__ import annotations
 import argparse
 import pathlib
 
-from arso.cli._common import (add_experiment_options, add_output_options, check_experiment_options, positive_int, progress_output,
+from arso.cli._common import (add_experiment_options, add_figures_option, add_output_options, check_experiment_options, positive_int, progress_output,
                               say)
 
 __all__ = ["register", "run"]
@@ -17,6 +17,7 @@ def register(sub: argparse._SubParsersAction) -> None:
     p.add_argument("--out", type=pathlib.Path, default=pathlib.Path("out/paper"), help="output directory (default out/paper)")
     p.add_argument("--seeds", type=positive_int, default=3, help="seeds per comparison scenario (default 3)")
     add_experiment_options(p)
+    add_figures_option(p, "fig4, fig5, reaction_force and summary_plot .png; the tables and report.md are still written")
     add_output_options(p)
 
 
@@ -31,7 +32,7 @@ def run(args: argparse.Namespace) -> int:
 
     with progress_output(args) as progress:
         r = replicate(args.out, seeds=tuple(range(args.seeds)), duration=args.duration, identify=not args.no_identify,
-                      progress=progress, jobs=args.jobs)
+                      figures=not args.no_figures, progress=progress, jobs=args.jobs)
     b = r.best
     print(f"{BEST_ARSO}: worst position error {b['worst_position_pct']:.3f}% of p2p (paper: <= {TARGET_MAX_ERROR_PCT}%), "
           f"converged in {b['convergence_time']:.3f} s (paper: <= {TARGET_CONVERGENCE_S} s)")

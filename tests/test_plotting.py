@@ -387,6 +387,32 @@ def test_rig_figures_units_titles_and_legends_beside_the_data(figure) -> None:
             assert not box.shrunk(0.999, 0.999).overlaps(other.get_window_extent(renderer))
 
 
+@pytest.mark.parametrize("worst_pct", [0.03, 40.0])
+def test_validation_error_panel_shows_the_error_and_the_band(worst_pct: float) -> None:
+    # On a linear axis zoomed to a 0.05 % error, the ±5 % band filled the whole panel.
+    from arso.commission import CONVERGENCE_BAND_PCT, Validation
+    from arso.rig_plots import plot_validation
+
+    est = _rig_estimate()
+    ref = est.states[:, 2]
+    span = float(np.ptp(ref))
+    error = 0.01 * worst_pct * span * np.sin(2 * np.pi * 7.0 * est.t)
+    error[:5] = 0.0  # an exact zero has no logarithm
+    v = Validation(est, {"laser2": ("x2", ref)}, {"laser2": error}, {"laser2": worst_pct}, {"laser2": 0.0}, None)
+    ax = plot_validation(v).axes[1]
+    assert ax.get_yscale() == "log"
+    assert_units(ax)
+    (band,) = band_lines(ax, CONVERGENCE_BAND_PCT)
+    low, high = np.log10(ax.get_ylim())
+    def height(value: float) -> float:  # where a value sits, as a fraction of the panel's height
+        return (math.log10(value) - low) / (high - low)
+    (drawn,) = [ln for ln in ax.get_lines() if ln.get_label().startswith("x2:")]
+    np.testing.assert_allclose(np.max(drawn.get_ydata()), 100.0 * np.max(np.abs(error)) / span)
+    assert 0.05 < height(CONVERGENCE_BAND_PCT) < 0.95, "the band is a line inside the panel, not all of it"
+    assert 0.1 < height(float(np.max(drawn.get_ydata()))) < 0.95, "the error is shown, not squashed to an edge"
+    assert np.all(np.isfinite(drawn.get_ydata()))
+
+
 def test_summary_fits_the_readme_width_with_its_legend_below() -> None:
     # All six scenarios: the README shows the figure at about 9 in (110 dpi, a 1000 px column);
     # with the legend at the right it was 15.6 in wide and its 8 pt keys shrank to 4 pt.

@@ -10,6 +10,8 @@ from arso.commission import CONVERGENCE_BAND_PCT, Estimate, Validation
 
 __all__ = ["plot_estimate", "plot_validation"]
 
+# Floor of the log-scale error panel, % of peak-to-peak (the simulation figures' floor).
+_ERROR_FLOOR_PCT = 1e-4
 # Legends beside the panels, where no data is (a log's last samples reach any corner).
 _BESIDE = {"loc": "upper left", "bbox_to_anchor": (1.01, 1.0), "borderaxespad": 0.0, "fontsize": 8}
 
@@ -56,7 +58,7 @@ def plot_estimate(est: Estimate) -> Any:
 
 
 def plot_validation(v: Validation) -> Any:
-    """Reference against estimate, and the error in % of peak-to-peak with the convergence band.
+    """Reference against estimate, and the error in % of peak-to-peak (log scale) with the convergence band.
 
     Parameters
     ----------
@@ -66,33 +68,36 @@ def plot_validation(v: Validation) -> Any:
     Returns
     -------
     matplotlib.figure.Figure
+        The error panel draws ``|estimate − reference|`` on a log scale, as the simulation
+        figures do: an error of 0.05 % and the 5 % band both show (on a linear axis
+        zoomed to the error the band filled the panel; zoomed to the band the error was
+        a flat line).
     """
     import matplotlib.pyplot as plt
 
     est = v.estimate
     fig, ax = plt.subplots(2, 1, figsize=(10, 6), sharex=True, layout="constrained")
+    top = 2.0 * CONVERGENCE_BAND_PCT
     for j, (col, (state, ref)) in enumerate(v.references.items()):
         ax[0].plot(est.t, 1e3 * ref, color=f"C{j}", label=f"{col} (reference)")
         ax[0].plot(est.t, 1e3 * est.state(state), "--", color=f"C{j}", label=f"{state} estimate")
-        span = float(np.nanmax(ref) - np.nanmin(ref))
-        ax[1].plot(est.t, 100.0 * v.errors[col] / span, color=f"C{j}",
-                   label=f"{state}: {v.error_pct[col]:.3f} %, converged at {v.convergence_time[col]:.3f} s")
-    ax[1].axhspan(-CONVERGENCE_BAND_PCT, CONVERGENCE_BAND_PCT, color="C2", alpha=0.12,
-                  label=f"±{CONVERGENCE_BAND_PCT:g} % convergence band")
+        err = np.abs(100.0 * v.errors[col] / float(np.nanmax(ref) - np.nanmin(ref)))
+        # An exact zero has no logarithm: drawn at the floor; a NaN (a rejected sample) stays a gap.
+        ax[1].semilogy(est.t, np.maximum(err, _ERROR_FLOOR_PCT), color=f"C{j}", lw=0.8,
+                       label=f"{state}: {v.error_pct[col]:.3f} %, converged at {v.convergence_time[col]:.3f} s")
+        if np.isfinite(err).any():
+            top = max(top, 3.0 * float(np.nanmax(err)))
+    ax[1].axhline(CONVERGENCE_BAND_PCT, color="black", ls="--", lw=1.0, label=f"{CONVERGENCE_BAND_PCT:g} % convergence band")
     if v.after is not None:
         ax[1].axvline(est.t[0] + v.after, color="k", lw=0.8, ls=":", label=f"errors judged after {v.after:g} s")
+    ax[1].set_ylim(_ERROR_FLOOR_PCT, top)
     ax[0].set_ylabel("position (mm)")
-    ax[1].set_ylabel("error (% of peak-to-peak)")
+    ax[1].set_ylabel("|estimate − reference| (% of peak-to-peak)")
     ax[1].set_xlabel("time (s)")
-    # Zoom on the errors: the whole run's largest, capped a little above the band (a large transient is cut).
-    largest = max(float(np.nanmax(np.abs(100.0 * e / float(np.nanmax(r) - np.nanmin(r)))))
-                  for e, (_, r) in zip(v.errors.values(), v.references.values()))
-    limit = min(1.3 * max(largest, 1e-3), 1.3 * CONVERGENCE_BAND_PCT)
-    ax[1].set_ylim(-limit, limit)
     ax[0].legend(**_BESIDE)
     ax[1].legend(**_BESIDE)
     window = " after convergence" if v.after is None else f" after {v.after:g} s"
     ax[0].set_title(f"Validation against reference sensors: worst error {v.worst_error_pct:.3f} % of peak-to-peak{window}")
-    for a in ax:
-        a.grid(alpha=0.3)
+    ax[0].grid(alpha=0.3)
+    ax[1].grid(alpha=0.3, which="both")
     return fig

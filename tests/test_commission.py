@@ -13,8 +13,10 @@ import pytest
 
 import rigsim
 from arso.commission import METHODS, design_setup, design_summary, estimate, validate
+from arso.identify import UnexcitedRecordError
 from arso.identify_rig import identify_setup
 from arso.models import MassSpringChain
+from arso.placement import UnstablePolesError
 from arso.rig_log import Log, read_log
 from arso.setup_file import LogColumn, LogFormat, Setup
 
@@ -75,6 +77,13 @@ def test_poles_file_and_bad_options(tmp_path: pathlib.Path) -> None:
     assert str(info.value).startswith(f"{p}: poles must be stable") and "pole_domain" not in str(info.value)
     with pytest.raises(ValueError, match=r"^poles must be stable: .*poles here are continuous, in rad/s"):
         design_setup(s, "arso", [0.9, 0.9, 0.8, 0.8])
+    # Refused by type, with the facts; the lag-compensated design judges the poles given, not
+    # with the filter poles at -628 rad/s appended (which hid the hint).
+    with pytest.raises(UnstablePolesError) as refused:
+        design_setup(s, "lag-compensated", [0.9, 0.9, 0.8, 0.8])
+    assert refused.value.domain == "continuous" and refused.value.looks_misplaced
+    assert sorted(refused.value.unstable.real) == [0.8, 0.8, 0.9, 0.9]
+    assert "pole_domain" not in str(refused.value)
 
 
 @pytest.mark.parametrize(("n", "ts", "units"), [
@@ -299,6 +308,7 @@ def test_uninformative_data_are_refused_naming_the_log() -> None:
     with pytest.raises(ValueError, match=r"^still.csv: .*does not (excite|determine)") as info:
         identify_setup(_setup(rig, 1.2), log)
     assert "[log]" not in str(info.value)  # a log that never moves is not a scale error
+    assert isinstance(info.value, UnexcitedRecordError)  # and a caller can tell it by its type
     with pytest.raises(ValueError, match="still.csv: identification needs a log without gaps"):
         identify_setup(_setup(rig, 1.2), dataclasses.replace(log, rejected=np.arange(1500) == 7))
 

@@ -22,8 +22,8 @@ import scipy.linalg
 
 import rigsim
 
-from arso.identify import (chain_parameters, identify, predicted_reaction_force, reaction_force,
-                           validate_identification, with_parameters)
+from arso.identify import (UnexcitedRecordError, chain_parameters, identify, predicted_reaction_force,
+                           reaction_force, validate_identification, with_parameters)
 from arso.models import MassSpringChain
 
 DT = 1e-3
@@ -183,13 +183,19 @@ def test_refuses_records_that_do_not_excite_the_modes(clean):
         identify(np.zeros(N), np.zeros(N), DT, init)
     with pytest.raises(ValueError, match="encoder x_a never moves"):
         identify(np.full(N, 1e-3), i, DT, init)
+    # A flat record has a type of its own (a ValueError), also when only the fitted part is flat.
+    for flat_x, flat_i, holdout in ((np.zeros(N), np.zeros(N), 0.0), (np.full(N, 1e-3), i, 0.0),
+                                    (np.r_[np.zeros(N - 100), x[-100:]], np.r_[np.zeros(N - 100), i[-100:]], 0.1)):
+        with pytest.raises(UnexcitedRecordError, match="does not excite the set-up"):
+            identify(flat_x, flat_i, DT, init, holdout=holdout)
     # A slow, small current sweep (0.1 A, 0.2-2 Hz, below the first mode) leaves the dampers
     # poorly determined under encoder noise: refused, with no infinite standard deviation.
     t = np.arange(2000) * DT
     slow = 0.1 * np.sin(2 * np.pi * (0.2 * t + 0.45 * t**2))
     xs, _ = simulate(TRUE, NOISE, 1, current=slow)
-    with pytest.raises(ValueError, match="record a longer or larger excitation"):
+    with pytest.raises(ValueError, match="record a longer or larger excitation") as info:
         identify(xs, slow, DT, init)
+    assert not isinstance(info.value, UnexcitedRecordError)  # it moves: the log's scale or timing may be at fault
     # Motion at the encoder's noise floor (a thousandth of the current): refused.
     xq, iq = simulate(TRUE, NOISE, 1, current=1e-3 * i[:2000])
     with pytest.raises(ValueError, match="record a longer or larger excitation"):

@@ -202,6 +202,33 @@ def test_continuous_poles_given_as_discrete_get_a_hint() -> None:
                       lambda: arso.place_observer(phi, model.C, bad, domain="discrete"))
 
 
+def test_unstable_poles_are_refused_with_their_facts() -> None:
+    # A caller words its own remedy from the facts, not by editing the message.
+    model = arso.paper_chain().plant_model()
+    z_poles = [0.9, 0.85, 0.8, 0.75, 0.7, 0.65]
+    with pytest.raises(arso.UnstablePolesError) as info:
+        arso.place_observer(model.A, model.C, z_poles, domain="continuous")
+    exc = info.value
+    assert isinstance(exc, ValueError)
+    assert exc.domain == "continuous" and exc.name == "poles" and exc.looks_misplaced
+    np.testing.assert_array_equal(np.sort(exc.unstable.real), np.sort(z_poles))
+    reworded = arso.UnstablePolesError(exc.poles, exc.domain, name="error poles", remedy="use rad/s")
+    assert str(reworded) == ("error poles must be stable: got [0.65, 0.7, 0.75, 0.8, 0.85, 0.9] with Re >= 0 "
+                             "(continuous poles need Re < 0); they lie inside the unit circle: use rad/s")
+    # One unstable pole among stable ones: not misplaced, the remedy is not offered.
+    mixed = arso.UnstablePolesError([0.5, -1.0], "continuous", remedy="use rad/s")
+    assert not mixed.looks_misplaced and list(mixed.unstable) == [0.5]
+    assert str(mixed) == "poles must be stable: got [0.5] with Re >= 0 (continuous poles need Re < 0)"
+    discrete = arso.UnstablePolesError([-300.0, -320.0], "discrete", remedy="z = exp(p Ts)")
+    assert discrete.looks_misplaced and str(discrete).endswith("like continuous poles in rad/s: z = exp(p Ts)")
+    # It survives pickling (multiprocessing workers raise it) with its facts and message.
+    import pickle
+
+    back = pickle.loads(pickle.dumps(reworded))
+    assert type(back) is arso.UnstablePolesError and str(back) == str(reworded) and back.remedy == "use rad/s"
+    np.testing.assert_array_equal(back.poles, reworded.poles)
+
+
 @QUICK
 @given(physical_chains())
 def test_place_observer_names_the_unobservable_mode(chain: arso.MassSpringChain) -> None:

@@ -81,6 +81,10 @@ def design_setup(setup: Setup, method: str = "lag-compensated", poles: str | Seq
 
     Raises
     ------
+    UnstablePolesError
+        If a pole has ``Re >= 0`` (a ``ValueError``; poles that all look discrete get a
+        hint on units instead of the designs' ``pole_domain``; with a pole file the
+        message starts with its path).
     ValueError
         If ``method`` or ``form`` is unknown, a pole file is unreadable, poles are given
         to a Kalman method, or the design itself fails (the message says why).
@@ -95,9 +99,9 @@ def design_setup(setup: Setup, method: str = "lag-compensated", poles: str | Seq
     """
     from arso.compare import modal_poles, paper_poles
     from arso.designs import design_arso
-    from arso.discrete_design import DISCRETE_POLES_REMEDY
     from arso.kalman_design import kalman_encoder, kalman_reaction
     from arso.lag import design_lag_compensated
+    from arso.placement import UnstablePolesError, check_stable
 
     if method not in METHODS:
         raise ValueError(f"method must be one of {', '.join(METHODS)}, got {method!r}")
@@ -124,17 +128,19 @@ def design_setup(setup: Setup, method: str = "lag-compensated", poles: str | Seq
         if method == "arso":
             return design_arso(chain, p, ts, form=form, hold="foh", dob=setup.dob, rfob=setup.rfob)
         if len(p) == 2 * chain.nmasses:
+            if np.all(np.isfinite(p)):  # judged before the filter poles join them, which would hide a units mistake
+                check_stable(p, "continuous")
             p += [complex(-setup.dob_bandwidth)] * (setup.dob_order + 1)
         return design_lag_compensated(chain, p, ts, form=form, hold="foh", dob=setup.dob, rfob=setup.rfob)
-    except ValueError as exc:
-        text = str(exc)
+    except UnstablePolesError as exc:
         # design_setup has no pole_domain: discrete-looking poles are a units mistake here.
-        text = text.replace(DISCRETE_POLES_REMEDY,
-                            f"poles here are continuous, in rad/s (a discrete pole z is s = ln(z)/Ts, Ts = {ts:g} s)")
+        remedy = (f"poles here are continuous, in rad/s (a discrete pole z is s = ln(z)/Ts, Ts = {ts:g} s)"
+                  if exc.domain == "continuous" else exc.remedy)
+        raise UnstablePolesError(exc.poles, exc.domain, name=f"{poles}: {exc.name}" if pole_file else exc.name,
+                                 remedy=remedy) from None
+    except ValueError as exc:
         if pole_file:  # name the file whose poles were refused
-            raise ValueError(f"{poles}: {text}") from None
-        if text != str(exc):
-            raise ValueError(text) from None
+            raise ValueError(f"{poles}: {exc}") from None
         raise
 
 

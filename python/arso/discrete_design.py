@@ -19,10 +19,6 @@ from .runtime import DOBParams, RFOBParams
 __all__ = ["design_arso"]
 
 
-#: The hint for poles given in ``z`` where the design expects rad/s (its default ``pole_domain``).
-DISCRETE_POLES_REMEDY = "for discrete poles pass pole_domain='z'"
-
-
 def _discrete_poles(poles: ArrayLike, dt: float, pole_domain: str) -> tuple[ComplexArray, ComplexArray | None]:
     """Validate requested poles (finite, stable in their domain) and map them to ``z``."""
     if pole_domain not in ("s", "z"):
@@ -32,7 +28,7 @@ def _discrete_poles(poles: ArrayLike, dt: float, pole_domain: str) -> tuple[Comp
         raise ValueError(f"poles must be finite, got {format_poles(p[~np.isfinite(p)])}")
     paired_poles(p, p.size)  # conjugate pairs, checked on the poles as given (not after exp)
     if pole_domain == "s":
-        check_stable(p, "continuous", discrete_remedy=DISCRETE_POLES_REMEDY)
+        check_stable(p, "continuous", discrete_remedy="for discrete poles pass pole_domain='z'")
         return np.exp(p * dt), p
     check_stable(p, "discrete", continuous_remedy="for continuous poles pass pole_domain='s' (the default)")
     return p, None
@@ -87,10 +83,12 @@ def placed_design(model: RuntimeModel, poles: ArrayLike, *, method: str, form: F
 
     Raises
     ------
+    UnstablePolesError
+        If a pole is not stable in its domain (``Re >= 0`` for ``"s"``, ``|z| >= 1`` for
+        ``"z"``); a ``ValueError`` carrying the poles and the domain.
     ValueError
         If ``form`` or ``pole_domain`` is unknown, the number of poles is wrong, a pole is
-        not finite or not stable in its domain (``Re >= 0`` for ``"s"``, ``|z| >= 1`` for
-        ``"z"``), or the model is unobservable (the message names the mode).
+        not finite, or the model is unobservable (the message names the mode).
     TypeError
         If ``poles`` are not numbers.
     """
@@ -156,11 +154,14 @@ def design_arso(system: Any, poles: ArrayLike, dt: float, form: Form = "current"
 
     Raises
     ------
+    UnstablePolesError
+        If a pole is unstable (``Re >= 0`` for ``pole_domain="s"``, ``|z| >= 1`` for
+        ``"z"``); a ``ValueError`` whose message lists them and, when every pole looks
+        like the other domain's, names the ``pole_domain`` to pass.
     ValueError
-        If an option is unknown, the number of poles is wrong, a pole is not finite or is
-        unstable (``Re >= 0`` for ``pole_domain="s"``, ``|z| >= 1`` for ``"z"``; the message
-        lists them), ``dob`` is missing for a plain model, or the pair ``(Phi, C)`` is
-        unobservable (the message names the mode).
+        If an option is unknown, the number of poles is wrong, a pole is not finite,
+        ``dob`` is missing for a plain model, or the pair ``(Phi, C)`` is unobservable
+        (the message names the mode).
     TypeError
         If ``poles`` are not numbers.
 

@@ -36,6 +36,7 @@ __all__ = [
     "PARAMETER_RANGE",
     "IdentificationResult",
     "IdentificationValidation",
+    "UnexcitedRecordError",
     "chain_parameters",
     "with_parameters",
     "reaction_force",
@@ -151,12 +152,21 @@ def _default_free(chain: MassSpringChain) -> tuple[str, ...]:
     return tuple(names)
 
 
+class UnexcitedRecordError(ValueError):
+    """A record that does not excite the set-up at all: the current is zero throughout or the encoder never moves.
+
+    Raised by :func:`identify` before fitting (and by :func:`arso.identify_rig.identify_setup`,
+    naming the log). A ``ValueError``; unlike a fit that leaves parameters undetermined, no
+    scale, unit or timing of the log explains it, only a new recording.
+    """
+
+
 def _check_excited(x: FloatArray, i: FloatArray) -> None:
     if not np.any(i) or np.ptp(x) == 0.0:
         what = "the current i_a is zero throughout" if not np.any(i) else "the encoder x_a never moves"
-        raise ValueError(f"x_a, i_a: the record does not excite the set-up ({what}); record an excitation "
-                         "that moves the actuator through the chain's resonances (for example a chirp, "
-                         "as `arso excite` writes)")
+        raise UnexcitedRecordError(f"x_a, i_a: the record does not excite the set-up ({what}); record an excitation "
+                                   "that moves the actuator through the chain's resonances (for example a chirp, "
+                                   "as `arso excite` writes)")
 
 
 def _fraction(value: float, name: str) -> float:
@@ -352,9 +362,12 @@ def identify(x_a: ArrayLike, i_a: ArrayLike, dt: float, initial: MassSpringChain
     ------
     TypeError
         If ``initial`` is not a :class:`~arso.models.MassSpringChain`.
+    UnexcitedRecordError
+        If the encoder never moves or the current is zero throughout (in the whole record
+        or in the part before ``holdout``); a ``ValueError``.
     ValueError
-        If the signals are invalid or do not excite the set-up (constant encoder, zero
-        current, or a fitted parameter left undetermined: see ``max_relative_std``),
+        If the signals are invalid or do not excite the modes enough (a fitted parameter
+        left undetermined: see ``max_relative_std``),
         ``free`` names an unknown parameter, a zero-valued one, or both ``m_a`` and
         ``k_f``, ``skip`` or ``holdout`` leaves too few samples, or ``source`` is unknown.
 

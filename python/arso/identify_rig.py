@@ -291,7 +291,7 @@ def identify_setup(setup: Setup, log: Log, free: Sequence[str] | None = None, *,
     --------
     See ``arso identify`` in the README, section "Using arso on your own rig".
     """
-    from arso.identify import MAX_RELATIVE_STD
+    from arso.identify import MAX_RELATIVE_STD, UnexcitedRecordError
 
     if log.rejected.any():
         k = int(np.flatnonzero(log.rejected)[0])
@@ -315,9 +315,9 @@ def identify_setup(setup: Setup, log: Log, free: Sequence[str] | None = None, *,
 
     try:
         result = fit(log.x_a, log.i_a)
+    except UnexcitedRecordError as exc:  # a flat signal is not a scale or timing error
+        raise UnexcitedRecordError(f"{log.path}: {exc}") from None
     except ValueError as exc:
-        if "does not excite the set-up" in str(exc):  # a flat signal is not a scale or timing error
-            raise ValueError(f"{log.path}: {exc}") from None
         # A current logged a sample late fails the fit as an uninformative log does: say so if shifting cures it.
         late = (f"; the fit succeeds with i_a read one row later: {_LATE}"
                 if setup.log.current_shift == 0 and _fit_shifted(fit, log) is not None else "")

@@ -14,13 +14,14 @@ from dataclasses import dataclass
 import numpy as np
 import scipy.linalg
 import scipy.optimize
-from numpy.typing import ArrayLike
+from numpy.typing import ArrayLike, NDArray
 
 from ._common import ComplexArray, FloatArray, real_array
 from .models import LinearModel
 from .observability import observability
 
-__all__ = ["ObserverPlacement", "place_observer", "place", "match_poles", "pole_error_bound"]
+__all__ = ["ObserverPlacement", "UnstablePolesError", "place_observer", "place", "match_poles",
+           "pole_error_bound"]
 
 
 @dataclass(frozen=True, eq=False, repr=False)
@@ -86,10 +87,89 @@ def pole_array(poles: ArrayLike, name: str = "poles") -> ComplexArray:
         raise TypeError(f"{name} must be an array of real or complex numbers, got {poles!r}") from exc
 
 
+class UnstablePolesError(ValueError):
+    """Requested poles that are not strictly stable in the domain the design expects.
+
+    A ``ValueError`` carrying the facts, so that a caller can word its own remedy (a
+    function without a ``pole_domain`` argument says how the two kinds of pole relate
+    instead of pointing at one): re-raise ``UnstablePolesError(exc.poles, exc.domain,
+    name=..., remedy=...)``.
+
+    Parameters
+    ----------
+    poles : array_like of complex
+        All the requested poles.
+    domain : {"continuous", "discrete"}
+        The domain they were requested in: ``"continuous"`` needs every ``Re p < 0``,
+        ``"discrete"`` every ``|z| < 1``.
+    name : str, optional
+        What the message calls them. Default ``"poles"``.
+    remedy : str, optional
+        Hint appended when every pole looks like the other domain's (see
+        :attr:`looks_misplaced`).
+
+    Attributes
+    ----------
+    poles : ndarray of complex
+        All the requested poles.
+    unstable : ndarray of complex
+        The offending ones.
+    domain, name, remedy
+        As given.
+    """
+
+    def __init__(self, poles: ArrayLike, domain: str, *, name: str = "poles", remedy: str | None = None) -> None:
+        self.poles = pole_array(poles, name)
+        self.domain = domain
+        self.name = name
+        self.remedy = remedy
+        self.unstable = self.poles[_unstable_mask(self.poles, domain)]
+        if domain == "continuous":
+            text = (f"{name} must be stable: got {format_poles(self.unstable)} with Re >= 0 "
+                    "(continuous poles need Re < 0)")
+            fit = "they lie inside the unit circle"
+        else:
+            text = (f"{name} must be stable: got {format_poles(self.unstable)} with |z| >= 1 "
+                    "(discrete poles must lie inside the unit circle)")
+            fit = "they all have Re < 0, like continuous poles in rad/s"
+        if remedy is not None and self.looks_misplaced:
+            text += f"; {fit}: {remedy}"
+        super().__init__(text)
+
+    @property
+    def looks_misplaced(self) -> bool:
+        """True if every pole looks like the other domain's, as poles given in the wrong units do.
+
+        Continuous poles that all lie inside the unit circle with ``Re > 0`` look like
+        discrete ones; discrete poles that all lie in the left half plane and none inside
+        the circle look like continuous ones in rad/s.
+        """
+        p = self.poles
+        if self.domain == "continuous":
+            return bool(np.all((np.abs(p) < 1.0) & (p.real > 0.0)))
+        return self.unstable.size == p.size and bool(np.all(p.real < 0.0))
+
+    def __reduce__(self) -> tuple[object, ...]:
+        # The keyword-only arguments are not in self.args: pickle (multiprocessing) rebuilds from the facts.
+        return (_rebuild_unstable_poles, (self.poles, self.domain, self.name, self.remedy))
+
+
+def _rebuild_unstable_poles(poles: ComplexArray, domain: str, name: str, remedy: str | None) -> UnstablePolesError:
+    return UnstablePolesError(poles, domain, name=name, remedy=remedy)
+
+
+def _unstable_mask(p: ComplexArray, domain: str) -> NDArray[np.bool_]:
+    if domain == "continuous":
+        return ~(p.real < 0.0)
+    if domain == "discrete":
+        return ~(np.abs(p) < 1.0)
+    raise ValueError(f"domain must be 'continuous', 'discrete' or None, got {domain!r}")
+
+
 def check_stable(poles: ArrayLike, domain: str, name: str = "poles",
                  continuous_remedy: str = "the discrete poles are z = exp(p Ts)",
                  discrete_remedy: str = "continuous poles in rad/s are s = ln(z)/Ts") -> None:
-    """Raise ValueError naming ``name`` if ``poles`` are not strictly stable in ``domain``.
+    """Raise :class:`UnstablePolesError` if ``poles`` are not strictly stable in ``domain``.
 
     ``domain`` is ``"continuous"`` (every ``Re p < 0``) or ``"discrete"`` (every
     ``|z| < 1``); the message lists the offending poles. Discrete poles that all lie in
@@ -98,26 +178,9 @@ def check_stable(poles: ArrayLike, domain: str, name: str = "poles",
     ``discrete_remedy``.
     """
     p = pole_array(poles, name)
-    if domain == "continuous":
-        bad = p[~(p.real < 0.0)]
-        if bad.size:
-            # Every pole inside the unit circle, right of the imaginary axis: z poles passed
-            # where rad/s are expected.
-            looks_discrete = bool(np.all((np.abs(p) < 1.0) & (p.real > 0.0)))
-            hint = f"; they lie inside the unit circle: {discrete_remedy}" if looks_discrete else ""
-            raise ValueError(f"{name} must be stable: got {format_poles(bad)} with Re >= 0 "
-                             f"(continuous poles need Re < 0){hint}")
-    elif domain == "discrete":
-        bad = p[~(np.abs(p) < 1.0)]
-        if bad.size:
-            # Every pole in the left half plane and none inside the circle: continuous poles
-            # in rad/s passed where z is expected.
-            looks_continuous = bad.size == p.size and bool(np.all(p.real < 0.0))
-            hint = f"; they all have Re < 0, like continuous poles in rad/s: {continuous_remedy}" if looks_continuous else ""
-            raise ValueError(f"{name} must be stable: got {format_poles(bad)} with |z| >= 1 "
-                             f"(discrete poles must lie inside the unit circle){hint}")
-    else:
-        raise ValueError(f"domain must be 'continuous', 'discrete' or None, got {domain!r}")
+    if np.any(_unstable_mask(p, domain)):
+        raise UnstablePolesError(p, domain, name=name,
+                                 remedy=discrete_remedy if domain == "continuous" else continuous_remedy)
 
 
 def paired_poles(poles: ArrayLike, n: int) -> ComplexArray:
@@ -238,8 +301,9 @@ def place_observer(A: ArrayLike, C: ArrayLike, poles: ArrayLike, *, state_names:
     ValueError
         If shapes do not match, ``A`` or ``C`` is not finite, ``C`` has more than one row,
         the number of poles is not ``n``, a pole is not finite, a complex pole lacks its
-        conjugate, a pole is unstable for the given ``domain`` (the message lists the
-        offending poles), ``domain`` is unknown, ``(A, C)`` is unobservable (the
+        conjugate, a pole is unstable for the given ``domain`` (an
+        :class:`UnstablePolesError`, whose message lists the offending poles), ``domain``
+        is unknown, ``(A, C)`` is unobservable (the
         message names the mode, whose eigenvalue no gain can move), or the achieved poles
         are further from the requested ones than the conditioning allows (see
         :func:`pole_error_bound`): no gain is returned silently wrong.

@@ -317,6 +317,36 @@ def test_an_estimator_keeps_its_family_colour_from_the_comparison_to_the_control
     assert matplotlib.colors.to_hex(lines["SF on true state"].get_color()) == "#000000"
 
 
+def test_standard_methods_are_the_comparisons_names_in_table_order() -> None:
+    from arso.paper import identified_chain
+    from arso.plotting import STANDARD_METHODS
+
+    assert tuple(e.name for e in estimators(CHAIN, identify=identified_chain)) == STANDARD_METHODS
+
+
+@pytest.mark.parametrize("figure", ["fig4", "fig5", "reaction_force_lag"])
+def test_the_estimate_is_drawn_in_its_bar_colour_of_the_summary_and_dashed(run, figure) -> None:
+    # Fig. 4 and 5 drew every estimate red: the estimator's colour must be its bar's in the
+    # summary (a subset of the comparison here, so the shade may not depend on which others
+    # are compared), and the line style must tell it from the black truth in grey-scale print.
+    methods = estimators(CHAIN, include=["open-loop model", "ARSO discrete (foh)", BEST_ARSO, "Kalman on encoder"])
+    summary = plot_summary(compare(CHAIN, scenario_suite(Scenario(duration=0.6), seeds=(0,), names=("nominal",)), methods))
+    bars = {c.get_label(): c.patches[0].get_facecolor() for c in summary.axes[0].containers}
+    fig = draw(figure, run)
+    label = rf"estimate $\hat{{f}}_\mathrm{{reac}}$ ({BEST_ARSO})" if figure.startswith("reaction") else "estimated"
+    estimates = [ln for ax in fig.axes for ln in ax.get_lines() if ln.get_label() == label]
+    truths = [ln for ax in fig.axes for ln in ax.get_lines() if ln.get_label() in ("actual", r"actual $f_\mathrm{reac}$")]
+    assert estimates and truths
+    for line in estimates:
+        assert matplotlib.colors.to_rgba(line.get_color()) == pytest.approx(bars[BEST_ARSO])
+        assert line.get_linestyle() == "--"
+    for line in truths:
+        assert matplotlib.colors.to_hex(line.get_color()) == "#000000" and line.get_linestyle() == "-"
+    # No estimate in the figure keeps the old red.
+    red = matplotlib.colors.to_rgba("tab:red")
+    assert all(matplotlib.colors.to_rgba(ln.get_color()) != red for ax in fig.axes for ln in ax.get_lines())
+
+
 def test_robustness_titles_say_the_spread_and_fit_in_the_figure() -> None:
     design = estimators(CHAIN, include=[BEST_ARSO])[0].design
     two = dict(list(relative_intervals(CHAIN, 0.05).items())[:2])

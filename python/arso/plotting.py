@@ -29,8 +29,10 @@ _ERROR_FLOOR_PCT = 1e-4
 # Mathtext: a combining hat (f̂) is lost in most fonts.
 _F = r"$f_\mathrm{reac}$"
 _F_HAT = r"$\hat{f}_\mathrm{reac}$"
+# Truth solid black, the estimate dashed in its estimator's family colour (method_colours):
+# told apart by the line style in grey-scale print too.
 _TRUE = {"color": "black", "linewidth": 1.4, "label": "actual"}
-_EST = {"color": "tab:red", "linewidth": 1.1, "linestyle": "--", "label": "estimated"}
+_EST = {"linewidth": 1.3, "linestyle": "--", "label": "estimated"}
 # The error panels' convergence time and evaluation window (the window of the worst error).
 _CONVERGED: dict[str, Any] = {"color": "tab:purple", "linestyle": ":", "linewidth": 1.2}
 _EVAL_WINDOW: dict[str, Any] = {"color": "0.85", "alpha": 0.5, "linewidth": 0}
@@ -174,6 +176,7 @@ def plot_estimates(result: SimulationResult, method: str, transient: float = 0.3
     truth = result.record.plant_states
     est = result.estimates[method].plant_states
     m = result.metrics[method]
+    colour = method_colours([method])[method]
     fig, axes = plt.subplots(3, 2, figsize=(12, 10.5))
     _fixed_layout(fig, left=0.68, right=0.1, bottom=1.28, top=0.5, wspace=0.8, hspace=0.73)
     panels = "abcdef"
@@ -181,7 +184,7 @@ def plot_estimates(result: SimulationResult, method: str, transient: float = 0.3
         ax = axes.flat[n]
         label, unit, scale = _state_label(index)
         ax.plot(t, scale * truth[:, index], **_TRUE)
-        ax.plot(t, scale * est[:, index], **_EST)
+        ax.plot(t, scale * est[:, index], color=colour, **_EST)
         ax.set(xlabel="time (s)", ylabel=f"{label.split()[0]} ({unit})")
         _title(ax, f"({panels[n]}) {label}")
         ax.grid(alpha=0.3)
@@ -245,6 +248,7 @@ def plot_experiments(results: Sequence[tuple[str, SimulationResult]], method: st
     from matplotlib.lines import Line2D
     from matplotlib.patches import Patch
 
+    colour = method_colours([method])[method]
     rows = len(results)
     nmasses = max(r.record.true_chain.nmasses for _, r in results)
     # Narrow panels, short titles and 10 pt text: the README shows the figure about 9 in wide.
@@ -257,7 +261,7 @@ def plot_experiments(results: Sequence[tuple[str, SimulationResult]], method: st
         for j in range(nmasses):
             ax = axes[i, j]
             ax.plot(res.t, 1e3 * truth[:, 2 * j], **_TRUE)
-            ax.plot(res.t, 1e3 * est[:, 2 * j], **_EST)
+            ax.plot(res.t, 1e3 * est[:, 2 * j], color=colour, **_EST)
             ax.set(xlabel="time (s)", ylabel=f"x{j + 1} (mm)")
             _title(ax, f"{label}: x{j + 1}, worst {m.max_error_pct[2 * j]:.2g} %", fontsize=10)
             ax.grid(alpha=0.3)
@@ -303,7 +307,8 @@ def _modelled_lag(result: SimulationResult, dob: DOBParams, rfob: RFOBParams | N
     return np.asarray(ReactionForceObserver(bandwidth, dt).run(d_hat, v_hat, zero), dtype=np.float64)
 
 
-_LAGGED: dict[str, Any] = {"color": "tab:blue", "linewidth": 4.0, "alpha": 0.35, "solid_capstyle": "butt", "zorder": 1.5}
+# Neutral grey, wide and light: no estimator family's colour, and apart from the estimate in grey-scale print.
+_LAGGED: dict[str, Any] = {"color": "0.55", "linewidth": 4.0, "alpha": 0.4, "solid_capstyle": "butt", "zorder": 1.5}
 
 
 def plot_reaction_force(result: SimulationResult, method: str, dob: DOBParams | None = None,
@@ -355,14 +360,15 @@ def plot_reaction_force(result: SimulationResult, method: str, dob: DOBParams | 
     fig, (top, bottom) = plt.subplots(2, 1, figsize=(10, 6.5), sharex=True, gridspec_kw={"height_ratios": [3, 2]})
     _fixed_layout(fig, left=0.8, right=0.1, bottom=0.76, top=0.25, hspace=0.71)
     top.plot(t, f, color="black", linewidth=1.6, label=f"actual {_F}")
-    top.plot(t, f_hat, color="tab:red", linewidth=1.0, linestyle="--", label=f"estimate {_F_HAT} ({method})")
-    bottom.plot(t, f_hat - f, color="tab:red", linewidth=1.0, label=f"{_F_HAT} − {_F}")
+    colour = method_colours([method])[method]
+    top.plot(t, f_hat, color=colour, linewidth=1.2, linestyle="--", label=f"estimate {_F_HAT} ({method})")
+    bottom.plot(t, f_hat - f, color=colour, linewidth=1.0, label=f"{_F_HAT} − {_F}")
     if dob is not None:
         lagged = _modelled_lag(result, dob, rfob)
         # It lies on the estimate almost everywhere: drawn wide and light beneath it, so both show.
         top.plot(t, lagged, **_LAGGED, label=f"actual {_F} through the modelled DOB + RFOB lag")
         bottom.plot(t, lagged - f, **_LAGGED, label=f"modelled lag − {_F}")
-        bottom.plot(t, f_hat - lagged, color="0.4", linewidth=0.8, label=f"{_F_HAT} − modelled lag (not explained)")
+        bottom.plot(t, f_hat - lagged, color="black", linewidth=0.7, label=f"{_F_HAT} − modelled lag (not explained)")
     top.set(ylabel="reaction force (N)")
     _title(top, f"(a) Reaction force of the plant on the actuator: {result.record.scenario.name}")
     bottom.set(xlabel="time (s)", ylabel="force error (N)")
@@ -395,13 +401,51 @@ def family_colour(name: str, shade: float = 0.5) -> Any:
     return colormaps["viridis"](0.05 + 0.85 * shade)
 
 
-def _method_style(name: str, rank: dict[str, int]) -> dict[str, Any]:
-    """Colours by family (:func:`family_colour`), hatched when the set-up was identified, so
+#: The standard estimators (:func:`arso.compare.estimators` with ``identify``), in table
+#: order: each keeps one shade of its family, whichever of them a figure shows.
+STANDARD_METHODS = ("open-loop model", "ARSO paper form (zoh)", "ARSO discrete (foh)", "ARSO lag-compensated",
+                    "ARSO lag, paper's slowest poles", "ARSO lag + Kalman gain", "identified + ARSO lag/Kalman",
+                    "Kalman on encoder", "Kalman on encoder + disturbance", "identified + Kalman on encoder + disturbance")
+
+
+def _family(name: str) -> str:
+    if name.startswith("open-loop"):
+        return "open-loop"
+    return "Kalman" if "Kalman on encoder" in name else "ARSO"
+
+
+def method_colours(names: Sequence[str]) -> dict[str, Any]:
+    """Colour of each estimator by :func:`family_colour`, the same in every figure.
+
+    A standard name (:data:`STANDARD_METHODS`) takes its place in its family's table order
+    as the shade, so "ARSO lag-compensated" is one colour in Fig. 4, Fig. 5, the
+    reaction-force figure and the summary's bars. Other names share their family's
+    shades evenly among themselves.
+
+    Examples
+    --------
+    >>> best = "ARSO lag-compensated"
+    >>> method_colours([best])[best] == method_colours(list(STANDARD_METHODS))[best]
+    True
+    """
+    standard = {f: [n for n in STANDARD_METHODS if _family(n) == f] for f in ("ARSO", "Kalman")}
+    others = {f: [n for n in dict.fromkeys(names) if _family(n) == f and n not in STANDARD_METHODS] for f in ("ARSO", "Kalman")}
+    colours: dict[str, Any] = {}
+    for name in names:
+        family = _family(name)
+        if family == "open-loop":
+            colours[name] = family_colour(name)
+        elif name in STANDARD_METHODS:
+            colours[name] = family_colour(name, standard[family].index(name) / (len(standard[family]) - 1))
+        else:
+            colours[name] = family_colour(name, (others[family].index(name) + 0.5) / len(others[family]))
+    return colours
+
+
+def _method_style(name: str, colour: Any) -> dict[str, Any]:
+    """Colour by family (:func:`method_colours`), hatched when the set-up was identified, so
     ten bars stay apart."""
-    family = "#kalman" if "Kalman on encoder" in name else "#arso"
-    shade = 0.0 if name.startswith("open-loop") else rank[name] / max(rank[family], 1)
-    return {"color": family_colour(name, shade), "hatch": "///" if name.startswith("identified") else None,
-            "edgecolor": "white", "linewidth": 0.4}
+    return {"color": colour, "hatch": "///" if name.startswith("identified") else None, "edgecolor": "white", "linewidth": 0.4}
 
 
 def plot_summary(comparison: Comparison) -> Figure:
@@ -438,14 +482,7 @@ def plot_summary(comparison: Comparison) -> Figure:
     fig, ax = plt.subplots(figsize=(max(9.0, 1.2 * len(scenarios) + 2.0), 5.5))
     width = 0.8 / len(methods)
     x = np.arange(len(scenarios))
-    rank: dict[str, int] = {"#kalman": 0, "#arso": 0}
-    for m in methods:
-        family = "#kalman" if "Kalman on encoder" in m else "#arso"
-        if not m.startswith("open-loop"):
-            rank[m] = rank[family]
-            rank[family] += 1
-    rank["#kalman"] -= 1
-    rank["#arso"] -= 1
+    colours = method_colours(methods)
     values = np.array([[summary[(m, s)][0] for s in scenarios] for m in methods], dtype=np.float64)
     finite = values[np.isfinite(values)]
     # The paper's 1.2 % line (in the legend) always in view, and at least 1.5 decades shown:
@@ -456,7 +493,7 @@ def plot_summary(comparison: Comparison) -> Figure:
     for i, m in enumerate(methods):
         shown = np.where(np.isfinite(values[i]) & (values[i] <= top), values[i], top)
         xs = x + (i - (len(methods) - 1) / 2) * width
-        ax.bar(xs, shown, width, label=m, **_method_style(m, rank))
+        ax.bar(xs, shown, width, label=m, **_method_style(m, colours[m]))
         for xi, v in zip(xs, values[i]):
             if not (np.isfinite(v) and v <= top):
                 ax.text(xi, top, "diverged" if not np.isfinite(v) else f"{v:.3g} %", rotation=90, ha="center",

@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import argparse
 import pathlib
+import warnings
 from typing import Any
 
 from arso.cli._common import add_output_options, check_out_file, existing_file, progress_bar, pyplot, say
@@ -35,9 +36,14 @@ def check(args: argparse.Namespace) -> None:
 
 
 def load_inputs(args: argparse.Namespace) -> tuple[Any, Any, Any]:
-    """The design, the set-up (given, or made from the design) and the checked log."""
+    """The design, the set-up (given, or made from the design) and the checked log.
+
+    Warns (:class:`arso.rig_log.LogWarning`) when the log's current looks a row late or
+    early, or offset, against the design's chain (:func:`arso.log_checks.check_current`).
+    """
     from arso.export import from_json
-    from arso.rig_log import read_log
+    from arso.log_checks import check_current
+    from arso.rig_log import LogWarning, read_log
     from arso.setup_file import Setup
 
     try:
@@ -60,6 +66,10 @@ def load_inputs(args: argparse.Namespace) -> tuple[Any, Any, Any]:
         if args.setup is None and ": no column " in str(exc):
             raise ValueError(f"{exc}; no --setup was given: give the set-up file whose [log] section maps them") from None
         raise
+    # The estimator cannot tell a late or offset current from the log: its chain can (docs/commissioning.md).
+    check = check_current(setup, log, design.chain)
+    for note in check.notes() if check is not None else ():
+        warnings.warn(f"{log.path}: {note}", LogWarning, stacklevel=2)
     return design, setup, log
 
 

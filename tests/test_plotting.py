@@ -405,15 +405,20 @@ def test_rig_figures_units_titles_and_legends_beside_the_data(figure) -> None:
         assert fig.axes[0].get_title() == f"Validation against reference sensors: worst error 0.030 % of peak-to-peak {window}"
     for ax in fig.axes:
         assert_units(ax, x=ax is fig.axes[-1])
-    fig.draw(fig.canvas.get_renderer())
+    assert_legends_beside(fig)
+
+
+def assert_legends_beside(fig) -> None:
+    """Every panel has a legend, inside the figure, covering no plot area (its own neither)."""
     renderer = fig.canvas.get_renderer()
+    fig.draw(renderer)
     page = fig.bbox
     for ax in fig.axes:
         legend = ax.get_legend()
         assert legend is not None
         box = legend.get_window_extent(renderer)
         assert box.x1 <= page.x1 + 0.5, f"legend cut off: {box} in {page}"
-        for other in fig.axes:  # beside the panels: no plot area is covered, its own neither
+        for other in fig.axes:
             assert not box.shrunk(0.999, 0.999).overlaps(other.get_window_extent(renderer))
 
 
@@ -441,6 +446,74 @@ def test_validation_error_panel_shows_the_error_and_the_band(worst_pct: float) -
     assert 0.05 < height(CONVERGENCE_BAND_PCT) < 0.95, "the band is a line inside the panel, not all of it"
     assert 0.1 < height(float(np.max(drawn.get_ydata()))) < 0.95, "the error is shown, not squashed to an edge"
     assert np.all(np.isfinite(drawn.get_ydata()))
+
+
+@pytest.fixture(scope="module")
+def identification():
+    """A 2-mass rig identified from a 3 s chirp to 60 Hz (started 20 % off), as ``arso identify`` does."""
+    import rigsim
+    from arso.excitation import excitation
+    from arso.identify_rig import identify_setup
+    from arso.models import MassSpringChain
+    from arso.rig_log import Log
+    from arso.setup_file import Setup
+
+    rig = rigsim.Rig(0.059, 6.43, (0.019, 0.019), (300.0, 300.0), (0.1, 0.1), current_noise=5e-4, sample_time=1e-3)
+    start = Setup(1e-3, MassSpringChain(1.2 * 0.059, 6.43, [1.2 * 0.019] * 2, [1.2 * 300.0] * 2, [1.2 * 0.1] * 2), 1e-6)
+    ref = excitation(start, duration=3.0, amplitude=2e-3, band=(0.5, 60.0))
+    run = rigsim.run(rig, ref.position, seed=1)
+    t = np.arange(len(run.x_enc)) * 1e-3
+    log = Log("ident.csv", t, run.x_enc, run.i_cmd, {}, 1e-3, 0.0, np.zeros(t.size, dtype=bool))
+    return identify_setup(start, log)
+
+
+def _spans_cover(ax, x: float) -> bool:
+    return any(p.get_x() <= x <= p.get_x() + p.get_width() for p in ax.patches)
+
+
+@pytest.mark.parametrize("figure", ["held_out", "frequency_response"])
+def test_identification_report_titles_units_and_legends_beside_the_curves(identification, figure) -> None:
+    from arso.rig_plots import plot_frequency_response, plot_held_out
+
+    fig = (plot_held_out if figure == "held_out" else plot_frequency_response)(identification)
+    title = fig.axes[0].get_title()
+    assert title[0].isupper() and title[1:3].islower(), f"sentence case: {title!r}"
+    units = {"held_out": ["(N)", "(N)"], "frequency_response": ["(N/A)", "(deg)", "(dB)"]}[figure]
+    for ax, unit in zip(fig.axes, units, strict=True):
+        assert ax.get_ylabel().endswith(unit), ax.get_ylabel()
+    assert fig.axes[-1].get_xlabel() == ("time (s)" if figure == "held_out" else "frequency (Hz)")
+    if figure == "frequency_response":
+        # Mathtext, not the raw "|f_reac / i_a|".
+        assert fig.axes[0].get_ylabel() == r"$|f_\mathrm{reac} / i_a|$ (N/A)"
+        assert fig.axes[1].get_ylabel() == r"$\angle(f_\mathrm{reac} / i_a)$ (deg)"
+    assert_legends_beside(fig)  # a lower-left legend sat on the measured curve
+
+
+def test_frequency_response_shades_where_the_current_does_not_excite_and_the_curves_part(identification) -> None:
+    from arso.rig_plots import EXCITED_DB, plot_frequency_response
+
+    fig = plot_frequency_response(identification)
+    mag, phase, power = fig.axes
+    (level,) = [ln for ln in power.get_lines() if ln.get_label() == "current $i_a$"]
+    f, db = level.get_xdata(), level.get_ydata()
+    # Every panel shades exactly the frequencies more than EXCITED_DB below the current's peak.
+    for ax in fig.axes:
+        assert [_spans_cover(ax, x) for x in f] == list(db < -EXCITED_DB)
+    assert any(db < -EXCITED_DB) and any(db >= -EXCITED_DB)
+    lines = {ln.get_label(): ln for ln in mag.get_lines()}
+    measured = lines["measured (scipy.signal.csd / welch)"].get_ydata()
+    model = lines["identified model, same estimator"].get_ydata()
+    # Where measured and model part by more than a factor 2, the figure says why: it is shaded.
+    parted = np.abs(np.log(measured / model)) > np.log(2.0)
+    assert parted.any(), "the log's out-of-band part (the drive's loop on encoder noise) is in the figure"
+    assert all(_spans_cover(mag, x) for x in f[parted])
+    # The phases: the model's unwrapped, the measured within 180 degrees of it (a wrap is no discrepancy).
+    lines = {ln.get_label(): ln.get_ydata() for ln in phase.get_lines()}
+    model_phase, measured_phase = lines["identified model, same estimator"], lines["measured"]
+    assert np.all(np.abs(np.diff(model_phase)) < 180.0)
+    assert np.all(np.abs(measured_phase - model_phase) <= 180.0)
+    excited = db >= -EXCITED_DB
+    assert np.max(np.abs(measured_phase - model_phase)[excited & (f > 3.0)]) < 15.0
 
 
 def test_summary_fits_the_readme_width_with_its_legend_below() -> None:

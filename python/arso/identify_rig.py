@@ -13,7 +13,6 @@ from __future__ import annotations
 
 import dataclasses
 import datetime
-import math
 import os
 import pathlib
 import warnings
@@ -25,8 +24,7 @@ import numpy as np
 
 from arso._common import FloatArray
 from arso._log_duration import identification_duration
-from arso.identify import (IdentificationResult, IdentificationValidation, chain_parameters, identify,
-                           predicted_reaction_force, reaction_force)
+from arso.identify import (IdentificationResult, IdentificationValidation, chain_parameters, identify)
 from arso.parameter_names import parameter_unit
 from arso.rig_log import Log, LogWarning
 from arso.setup_file import Setup
@@ -122,10 +120,8 @@ class RigIdentification:
     def write_report(self, directory: str | os.PathLike[str]) -> list[pathlib.Path]:
         """Write ``parameters.md`` (table with uncertainties), ``residual.png`` and ``frequency_response.png``.
 
-        The frequency response from current to reaction force is estimated with
-        :func:`scipy.signal.csd` / :func:`scipy.signal.welch` on the whole log, from the
-        data's reaction force and from the identified model's, plus the model's exact
-        continuous response.
+        The figures are :func:`arso.rig_plots.plot_held_out` and
+        :func:`arso.rig_plots.plot_frequency_response`.
 
         Parameters
         ----------
@@ -141,7 +137,6 @@ class RigIdentification:
 
         matplotlib.use("Agg")
         import matplotlib.pyplot as plt
-        import scipy.signal
 
         out = pathlib.Path(directory)
         out.mkdir(parents=True, exist_ok=True)
@@ -151,60 +146,15 @@ class RigIdentification:
         md.write_text(f"# Identification of {self.log.path}\n\n" + "\n".join(rows) + "\n\n"
                       + "\n".join(self.lines()[-1:]) + "\n\n" + f"Optimiser: {self.result.message}\n", encoding="utf-8")
 
-        ts = self.log.sample_time
-        t = self.log.t[self.split:]
-        fig, ax = plt.subplots(2, 1, figsize=(8, 5.5), sharex=True)
-        ax[0].plot(t, self.measured, label="from the data (DOB + RFOB)")
-        ax[0].plot(t, self.predicted, "--", label="identified model")
-        ax[0].set_ylabel("reaction force (N)")
-        ax[0].legend(loc="upper right", fontsize=8)
-        ax[0].set_title(f"held-out validation: error {self.validation_error:.3g} N rms ({self.validation_error_pct:.2f} %)")
-        ax[1].plot(t, self.measured - self.predicted, color="C3")
-        ax[1].set_ylabel("residual (N)")
-        ax[1].set_xlabel("time (s)")
-        fig.tight_layout()
-        res_png = out / "residual.png"
-        fig.savefig(res_png, dpi=110)
-        plt.close(fig)
+        from arso.rig_plots import plot_frequency_response, plot_held_out
 
-        s = self.setup
-        x, i = self.log.x_a, self.log.i_a
-        meas = reaction_force(x, i, ts, s.chain.actuator_mass, s.chain.force_constant, bandwidth=s.dob_bandwidth,
-                              rfob_bandwidth=s.rfob_bandwidth, order=_order(s))
-        pred = predicted_reaction_force(s.chain, x, i, ts, mass=s.chain.actuator_mass, force_constant=s.chain.force_constant,
-                                        bandwidth=s.dob_bandwidth, rfob_bandwidth=s.rfob_bandwidth, order=_order(s))
-        nper = min(len(i), max(256, int(2 ** round(math.log2(len(i) / 4)))))
-        f, pii = scipy.signal.welch(i, fs=1 / ts, nperseg=nper)
-        _, pim = scipy.signal.csd(i, meas, fs=1 / ts, nperseg=nper)
-        _, pip = scipy.signal.csd(i, pred, fs=1 / ts, nperseg=nper)
-        full = s.chain.full_model()
-        row = list(full.output_names or ()).index("f_reac") if full.output_names and "f_reac" in full.output_names else None
-        # Show the band the current excites (power within 40 dB of its peak), and a little beyond.
-        excited = np.flatnonzero(pii > 1e-4 * pii.max())
-        f_top = 1.5 * f[excited[-1]] if excited.size else f[-1]
-        keep = (f > 0) & (f <= f_top)
-        fig, ax = plt.subplots(2, 1, figsize=(8, 5.5), sharex=True)
-        ax[0].loglog(f[keep], np.abs(pim[keep] / pii[keep]), label="measured (scipy.signal.csd / welch)")
-        ax[0].loglog(f[keep], np.abs(pip[keep] / pii[keep]), "--", label="identified model, same estimator")
-        if row is not None:
-            w = 2 * np.pi * f[keep]
-            # C (jwI - A)^-1 B + D directly: scipy.signal.freqresp goes through a badly conditioned polynomial.
-            eye = np.eye(full.nstates)
-            h = np.array([(full.C[row] @ np.linalg.solve(1j * wk * eye - full.A, full.B[:, 0])) + full.D[row, 0]
-                          for wk in w])
-            ax[0].loglog(f[keep], np.abs(h), ":", color="k", label="identified model, exact (continuous, open loop)")
-        ax[0].set_ylabel("|f_reac / i_a| (N/A)")
-        ax[0].legend(loc="lower left", fontsize=8)
-        ax[0].set_title("frequency response from current to reaction force")
-        ax[1].semilogx(f[keep], np.degrees(np.angle(pim[keep] / pii[keep])), label="measured")
-        ax[1].semilogx(f[keep], np.degrees(np.angle(pip[keep] / pii[keep])), "--", label="identified model")
-        ax[1].set_ylabel("phase (deg)")
-        ax[1].set_xlabel("frequency (Hz)")
-        fig.tight_layout()
-        fr_png = out / "frequency_response.png"
-        fig.savefig(fr_png, dpi=110)
-        plt.close(fig)
-        return [md, res_png, fr_png]
+        files = [md]
+        for name, plot in (("residual.png", plot_held_out), ("frequency_response.png", plot_frequency_response)):
+            fig = plot(self)
+            fig.savefig(out / name, dpi=110)
+            plt.close(fig)
+            files.append(out / name)
+        return files
 
 
 def _order(setup: Setup) -> Literal[2, 3]:

@@ -1,14 +1,23 @@
-"""Plots of a rig's estimates: what ``arso estimate --plot`` and ``arso validate --plot`` draw (no truth needed for the first)."""
+"""Plots of a rig's logs: what ``arso estimate --plot`` and ``arso validate --plot`` draw (no truth needed for the
+first), and the figures of ``arso identify --report``."""
 
 from __future__ import annotations
 
-from typing import Any
+import math
+from typing import TYPE_CHECKING, Any, Literal
 
 import numpy as np
 
 from arso.commission import CONVERGENCE_BAND_PCT, Estimate, Validation
 
-__all__ = ["plot_estimate", "plot_validation"]
+if TYPE_CHECKING:
+    from arso.identify_rig import RigIdentification
+
+__all__ = ["plot_estimate", "plot_validation", "plot_held_out", "plot_frequency_response", "EXCITED_DB"]
+
+#: The current excites a frequency when its power there is within this many dB of its peak.
+EXCITED_DB = 40.0
+_F = r"f_\mathrm{reac}"
 
 # Floor of the log-scale error panel, % of peak-to-peak (the simulation figures' floor).
 _ERROR_FLOOR_PCT = 1e-4
@@ -100,4 +109,136 @@ def plot_validation(v: Validation) -> Any:
     ax[0].set_title(f"Validation against reference sensors: worst error {v.worst_error_pct:.3f} % of peak-to-peak{window}")
     ax[0].grid(alpha=0.3)
     ax[1].grid(alpha=0.3, which="both")
+    return fig
+
+
+def plot_held_out(ident: RigIdentification) -> Any:
+    """The held-out reaction force, measured and predicted, and their difference (``residual.png``).
+
+    Parameters
+    ----------
+    ident : RigIdentification
+        From :func:`arso.identify_setup`.
+
+    Returns
+    -------
+    matplotlib.figure.Figure
+    """
+    import matplotlib.pyplot as plt
+
+    t = ident.log.t[ident.split:]
+    fig, ax = plt.subplots(2, 1, figsize=(10, 5.5), sharex=True, layout="constrained")
+    ax[0].plot(t, ident.measured, color="C0", label="from the data (DOB + RFOB)")
+    ax[0].plot(t, ident.predicted, "--", color="C1", label="identified model")
+    ax[1].plot(t, ident.measured - ident.predicted, color="C3", lw=0.8, label="data − model")
+    ax[0].set_ylabel(f"reaction force ${_F}$ (N)")
+    ax[1].set_ylabel("residual (N)")
+    ax[1].set_xlabel("time (s)")
+    ax[0].set_title(f"Held-out validation (last {100 * len(ident.measured) / ident.log.nsamples:.3g} % of the log): error "
+                    f"{ident.validation_error:.3g} N rms, {ident.validation_error_pct:.2f} % of its rms")
+    for a in ax:
+        a.legend(**_BESIDE)
+        a.grid(alpha=0.3)
+    return fig
+
+
+def _spans(mask: np.ndarray) -> list[tuple[int, int]]:
+    """``(first, last)`` index of each run of True in ``mask``."""
+    edges = np.flatnonzero(np.diff(np.concatenate(([0], mask.astype(np.int8), [0]))))
+    return [(int(a), int(b) - 1) for a, b in zip(edges[::2], edges[1::2])]
+
+
+def plot_frequency_response(ident: RigIdentification) -> Any:
+    """Frequency response from current to reaction force, measured against the identified model
+    (``frequency_response.png``), with the frequencies the current does not excite shaded.
+
+    Both responses are estimated from the whole log with :func:`scipy.signal.csd` /
+    :func:`scipy.signal.welch` (``H = P_if / P_ii``): the data's reaction force (DOB + RFOB)
+    and the identified model's through the same filter; the model's exact continuous
+    response (no filter) is drawn for its resonances. The measured phase is drawn as the
+    model's (unwrapped) plus the wrapped difference, so a 360° wrap is never a discrepancy.
+
+    Where the current is more than :data:`EXCITED_DB` dB below its peak, the "measured"
+    response is not the plant's: a drive that logs its commanded current in closed loop
+    there commands the position loop's answer to its own encoder noise, and ``P_if / P_ii``
+    estimates that loop's ``k_f + m_a s^2 / C(s)`` (through the filter), coherently, so
+    the coherence does not flag it (docs/commissioning.md, "The identification report").
+
+    Parameters
+    ----------
+    ident : RigIdentification
+        From :func:`arso.identify_setup`.
+
+    Returns
+    -------
+    matplotlib.figure.Figure
+        Magnitude (N/A), phase (deg) and the current's power spectrum relative to its
+        peak (dB), with the threshold.
+    """
+    import matplotlib.pyplot as plt
+    import scipy.signal
+
+    from arso.identify import predicted_reaction_force, reaction_force
+
+    s, log = ident.setup, ident.log
+    ts, x, i = log.sample_time, log.x_a, log.i_a
+    order: Literal[2, 3] = 3 if s.dob_order == 3 else 2
+    meas = reaction_force(x, i, ts, s.chain.actuator_mass, s.chain.force_constant, bandwidth=s.dob_bandwidth,
+                          rfob_bandwidth=s.rfob_bandwidth, order=order)
+    pred = predicted_reaction_force(s.chain, x, i, ts, mass=s.chain.actuator_mass, force_constant=s.chain.force_constant,
+                                    bandwidth=s.dob_bandwidth, rfob_bandwidth=s.rfob_bandwidth, order=order)
+    nper = min(len(i), max(256, int(2 ** round(math.log2(len(i) / 4)))))
+    f, pii = scipy.signal.welch(i, fs=1 / ts, nperseg=nper)
+    _, pim = scipy.signal.csd(i, meas, fs=1 / ts, nperseg=nper)
+    _, pip = scipy.signal.csd(i, pred, fs=1 / ts, nperseg=nper)
+    level = 10.0 * np.log10(np.maximum(pii, 1e-300) / pii.max())
+    excited = level > -EXCITED_DB
+    # The excited band and a little beyond, where the shading shows what happens there.
+    f_top = 1.5 * f[np.flatnonzero(excited)[-1]] if excited.any() else f[-1]
+    # From the second bin: the first lies in the Hann window's main lobe around DC, which
+    # each segment's mean removal distorts (measured and model part there on short logs).
+    keep = (f >= 2.0 * f[1]) & (f <= f_top)
+    f, level, excited = f[keep], level[keep], excited[keep]
+    h_meas, h_model = pim[keep] / pii[keep], pip[keep] / pii[keep]
+    full = s.chain.full_model()
+    names = list(full.output_names or ())
+    fig, ax = plt.subplots(3, 1, figsize=(10, 7.5), sharex=True, layout="constrained",
+                           gridspec_kw={"height_ratios": [3, 2, 1.4]})
+    ax[0].loglog(f, np.abs(h_meas), color="C0", label="measured (scipy.signal.csd / welch)")
+    ax[0].loglog(f, np.abs(h_model), "--", color="C1", label="identified model, same estimator")
+    if "f_reac" in names:
+        row = names.index("f_reac")
+        # C (jwI - A)^-1 B + D directly: scipy.signal.freqresp goes through a badly conditioned polynomial.
+        eye = np.eye(full.nstates)
+        h = np.array([full.C[row] @ np.linalg.solve(2j * np.pi * fk * eye - full.A, full.B[:, 0]) + full.D[row, 0] for fk in f])
+        ax[0].loglog(f, np.abs(h), ":", color="k", label="identified model, exact\n(continuous, open loop, no filter)")
+    model_phase = np.degrees(np.unwrap(np.angle(h_model)))
+    ax[1].semilogx(f, model_phase + np.degrees(np.angle(h_meas / h_model)), color="C0", label="measured")
+    ax[1].semilogx(f, model_phase, "--", color="C1", label="identified model, same estimator")
+    ax[2].semilogx(f, level, color="0.3", label="current $i_a$")
+    ax[2].axhline(-EXCITED_DB, color="k", ls=":", lw=1.0, label=f"−{EXCITED_DB:g} dB: excited above")
+    df = float(f[1] - f[0])
+    for j, (a, b) in enumerate(_spans(~excited)):
+        for k, axis in enumerate(ax):
+            axis.axvspan(max(f[a] - df / 2, f[0]), min(f[b] + df / 2, f[-1]), color="0.85", lw=0, zorder=0,
+                         label=(f"not excited (current < −{EXCITED_DB:g} dB): the\nmeasured curve may be the drive's\nloop answering encoder noise"
+                                if j == 0 and k == 0 else None))
+    ax[0].set_ylabel(f"$|{_F} / i_a|$ (N/A)")
+    ax[1].set_ylabel(f"$\\angle({_F} / i_a)$ (deg)")
+    ax[2].set_ylabel("power re peak (dB)")
+    ax[2].set_xlabel("frequency (Hz)")
+    ax[2].set_ylim(max(float(level.min()), -2.5 * EXCITED_DB) - 5.0, 5.0)
+    ax[0].set_title("Frequency response from current to reaction force (whole log), and the band the current excites")
+    # 1-2-5 ticks in plain numbers: over less than two decades matplotlib labels the minor
+    # ticks as 2 x 10^0, 3 x 10^0, ... on top of each other.
+    from matplotlib.ticker import FixedLocator, FuncFormatter, NullFormatter
+
+    decades = 10.0 ** np.arange(math.floor(math.log10(f[0])), math.ceil(math.log10(f[-1])) + 1)
+    ticks = [v for v in np.outer(decades, (1.0, 2.0, 5.0)).ravel() if f[0] <= v <= f[-1]]
+    ax[2].xaxis.set_major_locator(FixedLocator(ticks))
+    ax[2].xaxis.set_major_formatter(FuncFormatter(lambda v, _: f"{v:g}"))
+    ax[2].xaxis.set_minor_formatter(NullFormatter())
+    for a in ax:
+        a.legend(**_BESIDE)
+        a.grid(alpha=0.3, which="both")
     return fig

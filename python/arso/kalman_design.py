@@ -17,6 +17,7 @@ import scipy.linalg
 from numpy.typing import ArrayLike, NDArray
 
 from ._common import NU, FloatArray, Form, Hold, check_form, check_plausible_sample_time, real_array, sample_time
+from ._time_domain import DISCRETISE, warn_if_continuous
 from .design_model import RuntimeModel, runtime_model
 from .discretize import c2d_hold
 from .lag import chain_force_inputs, lag_model
@@ -186,6 +187,13 @@ def kalman_gain(phi: FloatArray, c: FloatArray, Q: FloatArray, R: FloatArray, *,
     TypeError
         If a matrix is not numeric.
 
+    Warns
+    -----
+    ContinuousMatrixWarning
+        If ``phi`` has a spectral radius above 10, as a continuous state matrix of a
+        flexible chain has (modes in rad/s) and no sampled motion system does (a plant
+        growing tenfold per sample); the message says how to discretise it.
+
     Examples
     --------
     >>> import numpy as np
@@ -196,6 +204,7 @@ def kalman_gain(phi: FloatArray, c: FloatArray, Q: FloatArray, R: FloatArray, *,
     True
     """
     phi, c, g, Q, R, cross = _noise_problem(("phi", "c", "G", "Q", "R", "N"), phi, c, G, Q, R, N)
+    warn_if_continuous(phi, "phi", DISCRETISE)
     Qs = 0.5 * (Q + Q.T)
     qeig = scipy.linalg.eigvalsh(Qs)
     if qeig[0] < -1e-9 * max(float(np.max(np.abs(qeig))), 1e-300):
@@ -231,6 +240,8 @@ def _lqe_riccati(solve_are: Callable[..., FloatArray], A: ArrayLike, G: ArrayLik
                  NN: ArrayLike | None) -> tuple[FloatArray, FloatArray, FloatArray, FloatArray, FloatArray]:
     """Checked ``A, C, RN, G NN`` of :func:`lqe` or :func:`dlqe`, and the Riccati solution ``P``."""
     a, c, g, q, r, cross = _noise_problem(("A", "C", "G", "QN", "RN", "NN"), A, C, G, QN, RN, NN)
+    if solve_are is scipy.linalg.solve_discrete_are:
+        warn_if_continuous(a, "A", f"{DISCRETISE}; or design the continuous filter with arso.lqe", stacklevel=4)
     if not scipy.linalg.eigvalsh(0.5 * (r + r.T))[0] > 0.0:
         raise ValueError("RN must be positive definite")
     s = g @ cross
@@ -309,6 +320,12 @@ def lqe(A: ArrayLike, G: ArrayLike, C: ArrayLike, QN: ArrayLike, RN: ArrayLike,
     TypeError
         If a matrix is not real numbers.
 
+    Notes
+    -----
+    A discrete transition matrix given here by mistake cannot be told from a continuous
+    state matrix (which may have any eigenvalues), so ``lqe`` does not try; :func:`dlqe`
+    and :func:`kalman_gain` warn in the converse case.
+
     Examples
     --------
     >>> import numpy as np
@@ -369,6 +386,12 @@ def dlqe(A: ArrayLike, G: ArrayLike, C: ArrayLike, QN: ArrayLike, RN: ArrayLike,
         stabilising solution.
     TypeError
         If a matrix is not real numbers.
+
+    Warns
+    -----
+    ContinuousMatrixWarning
+        If ``A`` has a spectral radius above 10: it looks like a continuous state matrix
+        (the message says how to discretise it, or to use :func:`lqe`).
 
     Examples
     --------

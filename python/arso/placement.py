@@ -17,11 +17,12 @@ import scipy.optimize
 from numpy.typing import ArrayLike, NDArray
 
 from ._common import ComplexArray, FloatArray, real_array
+from ._time_domain import DISCRETISE, ContinuousMatrixWarning, warn_if_continuous
 from .models import LinearModel
 from .observability import observability
 
-__all__ = ["ObserverPlacement", "UnstablePolesError", "place_observer", "place", "match_poles",
-           "pole_error_bound"]
+__all__ = ["ObserverPlacement", "UnstablePolesError", "ContinuousMatrixWarning", "place_observer", "place",
+           "match_poles", "pole_error_bound"]
 
 
 @dataclass(frozen=True, eq=False, repr=False)
@@ -311,6 +312,12 @@ def place_observer(A: ArrayLike, C: ArrayLike, poles: ArrayLike, *, state_names:
         If ``A`` or ``C`` is not real numbers (complex included) or ``poles`` are not
         numbers.
 
+    Warns
+    -----
+    ContinuousMatrixWarning
+        With ``domain="discrete"``, if ``A`` has a spectral radius above 10: it looks like
+        a continuous state matrix (the message says what to pass instead).
+
     Examples
     --------
     >>> import numpy as np
@@ -335,6 +342,8 @@ def place_observer(A: ArrayLike, C: ArrayLike, poles: ArrayLike, *, state_names:
     requested = paired_poles(poles, n)
     if domain is not None:
         check_stable(requested, domain)
+    if domain == "discrete":
+        warn_if_continuous(a, "A", f"pass domain='continuous' with poles in rad/s, or {DISCRETISE}")
     report = observability(LinearModel(a, np.zeros((n, 1)), c, np.zeros((1, 1)), None, state_names))
     if not report.is_observable:
         if domain == "discrete":

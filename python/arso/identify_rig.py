@@ -229,6 +229,10 @@ def identify_setup(setup: Setup, log: Log, free: Sequence[str] | None = None, *,
 
     Raises
     ------
+    UnexcitedRecordError
+        If the current is zero throughout or the encoder never moves (a ``ValueError``;
+        the message starts with the log's path and, as no scale or timing explains it,
+        suggests none).
     ValueError
         If the log has rejected samples, is too short, or does not excite the modes; the
         message starts with the log's path. Too short is shorter than

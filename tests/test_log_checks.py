@@ -50,9 +50,16 @@ def runs() -> dict[tuple[int, float, int], rigsim.RigRun]:
     return out
 
 
+def _gentle_move(n: int, ts: float, seed: int) -> rigsim.RigRun:
+    """10 mm in one direction over 1.2 s: 0.8 mA rms of current, whose unlogged noise averages 2 % of it."""
+    t = np.arange(int(round(1.5 / ts))) * ts
+    return rigsim.run(_rig(n, ts), 10e-3 * (0.5 - 0.5 * np.cos(np.pi * np.clip(t / 1.2, 0.0, 1.0))), seed=seed)
+
+
 def test_a_correct_log_does_not_warn(runs: dict) -> None:
     """Not with the true chain, and not with a data sheet 20 % off either (the residual is larger, not one-sided)."""
-    for (n, ts, seed), rr in runs.items():
+    gentle = {(n, ts, seed): _gentle_move(n, ts, seed) for n, ts, seed in [(2, 1e-3, 3), (4, 5e-4, 11)]}
+    for (n, ts, seed), rr in {**runs, **gentle}.items():
         for scale in (1.0, 1.2):
             check = check_current(_setup(rr.rig, scale), _log(rr.x_enc, rr.i_cmd, ts))
             assert check is not None and check.notes() == [], (n, ts, seed, scale, check)

@@ -27,12 +27,14 @@ from arso.reaction_forces import predicted_reaction_force, reaction_force
 from arso.rig_log import Log
 from arso.setup_file import Setup
 
-__all__ = ["CurrentCheck", "check_current", "SHIFT_RATIO", "OFFSET_SHARE"]
+__all__ = ["CurrentCheck", "check_current", "SHIFT_RATIO", "OFFSET_SHARE", "OFFSET_DOMINANCE"]
 
 #: A shift of the current by one row is named when it leaves at most this share of the force residual's rms.
 SHIFT_RATIO = 0.75
-#: A mean force residual over ``k_f`` above this share of the current's rms is named as a current offset.
+#: A mean force residual over ``k_f`` above this share of the current's rms is named as a current offset ...
 OFFSET_SHARE = 0.01
+#: ... when the mean is also at least this share of the residual's rms (it stands out of the residual's noise).
+OFFSET_DOMINANCE = 0.1
 
 
 @dataclass(frozen=True)
@@ -52,9 +54,10 @@ class CurrentCheck:
     residual_rms_earlier : float
         The same with ``i_a`` one row earlier (``current_shift - 1``; NaN when the log was
         read with ``current_shift = 0``), N.
+    residual_mean : float
+        Mean of the force residual with the current as read, N.
     offset : float
-        Mean force residual (current as read) over ``k_f``: the current the chain does not
-        take up, A.
+        ``residual_mean`` over ``k_f``: the current the chain does not take up, A.
     current_rms : float
         Standard deviation of ``i_a``, A.
     """
@@ -64,6 +67,7 @@ class CurrentCheck:
     residual_rms: float
     residual_rms_later: float
     residual_rms_earlier: float
+    residual_mean: float
     offset: float
     current_rms: float
 
@@ -95,7 +99,7 @@ class CurrentCheck:
                      "the current is read a row early (the logger no longer writes it late?)")
             out.append(f"the chain's force residual falls from {self.residual_rms:.3g} N to {rms:.3g} N rms with i_a "
                        f"read one row {'later' if later else 'earlier'}: {cause}, set log.current_shift = {shift}")
-        elif self.offset_share > OFFSET_SHARE:
+        elif self.offset_share > OFFSET_SHARE and abs(self.residual_mean) >= OFFSET_DOMINANCE * self.residual_rms:
             out.append(f"i_a carries {self.offset:+.3g} A ({100 * self.offset_share:.2g} % of its rms) that the "
                        f"chain does not take up (the mean force residual over k_f): a current offset (zero it in the "
                        f"drive, or subtract it from the log) or a constant force the chain lacks (gravity, a friction "
@@ -139,9 +143,12 @@ def check_current(setup: Setup, log: Log, chain: MassSpringChain | None = None) 
     2026-12-17), reading the current of a correct log one row later or earlier left at
     least 0.965 times its residual (the chain true, 2 % or 20 % off), reading a current
     logged one row late one row later at most 0.61 times with the true chain
-    (:data:`SHIFT_RATIO` is 0.75). A correct log's mean residual was at
-    most 0.65 % of the current's rms (0.18 % with the chain within 2 %), a 3 % offset read
-    2.35 to 3.65 % (:data:`OFFSET_SHARE` is 1 %). docs/commissioning.md has the table.
+    (:data:`SHIFT_RATIO` is 0.75). A correct log's mean residual over ``k_f`` reached 2.2 %
+    of the current's rms on a gentle one-way move (0.8 mA rms: the unlogged current noise's
+    own mean), but at most 0.05 of the residual's rms; a 3 % offset on the tests' runs read
+    2.3 to 3.7 % of the current's rms and at least 0.11 of the residual's rms
+    (:data:`OFFSET_SHARE` 1 %, :data:`OFFSET_DOMINANCE` 0.1). docs/commissioning.md has the
+    tables.
 
     Examples
     --------
@@ -169,5 +176,6 @@ def check_current(setup: Setup, log: Log, chain: MassSpringChain | None = None) 
     later = _residual(chain, x[:-1], i[1:], ts, setup, skip)
     shift = setup.log.current_shift
     earlier = _residual(chain, x[1:], i[:-1], ts, setup, skip) if shift > 0 else np.array([np.nan])
+    mean = float(np.mean(r))
     return CurrentCheck(log.path, shift, r_rms, float(np.sqrt(np.mean(later**2))), float(np.sqrt(np.mean(earlier**2))),
-                        float(np.mean(r)) / chain.force_constant, rms)
+                        mean, mean / chain.force_constant, rms)

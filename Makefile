@@ -31,7 +31,7 @@ CALLGRIND_N2 ?= 110000
 PYTHON ?= python3
 STAMP := $(VENV)/.requirements-installed
 
-.PHONY: help test venv develop pytest doctest lint typecheck stubtest paper figures package-check
+.PHONY: help test venv develop pytest explore doctest lint typecheck stubtest paper figures package-check
 
 # This list: each documented target with the first sentence of the comment above it.
 help:
@@ -60,6 +60,13 @@ develop: venv
 # The Python tests (tests/).
 pytest: develop
 	$(PY) -m pytest
+
+# The property tests with fresh random examples, EXPLORE_FACTOR (tests/conftest.py) times as
+# many as CI draws (hypothesis profile `explore`; not part of `test`). pytest's `-m hypothesis`
+# selects every @given test; EXPLORE_TESTS narrows the run to some modules.
+EXPLORE_TESTS ?= tests
+explore: develop
+	HYPOTHESIS_PROFILE=explore nice -n 19 $(PY) -m pytest -q -m hypothesis $(EXPLORE_TESTS)
 
 # The Examples sections of the package's docstrings, run (the deprecated module aliases
 # are left out: importing them only warns).

@@ -15,9 +15,20 @@ from hypothesis import strategies as st
 
 import arso
 
+
+
+def example_count(n: int) -> int:
+    """``n`` examples scaled by the loaded profile: ``n`` under hypothesis's default
+    ``max_examples`` of 100 (and CI's profile), ``EXPLORE_FACTOR`` times ``n`` under ``explore``
+    (tests/conftest.py).
+
+    An explicit ``max_examples`` overrides the profile's, so every count goes through here."""
+    return max(1, n * settings.default.max_examples // 100)
+
+
 # Example counts: FAST for properties that design or run something, QUICK for cheap checks.
-FAST = settings(max_examples=40, deadline=None, suppress_health_check=[HealthCheck.too_slow])
-QUICK = settings(max_examples=60, deadline=None, suppress_health_check=[HealthCheck.too_slow])
+FAST = settings(max_examples=example_count(40), deadline=None, suppress_health_check=[HealthCheck.too_slow])
+QUICK = settings(max_examples=example_count(60), deadline=None, suppress_health_check=[HealthCheck.too_slow])
 FILTER_BANDWIDTH = 628.0  # default DOB and RFOB bandwidth, rad/s
 SAMPLE_TIMES = st.sampled_from([1e-4, 2.5e-4, 1e-3])
 LAYOUTS = ["C", "F", "strided", "readonly", "list"]

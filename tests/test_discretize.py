@@ -16,7 +16,7 @@ import arso
 from arso.discretize import c2d, c2d_hold, hold_integrals
 from arso.models import LinearModel, MassSpringChain
 from checks import raises_naming
-from strategies import FAST, QUICK, finite
+from strategies import FAST, QUICK, example_count, finite
 
 DT = 1e-3
 CHAIN = MassSpringChain(0.059, 6.43, [0.019] * 3, [100.0] * 3, [0.05] * 3)
@@ -168,7 +168,7 @@ def test_errors() -> None:
         c2d_hold(m, DT, "triangle")  # type: ignore[arg-type]
 
 
-@settings(max_examples=25, deadline=None)
+@settings(max_examples=example_count(25), deadline=None)
 @given(st.integers(1, 3), st.floats(50.0, 3000.0), st.floats(0.0, 2.0), st.floats(1e-4, 5e-3))
 def test_random_chains_equal_scipy(n: int, k: float, c: float, dt: float) -> None:
     ch = MassSpringChain(0.05, 5.0, [0.02] * n, [k] * n, [c] * n)

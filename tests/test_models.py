@@ -14,7 +14,7 @@ from hypothesis import strategies as st
 import arso
 from arso.models import LinearModel, MassSpringChain, as_model
 from checks import EPS, raises_naming
-from strategies import QUICK, physical_chains
+from strategies import QUICK, example_count, physical_chains
 
 PAPER = dict(actuator_mass=0.059, force_constant=6.43, masses=[0.019] * 3, stiffness=[100.0] * 3, damping=[0.05] * 3)
 
@@ -158,7 +158,7 @@ class TestChain:
         grounded = MassSpringChain(0.12, 8.0, [0.05, 0.04], [800.0, 500.0], [0.2, 0.1], ground_stiffness=10.0)
         assert grounded.natural_frequencies()[0] > 1.0
 
-    @settings(max_examples=30, deadline=None)
+    @settings(max_examples=example_count(30), deadline=None)
     @given(chains())
     def test_undamped_frequencies_are_eigenvalues(self, ch: MassSpringChain) -> None:
         undamped = MassSpringChain(ch.actuator_mass, ch.force_constant, ch.masses, ch.stiffness,

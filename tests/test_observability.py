@@ -11,7 +11,7 @@ import arso
 from arso.discretize import c2d
 from arso.models import LinearModel, MassSpringChain
 from arso.observability import obsv, observability
-from strategies import QUICK, physical_chains
+from strategies import QUICK, example_count, physical_chains
 
 PAPER = MassSpringChain(0.059, 6.43, [0.019] * 3, [100.0] * 3, [0.05] * 3)
 
@@ -119,7 +119,7 @@ def test_bad_tol() -> None:
         observability(PAPER.plant_model(), tol=2.0)
 
 
-@settings(max_examples=40, deadline=None)
+@settings(max_examples=example_count(40), deadline=None)
 @given(st.integers(1, 3), st.data())
 def test_random_chains(n: int, data: st.DataObject) -> None:
     k = data.draw(st.lists(st.floats(20.0, 2000.0), min_size=n, max_size=n))

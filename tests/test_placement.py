@@ -14,7 +14,7 @@ from arso.discretize import c2d_hold
 from arso.models import MassSpringChain
 from arso.placement import match_poles, place_observer
 from checks import assert_placed, raises_naming, simple_pole_tolerances
-from strategies import FAST, QUICK, SAMPLE_TIMES, finite, physical_chains, stable_pole_sets
+from strategies import FAST, QUICK, SAMPLE_TIMES, example_count, finite, physical_chains, stable_pole_sets
 
 DT = 1e-3
 REL = 1e-8  # our tolerance on placed (simple, well-conditioned) poles
@@ -104,7 +104,7 @@ def test_input_errors() -> None:
         place_observer(model.A, np.eye(2), [-1.0, -2.0])
 
 
-@settings(max_examples=40, deadline=None)
+@settings(max_examples=example_count(40), deadline=None)
 @given(st.integers(1, 3), st.data())
 def test_random_chains_and_poles(n: int, data: st.DataObject) -> None:
     k = data.draw(st.lists(st.floats(30.0, 1000.0), min_size=n, max_size=n))

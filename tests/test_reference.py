@@ -25,6 +25,7 @@ HERE = Path(__file__).resolve().parent
 sys.path.insert(0, str(HERE))
 
 import reference as ref  # noqa: E402
+from strategies import example_count  # noqa: E402
 
 GOLDEN = HERE / "data" / "golden.json"
 M_N, KF_N, G, TS = 0.059, 6.43, 628.0, 1e-3
@@ -117,7 +118,7 @@ def test_dob_gains_equal_closed_forms(order: int, m: float, kf: float, g: float,
     np.testing.assert_allclose(np.poly(err), np.poly([got.pole] * order), atol=1e-12)
 
 
-@settings(max_examples=200, deadline=None)
+@settings(max_examples=example_count(200), deadline=None)
 @given(
     order=st.sampled_from([2, 3]),
     m=st.floats(1e-3, 1e2),

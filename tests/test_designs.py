@@ -7,13 +7,14 @@ the extension against the same reference.
 
 from __future__ import annotations
 
+import dataclasses
 import re
 from typing import Any, Callable
 
 import numpy as np
 import pytest
 import scipy.linalg
-from hypothesis import assume, given
+from hypothesis import assume, example, given, reject
 from hypothesis import strategies as st
 
 import arso
@@ -536,6 +537,21 @@ def test_design_paper_form_random_chains(chain: arso.MassSpringChain, data: st.D
     assert np.all(np.isfinite(lam)) and np.all(lam.real < 0.0)
 
 
+def test_paper_form_pole_on_the_links_zero_is_named() -> None:
+    # Found by test_units_of_mass_and_force_scale_the_forces_only: 1 + c L M' =
+    # prod(z - p) / prod(z - eig A) at z = -k1/c1 (here -100 rad/s), so a pole there leaves no
+    # paper-form gain; the message named the internal M_state instead of the pole.
+    chain = MassSpringChain(0.125, 1.0, (0.0625,) * 3, (50.0,) * 3, (0.5, 0.0, 0.0))
+    raises_naming(ValueError, r"^poles: a pole at s = -k/c = -100 rad/s, the zero of the observed link's force",
+                  lambda: design_paper_form(chain, [-100.0] * 6))
+    model = chain.plant_model()
+    for other in ([-150.0] * 6, [-50.0, -60 + 10j, -60 - 10j, -220.0, -285.0, -371.0]):
+        d = design_paper_form(chain, other)
+        den = np.prod(-100.0 - np.asarray(other)) / np.prod(-100.0 - scipy.linalg.eigvals(model.A))
+        assert abs(den) > 1e-2  # far from the zero: the gain's rounding is far below 1e-9 of it
+        np.testing.assert_allclose(1.0 + 0.5 * d.state_gain[0, 0], den.real, rtol=1e-9)
+
+
 @FAST
 @given(physical_chains(), SAMPLE_TIMES, st.sampled_from(["predictor", "current"]), st.sampled_from(["float64", "float32"]),
        st.booleans(), st.data())
@@ -611,8 +627,12 @@ def test_designs_reject_invalid_pole_sets(chain: arso.MassSpringChain, dt: float
 
 
 @QUICK
-@given(physical_chains(max_n=3), SAMPLE_TIMES, st.data())
-def test_designs_name_the_unobservable_mode(chain: arso.MassSpringChain, dt: float, data: st.DataObject) -> None:
+@given(physical_chains(max_n=3), SAMPLE_TIMES, st.sampled_from(["arso", "lag", "paper", "kalman"]))
+# An invisible mode decaying by 9.99e-10 per sample (damping 2^-9 N s/m, Ts = 1e-4 s): the test
+# judged it by its continuous damping ratio (4e-7, "decays"), the Kalman design by |z| (refused).
+@example(chain=MassSpringChain(0.125, 1.0, (0.0625, 0.0625, 0.09375), (50.0, 50.0, 1008.0), (0.0, 0.0, 0.001953125),
+                               ground_stiffness=100.0, ground_damping=0.0), dt=1e-4, fn="kalman")
+def test_designs_name_the_unobservable_mode(chain: arso.MassSpringChain, dt: float, fn: str) -> None:
     # Cut the chain after mass 1: masses 2..N move without the reaction force seeing them.
     assume(chain.nmasses >= 2)
     cut = arso.MassSpringChain(chain.actuator_mass, chain.force_constant, chain.masses,
@@ -620,7 +640,6 @@ def test_designs_name_the_unobservable_mode(chain: arso.MassSpringChain, dt: flo
                                (chain.damping[0], 0.0, *chain.damping[2:]), chain.ground_stiffness,
                                chain.ground_damping)
     poles = [-200.0 * 1.3**j for j in range(2 * cut.nmasses)]
-    fn = data.draw(st.sampled_from(["arso", "lag", "paper", "kalman"]))
     if fn == "arso":
         raises_naming(ValueError, r"unobservable: the .*mode", lambda: arso.design_arso(cut, poles, dt))
     elif fn == "lag":
@@ -630,9 +649,12 @@ def test_designs_name_the_unobservable_mode(chain: arso.MassSpringChain, dt: flo
     else:
         # A Kalman filter needs only detectability: it fails exactly when an invisible mode
         # does not decay (no ground spring/damper on a cut-off part, or an undamped one).
-        sub = cut.plant_model()
-        rep = arso.observability(sub)
-        undetectable = any(m.eigenvalue.real >= -1e-9 * max(1.0, abs(m.eigenvalue)) for m in rep.unobservable)
+        # "Does not decay" is judged per sample, as the design does: |z| = |exp(s Ts)| >=
+        # 1 - 1e-9. Within rounding of that threshold either answer is right.
+        rep = arso.observability(cut.plant_model())
+        decay = [1.0 - abs(np.exp(m.eigenvalue * dt)) for m in rep.unobservable]
+        assume(all(abs(x - 1e-9) > 1e-12 for x in decay))
+        undetectable = any(x <= 1e-9 for x in decay)
         if undetectable:
             raises_naming(ValueError, r"not detectable: the .*mode", lambda: arso.kalman_reaction(cut, dt))
         else:
@@ -796,3 +818,79 @@ def test_the_default_form_is_current_in_every_design_function() -> None:
                 found[f.__qualname__] = p.default
     assert {"design_arso", "design_lag_compensated", "PaperFormDesign.discretize", "kalman_reaction"} <= set(found)
     assert found == dict.fromkeys(found, "current")
+
+
+
+def chain_in_other_units(chain: arso.MassSpringChain, scale: float) -> arso.MassSpringChain:
+    """The same chain with mass and force in other units: every mass, force constant,
+    stiffness and damping times ``scale`` (positions, time and current unchanged)."""
+    return arso.MassSpringChain(scale * chain.actuator_mass, scale * chain.force_constant,
+                                [scale * m for m in chain.masses], [scale * k for k in chain.stiffness],
+                                [scale * c for c in chain.damping], ground_stiffness=scale * chain.ground_stiffness,
+                                ground_damping=scale * chain.ground_damping)
+
+
+@FAST
+@given(physical_chains(), SAMPLE_TIMES, st.sampled_from(["arso", "lag", "paper"]),
+       st.sampled_from(["predictor", "current"]), st.sampled_from(["float64", "float32"]), st.integers(-12, 12),
+       st.integers(0, 1000), st.data())
+def test_units_of_mass_and_force_scale_the_forces_only(chain: arso.MassSpringChain, dt: float, which: str,
+                                                       form: str, dtype: str, power: int, seed: int,
+                                                       data: st.DataObject) -> None:
+    # Masses and forces in units 2^-power as large leave every motion the same and scale every
+    # force by s = 2^power. A power of two scales IEEE arithmetic exactly, so a design whose
+    # every step is homogeneous in those units changes exactly by the state scaling
+    # S = diag(1 for motion, s for the force state f_hat): Phi' = S Phi S^-1, Gamma' = S Gamma,
+    # C' = s C S^-1, D' = s D and K' = S K / s; and the estimator's motion estimates are
+    # bit-identical and its forces exactly s times as large. A unit-dependent threshold or
+    # constant anywhere would show.
+    scale = 2.0**power
+    # Exact only while nothing underflows: a subnormal damper (which physical_chains may draw)
+    # times 2^-12 loses its digits.
+    assume(all(v == 0.0 or v >= 2.0**12 * np.finfo(float).tiny
+               for v in (*chain.damping, chain.ground_damping, *chain.stiffness, *chain.masses)))
+    _, poles = data.draw(stable_pole_sets(2 * chain.nmasses, top=FILTER_BANDWIDTH / 2))
+    if which == "paper":
+        # The continuous design: A unchanged, C' = s C and both gains M' = M / s. (Its
+        # discretisation takes expm of [[A - M C, M], [0, 0]], whose scaling-and-squaring
+        # depends on the norm, which the gain column changes, so that agrees to rounding only.)
+        try:
+            cont = design_paper_form(chain, poles)
+        except ValueError as exc:  # a pole on the link's zero -k/c (test_paper_form_pole_on_the_links_zero)
+            assert "the zero of the observed link's force" in str(exc)
+            reject()
+        cont_other = design_paper_form(chain_in_other_units(chain, scale), poles)
+        np.testing.assert_array_equal(cont_other.A, cont.A)
+        np.testing.assert_array_equal(cont_other.C, scale * cont.C)
+        np.testing.assert_array_equal(cont_other.M, cont.M / scale)
+        np.testing.assert_array_equal(cont_other.state_gain, cont.state_gain / scale)
+        return
+
+    def design(ch: arso.MassSpringChain) -> ObserverDesign:
+        if which == "arso":
+            return design_arso(ch, poles, dt, form)  # type: ignore[arg-type]
+        return design_lag_compensated(ch, poles, dt, form)  # type: ignore[arg-type]
+
+    base, other = design(chain), design(chain_in_other_units(chain, scale))
+    forces = np.array([name == "f_hat" for name in base.state_names])
+    S = np.where(forces, scale, 1.0)
+    scaled = dict(phi=S[:, None] * base.phi / S, gamma0=S[:, None] * base.gamma0, gamma1=S[:, None] * base.gamma1,
+                  c=scale * base.c / S, d=scale * base.d, k=S[:, None] * base.k / scale)
+    if forces.any():
+        # The lag model's expm (and pole placement) mix the force state with the motion
+        # states, and a similarity that scales only some states changes their rounding:
+        # that design agrees to rounding only, and its placed poles are checked by
+        # test_design_lag_compensated_random_chains. Here its runtime is checked, with the
+        # exactly scaled matrices and the DOB and RFOB of the chain in the other units.
+        other = dataclasses.replace(other, **scaled)
+    else:
+        for name, want in scaled.items():
+            np.testing.assert_array_equal(getattr(other, name), want, err_msg=name)
+    rng = np.random.default_rng(seed)
+    x = 1e-4 * np.cumsum(rng.standard_normal(50))
+    i = 0.3 * rng.standard_normal(50)
+    want, got = base.build(dtype).run(x, i), other.build(dtype).run(x, i)
+    np.testing.assert_array_equal(got["v_a"], want["v_a"])
+    np.testing.assert_array_equal(got["d"], scale * want["d"])
+    np.testing.assert_array_equal(got["f_reac"], scale * want["f_reac"])
+    np.testing.assert_array_equal(got["x_hat"], S * want["x_hat"])

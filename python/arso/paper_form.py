@@ -193,8 +193,9 @@ def design_paper_form(system: Any, poles: ArrayLike, *, view: str = "plant", sti
     ValueError
         If the observed position's derivative is not a state (``L A`` is not a unit row,
         so the paper form is not the state form), the number of poles is wrong, a pole is
-        not finite or has ``Re >= 0`` (the error dynamics must be stable), the pair is
-        unobservable (the message names the mode), or an option is unknown.
+        not finite or has ``Re >= 0`` (the error dynamics must be stable), a pole lies on
+        the zero ``s = -k/c`` of the observed link's force (no paper-form gain exists), the
+        pair is unobservable (the message names the mode), or an option is unknown.
     TypeError
         If ``poles`` are not numbers.
 
@@ -221,7 +222,13 @@ def design_paper_form(system: Any, poles: ArrayLike, *, view: str = "plant", sti
         raise ValueError("observed: the derivative of the observed position must be a state (L A a unit row)")
     C = (-ks * row - cs * la).reshape(1, n)
     placement = place_observer(A, C, poles, state_names=names, domain="continuous")
-    M = state_gain_to_paper_gain(placement.gain, cs, row)
+    try:
+        M = state_gain_to_paper_gain(placement.gain, cs, row)
+    except ValueError:
+        # 1 + c L M' = prod(z - p_i) / prod(z - eig A) at z = -k/c, the zero of the force
+        # -(k x + c v) of the observed link: it vanishes when a pole is placed on that zero.
+        raise ValueError(f"poles: a pole at s = -k/c = {-ks / cs:.6g} rad/s, the zero of the observed link's force "
+                         "k x + c v, leaves no paper-form gain (1 + c L M' = 0); move that pole") from None
     err = paper_error_matrix(system, M, stiffness=k, damping=c, observed=obs, convention=convention)
     achieved = match_poles(scipy.linalg.eigvals(err), placement.requested)
     return PaperFormDesign(M=M, state_gain=placement.gain, requested_poles=placement.requested,

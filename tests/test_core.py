@@ -368,3 +368,49 @@ def test_estimator_refuses_a_dob_rfob_sample_time_mismatch(dtype: str) -> None:
 def test_dob_refuses_gains_that_underflow_to_zero(bandwidth: float, sample_time: float) -> None:
     raises_naming(ValueError, r"derived DOB gain underflows to zero",
                   lambda: arso.DisturbanceObserver(0.059, 6.43, bandwidth, sample_time))
+
+
+@FAST
+@given(physical_chains(), SAMPLE_TIMES, st.sampled_from(["arso", "lag", "kalman"]),
+       st.sampled_from(["predictor", "current"]), st.sampled_from(["float64", "float32"]), st.booleans(),
+       st.integers(0, 1000), st.lists(st.integers(0, 80), max_size=4), st.lists(st.integers(0, 79), max_size=5))
+def test_estimator_batch_equals_steps_in_any_chunks(chain: arso.MassSpringChain, dt: float, which: str, form: str,
+                                                   dtype: str, bounded: bool, seed: int, cuts: list[int],
+                                                   bad_at: list[int]) -> None:
+    # The runtime keeps its state between calls: one run, runs over consecutive chunks,
+    # run(out=) and step by step are the same computation, to the bit, non-finite and
+    # clamped samples included; reset() gives back a fresh estimator.
+    poles = [-150.0 * 1.3**j for j in range(2 * chain.nmasses)]
+    if which == "arso":
+        design = arso.design_arso(chain, poles, dt, form)  # type: ignore[arg-type]
+    elif which == "lag":
+        design = arso.design_lag_compensated(chain, poles, dt, form)  # type: ignore[arg-type]
+    else:
+        design = arso.kalman_reaction(chain, dt, form)  # type: ignore[arg-type]
+    bounds = arso.Bounds((-1e-3, 1e-3), (-0.5, 0.5)) if bounded else None
+    x, i = signals(seed, 80)
+    i[bad_at] = np.nan
+    want = design.build(dtype, bounds=bounds).run(x, i)
+    for key in ("x_hat", "v_a", "d", "f_reac"):
+        assert np.all(np.isfinite(want[key])), key
+
+    est = design.build(dtype, bounds=bounds)
+    edges = [0, *sorted(cuts), 80]
+    parts = [est.run(x[a:b], i[a:b]) for a, b in zip(edges[:-1], edges[1:])]
+    for key in want:
+        np.testing.assert_array_equal(np.concatenate([p[key] for p in parts]), want[key], err_msg=key)
+
+    est.reset()
+    out = {key: np.full_like(value, 7) for key, value in want.items()}
+    returned = est.run(x, i, out=out)  # type: ignore[arg-type]
+    for key in want:
+        np.testing.assert_array_equal(out[key], want[key], err_msg=key)
+        assert returned[key] is out[key] or np.shares_memory(returned[key], out[key]), key
+
+    stepper = design.build(dtype, bounds=bounds)
+    rows = []
+    for j in range(80):
+        rows.append(stepper.step(float(x[j]), float(i[j])))
+        v, d, f, _, _, status = stepper.signals()
+        assert (v, d, f, status) == (want["v_a"][j], want["d"][j], want["f_reac"][j], want["status"][j]), j
+    np.testing.assert_array_equal(np.array(rows), want["x_hat"])

@@ -341,7 +341,7 @@ impl<T: RealField + Copy, const NX: usize, const NU: usize, const NY: usize> Lin
         }
         let (estimate, next) = self.advance(state, u, y);
         // A non-finite estimate makes every entry of `ξ` non-finite (see `advance`).
-        if !all_finite(next.as_slice()) {
+        if !all_finite_column(&next.data.0[0]) {
             return state.reject(Status::RejectedState);
         }
         state.commit(estimate, next);
@@ -414,7 +414,10 @@ impl<T: RealField + Copy, const NX: usize, const NU: usize, const NY: usize> Lin
         if !stacks_held_inputs::<T, NX>() {
             kernel::mul_sub_used(&mut residual, &self.d.data.0, u, &used.d);
         }
-        kernel::mul_sub_split(&mut residual, &self.c.data.0, &prior);
+        // The halves of `C x̂`'s partial sums first where they fill whole registers that way
+        // (see `mul_sub_split`); the Cortex-M4F and the 8- and 9-state builds keep the order
+        // the firmware's bit-exact check compares.
+        kernel::mul_sub_split(&mut residual, &self.c.data.0, &prior, half_register_tail::<T, NX>() > 0);
         // `K r`, added to the prior (current form) or to `Φ x̂` (predictor form). Computed
         // once, up front, on x86-64, where its products vectorise (callgrind: 17 instructions
         // a step fewer than below); where it is added on a Cortex-M4F, whose products then
@@ -465,6 +468,43 @@ const CORRECTION_WHERE_ADDED: bool = cfg!(target_arch = "arm");
 /// columns fill whole registers it only adds work (see docs/performance.md).
 const fn stacks_held_inputs<T, const NX: usize>() -> bool {
     cfg!(any(target_arch = "x86", target_arch = "x86_64")) && (NX * core::mem::size_of::<T>()) % 16 != 0
+}
+
+/// On x86-64, the entries of an `NX`-entry column after its last whole 16-byte SSE register
+/// where they fill half of one (6 states in `f32`: 2), else 0: two such rests side by side
+/// fill a register.
+const fn half_register_tail<T, const NX: usize>() -> usize {
+    let size = core::mem::size_of::<T>();
+    if cfg!(any(target_arch = "x86", target_arch = "x86_64")) && (NX * size) % 16 == 8 {
+        8 / size
+    } else {
+        0
+    }
+}
+
+/// Whether every entry of `v` is finite: `all_finite(v)`, arranged for a column with a
+/// [`half_register_tail`] after at least one whole register (6 states in `f32`). The tail's
+/// entries are folded into the last whole register's as `(v_i − v_i) + (v_t − v_t)`, which is
+/// +0 where both are finite and NaN otherwise, so that the test runs on whole registers
+/// instead of on the tail's entries one at a time (callgrind, 6-state `f32` estimator step:
+/// 272.5 → 263.5 instructions out of line, 278.5 → 261.5 in criterion's loop). The same
+/// answer bit for bit; elsewhere it is `all_finite`.
+#[inline(always)]
+#[allow(clippy::eq_op, reason = "`x - x` is the test: NaN exactly when `x` is not finite")]
+pub(crate) fn all_finite_column<T: RealField + Copy, const NX: usize>(v: &[T; NX]) -> bool {
+    let tail = half_register_tail::<T, NX>();
+    let lanes = 16 / core::mem::size_of::<T>();
+    if tail == 0 || NX < tail + lanes {
+        return all_finite(v);
+    }
+    let mut folded = *v;
+    let (body, rest) = folded.split_at_mut(NX - tail);
+    let (_, last) = body.split_at_mut(NX - tail - lanes);
+    for (x, &t) in last.iter_mut().zip(rest.iter().cycle()) {
+        *x = (*x - *x) + (t - t);
+    }
+    // `&`, not `&&`: a test without early exits, which the compiler can run on whole registers.
+    body.iter().fold(true, |ok, x| ok & x.is_finite())
 }
 
 /// `[Γ₁[:, j], Γ₀[:, j]]` for each input `j` (none off x86-64, which does not stack them: the

@@ -3,6 +3,7 @@
 
 use super::{EstimatorGains, EstimatorState};
 use crate::fault::{all_finite, Status};
+use crate::observer::all_finite_column;
 use crate::rfob::RfobState;
 use nalgebra::{RealField, SVector, Vector1, Vector3};
 
@@ -99,7 +100,8 @@ impl<T: RealField + Copy, const NX: usize> EstimatorGains<T, NX> {
         // the DOB's disturbance reaches the force, and a non-finite estimate or force leaves
         // no entry of `ξ` finite (`LinearObserver::advance`).
         let [position, velocity, _, velocity_out, disturbance_out] = dob_state.values();
-        let finite = all_finite(&[position, velocity, velocity_out, disturbance_out]) && all_finite(next.as_slice());
+        let finite =
+            all_finite(&[position, velocity, velocity_out, disturbance_out]) && all_finite_column(&next.data.0[0]);
         if !finite {
             self.reject_state(state);
             return state.estimate();

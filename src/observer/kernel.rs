@@ -61,14 +61,21 @@ pub(super) fn mul_sub_used<T: RealField + Copy, const R: usize, const C: usize>(
     mul_add_used(acc, m, &v.map(|x| -x), used);
 }
 
-/// `acc −= Σ_j m[:, j] · v[j]` summed in four interleaved partial sums (columns `j mod 4`).
-/// For `C x̂`, the observer's output: the state's path from one sample to the next runs
-/// through this sum, and four chains of `C/4` additions are shorter than one of `C`.
+/// `acc −= Σ_j m[:, j] · v[j]` summed in four interleaved partial sums `s0..s3` (columns
+/// `j mod 4`), added as `(s0 + s1) + (s2 + s3)`, or with `halves_first` as `(s0 + s2) + (s1 +
+/// s3)`. For `C x̂`, the observer's output: the state's path from one sample to the next runs
+/// through this sum, and four chains of `C/4` additions are shorter than one of `C`. The
+/// partial sums are the lanes of one SSE register in `f32`; where the last columns fill half
+/// of one (6 states: `s0 = c₀x₀ + c₄x₄`, `s1 = c₁x₁ + c₅x₅`), LLVM adds the halves in one
+/// shuffle and one addition but forms `s0 + s1` with shuffles and scalar products (callgrind,
+/// 6-state `f32` estimator step: 263.5 → 256.5 instructions out of line, 261.5 → 251.5 in
+/// criterion's loop). The two orders round differently in the last bits.
 #[inline(always)]
 pub(super) fn mul_sub_split<T: RealField + Copy, const R: usize, const C: usize>(
     acc: &mut [T; R],
     m: &[[T; R]; C],
     v: &[T; C],
+    halves_first: bool,
 ) {
     let mut partial = [[-T::zero(); R]; 4];
     let (columns, values) = (m.chunks_exact(4), v.chunks_exact(4));
@@ -87,7 +94,11 @@ pub(super) fn mul_sub_split<T: RealField + Copy, const R: usize, const C: usize>
     }
     let [p0, p1, p2, p3] = partial;
     for ((((a, s0), s1), s2), s3) in acc.iter_mut().zip(p0).zip(p1).zip(p2).zip(p3) {
-        *a -= (s0 + s1) + (s2 + s3);
+        *a -= if halves_first {
+            (s0 + s2) + (s1 + s3)
+        } else {
+            (s0 + s1) + (s2 + s3)
+        };
     }
 }
 

@@ -47,6 +47,11 @@ def test_unmapped_columns_without_setup_point_to_setup(capsys: pytest.CaptureFix
     _one_line_failure(capsys, ["estimate", str(files["design"]), str(files["renamed"]), "--out",
                                str(files["dir"] / "e.csv")],
                       "no column 't'", "no --setup was given")
+    # One remedy, the one that applies: the set-up file, not a [log] section the user has not given.
+    main(["estimate", str(files["design"]), str(files["renamed"]), "--out", str(files["dir"] / "e.csv")])
+    err = capsys.readouterr().err
+    assert err.endswith("(no --setup was given: give the set-up file whose [log] section maps them)\n"), err
+    assert "map them in the set-up's [log] section" not in err, err
 
 
 def test_unknown_reference_state_is_refused_before_the_runtime_runs(capsys: pytest.CaptureFixture[str], files: dict,
@@ -122,6 +127,14 @@ def test_identify_does_not_suggest_allow_gaps_it_lacks(capsys: pytest.CaptureFix
     gappy.write_text("\n".join(lines[:301] + lines[303:]) + "\n")
     argv = ["identify", str(files["setup"]), str(gappy), "--out", str(files["dir"] / "id.toml")]
     _one_line_failure(capsys, argv, "row 302, column 't': a gap of", "identification needs a complete log")
+    assert main(argv) == 1 and "--allow-gaps" not in capsys.readouterr().err
+    # An empty encoder cell too (allow_gaps would pass it on, identify cannot).
+    rows = [line.split(",") for line in lines]
+    rows[200][rows[0].index("x_a")] = ""
+    holey = files["dir"] / "ident_holey.csv"
+    holey.write_text("\n".join(",".join(r) for r in rows) + "\n")
+    argv = ["identify", str(files["setup"]), str(holey), "--out", str(files["dir"] / "id.toml")]
+    _one_line_failure(capsys, argv, "row 201, column 'x_a': empty cell (identification needs a complete log")
     assert main(argv) == 1 and "--allow-gaps" not in capsys.readouterr().err
 
 

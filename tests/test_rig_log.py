@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import dataclasses
 import pathlib
+import pickle
 import warnings
 
 import numpy as np
@@ -11,7 +12,8 @@ import pytest
 
 import rigsim
 from arso.models import MassSpringChain
-from arso.rig_log import LogWarning, read_log
+import arso
+from arso.rig_log import LogGapError, LogWarning, MissingColumnError, read_log
 from arso.setup_file import LogColumn, LogFormat, Setup
 
 COLUMNS = {"t": "time", "x_a": "enc", "i_a": "iq_ref"}
@@ -87,6 +89,22 @@ def test_missing_column_lists_the_file_columns(tmp_path: pathlib.Path) -> None:
         read_log(_csv(tmp_path, _table(_rows(), "t,x_a,current")), SETUP_1K)
 
 
+def test_a_missing_column_is_told_by_its_type_and_carries_the_columns(tmp_path: pathlib.Path) -> None:
+    """A caller can word its own remedy from the facts instead of matching the message."""
+    path = _csv(tmp_path, _table(_rows(), "time,x_a,current"))
+    with pytest.raises(MissingColumnError) as info:
+        read_log(path, SETUP_1K)
+    exc = info.value
+    assert exc.path == str(path) and exc.missing == {"t": "t", "i_a": "i_a"}
+    assert exc.available == ("time", "x_a", "current")
+    assert str(exc).endswith("(map them in the set-up's [log] section)")
+    again = MissingColumnError(exc.path, exc.missing, exc.available, remedy="give --setup")
+    assert str(again) == f"{path}: no column 't' (t), 'i_a' (i_a); the file has 'time', 'x_a', 'current' (give --setup)"
+    copy = pickle.loads(pickle.dumps(again))  # multiprocessing passes exceptions by pickle
+    assert type(copy) is MissingColumnError and str(copy) == str(again) and copy.missing == again.missing
+    assert arso.MissingColumnError is MissingColumnError and "MissingColumnError" in arso.__all__
+
+
 def test_time_must_increase_strictly(tmp_path: pathlib.Path) -> None:
     rows = _rows()
     rows[20] = (rows[19][0], *rows[20][1:])
@@ -124,8 +142,10 @@ def test_bad_cells_name_row_and_column(tmp_path: pathlib.Path, cell: str, what: 
     t, x, i = lines[15].split(",")
     lines[15] = ",".join((t, cell, i))
     path = _csv(tmp_path, "\n".join(lines) + "\n")
-    with pytest.raises(ValueError, match=rf"row 16, column 'x_a': {what}"):
+    with pytest.raises(LogGapError, match=rf"row 16, column 'x_a': {what} \(use --allow-gaps") as info:
         read_log(path, SETUP_1K)
+    assert (info.value.row, info.value.column, info.value.fault, info.value.samples, info.value.gap) == (16, "x_a", what,
+                                                                                                        1, None)
     log = read_log(path, SETUP_1K, allow_gaps=True)
     assert np.flatnonzero(log.rejected).tolist() == [14]
     assert np.isnan(log.x_a[14]) and np.isnan(log.i_a[14]) and np.isfinite(np.delete(log.x_a, 14)).all()
@@ -135,11 +155,36 @@ def test_a_time_gap_is_refused_or_filled_with_rejected_samples(tmp_path: pathlib
     rows = _rows()
     del rows[20:23]
     path = _csv(tmp_path, _table(rows))
-    with pytest.raises(ValueError, match=r"row 22, column 't': a gap of 0.004 s \(3 missing samples\)"):
+    with pytest.raises(LogGapError, match=r"row 22, column 't': a gap of 0.004 s \(3 missing samples\)") as info:
         read_log(path, SETUP_1K)
+    exc = info.value
+    assert (exc.path, exc.row, exc.column, exc.samples) == (str(path), 22, "t", 3)
+    assert exc.gap == pytest.approx(0.004, rel=1e-9)
+    assert str(exc).endswith("(use --allow-gaps / allow_gaps=True to pass them to the runtime as rejected samples)")
+    copy = pickle.loads(pickle.dumps(exc))
+    assert type(copy) is LogGapError and str(copy) == str(exc) and copy.samples == 3
+    assert arso.LogGapError is LogGapError and "LogGapError" in arso.__all__
     log = read_log(path, SETUP_1K, allow_gaps=True)
     assert log.nsamples == 50 and np.flatnonzero(log.rejected).tolist() == [20, 21, 22]
     np.testing.assert_allclose(log.t, np.arange(50) * 1e-3, atol=1e-12)
+
+
+def test_a_gap_of_one_sample_says_so_in_the_singular(tmp_path: pathlib.Path) -> None:
+    rows = _rows()
+    del rows[20]
+    with pytest.raises(LogGapError, match=r"a gap of 0.002 s \(1 missing sample\) .*to pass it to the runtime as a "
+                                          r"rejected sample\)$"):
+        read_log(_csv(tmp_path, _table(rows)), SETUP_1K)
+
+
+def test_a_bad_time_cell_is_not_a_gap_that_allow_gaps_passes_on(tmp_path: pathlib.Path) -> None:
+    lines = _table(_rows()).splitlines()
+    lines[15] = ",".join(("",) + tuple(lines[15].split(",")[1:]))
+    path = _csv(tmp_path, "\n".join(lines) + "\n")
+    for allow_gaps in (False, True):
+        with pytest.raises(ValueError, match=r"row 16, column 't': empty cell$") as info:
+            read_log(path, SETUP_1K, allow_gaps=allow_gaps)
+        assert not isinstance(info.value, LogGapError)
 
 
 def test_stuck_encoder_warns(tmp_path: pathlib.Path) -> None:

@@ -15,6 +15,7 @@ import math
 import os
 import pathlib
 import warnings
+from collections.abc import Mapping, Sequence
 from dataclasses import dataclass, field
 
 import numpy as np
@@ -23,7 +24,7 @@ from numpy.typing import NDArray
 from arso._common import FloatArray
 from arso.setup_file import LogColumn, Setup
 
-__all__ = ["Log", "LogWarning", "read_log", "SAMPLE_TIME_TOLERANCE", "MIN_SAMPLES"]
+__all__ = ["Log", "LogWarning", "MissingColumnError", "LogGapError", "read_log", "SAMPLE_TIME_TOLERANCE", "MIN_SAMPLES"]
 
 
 #: Relative tolerance of the log's median sample interval against the set-up's sample time.
@@ -44,6 +45,127 @@ _PLATEAU_SAMPLES = 5
 
 class LogWarning(UserWarning):
     """A log passed its checks but looks suspicious (stuck encoder, current saturation, jitter)."""
+
+
+class MissingColumnError(ValueError):
+    """A log without a column that the set-up's ``[log]`` section reads.
+
+    Raised by :func:`read_log`. A ``ValueError`` carrying the facts, so that a caller can
+    word its own remedy (``arso estimate`` without ``--setup`` points to the set-up file):
+    re-raise ``MissingColumnError(exc.path, exc.missing, exc.available, remedy=...)``.
+
+    Parameters
+    ----------
+    path : str
+        The log's file.
+    missing : mapping of str to str
+        ``{name: column}``: what the set-up reads (``t``, ``x_a``, ``i_a`` or an extra
+        column's name) from which file column, for each column the file lacks.
+    available : sequence of str
+        The file's columns.
+    remedy : str, optional
+        What to do, in parentheses at the end of the message. Default: map them in the
+        set-up's ``[log]`` section.
+
+    Attributes
+    ----------
+    path, missing, available, remedy
+        As given (``missing`` as a dict, ``available`` as a tuple).
+
+    Examples
+    --------
+    >>> exc = MissingColumnError("log.csv", {"i_a": "iq"}, ["t", "enc", "current"])
+    >>> print(exc)
+    log.csv: no column 'iq' (i_a); the file has 't', 'enc', 'current' (map them in the set-up's [log] section)
+    >>> exc.missing
+    {'i_a': 'iq'}
+    """
+
+    def __init__(self, path: str, missing: Mapping[str, str], available: Sequence[str], *,
+                 remedy: str = "map them in the set-up's [log] section") -> None:
+        self.path = str(path)
+        self.missing = dict(missing)
+        self.available = tuple(available)
+        self.remedy = remedy
+        super().__init__(f"{self.path}: no column {', '.join(f'{c!r} ({n})' for n, c in self.missing.items())}; "
+                         f"the file has {', '.join(repr(c) for c in self.available)} ({remedy})")
+
+    def __reduce__(self) -> tuple[object, ...]:
+        # The keyword-only argument is not in self.args: pickle (multiprocessing) rebuilds from the facts.
+        return (_rebuild_missing_column, (self.path, self.missing, self.available, self.remedy))
+
+
+def _rebuild_missing_column(path: str, missing: dict[str, str], available: tuple[str, ...],
+                            remedy: str) -> MissingColumnError:
+    return MissingColumnError(path, missing, available, remedy=remedy)
+
+
+class LogGapError(ValueError):
+    """Samples missing from a log: a gap in its time column, or an empty, NaN or non-numeric ``x_a`` or ``i_a`` cell.
+
+    Raised by :func:`read_log` without ``allow_gaps``, which passes them to the runtime as
+    rejected samples instead (docs/commissioning.md, "Gaps"). A ``ValueError`` carrying
+    the facts, so that a caller without that option can word its own remedy (``arso
+    identify``, whose fit needs every sample): re-raise ``LogGapError(exc.path, exc.row,
+    exc.column, exc.fault, samples=exc.samples, gap=exc.gap, remedy=...)``. A bad cell of
+    the time column is a plain ``ValueError``: no option passes it on.
+
+    Parameters
+    ----------
+    path : str
+        The log's file.
+    row : int
+        The file's line number (as an editor shows it) of the bad cell, or of the first
+        sample after the gap.
+    column : str
+        The file column.
+    fault : str
+        What is wrong there (``"empty cell"``, ``"a gap of 0.004 s (3 missing samples)
+        after t = 0.02 s"``).
+    samples : int, optional
+        Samples missing: 1 for a cell (default), the gap's count for a gap.
+    gap : float, optional
+        The gap's length in s; None (default) for a cell.
+    remedy : str, optional
+        What to do, in parentheses at the end of the message. Default: use
+        ``--allow-gaps`` / ``allow_gaps=True``.
+
+    Attributes
+    ----------
+    path, row, column, fault, samples, gap, remedy
+        As given.
+
+    Examples
+    --------
+    >>> exc = LogGapError("log.csv", 22, "enc", "empty cell")
+    >>> print(exc)
+    log.csv: row 22, column 'enc': empty cell (use --allow-gaps / allow_gaps=True to pass it to the runtime as a rejected sample)
+    >>> print(LogGapError(exc.path, exc.row, exc.column, exc.fault, remedy="cut the log there"))
+    log.csv: row 22, column 'enc': empty cell (cut the log there)
+    """
+
+    def __init__(self, path: str, row: int, column: str, fault: str, *, samples: int = 1, gap: float | None = None,
+                 remedy: str | None = None) -> None:
+        self.path = str(path)
+        self.row = row
+        self.column = column
+        self.fault = fault
+        self.samples = samples
+        self.gap = gap
+        if remedy is None:
+            them = "it to the runtime as a rejected sample" if samples == 1 else "them to the runtime as rejected samples"
+            remedy = f"use --allow-gaps / allow_gaps=True to pass {them}"
+        self.remedy = remedy
+        super().__init__(f"{self.path}: row {row}, column '{column}': {fault} ({remedy})")
+
+    def __reduce__(self) -> tuple[object, ...]:
+        # The keyword-only arguments are not in self.args: pickle (multiprocessing) rebuilds from the facts.
+        return (_rebuild_log_gap, (self.path, self.row, self.column, self.fault, self.samples, self.gap, self.remedy))
+
+
+def _rebuild_log_gap(path: str, row: int, column: str, fault: str, samples: int, gap: float | None,
+                     remedy: str) -> LogGapError:
+    return LogGapError(path, row, column, fault, samples=samples, gap=gap, remedy=remedy)
 
 
 @dataclass(frozen=True, eq=False)
@@ -158,12 +280,16 @@ def read_log(path: str | os.PathLike[str], setup: Setup, *, allow_gaps: bool = F
 
     Raises
     ------
+    MissingColumnError
+        If a column the set-up reads is missing (a ``ValueError``).
+    LogGapError
+        Without ``allow_gaps``, if an ``x_a`` or ``i_a`` cell is empty, NaN or not a
+        number, or there is a gap in time (a ``ValueError``; the message names row and
+        column).
     ValueError
-        If a column is missing (or an extra column's name is also a column of the file);
-        a cell is empty, NaN or not a number (naming row and
-        column) without ``allow_gaps``; ``t`` does not increase strictly; the median
-        interval differs from ``setup.sample_time`` by more than 1 %; there is a gap
-        without ``allow_gaps``; or the log is too short.
+        If a ``t`` cell is empty, NaN or not a number; an extra column's name is also a
+        column of the file; ``t`` does not increase strictly; the median interval differs
+        from ``setup.sample_time`` by more than 1 %; or the log is too short.
     OSError
         If the file cannot be read.
 
@@ -189,10 +315,9 @@ def read_log(path: str | os.PathLike[str], setup: Setup, *, allow_gaps: bool = F
     specs = {"t": fmt.t, "x_a": fmt.x_a, "i_a": fmt.i_a}
     raw, rows, table_notes = _read_table(path)
     extra = dict(fmt.columns)
-    missing = [f"'{s.column}' ({name})" for name, s in {**specs, **extra}.items() if s.column not in raw]
+    missing = {name: s.column for name, s in {**specs, **extra}.items() if s.column not in raw}
     if missing:
-        raise ValueError(f"{path}: no column {', '.join(missing)}; the file has {', '.join(repr(c) for c in raw)} "
-                         f"(map them in the set-up's [log] section)")
+        raise MissingColumnError(str(path), missing, list(raw))
     n = len(raw[fmt.t.column])
     if n == 0:
         raise ValueError(f"{path}: the log has no samples")
@@ -202,8 +327,10 @@ def read_log(path: str | os.PathLike[str], setup: Setup, *, allow_gaps: bool = F
         values, holes = _column(raw[spec.column], spec, rows)
         if holes.any() and (name == "t" or not allow_gaps):
             k = int(np.flatnonzero(holes)[0])
-            hint = "" if name == "t" else " (use --allow-gaps / allow_gaps=True to pass it to the runtime as a rejected sample)"
-            raise ValueError(f"{path}: row {rows[k]}, column '{spec.column}': {_describe(raw[spec.column][k])}{hint}")
+            fault = _describe(raw[spec.column][k])
+            if name == "t":
+                raise ValueError(f"{path}: row {rows[k]}, column '{spec.column}': {fault}")
+            raise LogGapError(str(path), rows[k], spec.column, fault)
         sig[name] = values
         bad |= holes
     t = sig["t"]
@@ -244,9 +371,9 @@ def read_log(path: str | os.PathLike[str], setup: Setup, *, allow_gaps: bool = F
         k = int(gaps[0])
         lost = int(round(dt[k] / median)) - 1
         if not allow_gaps:
-            raise ValueError(f"{path}: row {rows[k + 1]}, column '{fmt.t.column}': a gap of {dt[k]:.6g} s "
-                             f"({lost} missing samples) after t = {t[k]:.9g} s (use --allow-gaps / allow_gaps=True "
-                             f"to pass them to the runtime as rejected samples)")
+            raise LogGapError(str(path), rows[k + 1], fmt.t.column,
+                              f"a gap of {dt[k]:.6g} s ({lost} missing sample{'s' if lost != 1 else ''}) "
+                              f"after t = {t[k]:.9g} s", samples=lost, gap=float(dt[k]))
         t, x, i, bad, other = _fill_gaps(t, x, i, bad, other, gaps, median)
         rows = []  # sample indices no longer match file rows: name samples instead
     regular = np.delete(dt, gaps)

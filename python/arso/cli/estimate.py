@@ -43,7 +43,7 @@ def load_inputs(args: argparse.Namespace) -> tuple[Any, Any, Any]:
     """
     from arso.export import from_json
     from arso.log_checks import check_current
-    from arso.rig_log import LogWarning, read_log
+    from arso.rig_log import LogWarning, MissingColumnError, read_log
     from arso.setup_file import Setup
 
     try:
@@ -62,10 +62,11 @@ def load_inputs(args: argparse.Namespace) -> tuple[Any, Any, Any]:
         raise ValueError(f"{args.setup}: sample_time {setup.sample_time:g} s, the design's is {design.sample_time:g} s")
     try:
         log = read_log(args.log, setup, allow_gaps=getattr(args, "allow_gaps", False))
-    except ValueError as exc:
-        if args.setup is None and ": no column " in str(exc):
-            raise ValueError(f"{exc}; no --setup was given: give the set-up file whose [log] section maps them") from None
-        raise
+    except MissingColumnError as exc:
+        if args.setup is not None:
+            raise
+        raise MissingColumnError(exc.path, exc.missing, exc.available,
+                                 remedy="no --setup was given: give the set-up file whose [log] section maps them") from None
     # The estimator cannot tell a late or offset current from the log: its chain can (docs/commissioning.md).
     check = check_current(setup, log, design.chain)
     for note in check.notes() if check is not None else ():

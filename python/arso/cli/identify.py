@@ -37,7 +37,7 @@ def run(args: argparse.Namespace) -> int:
     """Run the command."""
     from arso.identify import chain_parameters
     from arso.identify_rig import identify_setup
-    from arso.rig_log import read_log
+    from arso.rig_log import LogGapError, read_log
     from arso.setup_file import Setup
 
     setup = Setup.load(args.setup)
@@ -50,12 +50,10 @@ def run(args: argparse.Namespace) -> int:
     with progress_bar(args, steps, "arso identify") as bar:
         try:
             log = read_log(args.log, setup)
-        except ValueError as exc:
+        except LogGapError as exc:
             # read_log suggests --allow-gaps, which identify does not have: the fit needs every sample.
-            text, hint, _ = str(exc).partition(" (use --allow-gaps")
-            if not hint:
-                raise
-            raise ValueError(f"{text} (identification needs a complete log: cut the log there or record again)") from None
+            raise LogGapError(exc.path, exc.row, exc.column, exc.fault, samples=exc.samples, gap=exc.gap,
+                              remedy="identification needs a complete log: cut the log there or record again") from None
         bar.update(1)
         say_log(args, log)
         ident = identify_setup(setup, log, args.free)

@@ -894,3 +894,35 @@ def test_units_of_mass_and_force_scale_the_forces_only(chain: arso.MassSpringCha
     np.testing.assert_array_equal(got["d"], scale * want["d"])
     np.testing.assert_array_equal(got["f_reac"], scale * want["f_reac"])
     np.testing.assert_array_equal(got["x_hat"], S * want["x_hat"])
+
+
+@QUICK
+@given(st.integers(1, 6), st.integers(1, 2), st.integers(1, 3), st.booleans(), st.integers(0, 2**32 - 1))
+def test_kalman_gain_solves_the_riccati_equation_and_stabilises(n: int, p: int, m: int, cross: bool,
+                                                                 seed: int) -> None:
+    # The DARE P = phi P phi^T + G Q G^T - (phi P c^T + G N) S^-1 (...)^T, S = c P c^T + R, has
+    # one stabilising solution: a P that solves it with phi - K_pred c stable is the right
+    # one, whatever the solver. The residual of a backward-stable solution, evaluated in
+    # floating point, is a few n eps (n <= 6: ~1e-15) of the terms' size; the bound allows
+    # the solver's conditioning a factor of 1000 on top.
+    rng = np.random.default_rng(seed)
+    phi = rng.standard_normal((n, n))
+    phi *= 0.9 / max(float(np.max(np.abs(scipy.linalg.eigvals(phi)))), 0.9)  # spectral radius <= 0.9
+    c = rng.standard_normal((p, n))
+    g = rng.standard_normal((n, m))
+    root = rng.standard_normal((m + p, m + p))
+    joint = root @ root.T + np.diag([0.0] * m + [1.0] * p)  # [[Q, N], [N^T, R]] >= 0, R > 0
+    Q, N, R = joint[:m, :m], joint[:m, m:], joint[m:, m:]
+    kp, kc, P = kalman_gain(phi, c, Q, R, G=g, N=N if cross else None)
+    gn = g @ N if cross else np.zeros((n, p))
+    s = c @ P @ c.T + R
+    top = phi @ P @ c.T + gn
+    terms = [phi @ P @ phi.T, g @ Q @ g.T, top @ np.linalg.solve(s, top.T), P]
+    residual = terms[0] + terms[1] - terms[2] - terms[3]
+    assert np.max(np.abs(residual)) <= 1e-12 * sum(float(np.max(np.abs(t))) for t in terms)
+    np.testing.assert_array_equal(P, P.T)
+    assert float(np.min(scipy.linalg.eigvalsh(P))) >= -1e-12 * float(np.max(np.abs(P)))
+    assert float(np.max(np.abs(scipy.linalg.eigvals(phi - kp @ c)))) < 1.0
+    scale = float(np.max(np.abs(kp))) + float(np.max(np.abs(kc)))
+    np.testing.assert_allclose(kp, np.linalg.solve(s.T, top.T).T, rtol=0, atol=1e-12 * scale)
+    np.testing.assert_allclose(kc, np.linalg.solve(s.T, (P @ c.T).T).T, rtol=0, atol=1e-12 * scale)

@@ -23,9 +23,12 @@ import shutil
 import struct
 import subprocess
 from pathlib import Path
+from typing import Any
 
 import numpy as np
 import pytest
+from hypothesis import given, reject
+from hypothesis import strategies as st
 
 from arso.designs import DOBParams, ObserverDesign, RFOBParams, design_arso, design_paper_form
 from arso.export import FORMAT, VERSION, from_json, to_json, to_rust
@@ -34,6 +37,7 @@ from arso.kalman_design import kalman_encoder, kalman_reaction
 from arso.lag import design_lag_compensated
 from arso.models import MassSpringChain
 from arso.robustness import robustness
+from strategies import FAST, SAMPLE_TIMES, finite, physical_chains, stable_pole_sets
 
 REPO = Path(__file__).resolve().parents[1]
 TARGET = REPO / "target" / "export-test"
@@ -455,3 +459,60 @@ def test_design_methods_delegate_to_export(tmp_path: Path) -> None:
     written = design.to_rust(tmp_path / "a.rs", scalar="f64")
     to_rust(design, tmp_path / "b.rs", scalar="f64")
     assert written.read_text() == (tmp_path / "b.rs").read_text()
+
+
+@st.composite
+def random_designs(draw: st.DrawFn) -> Any:
+    """A design of every kind to_json takes, on a random chain, with random filters."""
+    chain = draw(physical_chains())
+    dt = draw(SAMPLE_TIMES)
+    form = draw(st.sampled_from(["predictor", "current"]))
+    dob = DOBParams(chain.actuator_mass, chain.force_constant, draw(finite(200.0, 2000.0)), draw(st.sampled_from([2, 3])))
+    rfob = RFOBParams(draw(finite(200.0, 2000.0)), draw(finite(-0.01, 0.01)), draw(finite(-0.5, 0.5)),
+                      draw(finite(0.0, 0.2)), draw(finite(0.0, 0.1)), draw(finite(0.0, 1e-3)))
+    _, poles = draw(stable_pole_sets(2 * chain.nmasses, top=300.0))
+    kind = draw(st.sampled_from(["arso", "lag", "kalman-reaction", "kalman-encoder", "paper-form",
+                                 "paper-form-discretized", "runtime-config"]))
+    if kind == "arso":
+        return design_arso(chain, poles, dt, form, dob=dob, rfob=rfob)
+    if kind == "lag":
+        return design_lag_compensated(chain, poles, dt, form, dob=dob, rfob=rfob)
+    if kind == "kalman-reaction":
+        return kalman_reaction(chain, dt, form, lag=draw(st.booleans()), dob=dob, rfob=rfob)
+    if kind == "kalman-encoder":
+        return kalman_encoder(chain, dt, form, disturbance=draw(st.booleans()))
+    if kind.startswith("paper-form"):
+        try:
+            paper = design_paper_form(chain, poles)
+        except ValueError:  # a pole on the observed link's zero: no paper-form gain
+            reject()
+        return paper if kind == "paper-form" else paper.discretize(dt, form=form, dob=dob, rfob=rfob)
+    cfg = RuntimeConfig.from_design(design_arso(chain, poles, dt, form, dob=dob, rfob=rfob))
+    x0 = np.asarray(draw(st.lists(finite(-1e-3, 1e-3), min_size=cfg.phi.shape[0], max_size=cfg.phi.shape[0])))
+    # Metadata text without control, format or line-break characters, which RuntimeConfig
+    # refuses (they could end a comment in the exported Rust).
+    note = draw(st.text(st.characters(blacklist_categories=("Cc", "Cf", "Cs", "Co", "Cn", "Zl", "Zp")), max_size=8))
+    return dataclasses.replace(cfg, x0=x0, metadata={"seed": draw(st.integers(0, 2**53)), "note": note})
+
+
+@FAST
+@given(random_designs(), st.integers(0, 1000))
+def test_json_round_trip_of_random_designs_is_exact(design: Any, seed: int) -> None:
+    # Any design reads back bit-identical, writes the same text again, and builds an
+    # estimator that runs bit-identically.
+    text = to_json(design)
+    back = from_json(text)
+    assert_identical(design, back)
+    assert to_json(back) == text
+    if not hasattr(design, "build"):  # the continuous paper form has no runtime
+        return
+    rng = np.random.default_rng(seed)
+    x, i = 1e-4 * np.cumsum(rng.standard_normal(40)), 0.3 * rng.standard_normal(40)
+    want, got = design.build(), back.build()
+    if design.dob is None:  # encoder baseline: the bare observer
+        u = np.column_stack([x, np.zeros_like(x), i])
+        np.testing.assert_array_equal(got.run(u, x[:, None]), want.run(u, x[:, None]))
+        return
+    a, b = want.run(x, i), got.run(x, i)
+    for key in a:
+        np.testing.assert_array_equal(b[key], a[key], err_msg=key)

@@ -10,15 +10,17 @@ from __future__ import annotations
 
 import dataclasses
 import pathlib
+import warnings
 
 import numpy as np
 import pytest
 
+import arso
 import rigsim
 from arso.cli import main
 from arso.log_checks import OFFSET_SHARE, check_current
 from arso.models import MassSpringChain
-from arso.rig_log import Log
+from arso.rig_log import Log, LogWarning, read_log
 from arso.setup_file import LogFormat, Setup
 
 NOISE = 5e-4  # A rms the simulated current loop adds (not logged), as in test_commission.py
@@ -123,12 +125,47 @@ def test_estimate_and_validate_warn_in_one_line(capsys: pytest.CaptureFixture[st
     late = dataclasses.replace(rr, i_cmd=np.concatenate(([0.0], rr.i_cmd[:-1])))
     bad = rigsim.write_log(late, tmp_path / "late.csv", laser=[2])
     extra = ["--out", str(tmp_path / "e.csv")] if command == "estimate" else ["--reference", "laser2=x2"]
-    for log, warned in ((good, False), (bad, True)):
-        capsys.readouterr()
-        assert main([command, str(design), str(log), "--setup", str(setup), *extra, "--quiet"]) == 0
-        err = capsys.readouterr().err
-        if warned:
-            assert err.startswith(f"arso {command}: warning: {bad}: the chain's force residual falls from")
-            assert err.endswith("set log.current_shift = 1\n") and err.count("\n") == 1, err
-        else:
-            assert err == "", err
+    # With the set-up, and without (the design's chain, the log in SI columns t, x_a, i_a).
+    for given in (["--setup", str(setup)], []):
+        for log, warned in ((good, False), (bad, True)):
+            capsys.readouterr()
+            assert main([command, str(design), str(log), *given, *extra, "--quiet"]) == 0
+            err = capsys.readouterr().err
+            if warned:  # once: the command inherits the warning of arso.estimate / arso.validate
+                assert err.startswith(f"arso {command}: warning: {bad}: the chain's force residual falls from")
+                assert err.endswith("set log.current_shift = 1\n") and err.count("\n") == 1, err
+            else:
+                assert err == "", err
+
+
+def test_estimate_and_validate_warn_in_python(runs: dict) -> None:
+    """arso.estimate and arso.validate warn as the commands do, at the caller's line; a correct log is quiet."""
+    rr = runs[(2, 5e-4, 3)]
+    setup = _setup(rr.rig)
+    design = arso.design_setup(setup)
+    good = dataclasses.replace(_log(rr.x_enc, rr.i_cmd, 5e-4), columns={"laser2": rr.positions[:, 2]})
+    late = dataclasses.replace(good, i_a=np.concatenate(([0.0], rr.i_cmd[:-1])))
+    for given in (setup, None):
+        calls = (lambda log: arso.estimate(design, log, setup=given),
+                 lambda log: arso.validate(design, log, {"laser2": "x2"}, setup=given))
+        for call in calls:
+            with warnings.catch_warnings():
+                warnings.simplefilter("error", LogWarning)
+                call(good)
+            with warnings.catch_warnings(record=True) as caught:
+                warnings.simplefilter("always")
+                call(late)
+            [w] = [w for w in caught if issubclass(w.category, LogWarning)]
+            assert str(w.message).startswith("run.csv: the chain's force residual falls from"), w.message
+            assert str(w.message).endswith("set log.current_shift = 1"), w.message
+            assert w.filename == __file__, w.filename  # the caller's line, not commission.py's
+
+
+def test_without_a_setup_the_check_takes_the_shift_the_log_was_read_with(runs: dict, tmp_path: pathlib.Path) -> None:
+    """An on-time log read with a stale current_shift = 1 is a row early; arso.estimate says so without the set-up."""
+    rr = runs[(2, 1e-3, 3)]
+    log = read_log(rigsim.write_log(rr, tmp_path / "run.csv"), _setup(rr.rig, shift=1))
+    assert log.current_shift == 1 and log.head(0.5).current_shift == 1
+    design = arso.design_setup(_setup(rr.rig))
+    with pytest.warns(LogWarning, match=r"i_a read one row earlier.*set log\.current_shift = 0$"):
+        arso.estimate(design, log)

@@ -10,8 +10,9 @@ import json
 import math
 import os
 import pathlib
+import warnings
 from collections.abc import Mapping, Sequence
-from dataclasses import dataclass
+from dataclasses import dataclass, replace
 from typing import Any, Literal
 
 import numpy as np
@@ -21,8 +22,9 @@ from numpy.typing import NDArray
 from arso._common import FloatArray
 from arso._log_duration import estimation_duration, validation_duration
 from arso.designs import ObserverDesign
-from arso.rig_log import SAMPLE_TIME_TOLERANCE, Log
-from arso.setup_file import Setup
+from arso.log_checks import check_current
+from arso.rig_log import SAMPLE_TIME_TOLERANCE, Log, LogWarning
+from arso.setup_file import LogFormat, Setup
 
 __all__ = ["METHODS", "DesignSummary", "Estimate", "Validation", "design_setup", "design_summary", "estimate",
            "validate", "CONVERGENCE_BAND_PCT"]
@@ -315,6 +317,27 @@ def _check_timing(design: ObserverDesign, log: Log) -> None:
                          f"{design.sample_time:g} s: design for the log's rate (or log at the design's)")
 
 
+def _warn_of_current(design: ObserverDesign, log: Log, setup: Setup | None) -> None:
+    """Warn of a current a row late or early, or offset, against the design's chain (docs/commissioning.md).
+
+    The estimator cannot tell them from the log; its chain can. Without a set-up the check
+    filters with the design's DOB/RFOB and takes the shift the log was read with.
+    """
+    if design.chain is None:
+        return
+    if setup is None:
+        default = Setup(design.sample_time, design.chain, 1e-6)  # an encoder design has no DOB/RFOB: the defaults
+        setup = replace(
+            default, dob_bandwidth=design.dob.bandwidth if design.dob is not None else default.dob_bandwidth,
+            dob_order=design.dob.order if design.dob is not None else default.dob_order,
+            rfob_bandwidth=design.rfob.bandwidth if design.rfob is not None else default.rfob_bandwidth,
+            log=LogFormat(current_shift=log.current_shift))
+    check = check_current(setup, log, design.chain)
+    for note in check.notes() if check is not None else ():
+        # stacklevel 3: the caller of estimate or validate.
+        warnings.warn(f"{log.path}: {note}", LogWarning, stacklevel=3)
+
+
 def estimate(design: ObserverDesign, log: Log, dtype: Literal["float64", "float32"] = "float64",
              setup: Setup | None = None) -> Estimate:
     """Run the Rust runtime of a design on a log.
@@ -328,7 +351,9 @@ def estimate(design: ObserverDesign, log: Log, dtype: Literal["float64", "float3
     dtype : {"float64", "float32"}, optional
         Runtime scalar.
     setup : Setup, optional
-        When given, its ``max_current`` and ``encoder_range`` become the runtime's bounds.
+        When given, its ``max_current`` and ``encoder_range`` become the runtime's bounds,
+        and its DOB/RFOB settings and ``log.current_shift`` are what the log's current is
+        checked with (default: the design's DOB/RFOB and the shift the log was read with).
 
     Returns
     -------
@@ -343,6 +368,14 @@ def estimate(design: ObserverDesign, log: Log, dtype: Literal["float64", "float3
         ``ln(100 / CONVERGENCE_BAND_PCT)`` time constants ``-Ts / ln(rho)`` of the slowest
         error mode, ``rho = max |eig(design.error_matrix)|`` (docs/commissioning.md).
 
+    Warns
+    -----
+    LogWarning
+        When the log's current looks a row late or early, or offset, against the chain the
+        design was made on (:func:`arso.log_checks.check_current`; the CLI prints the same
+        line). Not checked: a design without a chain, a log with rejected samples or one
+        that :func:`arso.read_log` warned about.
+
     Examples
     --------
     >>> from arso.models import MassSpringChain
@@ -356,6 +389,7 @@ def estimate(design: ObserverDesign, log: Log, dtype: Literal["float64", "float3
     """
     _check_timing(design, log)
     estimation_duration(design, CONVERGENCE_BAND_PCT).check(log)
+    _warn_of_current(design, log, setup)
     return _run(design, log, dtype, setup)
 
 
@@ -499,7 +533,8 @@ def validate(design: ObserverDesign, log: Log, references: Mapping[str, str], *,
         Factor from the unit of the reference columns that ``[log]`` does not declare to
         SI (default: the encoder column's scale from the set-up, 1 without a set-up).
     setup : Setup, optional
-        The set-up (bounds and default scale).
+        The set-up (bounds, default scale, and the current check's settings as in
+        :func:`estimate`).
 
     Returns
     -------
@@ -516,6 +551,12 @@ def validate(design: ObserverDesign, log: Log, references: Mapping[str, str], *,
         validation skips (``after``, or the estimator's convergence as in
         :func:`estimate`) plus one period of the slowest mode of the chain with the
         actuator held, to score (docs/commissioning.md).
+
+    Warns
+    -----
+    LogWarning
+        When the log's current looks a row late or early, or offset, against the design's
+        chain, as :func:`estimate` does.
 
     Examples
     --------
@@ -553,6 +594,7 @@ def validate(design: ObserverDesign, log: Log, references: Mapping[str, str], *,
             # a filter state would score a large error that says nothing.
             raise ValueError(f"reference {col}={state}: '{state}' is not a mass position; a reference sensor "
                              f"measures one of {', '.join(positions)}")
+    _warn_of_current(design, log, setup)
     est = _run(design, log, "float64", setup)
     if scale is None:
         # The encoder's unit, not its sign: a reference sensor has its own direction.

@@ -198,6 +198,9 @@ class Log:
     si_columns : frozenset of str
         The names in ``columns`` that the ``[log]`` section scaled to SI (the others are
         in the file's units).
+    current_shift : int
+        The set-up's ``log.current_shift`` it was read with (rows by which ``i_a`` was
+        moved up). Default 0.
     """
 
     path: str
@@ -210,6 +213,7 @@ class Log:
     rejected: NDArray[np.bool_]
     warnings: tuple[str, ...] = field(default=())
     si_columns: frozenset[str] = field(default=frozenset())
+    current_shift: int = 0
 
     @property
     def nsamples(self) -> int:
@@ -251,7 +255,7 @@ class Log:
 
     def _part(self, s: slice) -> Log:
         return Log(self.path, self.t[s], self.x_a[s], self.i_a[s], {k: v[s] for k, v in self.columns.items()},
-                   self.sample_time, self.jitter, self.rejected[s], self.warnings, self.si_columns)
+                   self.sample_time, self.jitter, self.rejected[s], self.warnings, self.si_columns, self.current_shift)
 
 
 def read_log(path: str | os.PathLike[str], setup: Setup, *, allow_gaps: bool = False,
@@ -395,7 +399,7 @@ def read_log(path: str | os.PathLike[str], setup: Setup, *, allow_gaps: bool = F
     notes = table_notes + _suspicions(t, x, i, bad, median, jitter, setup, rows, fmt.x_a.column, fmt.i_a.column)
     for note in notes:
         warnings.warn(f"{path}: {note}", LogWarning, stacklevel=2)
-    log = Log(str(path), t, x, i, other, median, jitter, bad, tuple(notes), frozenset(extra))
+    log = Log(str(path), t, x, i, other, median, jitter, bad, tuple(notes), frozenset(extra), shift)
     if min_duration is not None and log.duration < min_duration:
         raise ValueError(f"{path}: the log is {log.duration:.3g} s long; {purpose} needs at least {min_duration:.3g} s")
     return log

@@ -4,7 +4,6 @@ from __future__ import annotations
 
 import argparse
 import pathlib
-import warnings
 from typing import Any
 
 from arso.cli._common import add_output_options, check_out_file, existing_file, progress_bar, pyplot, say
@@ -36,14 +35,13 @@ def check(args: argparse.Namespace) -> None:
 
 
 def load_inputs(args: argparse.Namespace) -> tuple[Any, Any, Any]:
-    """The design, the set-up (given, or made from the design) and the checked log.
+    """The design, the set-up (given, or made from the design) and the log, as read_log checked it.
 
-    Warns (:class:`arso.rig_log.LogWarning`) when the log's current looks a row late or
-    early, or offset, against the design's chain (:func:`arso.log_checks.check_current`).
+    The log's current is checked against the design's chain by :func:`arso.estimate` and
+    :func:`arso.validate`, which the commands call.
     """
     from arso.export import from_json
-    from arso.log_checks import check_current
-    from arso.rig_log import LogWarning, MissingColumnError, read_log
+    from arso.rig_log import MissingColumnError, read_log
     from arso.setup_file import Setup
 
     try:
@@ -67,10 +65,6 @@ def load_inputs(args: argparse.Namespace) -> tuple[Any, Any, Any]:
             raise
         raise MissingColumnError(exc.path, exc.missing, exc.available,
                                  remedy="no --setup was given: give the set-up file whose [log] section maps them") from None
-    # The estimator cannot tell a late or offset current from the log: its chain can (docs/commissioning.md).
-    check = check_current(setup, log, design.chain)
-    for note in check.notes() if check is not None else ():
-        warnings.warn(f"{log.path}: {note}", LogWarning, stacklevel=2)
     return design, setup, log
 
 

@@ -61,12 +61,14 @@ develop: venv
 pytest: develop
 	$(PY) -m pytest
 
-# The property tests with fresh random examples, EXPLORE_FACTOR (tests/conftest.py) times as
-# many as CI draws (hypothesis profile `explore`; not part of `test`). pytest's `-m hypothesis`
-# selects every @given test; EXPLORE_TESTS narrows the run to some modules.
+# The property tests with fresh random examples, EXPLORE_FACTOR times as many as CI draws
+# (hypothesis profile `explore` of tests/conftest.py; not part of `test`). pytest's
+# `-m hypothesis` selects every @given test; EXPLORE_TESTS narrows the run to some modules.
+EXPLORE_FACTOR ?= 25
 EXPLORE_TESTS ?= tests
 explore: develop
-	HYPOTHESIS_PROFILE=explore nice -n 19 $(PY) -m pytest -q -m hypothesis $(EXPLORE_TESTS)
+	EXPLORE_FACTOR=$(EXPLORE_FACTOR) HYPOTHESIS_PROFILE=explore nice -n 19 $(PY) -m pytest -q -m hypothesis \
+		$(EXPLORE_TESTS)
 
 # The Examples sections of the package's docstrings, run (the deprecated module aliases
 # are left out: importing them only warns).

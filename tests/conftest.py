@@ -3,8 +3,9 @@
 Hypothesis profiles (``HYPOTHESIS_PROFILE=name``, or ``CI=true`` for ``ci``):
 
 * ``ci``: the same examples every run, so a red build is reproducible.
-* ``explore`` (``make explore``): fresh random examples and ``EXPLORE_FACTOR`` times as many
-  of them, to find what the fixed examples miss. A failure it finds is pinned in the test
+* ``explore`` (``make explore``): fresh random examples and ``EXPLORE_FACTOR`` (default 25;
+  the environment variable of that name overrides it) times as many of them, to find what
+  the fixed examples miss. A failure it finds is pinned in the test
   with ``@example(...)`` so that CI keeps it.
 
 Without either, local runs draw fresh examples at the tests' own counts.
@@ -14,7 +15,7 @@ import os
 
 from hypothesis import settings
 
-EXPLORE_FACTOR = 25
+EXPLORE_FACTOR = int(os.environ.get("EXPLORE_FACTOR", "25"))
 
 settings.register_profile("ci", derandomize=True, deadline=None, print_blob=True)
 # The tests' counts are relative to max_examples (strategies.example_count); hypothesis's default is 100.

@@ -417,7 +417,7 @@ impl<T: RealField + Copy, const NX: usize, const NU: usize, const NY: usize> Lin
         // The halves of `C x̂`'s partial sums first where they fill whole registers that way
         // (see `mul_sub_split`); the Cortex-M4F and the 8- and 9-state builds keep the order
         // the firmware's bit-exact check compares.
-        kernel::mul_sub_split(&mut residual, &self.c.data.0, &prior, half_register_tail::<T, NX>() > 0);
+        kernel::mul_sub_split(&mut residual, &self.c.data.0, &prior, ends_in_half_register::<T, NX>());
         // `K r`, added to the prior (current form) or to `Φ x̂` (predictor form). Computed
         // once, up front, on x86-64, where its products vectorise (callgrind: 17 instructions
         // a step fewer than below); where it is added on a Cortex-M4F, whose products then
@@ -450,7 +450,15 @@ impl<T: RealField + Copy, const NX: usize, const NU: usize, const NY: usize> Lin
                 posterior
             }
         };
-        kernel::mul_add(&mut next, &self.phi.data.0, &estimate);
+        if ends_in_half_register::<T, NX>() {
+            // In two chains where the columns end in half a register (6 states in `f32`): the
+            // state's path from one sample to the next is then shorter than at 8 states, where
+            // the order stays the one the firmware's bit-exact check compares (callgrind and
+            // times in docs/performance.md; the sums round differently in the last bits).
+            kernel::mul_add_halves(&mut next, &self.phi.data.0, &estimate);
+        } else {
+            kernel::mul_add(&mut next, &self.phi.data.0, &estimate);
+        }
         if self.form == Form::Predictor {
             correct(&mut next);
         }
@@ -482,8 +490,16 @@ const fn half_register_tail<T, const NX: usize>() -> usize {
     }
 }
 
-/// Whether every entry of `v` is finite: `all_finite(v)`, arranged for a column with a
-/// [`half_register_tail`] after at least one whole register (6 states in `f32`). The tail's
+/// Whether an `NX`-entry column is at least one whole 16-byte register and a
+/// [`half_register_tail`] (6 or 10 states in `f32`, 3, 5 or 7 in `f64`; not 2 in `f32`, which
+/// is all tail): where `advance` and the screens arrange their work for that shape.
+const fn ends_in_half_register<T, const NX: usize>() -> bool {
+    let tail = half_register_tail::<T, NX>();
+    tail > 0 && NX >= tail + 16 / core::mem::size_of::<T>()
+}
+
+/// Whether every entry of `v` is finite: `all_finite(v)`, arranged for a column that
+/// [`ends_in_half_register`] (6 states in `f32`). The tail's
 /// entries are folded into the last whole register's as `(v_i − v_i) + (v_t − v_t)`, which is
 /// +0 where both are finite and NaN otherwise, so that the test runs on whole registers
 /// instead of on the tail's entries one at a time (callgrind, 6-state `f32` estimator step:
@@ -492,11 +508,11 @@ const fn half_register_tail<T, const NX: usize>() -> usize {
 #[inline(always)]
 #[allow(clippy::eq_op, reason = "`x - x` is the test: NaN exactly when `x` is not finite")]
 pub(crate) fn all_finite_column<T: RealField + Copy, const NX: usize>(v: &[T; NX]) -> bool {
-    let tail = half_register_tail::<T, NX>();
-    let lanes = 16 / core::mem::size_of::<T>();
-    if tail == 0 || NX < tail + lanes {
+    if !ends_in_half_register::<T, NX>() {
         return all_finite(v);
     }
+    let tail = half_register_tail::<T, NX>();
+    let lanes = 16 / core::mem::size_of::<T>();
     let mut folded = *v;
     let (body, rest) = folded.split_at_mut(NX - tail);
     let (_, last) = body.split_at_mut(NX - tail - lanes);

@@ -23,6 +23,25 @@ pub(super) fn mul_add<T: RealField + Copy, const R: usize, const C: usize>(
     }
 }
 
+/// [`mul_add`] in two chains of additions half as long: the first half of the columns summed
+/// into `acc`, the second into a sum of its own that is added at the end. For `Φ x̂`, on
+/// the path from one sample's state to the next (see `LinearObserver::advance`).
+#[inline(always)]
+pub(super) fn mul_add_halves<T: RealField + Copy, const R: usize, const C: usize>(
+    acc: &mut [T; R],
+    m: &[[T; R]; C],
+    v: &[T; C],
+) {
+    let mut second = [-T::zero(); R];
+    for (j, (column, &x)) in m.iter().zip(v).enumerate() {
+        let sum = if j < C / 2 { &mut *acc } else { &mut second };
+        for (a, &mij) in sum.iter_mut().zip(column) {
+            *a += mij * x;
+        }
+    }
+    add(acc, &second);
+}
+
 /// `acc += v`.
 #[inline(always)]
 pub(super) fn add<T: RealField + Copy, const R: usize>(acc: &mut [T; R], v: &[T; R]) {

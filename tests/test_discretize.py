@@ -9,7 +9,7 @@ import pytest
 import scipy.integrate
 import scipy.linalg
 import scipy.signal
-from hypothesis import assume, given, settings
+from hypothesis import assume, example, given, settings
 from hypothesis import strategies as st
 
 import arso
@@ -259,6 +259,19 @@ def test_c2d_tustin_prewarp_matches_the_response_at_the_warped_frequency(
 
 @FAST
 @given(stable_models(siso=True))
+# A zero at s = +4083 maps to z = 7.3e8, and the matched model took the complex zero pair
+# exp((-31 +- 15.5j) dt) for two real zeros (the pair tolerance came from the largest root):
+# DC gain 17 % off.
+@example(model_dt=(arso.LinearModel(
+    [[-36.53990126, 31.70946138, -0.57610681, 17.06823865], [-18.17093749, -31.95790413, 30.27889563, -6.23140545],
+     [26.2855439, -5.91533894, -27.35095191, -17.99888804], [-16.61426565, -15.66345199, 11.52118066, -32.28140039]],
+    [[0.39565025], [0.33609922], [-0.02504845], [0.16223357]], [[-0.88699059, -0.21555417, -0.71543933, 2.56433424]],
+    [[0.0]]), 0.005))
+# A zero at s = +1.5e5 rad/s: exp(s dt) = exp(738) overflows, and the model came out as "A must be finite".
+@example(model_dt=(arso.LinearModel(
+    [[-71.38805979, 66.64114078, -27.46239855], [-67.10532539, -65.95624512, 12.38889872],
+     [26.30779889, 14.68222952, -37.72997983]],
+    [[-0.20674448], [0.25196372], [0.30171283]], [[-0.87619196, -1.33801268, 0.51763044]], [[0.0]]), 0.005))
 def test_c2d_matched_keeps_the_dc_gain_and_the_poles(model_dt: tuple[arso.LinearModel, float]) -> None:
     model, dt = model_dt
     n = model.nstates
@@ -266,7 +279,15 @@ def test_c2d_matched_keeps_the_dc_gain_and_the_poles(model_dt: tuple[arso.Linear
     bound = float(np.linalg.norm(model.C) * np.linalg.norm(np.linalg.inv(model.A)) * np.linalg.norm(model.B)
                   + abs(model.D[0, 0]))
     assume(abs(h0) > 1e-6 * bound)  # a (near) zero DC gain is not matched relative to itself
-    d = arso.c2d(model, dt, "matched")
+    try:
+        d = arso.c2d(model, dt, "matched")
+    except ValueError as exc:
+        # Zeros so far in the right half plane that exp(s dt) leaves the floating-point
+        # range have no matched model: refused, naming the zero.
+        assert "beyond the floating-point range" in str(exc)
+        zeros = np.roots(np.trim_zeros(scipy.signal.ss2tf(model.A, model.B, model.C, model.D)[0][0], "f"))
+        assert float(np.sum(np.maximum(zeros.real, 0.0))) * dt > 700.0
+        return
     assert d.isdiscrete and d.ninputs == d.noutputs == 1 and np.all(np.isfinite(d.A))
     hd = (d.D + d.C @ np.linalg.solve(np.eye(d.nstates) - d.A, d.B))[0, 0]
     assert abs(hd - h0) <= 1e-6 * abs(h0)

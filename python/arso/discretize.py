@@ -211,6 +211,13 @@ def _matched(m: LinearModel, dt: float) -> LinearModel:
     s0 = 1j * (1.0 + float(np.max(np.abs(np.concatenate([p, z, [0.0]])))))
     h0 = (m.C @ np.linalg.solve(s0 * np.eye(n) - m.A, m.B) + m.D)[0, 0]
     k = complex(h0 * np.prod(s0 - p) / np.prod(s0 - z)).real
+    # Zeros far in the right half plane map to z = exp(s dt) whose product of (1 - z) (the
+    # gain, up to exp(sum of Re s dt)) or the zero itself overflows: not representable.
+    growth = float(np.sum(np.maximum(z.real, 0.0))) * dt
+    if growth >= np.log(np.finfo(np.float64).max):
+        worst = complex(z[np.argmax(z.real)])
+        raise ValueError(f"method 'matched': the zero at s = {worst:.6g} rad/s maps to z = exp(s dt) = "
+                         f"exp({worst.real * dt:.4g}), beyond the floating-point range; use 'zoh', 'foh' or 'tustin'")
     zd = np.exp(z * dt)
     pd = np.exp(p * dt)
     # Zeros at infinity go to z = -1 (Nyquist), all but one, so a strictly proper model
@@ -237,9 +244,10 @@ def _matched(m: LinearModel, dt: float) -> LinearModel:
 def _groups(roots: NDArray[np.complex128]) -> list[NDArray[np.complex128]]:
     """Roots as conjugate pairs, then real roots two by two (a lone real root last)."""
     # A real model's complex roots come in conjugate pairs: keep the upper ones, pair each
-    # with its exact conjugate.
-    tol = 1e-9 * max(1.0, float(np.max(np.abs(roots)))) if len(roots) else 0.0
-    groups = [np.array([r, np.conj(r)]) for r in roots if r.imag > tol]
+    # with its exact conjugate. "Real" is judged relative to each root's own size: a tolerance
+    # from the largest root (a fast zero maps to z ~ 1e8) took small pairs for real roots.
+    tol = 1e-9 * np.maximum(1.0, np.abs(roots))
+    groups = [np.array([r, np.conj(r)]) for r, t in zip(roots, tol) if r.imag > t]
     real = np.sort(np.real(roots[np.abs(roots.imag) <= tol]))
     groups += [real[i:i + 2].astype(np.complex128) for i in range(0, len(real), 2)]
     return groups
@@ -319,7 +327,8 @@ def c2d(model: Any, dt: float, method: str = "zoh", prewarp: float | None = None
     ValueError
         If the model is discrete, ``dt`` or ``prewarp`` is not positive, ``prewarp`` is
         given for a method other than Tustin, the method is unknown, or ``"matched"`` is
-        asked of a model that is not SISO or whose transfer function is zero.
+        asked of a model that is not SISO, whose transfer function is zero, or with a zero
+        so far in the right half plane that ``exp(s dt)`` overflows.
     TypeError
         If ``dt`` or ``prewarp`` is not a number.
     """

@@ -517,6 +517,10 @@ def test_design_arso_random_chains(chain: arso.MassSpringChain, dt: float, form:
     given_poles = poles if domain == "s" else list(np.exp(np.asarray(poles) * dt))
     d = arso.design_arso(chain, given_poles, dt, form, hold, pole_domain=domain)  # type: ignore[arg-type]
     assert d.method == "arso" and d.form == form and d.nstates == 2 * chain.nmasses
+    if domain == "s":  # the same poles given as z = exp(p Ts) make the same design
+        same = arso.design_arso(chain, np.exp(np.asarray(poles) * dt), dt, form, hold,  # type: ignore[arg-type]
+                                pole_domain="z")
+        np.testing.assert_array_equal(same.k, d.k)
     assert d.placement is not None
     assert_placed(d.placement, d.phi - d.placement.gain @ d.c)
     assert_stable_design(d)

@@ -901,9 +901,13 @@ def test_units_of_mass_and_force_scale_the_forces_only(chain: arso.MassSpringCha
 
 
 @QUICK
-@given(st.integers(1, 6), st.integers(1, 2), st.integers(1, 3), st.booleans(), st.integers(0, 2**32 - 1))
+@given(st.integers(1, 6), st.integers(1, 2), st.integers(1, 3), st.booleans(), st.integers(0, 2**32 - 1),
+       st.integers(-7, 2))
+# The outputs in units 1e7 times as large (R ~ 1e-14, like an encoder's q^2/12 in m^2): scipy's
+# solver, given R unwhitened, left a residual of 1e-8 of the terms.
+@example(n=4, p=1, m=2, cross=False, seed=0, unit=-7)
 def test_kalman_gain_solves_the_riccati_equation_and_stabilises(n: int, p: int, m: int, cross: bool,
-                                                                 seed: int) -> None:
+                                                                 seed: int, unit: int) -> None:
     # The DARE P = phi P phi^T + G Q G^T - (phi P c^T + G N) S^-1 (...)^T, S = c P c^T + R, has
     # one stabilising solution: a P that solves it with phi - K_pred c stable is the right
     # one, whatever the solver. The residual of a backward-stable solution, evaluated in
@@ -917,6 +921,8 @@ def test_kalman_gain_solves_the_riccati_equation_and_stabilises(n: int, p: int, 
     root = rng.standard_normal((m + p, m + p))
     joint = root @ root.T + np.diag([0.0] * m + [1.0] * p)  # [[Q, N], [N^T, R]] >= 0, R > 0
     Q, N, R = joint[:m, :m], joint[:m, m:], joint[m:, m:]
+    # The outputs in other units: y -> 10^unit y scales c and N by 10^unit, R by 10^(2 unit).
+    c, N, R = 10.0**unit * c, 10.0**unit * N, 10.0 ** (2 * unit) * R
     kp, kc, P = kalman_gain(phi, c, Q, R, G=g, N=N if cross else None)
     gn = g @ N if cross else np.zeros((n, p))
     s = c @ P @ c.T + R

@@ -215,8 +215,14 @@ def kalman_gain(phi: FloatArray, c: FloatArray, Q: FloatArray, R: FloatArray, *,
     if not reig[0] > 0.0:
         raise ValueError(f"R must be positive definite, got smallest eigenvalue {reig[0]:.6g}")
     Qs, cross = g @ Qs @ g.T, g @ cross
+    # The outputs whitened (R = W W^T; c, N -> W^-1 c, N W^-T; R -> I) give the same P, but
+    # scipy's solver loses digits when R is far from unit size: an encoder's R = q^2/12 of
+    # 8e-14 m^2 left a DARE residual of 3e-8 and gains 3e-6 off, and they changed with units.
+    w = np.linalg.cholesky(R)
+    c_w = scipy.linalg.solve_triangular(w, c, lower=True)
+    cross_w = scipy.linalg.solve_triangular(w, cross.T, lower=True).T
     try:
-        P = scipy.linalg.solve_discrete_are(phi.T, c.T, Qs, R, s=None if N is None else cross)
+        P = scipy.linalg.solve_discrete_are(phi.T, c_w.T, Qs, np.eye(R.shape[0]), s=None if N is None else cross_w)
     except (np.linalg.LinAlgError, ValueError) as exc:
         raise ValueError(_undetectable(phi, c, state_names)
                          or f"Q, R: the Riccati equation has no stabilising solution ({exc})") from exc

@@ -215,14 +215,9 @@ def kalman_gain(phi: FloatArray, c: FloatArray, Q: FloatArray, R: FloatArray, *,
     if not reig[0] > 0.0:
         raise ValueError(f"R must be positive definite, got smallest eigenvalue {reig[0]:.6g}")
     Qs, cross = g @ Qs @ g.T, g @ cross
-    # The outputs whitened (R = W W^T; c, N -> W^-1 c, N W^-T; R -> I) give the same P, but
-    # scipy's solver loses digits when R is far from unit size: an encoder's R = q^2/12 of
-    # 8e-14 m^2 left a DARE residual of 3e-8 and gains 3e-6 off, and they changed with units.
-    w = np.linalg.cholesky(R)
-    c_w = scipy.linalg.solve_triangular(w, c, lower=True)
-    cross_w = scipy.linalg.solve_triangular(w, cross.T, lower=True).T
+    c_w, r_w, cross_w = _whitened(c, R, cross)
     try:
-        P = scipy.linalg.solve_discrete_are(phi.T, c_w.T, Qs, np.eye(R.shape[0]), s=None if N is None else cross_w)
+        P = scipy.linalg.solve_discrete_are(phi.T, c_w.T, Qs, r_w, s=None if N is None else cross_w)
     except (np.linalg.LinAlgError, ValueError) as exc:
         raise ValueError(_undetectable(phi, c, state_names)
                          or f"Q, R: the Riccati equation has no stabilising solution ({exc})") from exc
@@ -242,6 +237,19 @@ def kalman_gain(phi: FloatArray, c: FloatArray, Q: FloatArray, R: FloatArray, *,
     return predictor, filter_gain, P
 
 
+def _whitened(c: FloatArray, r: FloatArray, cross: FloatArray) -> tuple[FloatArray, FloatArray, FloatArray]:
+    """``c, r, cross`` with the outputs whitened (``r = W W^T``: ``W^-1 c``, ``I``,
+    ``cross W^-T``), which leaves the Riccati solution as it is (a non-symmetric ``r`` is
+    left alone). scipy's solvers lose digits when ``r`` is far from unit size: an encoder's
+    ``q^2/12`` of 8e-14 m^2 left a residual of 3e-8 of the DARE's terms and gains 3e-6 off.
+    """
+    if not np.array_equal(r, r.T):
+        return c, r, cross
+    w = np.linalg.cholesky(r)
+    return (scipy.linalg.solve_triangular(w, c, lower=True), np.eye(r.shape[0]),
+            scipy.linalg.solve_triangular(w, cross.T, lower=True).T)
+
+
 def _lqe_riccati(solve_are: Callable[..., FloatArray], A: ArrayLike, G: ArrayLike, C: ArrayLike, QN: ArrayLike, RN: ArrayLike,
                  NN: ArrayLike | None) -> tuple[FloatArray, FloatArray, FloatArray, FloatArray, FloatArray]:
     """Checked ``A, C, RN, G NN`` of :func:`lqe` or :func:`dlqe`, and the Riccati solution ``P``."""
@@ -251,8 +259,9 @@ def _lqe_riccati(solve_are: Callable[..., FloatArray], A: ArrayLike, G: ArrayLik
     if not scipy.linalg.eigvalsh(0.5 * (r + r.T))[0] > 0.0:
         raise ValueError("RN must be positive definite")
     s = g @ cross
+    c_w, r_w, s_w = _whitened(c, r, s)
     try:
-        P = solve_are(a.T, c.T, g @ q @ g.T, r, s=s)
+        P = solve_are(a.T, c_w.T, g @ q @ g.T, r_w, s=s_w)
     except (np.linalg.LinAlgError, ValueError) as exc:
         discrete = solve_are is scipy.linalg.solve_discrete_are
         raise ValueError(_undetectable(a, c, None, discrete=discrete, subject="A, C: the pair")

@@ -263,12 +263,18 @@ def observability(model: Any, tol: float = 1e-9) -> ObservabilityReport:
     Cb = C * sc[None, :]
     cn = np.linalg.norm(Cb, axis=1)
     Cb = Cb / np.where(cn > 0, cn, 1.0)[:, None]
-    anorm = max(float(np.linalg.norm(Ab, 2)), 1e-300)
     shifted = Ab - np.eye(n) if discrete else Ab  # a discrete A near I: its part that moves
-    rank = _staircase_rank(shifted / max(float(np.linalg.norm(shifted, 2)), 1e-300), Cb, tol)
+    anorm = max(float(np.linalg.norm(shifted, 2)), 1e-300)
+    if discrete:
+        # The moving part is known to eps ||A|| only: below eps ||A|| / tol it is rounding.
+        anorm = max(anorm, float(np.finfo(np.float64).eps) * float(np.linalg.norm(Ab, 2)) / tol)
+    rank = _staircase_rank(shifted / anorm, Cb, tol)
     modes: list[UnobservableMode] = []
+    # The PBH test on the same moving part, lam I - A = (lam - 1) I - (A - I) for a discrete
+    # A: scaled by ||A|| ~ 1 instead, a weakly seen mode of a fast-sampled model was called
+    # unobservable at Ts = 1e-4 s and observable at 2.5e-4 s (and the rank said n).
     for lam in _cluster(np.asarray(eigs), 1e-6 * anorm):
-        pbh = np.vstack([(lam * np.eye(n) - Ab) / anorm, Cb])
+        pbh = np.vstack([((lam - 1.0 if discrete else lam) * np.eye(n) - shifted) / anorm, Cb])
         _, s, vh = scipy.linalg.svd(pbh)
         resid = float(s[-1] / max(s[0], 1e-300))
         if resid < tol:

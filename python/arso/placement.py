@@ -344,12 +344,10 @@ def place_observer(A: ArrayLike, C: ArrayLike, poles: ArrayLike, *, state_names:
         check_stable(requested, domain)
     if domain == "discrete":
         warn_if_continuous(a, "A", f"pass domain='continuous' with poles in rad/s, or {DISCRETISE}")
-    report = observability(LinearModel(a, np.zeros((n, 1)), c, np.zeros((1, 1)), None, state_names))
+    # A discrete A is tested (and its mode named) as one, on its part that moves (A - I).
+    report = observability(LinearModel(a, np.zeros((n, 1)), c, np.zeros((1, 1)), 1.0 if domain == "discrete" else None,
+                                       state_names))
     if not report.is_observable:
-        if domain == "discrete":
-            # Same PBH verdict; dt=1 only makes the mode be named in discrete (per-sample) terms.
-            named = observability(LinearModel(a, np.zeros((n, 1)), c, np.zeros((1, 1)), 1.0, state_names))
-            report = named if named.unobservable else report
         mode = report.unobservable[0]
         raise ValueError(f"(A, C) is unobservable: the {mode.name} (eigenvalue {mode.eigenvalue:.6g}) "
                          "is invisible to the output, so no gain can move it")

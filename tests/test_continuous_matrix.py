@@ -70,10 +70,14 @@ def test_a_slow_continuous_chain_was_accepted_silently() -> None:
 @FAST
 @given(physical_chains(), SAMPLE_TIMES, st.sampled_from(["zoh", "foh"]))
 # A light third mass on a stiff spring, barely seen at x_a (|C v| = 2e-8): at Ts = 1e-4 s the
-# discrete PBH test, scaled by ||Phi|| ~ 1 rather than ||Phi - I||, called it unobservable
-# (place_observer and kalman_gain refused the full model); at 2.5e-4 s it was observable.
+# discrete PBH test, scaled by ||Phi|| ~ 1 rather than ||Phi - I|| and balanced on Phi rather
+# than Phi - I, called it unobservable (place_observer and kalman_gain refused the full model);
+# at 2.5e-4 s it was observable.
 @example(chain=arso.MassSpringChain(0.19999999999999998, 1.0, (0.0625, 0.0625, 0.015625), (50.0, 50.0, 957.0),
                                     (0.0, 0.0, 0.5), ground_stiffness=100.0, ground_damping=0.0),
+         dt=1e-4, hold="zoh")
+@example(chain=arso.MassSpringChain(0.19999999999999998, 1.0, (0.0625, 0.0625, 0.015625), (50.0, 50.0, 1050.0),
+                                    (0.0, 0.0, 0.0), ground_stiffness=100.0, ground_damping=0.0),
          dt=1e-4, hold="zoh")
 def test_discretised_chains_never_warn(chain: arso.MassSpringChain, dt: float, hold: str) -> None:
     plant = chain.plant_model()

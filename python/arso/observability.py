@@ -258,7 +258,8 @@ def observability(model: Any, tol: float = 1e-9) -> ObservabilityReport:
     cond_scaled = float(sv[0] / sv[-1]) if sv[-1] > 0 else float("inf")
 
     # PBH in balanced coordinates (same eigenvectors up to the diagonal scaling).
-    _, (sc, _perm) = scipy.linalg.matrix_balance(A, permute=False, separate=True)
+    # A discrete A ~ I is balanced on A - I, its part that moves (I itself needs no balancing).
+    _, (sc, _perm) = scipy.linalg.matrix_balance(A - np.eye(n) if discrete else A, permute=False, separate=True)
     Ab = A / sc[:, None] * sc[None, :]
     Cb = C * sc[None, :]
     cn = np.linalg.norm(Cb, axis=1)

@@ -35,7 +35,7 @@ if TYPE_CHECKING:
     from arso.setup_file import Setup
 
 __all__ = ["LogDuration", "IDENTIFICATION_PERIODS", "SETTLING_TIME_CONSTANTS", "identification_duration",
-           "estimation_duration", "validation_duration"]
+           "estimation_duration", "validation_duration", "observers_settling"]
 
 #: Periods of the chain's slowest mode that the fitted part of an identification log must hold.
 IDENTIFICATION_PERIODS = 3
@@ -79,7 +79,7 @@ class LogDuration:
                              f"{self.purpose} needs at least {self.seconds:.3g} s: {self.reason}")
 
 
-def _settling(dob: DOBParams | None, rfob: RFOBParams | None) -> float:
+def observers_settling(dob: DOBParams | None, rfob: RFOBParams | None) -> float:
     """Settling of the DOB/RFOB cascade, s (0 for an estimator without them)."""
     tau = (dob.order / dob.bandwidth if dob is not None else 0.0) + (1.0 / rfob.bandwidth if rfob is not None else 0.0)
     return SETTLING_TIME_CONSTANTS * tau
@@ -93,7 +93,7 @@ def _slowest_mode(chain: MassSpringChain) -> float:
 
 def _convergence(design: ObserverDesign, band_pct: float) -> tuple[float, str]:
     """Time the estimator takes to converge into ``band_pct`` % and how it is made up."""
-    settle = _settling(design.dob, design.rfob)
+    settle = observers_settling(design.dob, design.rfob)
     rho = float(np.max(np.abs(np.linalg.eigvals(design.error_matrix))))
     ts = design.sample_time
     nconst = math.log(100.0 / band_pct)
@@ -136,7 +136,7 @@ def identification_duration(setup: Setup, holdout: float) -> LogDuration:
     """
     f = _slowest_mode(setup.chain)
     periods = IDENTIFICATION_PERIODS / f
-    settle = _settling(setup.dob, setup.rfob)
+    settle = observers_settling(setup.dob, setup.rfob)
     reason = (f"{IDENTIFICATION_PERIODS} periods of the slowest mode ({f:.3g} Hz, {periods:.3g} s) + the DOB/RFOB "
               f"settling ({settle:.3g} s) in the fitted {100 * (1 - holdout):g} %, + {100 * holdout:g} % held out")
     return LogDuration("identification", (periods + settle) / (1.0 - holdout), reason)

@@ -254,7 +254,8 @@ def _lqe_riccati(solve_are: Callable[..., FloatArray], A: ArrayLike, G: ArrayLik
                  NN: ArrayLike | None) -> tuple[FloatArray, FloatArray, FloatArray, FloatArray, FloatArray]:
     """Checked ``A, C, RN, G NN`` of :func:`lqe` or :func:`dlqe`, and the Riccati solution ``P``."""
     a, c, g, q, r, cross = _noise_problem(("A", "C", "G", "QN", "RN", "NN"), A, C, G, QN, RN, NN)
-    if solve_are is scipy.linalg.solve_discrete_are:
+    discrete = solve_are is scipy.linalg.solve_discrete_are
+    if discrete:
         warn_if_continuous(a, "A", f"{DISCRETISE}; or design the continuous filter with arso.lqe", stacklevel=4)
     if not scipy.linalg.eigvalsh(0.5 * (r + r.T))[0] > 0.0:
         raise ValueError("RN must be positive definite")
@@ -263,7 +264,6 @@ def _lqe_riccati(solve_are: Callable[..., FloatArray], A: ArrayLike, G: ArrayLik
     try:
         P = solve_are(a.T, c_w.T, g @ q @ g.T, r_w, s=s_w)
     except (np.linalg.LinAlgError, ValueError) as exc:
-        discrete = solve_are is scipy.linalg.solve_discrete_are
         raise ValueError(_undetectable(a, c, None, discrete=discrete, subject="A, C: the pair")
                          or f"QN, RN: the Riccati equation has no stabilising solution ({exc})") from exc
     return a, c, r, s, P

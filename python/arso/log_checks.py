@@ -21,7 +21,7 @@ from typing import Literal
 import numpy as np
 
 from arso._common import FloatArray
-from arso._log_duration import _settling
+from arso._log_duration import observers_settling
 from arso.models import MassSpringChain
 from arso.reaction_forces import predicted_reaction_force, reaction_force
 from arso.rig_log import Log
@@ -161,7 +161,7 @@ def check_current(setup: Setup, log: Log, chain: MassSpringChain | None = None) 
     """
     chain = setup.chain if chain is None else chain
     ts = setup.sample_time
-    skip = int(np.ceil(_settling(setup.dob, setup.rfob) / ts))
+    skip = int(np.ceil(observers_settling(setup.dob, setup.rfob) / ts))
     x, i = log.x_a, log.i_a
     # A stuck encoder, a saturated current or jitter (read_log warned) leave a residual of their own.
     if log.rejected.any() or log.warnings or log.nsamples < skip + 10 + 1:
